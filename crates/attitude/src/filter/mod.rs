@@ -15,11 +15,13 @@
 //! north (ENU y axis) unless a declination is given.
 
 pub mod common;
+pub mod limits;
 pub mod madgwick;
 pub mod mahony;
 pub mod multi;
 
 pub use common::Propagation;
+pub use limits::SensorLimits;
 pub use madgwick::{Madgwick, MadgwickParams, MadgwickState};
 pub use mahony::{Mahony, MahonyParams, MahonyState};
 
@@ -72,8 +74,15 @@ impl Status {
     pub const INITIALIZED: Status = Status(1 << 11);
     /// The filter detected rest (gyro and accelerometer steady) during this sample.
     pub const REST: Status = Status(1 << 12);
+    /// Gyro reading at or beyond its full scale ([`SensorLimits`]): the true rate is unknown.
+    pub const GYR_SATURATED: Status = Status(1 << 13);
+    /// Accelerometer (or magnetometer) reading at or beyond its full scale: not used.
+    pub const ACC_SATURATED: Status = Status(1 << 14);
+    /// The filter is recovering from an event that made the attitude uncertain (gyro saturation,
+    /// a data gap): the aiding sensors are trusted with a raised gain while this is set.
+    pub const RECOVERING: Status = Status(1 << 15);
 
-    const NAMES: [(Status, &'static str); 13] = [
+    const NAMES: [(Status, &'static str); 16] = [
         (Self::GYR_USED, "gyr"),
         (Self::ACC_USED, "acc"),
         (Self::MAG_USED, "mag"),
@@ -87,6 +96,9 @@ impl Status {
         (Self::DT_INVALID, "dt_invalid"),
         (Self::INITIALIZED, "init"),
         (Self::REST, "rest"),
+        (Self::GYR_SATURATED, "gyr_saturated"),
+        (Self::ACC_SATURATED, "acc_saturated"),
+        (Self::RECOVERING, "recovering"),
     ];
 
     /// No flag set.

@@ -1,0 +1,64 @@
+//! The sensors' measurement range (full scale), shared by every filter.
+//!
+//! A MEMS gyro or accelerometer clips at its configured full scale: a reading at or beyond it is
+//! not the true value but a lower bound of its magnitude. A filter that integrates a clipped gyro
+//! loses an unknown amount of attitude, so such a sample is flagged
+//! ([`Status::GYR_SATURATED`](super::Status::GYR_SATURATED),
+//! [`Status::ACC_SATURATED`](super::Status::ACC_SATURATED)) and handled as described by each
+//! filter (recovery, [`Status::RECOVERING`](super::Status::RECOVERING)).
+//!
+//! The defaults are the largest ranges common MEMS parts offer (±2000 °/s, ±16 g, e.g. the
+//! ICM-42688, BMI088 gyro, MPU-6000 family); `None` turns a check off.
+
+use crate::Real;
+
+/// Full-scale ranges of the sensors, per axis (a reading with any component whose magnitude is
+/// `≥ 0.999 ×` full scale counts as saturated).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SensorLimits<T> {
+    /// Gyro full scale, rad/s per axis. Default 2000 °/s (34.9 rad/s); `None`: never saturated.
+    pub gyr_full_scale_rad_s: Option<T>,
+    /// Accelerometer full scale, m/s² per axis. Default 16 g (156.9 m/s²); `None`: never saturated.
+    pub acc_full_scale_m_s2: Option<T>,
+    /// Magnetometer full scale per axis, in the unit of the samples (µT in files). Default
+    /// `None` (magnetometer ranges vary too much between parts for a useful default).
+    pub mag_full_scale: Option<T>,
+}
+
+/// Fraction of full scale from which a reading counts as clipped (a sensor that clips reports
+/// its largest code, which after scaling may sit a hair below the nominal range).
+pub const SATURATION_FRACTION: f64 = 0.999;
+
+impl<T: Real> Default for SensorLimits<T> {
+    fn default() -> Self {
+        Self {
+            gyr_full_scale_rad_s: Some(T::lit(2000.0 * core::f64::consts::PI / 180.0)),
+            acc_full_scale_m_s2: Some(T::lit(16.0 * 9.80665)),
+            mag_full_scale: None,
+        }
+    }
+}
+
+impl<T: Real> SensorLimits<T> {
+    /// No range check at all (every finite reading is trusted).
+    pub fn off() -> Self {
+        Self {
+            gyr_full_scale_rad_s: None,
+            acc_full_scale_m_s2: None,
+            mag_full_scale: None,
+        }
+    }
+
+    /// The name of the first limit that is given but not finite and `> 0`.
+    pub fn first_invalid(&self) -> Option<&'static str> {
+        let fields = [
+            (self.gyr_full_scale_rad_s, "gyr_full_scale_rad_s"),
+            (self.acc_full_scale_m_s2, "acc_full_scale_m_s2"),
+            (self.mag_full_scale, "mag_full_scale"),
+        ];
+        fields
+            .into_iter()
+            .find(|(v, _)| matches!(v, Some(x) if !(x.is_finite_val() && *x > T::zero())))
+            .map(|(_, name)| name)
+    }
+}
