@@ -1,6 +1,6 @@
 //! The library behind the `attitude` command-line tool (so tests can call the subcommands).
 //!
-//! - [`io`]: streaming CSV / gzip reader with column and unit options, full-precision writer.
+//! - [`io`]: the log readers and writers (the `attitude-io` crate, re-exported).
 //! - [`cmd`]: the subcommands.
 //! - [`plot`]: attitude plots (PNG / SVG, bundled font).
 //! - [`flight`]: the simulated quadcopter flight of `attitude demo`.
@@ -8,9 +8,10 @@
 pub mod cli;
 pub mod cmd;
 pub mod flight;
-pub mod io;
 pub mod plot;
 pub mod registry;
+
+pub use attitude_io as io;
 
 /// Runs a parsed command line.
 pub fn run(cli: cli::Cli) -> anyhow::Result<()> {

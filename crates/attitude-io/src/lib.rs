@@ -1,4 +1,10 @@
-//! Reading IMU logs (`.csv`, `.csv.gz`) row by row, and writing result CSVs.
+//! Reading IMU logs row by row, and writing result CSVs: the one log reader of the project,
+//! shared by the `attitude` CLI, the benches and the language bindings.
+//!
+//! Formats: CSV in `FORMAT.md`'s layout (`.csv`, `.csv.gz`, gzip found by content).
+//!
+//! With the `clap` feature, [`InputOptions`] and the unit enums derive the command-line
+//! arguments of the CLI (`--col-gyr`, `--gyr-unit`, …); without it they are plain structs.
 //!
 //! The default input format is `FORMAT.md` (columns found by name, extra columns ignored);
 //! [`InputOptions`] adapts to other logs: column names or 0-based positions, units, time base.
@@ -54,31 +60,34 @@ pub fn parse_cols(s: &str, n: usize) -> Result<Vec<ColSpec>> {
 }
 
 /// Gyro input unit.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum GyrUnit {
     /// rad/s (FORMAT.md).
     #[default]
-    #[value(name = "rad/s")]
+    #[cfg_attr(feature = "clap", value(name = "rad/s"))]
     RadS,
     /// deg/s.
-    #[value(name = "deg/s")]
+    #[cfg_attr(feature = "clap", value(name = "deg/s"))]
     DegS,
 }
 
 /// Accelerometer input unit.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum AccUnit {
     /// m/s² (FORMAT.md).
     #[default]
-    #[value(name = "m/s2")]
+    #[cfg_attr(feature = "clap", value(name = "m/s2"))]
     MS2,
     /// Standard gravity g = 9.80665 m/s².
-    #[value(name = "g")]
+    #[cfg_attr(feature = "clap", value(name = "g"))]
     G,
 }
 
 /// Time column unit.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum TimeUnit {
     /// Seconds (FORMAT.md).
     #[default]
@@ -91,45 +100,79 @@ pub enum TimeUnit {
 
 /// How to read a user's log: column names/positions, units, time base. Shared by all subcommands
 /// that read IMU logs (for `eval`, they apply to the `--truth` file).
-#[derive(Clone, Debug, Default, clap::Args)]
+#[derive(Clone, Debug, Default)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 pub struct InputOptions {
     /// Time column (name or 0-based position) [default: t].
-    #[arg(long, value_name = "COL", help_heading = "Input format")]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "COL", help_heading = "Input format")
+    )]
     pub col_t: Option<String>,
     /// Gyro columns x,y,z (names or 0-based positions) [default: gyr_x,gyr_y,gyr_z].
-    #[arg(long, value_name = "X,Y,Z", help_heading = "Input format")]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "X,Y,Z", help_heading = "Input format")
+    )]
     pub col_gyr: Option<String>,
     /// Accelerometer columns x,y,z [default: acc_x,acc_y,acc_z].
-    #[arg(long, value_name = "X,Y,Z", help_heading = "Input format")]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "X,Y,Z", help_heading = "Input format")
+    )]
     pub col_acc: Option<String>,
     /// Magnetometer columns x,y,z [default: mag_x,mag_y,mag_z, optional].
-    #[arg(long, value_name = "X,Y,Z", help_heading = "Input format")]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "X,Y,Z", help_heading = "Input format")
+    )]
     pub col_mag: Option<String>,
     /// Ground-truth quaternion columns in the order w,x,y,z [default: q_w,q_x,q_y,q_z, optional].
     /// For an x,y,z,w file give the columns in w,x,y,z order, e.g. `--col-q qw,qx,qy,qz`.
-    #[arg(long, value_name = "W,X,Y,Z", help_heading = "Input format")]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "W,X,Y,Z", help_heading = "Input format")
+    )]
     pub col_q: Option<String>,
     /// Angle-increment columns x,y,z, rad [default: dth_x,dth_y,dth_z, optional].
-    #[arg(long, value_name = "X,Y,Z", help_heading = "Input format")]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "X,Y,Z", help_heading = "Input format")
+    )]
     pub col_dth: Option<String>,
     /// Movement-mask column (1 = evaluated) [default: movement, optional].
-    #[arg(long, value_name = "COL", help_heading = "Input format")]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "COL", help_heading = "Input format")
+    )]
     pub col_movement: Option<String>,
     /// Gyro unit in the file.
-    #[arg(long, value_enum, default_value_t, help_heading = "Input format")]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_enum, default_value_t, help_heading = "Input format")
+    )]
     pub gyr_unit: GyrUnit,
     /// Accelerometer unit in the file.
-    #[arg(long, value_enum, default_value_t, help_heading = "Input format")]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_enum, default_value_t, help_heading = "Input format")
+    )]
     pub acc_unit: AccUnit,
     /// Time unit in the file.
-    #[arg(long, value_enum, default_value_t, help_heading = "Input format")]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_enum, default_value_t, help_heading = "Input format")
+    )]
     pub time_unit: TimeUnit,
     /// Ignore the time column: sample k (0-based data row) is at t = k / RATE_HZ seconds.
-    #[arg(long, value_name = "RATE_HZ", help_heading = "Input format")]
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "RATE_HZ", help_heading = "Input format")
+    )]
     pub rate_hz: Option<f64>,
     /// The file has no header line: columns are positions (defaults t=0, gyr=1,2,3,
     /// acc=4,5,6; mag, q, dth and movement only when given with --col-*).
-    #[arg(long, help_heading = "Input format")]
+    #[cfg_attr(feature = "clap", arg(long, help_heading = "Input format"))]
     pub no_header: bool,
 }
 
