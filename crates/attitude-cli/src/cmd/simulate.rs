@@ -7,10 +7,7 @@ use attitude::rotation::{quat_to_wxyz, up_in_body};
 use attitude::sim::{Coning, Motion};
 use attitude::Vec3;
 
-/// Gravity magnitude used for the simulated accelerometer, m/s².
-pub const GRAVITY_M_S2: f64 = 9.81;
-/// The simulated magnetic field in the ENU navigation frame, µT (dip ≈ 63°).
-pub const MAG_ENU_UT: [f64; 3] = [0.0, 20.0, -40.0];
+pub use attitude::sim::{GRAVITY_M_S2, MAG_ENU_UT};
 
 /// Runs `attitude simulate`.
 pub fn run(a: &SimulateArgs) -> Result<()> {

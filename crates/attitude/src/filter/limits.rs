@@ -62,3 +62,34 @@ impl<T: Real> SensorLimits<T> {
             .map(|(_, name)| name)
     }
 }
+
+/// `true` when a component of `v` is at or beyond `SATURATION_FRACTION × full_scale` (never for
+/// `None`; NaN components never count: they are invalid, not saturated).
+#[inline]
+fn beyond<T: Real>(v: &crate::Vec3<T>, full_scale: Option<T>) -> bool {
+    match full_scale {
+        Some(fs) => {
+            let lim = fs * T::lit(SATURATION_FRACTION);
+            v.iter().any(|c| c.abs() >= lim)
+        }
+        None => false,
+    }
+}
+
+impl<T: Real> SensorLimits<T> {
+    /// The gyro reading (rad/s) is at or beyond full scale.
+    #[inline]
+    pub fn gyr_saturated(&self, gyr_rad_s: &crate::Vec3<T>) -> bool {
+        beyond(gyr_rad_s, self.gyr_full_scale_rad_s)
+    }
+    /// The accelerometer reading (m/s²) is at or beyond full scale.
+    #[inline]
+    pub fn acc_saturated(&self, acc_m_s2: &crate::Vec3<T>) -> bool {
+        beyond(acc_m_s2, self.acc_full_scale_m_s2)
+    }
+    /// The magnetometer reading is at or beyond full scale.
+    #[inline]
+    pub fn mag_saturated(&self, mag: &crate::Vec3<T>) -> bool {
+        beyond(mag, self.mag_full_scale)
+    }
+}

@@ -7,9 +7,16 @@ use crate::{Quat, Real, Vec3};
 
 pub mod coning;
 pub mod constant_rate;
+pub mod faults;
 
 pub use coning::Coning;
 pub use constant_rate::ConstantRate;
+pub use faults::{FaultRow, Scenario};
+
+/// Gravity magnitude of the simulated accelerometers, m/s².
+pub const GRAVITY_M_S2: f64 = 9.81;
+/// The simulated magnetic field in the ENU navigation frame, µT (dip ≈ 63°).
+pub const MAG_ENU_UT: [f64; 3] = [0.0, 20.0, -40.0];
 
 /// A rigid-body motion known in closed form.
 pub trait Motion<T: Real> {

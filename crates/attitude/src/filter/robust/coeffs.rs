@@ -66,6 +66,16 @@ pub struct Coefficients<T> {
     pub acc_rest_dt_s: T,
     /// The rest-time Butterworth transition matrix (`τ_acc_rest`), as `[Φ₁₁ − 1, Φ₁₂, Φ₂₁, Φ₂₂ − 1]`.
     pub acc_rest_phi: [T; 4],
+    /// `dt` of the cached recovery gains.
+    pub acc_rec_dt_s: T,
+    /// The recovery Butterworth transition matrix (`τ_acc_recovery`).
+    pub acc_rec_phi: [T; 4],
+    /// Gain of the accelerometer gate's short-term mean.
+    pub k_acc_gate: T,
+    /// `cos(acc_gate_angle_rad)`.
+    pub cos_acc_gate: T,
+    /// Heading-correction gain during a recovery.
+    pub k_mag_rec: T,
     /// `dt` of the cached magnetometer gains.
     pub mag_dt_s: T,
     /// Heading-correction gain.
@@ -93,6 +103,11 @@ impl<T: Real> Default for Coefficients<T> {
             k_rest_acc: z,
             acc_rest_dt_s: z,
             acc_rest_phi: [z; 4],
+            acc_rec_dt_s: z,
+            acc_rec_phi: [z; 4],
+            k_acc_gate: z,
+            cos_acc_gate: z,
+            k_mag_rec: z,
             mag_dt_s: z,
             k_mag: z,
             k_mag_fast: z,
@@ -118,6 +133,8 @@ impl<T: Real> Coefficients<T> {
         if self.acc_dt_s != dt_s {
             self.acc_dt_s = dt_s;
             self.k_rest_acc = gain_from_tau(dt_s, p.rest_filter_tau_s);
+            self.k_acc_gate = gain_from_tau(dt_s, p.acc_gate_tau_s);
+            self.cos_acc_gate = p.acc_gate_angle_rad.cos();
             let phi = butterworth_phi(dt_s.to_f64(), p.tau_acc_s.to_f64());
             self.acc_phi11m1 = T::lit(phi[0]);
             self.acc_phi12 = T::lit(phi[1]);
@@ -135,6 +152,15 @@ impl<T: Real> Coefficients<T> {
         }
     }
 
+    /// Makes the recovery accelerometer gains match `dt_s`.
+    pub fn for_acc_recovery(&mut self, p: &RobustParams<T>, dt_s: T) {
+        if self.acc_rec_dt_s != dt_s {
+            self.acc_rec_dt_s = dt_s;
+            let phi = butterworth_phi(dt_s.to_f64(), p.tau_acc_recovery_s.to_f64());
+            self.acc_rec_phi = phi.map(T::lit);
+        }
+    }
+
     /// Makes the magnetometer gains match `dt_s`.
     pub fn for_mag(&mut self, p: &RobustParams<T>, dt_s: T) {
         if self.mag_dt_s != dt_s {
@@ -142,6 +168,7 @@ impl<T: Real> Coefficients<T> {
             self.k_mag = gain_from_tau(dt_s, p.tau_mag_s);
             self.k_mag_fast = gain_from_tau(dt_s, p.tau_mag_s / p.mag_rejection_factor);
             self.k_mag_cur = gain_from_tau(dt_s, p.mag_current_tau_s);
+            self.k_mag_rec = gain_from_tau(dt_s, p.tau_mag_recovery_s);
             self.k_mag_ref = gain_from_tau(dt_s, p.mag_ref_tau_s);
         }
     }

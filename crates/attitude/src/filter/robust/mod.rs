@@ -92,6 +92,8 @@ const MAG_MIN_HORIZONTAL: f64 = 0.052;
 const MOTION_LOOP_RATIO: f64 = 4.0;
 /// Saturation of the sample counters and of `acc_time_s` (only the start-up uses them).
 const COUNT_MAX: u32 = 1 << 30;
+/// Gain of the running mean of the step that defines the nominal `dt` (about 20 steps).
+const DT_NOMINAL_GAIN: f64 = 0.05;
 const TIME_MAX_S: f64 = 1e6;
 
 /// The robust orientation filter. See the [module documentation](self) for the design.
@@ -134,6 +136,17 @@ fn sat_inc(n: u32) -> u32 {
         n + 1
     } else {
         n
+    }
+}
+
+/// Counts a running recovery down by `dt` and reports it.
+#[inline]
+fn recovery_tick<T: Real>(s: &mut RobustState<T>, dt_s: T) -> Status {
+    if s.recovery_s > T::zero() {
+        s.recovery_s = (s.recovery_s - dt_s).max(T::zero());
+        Status::RECOVERING
+    } else {
+        Status::empty()
     }
 }
 
@@ -232,10 +245,35 @@ impl<T: Real> Robust<T> {
         if !self.dt_ok(dt_s) {
             return Status::DT_INVALID;
         }
-        if !vec_ok(gyr_rad_s) || gyr_rad_s.norm() > self.params.max_gyr_rad_s {
-            return Status::GYR_INVALID;
-        }
         let p = self.params;
+        let s = &mut self.state;
+        // Data gap: a step well above the nominal one (a running mean of the other steps).
+        let gap = s.dt_nominal_s > T::zero() && dt_s > p.gap_factor * s.dt_nominal_s;
+        if !gap {
+            s.dt_nominal_s = if s.dt_nominal_s > T::zero() {
+                s.dt_nominal_s + (dt_s - s.dt_nominal_s) * T::lit(DT_NOMINAL_GAIN)
+            } else {
+                dt_s
+            };
+        }
+        let invalid = !vec_ok(gyr_rad_s) || gyr_rad_s.norm() > p.max_gyr_rad_s;
+        let saturated = !invalid && p.limits.gyr_saturated(gyr_rad_s);
+        if invalid || saturated {
+            // The rate over this step is unknown: extrapolate the previous valid one (zero-order
+            // hold, the least-squares guess for a smooth motion). A clipped gyro says only that
+            // the rate was at least full scale, so the attitude is now off by an unknown amount:
+            // recover (Fusion's "angular rate recovery", Madgwick et al., Fusion README, and
+            // VQF's fast re-convergence after rejection, Laidig & Seel 2023 Sec. 3.5).
+            let mut status = Status::GYR_INVALID;
+            if saturated {
+                status = Status::GYR_SATURATED;
+                s.recovery_s = p.recovery_time_s;
+            }
+            if s.has_rate {
+                s.q_i_b *= quat_from_rotvec(&(s.last_w_rad_s * dt_s));
+            }
+            return status | recovery_tick(s, dt_s);
+        }
         self.coeffs.for_gyr(&p, dt_s);
         let c = self.coeffs;
         let s = &mut self.state;
@@ -273,12 +311,24 @@ impl<T: Real> Robust<T> {
             bias_update(s, &hs, &[e.x, e.y, e.z], r, p.bias_clip_rad_s, None);
         }
 
-        // Strapdown integration in the almost-inertial frame I.
+        // Strapdown integration in the almost-inertial frame I. Over a gap the rate is known
+        // only at its ends: integrate their mean (trapezoidal rule). Its error is at most
+        // |ω_after − ω_before|·dt/2 for a rate that moves monotonically between them; above
+        // `gap_recovery_min_rad` the attitude counts as uncertain and a recovery starts.
         let w = gyr_rad_s - s.bias_rad_s;
+        let w_step = if gap && s.has_rate {
+            if (w - s.last_w_rad_s).norm() * dt_s * T::lit(0.5) > p.gap_recovery_min_rad {
+                s.recovery_s = p.recovery_time_s;
+            }
+            (w + s.last_w_rad_s) * T::lit(0.5)
+        } else {
+            w
+        };
         s.last_rate_rad_s = w.norm();
         s.last_w_rad_s = w;
-        s.q_i_b *= quat_from_rotvec(&(w * dt_s));
-        status
+        s.has_rate = true;
+        s.q_i_b *= quat_from_rotvec(&(w_step * dt_s));
+        status | recovery_tick(s, dt_s)
     }
 
     /// Corrects the inclination with one accelerometer sample (specific force, m/s², body
@@ -290,6 +340,9 @@ impl<T: Real> Robust<T> {
         if !vec_ok(acc_m_s2) || acc_m_s2.norm() > self.params.max_acc_m_s2 {
             return Status::ACC_INVALID;
         }
+        if self.params.limits.acc_saturated(acc_m_s2) {
+            return Status::ACC_SATURATED;
+        }
         if acc_m_s2.norm() < T::lit(ACC_ZERO_M_S2) {
             return Status::ACC_ZERO;
         }
@@ -298,6 +351,7 @@ impl<T: Real> Robust<T> {
         if self.state.rest {
             self.coeffs.for_acc_rest(&p, dt_s);
         }
+        self.coeffs.for_acc_recovery(&p, dt_s);
         let c = self.coeffs;
         let s = &mut self.state;
         let mut status = Status::empty();
@@ -309,8 +363,46 @@ impl<T: Real> Robust<T> {
         s.rest_acc_ok =
             (acc_m_s2 - s.rest_acc_lp).norm_squared() < p.rest_th_acc_m_s2 * p.rest_th_acc_m_s2;
 
-        // Low-pass the specific force in the almost-inertial frame.
+        // Gate: in the gyro-propagated frame I a tilt error moves the short-term mean and the
+        // low-pass alike; a difference between them in direction or norm is a change of the
+        // specific force that the gyro does not confirm, i.e. linear acceleration (or a bad
+        // row). Such samples are rejected, like an innovation outside its gate in a Kalman
+        // filter (Bar-Shalom, Li & Kirubarajan, *Estimation with Applications to Tracking and
+        // Navigation*, 2001, Sec. 5.4). The norm test alone cannot see a direction change at
+        // |f| = g. Gated for `acc_gate_max_time_s` on end, the gyro is suspected instead and a
+        // recovery starts; during a recovery the gate is open.
         let acc_i = s.q_i_b * acc_m_s2;
+        s.acc_gate_n = sat_inc(s.acc_gate_n);
+        s.acc_gate_lp_i += (acc_i - s.acc_gate_lp_i) * ramp(c.k_acc_gate, s.acc_gate_n);
+        if s.acc_initialized && s.acc_time_s > p.tau_acc_s && !(s.recovery_s > T::zero()) {
+            // Both means lag a slowly turning input (a residual gyro bias turns I) by their
+            // delays (the Butterworth's DC group delay τ, the first-order mean's τ_gate):
+            // compare at equal delay, lp + ẏ·(τ − τ_gate).
+            let tau = if s.rest {
+                p.tau_acc_rest_s
+            } else {
+                p.tau_acc_s
+            };
+            let lp = s.acc_lp_i + s.acc_lp_rate_i * (tau - p.acc_gate_tau_s);
+            let g = s.acc_gate_lp_i;
+            let (nl, ng) = (lp.norm(), g.norm());
+            let off = !(lp.dot(&g) >= c.cos_acc_gate * nl * ng)
+                || !((ng - nl).abs() <= p.acc_gate_norm * nl);
+            if off {
+                s.acc_gated_s = (s.acc_gated_s + dt_s).min(T::lit(TIME_MAX_S));
+                if s.acc_gated_s < p.acc_gate_max_time_s {
+                    return status | Status::ACC_REJECTED;
+                }
+                s.recovery_s = p.recovery_time_s;
+            }
+            s.acc_gated_s = T::zero();
+        }
+        let recovering = s.recovery_s > T::zero();
+        if recovering {
+            status |= Status::RECOVERING;
+        }
+
+        // Low-pass the specific force in the almost-inertial frame.
         s.acc_n = sat_inc(s.acc_n);
         s.acc_time_s = (s.acc_time_s + dt_s).min(T::lit(TIME_MAX_S));
         let c_e1_b = (s.q_e1_i * s.q_i_b).to_rotation_matrix().into_inner();
@@ -320,7 +412,9 @@ impl<T: Real> Robust<T> {
             s.acc_lp_i += (acc_i - s.acc_lp_i) * inv_n;
             s.c_lp += (c_e1_b - s.c_lp) * inv_n;
         } else {
-            let phi = if s.rest {
+            let phi = if recovering {
+                c.acc_rec_phi
+            } else if s.rest {
                 c.acc_rest_phi
             } else {
                 [c.acc_phi11m1, c.acc_phi12, c.acc_phi21, c.acc_phi22m1]
@@ -393,6 +487,9 @@ impl<T: Real> Robust<T> {
         }
         if !vec_ok(mag) {
             return Status::MAG_INVALID;
+        }
+        if self.params.limits.mag_saturated(mag) {
+            return Status::ACC_SATURATED;
         }
         let norm = mag.norm();
         if !(norm > T::zero()) {
@@ -509,6 +606,10 @@ impl<T: Real> Robust<T> {
             }
         }
 
+        if s.recovery_s > T::zero() {
+            gain = gain.max(c.k_mag_rec);
+            status |= Status::RECOVERING;
+        }
         let step = psi * gain;
         s.delta_rad = wrap_pi(s.delta_rad + step);
         status |= Status::MAG_USED;

@@ -1,6 +1,7 @@
 //! Tuning of [`Robust`](super::Robust): physical time constants and sensor-noise levels,
 //! independent of the sampling rate.
 
+use crate::filter::SensorLimits;
 use crate::Real;
 
 /// Parameters of [`Robust`](super::Robust). Every field is rate-independent (seconds, rad/s,
@@ -97,6 +98,42 @@ pub struct RobustParams<T> {
     /// accumulated meanwhile. Default 2.
     pub mag_rejection_factor: T,
 
+    /// Full-scale ranges of the sensors. A gyro row at or beyond full scale
+    /// ([`Status::GYR_SATURATED`](crate::filter::Status::GYR_SATURATED)) is replaced by the
+    /// previous valid rate and starts a recovery; a saturated accelerometer (or magnetometer)
+    /// row is not used ([`Status::ACC_SATURATED`](crate::filter::Status::ACC_SATURATED)).
+    /// Default: [`SensorLimits::default`] (2000 °/s, 16 g).
+    pub limits: SensorLimits<T>,
+    /// Length of a recovery, s: after a saturated gyro, a data gap that left the attitude
+    /// uncertain, or an accelerometer rejected for `acc_gate_max_time_s`, the inclination and
+    /// heading corrections run with `tau_acc_recovery_s` / `tau_mag_recovery_s` for this long
+    /// ([`Status::RECOVERING`](crate::filter::Status::RECOVERING)). Default 2 s.
+    pub recovery_time_s: T,
+    /// Accelerometer time constant during a recovery, s. Default 0.4 s.
+    pub tau_acc_recovery_s: T,
+    /// Heading time constant during a recovery, s. Default 1 s.
+    pub tau_mag_recovery_s: T,
+    /// A step `dt` longer than this factor times the nominal step (a running mean of the
+    /// steps) is a data gap: the gyro is integrated over it with the mean of the rates before
+    /// and after it (trapezoidal rule). Default 1.5.
+    pub gap_factor: T,
+    /// A gap starts a recovery when its attitude uncertainty `|ω_after − ω_before|·dt/2` (the
+    /// trapezoidal rule's error bound for a rate that changes monotonically) exceeds this, rad.
+    /// Default 0.25°.
+    pub gap_recovery_min_rad: T,
+    /// Time constant of the short-term mean of the specific force (in the almost-inertial
+    /// frame) that the accelerometer gate compares with the long low-pass, s. Default 0.2 s.
+    pub acc_gate_tau_s: T,
+    /// Accelerometer gate: largest angle between the short-term mean and the low-passed
+    /// specific force, rad. In the gyro-propagated frame a true tilt error changes both alike;
+    /// a difference is a direction change the gyro does not confirm — linear acceleration.
+    /// Default 3°.
+    pub acc_gate_angle_rad: T,
+    /// Accelerometer gate: largest relative difference of their norms. Default 0.06.
+    pub acc_gate_norm: T,
+    /// After this long of continuous gating, the gyro is suspected instead and a recovery
+    /// starts, s. Default 6 s.
+    pub acc_gate_max_time_s: T,
     /// Largest accepted time step, s; longer (and non-finite, or below 1 µs) are rejected as
     /// invalid. Default 1 s.
     pub max_dt_s: T,
@@ -139,6 +176,16 @@ impl<T: Real> Default for RobustParams<T> {
             mag_new_first_time_s: T::lit(5.0),
             mag_new_min_gyr_rad_s: T::lit(20.0 * deg),
             mag_rejection_factor: T::lit(2.0),
+            limits: SensorLimits::default(),
+            recovery_time_s: T::lit(2.0),
+            tau_acc_recovery_s: T::lit(0.4),
+            tau_mag_recovery_s: T::lit(1.0),
+            gap_factor: T::lit(1.5),
+            gap_recovery_min_rad: T::lit(0.25 * deg),
+            acc_gate_tau_s: T::lit(0.2),
+            acc_gate_angle_rad: T::lit(3.0 * deg),
+            acc_gate_norm: T::lit(0.06),
+            acc_gate_max_time_s: T::lit(6.0),
             max_dt_s: T::lit(1.0),
             max_gyr_rad_s: T::lit(1000.0),
             max_acc_m_s2: T::lit(1e4),
@@ -192,12 +239,24 @@ impl<T: Real> RobustParams<T> {
             (self.mag_new_first_time_s, "mag_new_first_time_s"),
             (self.mag_new_min_gyr_rad_s, "mag_new_min_gyr_rad_s"),
             (self.mag_rejection_factor, "mag_rejection_factor"),
+            (self.recovery_time_s, "recovery_time_s"),
+            (self.tau_acc_recovery_s, "tau_acc_recovery_s"),
+            (self.tau_mag_recovery_s, "tau_mag_recovery_s"),
+            (self.gap_factor, "gap_factor"),
+            (self.gap_recovery_min_rad, "gap_recovery_min_rad"),
+            (self.acc_gate_tau_s, "acc_gate_tau_s"),
+            (self.acc_gate_angle_rad, "acc_gate_angle_rad"),
+            (self.acc_gate_norm, "acc_gate_norm"),
+            (self.acc_gate_max_time_s, "acc_gate_max_time_s"),
             (self.max_dt_s, "max_dt_s"),
             (self.max_gyr_rad_s, "max_gyr_rad_s"),
             (self.max_acc_m_s2, "max_acc_m_s2"),
         ];
         if !self.mag_delay_s.is_finite_val() || self.mag_delay_s.abs() > T::one() {
             return Err(ParamError::NotPositive("mag_delay_s (finite, |d| ≤ 1 s)"));
+        }
+        if let Some(name) = self.limits.first_invalid() {
+            return Err(ParamError::NotPositive(name));
         }
         for (v, name) in fields {
             if !(v.is_finite_val() && v > T::zero()) {

@@ -51,6 +51,18 @@ pub struct RobustState<T: Real> {
     pub last_w_rad_s: Vec3<T>,
     /// Norm of the last bias-corrected gyro sample, rad/s.
     pub last_rate_rad_s: T,
+    /// A valid gyro row has been seen (`last_w_rad_s` holds its rate).
+    pub has_rate: bool,
+    /// Nominal step: running mean of the steps that were not gaps, s (0: none yet).
+    pub dt_nominal_s: T,
+    /// Remaining time of the current recovery, s (0: none).
+    pub recovery_s: T,
+    /// Short-term mean of the specific force in `I` for the accelerometer gate, m/s².
+    pub acc_gate_lp_i: Vec3<T>,
+    /// Samples in the gate's mean (saturating).
+    pub acc_gate_n: u32,
+    /// Time the accelerometer has been gated without interruption, s.
+    pub acc_gated_s: T,
     /// Magnetometer part.
     pub mag: MagState<T>,
 }
@@ -141,6 +153,12 @@ impl<T: Real> RobustState<T> {
             rest: false,
             last_w_rad_s: z,
             last_rate_rad_s: T::zero(),
+            has_rate: false,
+            dt_nominal_s: T::zero(),
+            recovery_s: T::zero(),
+            acc_gate_lp_i: z,
+            acc_gate_n: 0,
+            acc_gated_s: T::zero(),
             mag: MagState::default(),
         }
     }
@@ -163,6 +181,10 @@ impl<T: Real> RobustState<T> {
             && v(&self.rest_acc_lp)
             && self.rest_time_s.is_finite_val()
             && v(&self.last_w_rad_s)
+            && self.dt_nominal_s.is_finite_val()
+            && self.recovery_s.is_finite_val()
+            && v(&self.acc_gate_lp_i)
+            && self.acc_gated_s.is_finite_val()
             && [
                 m.cur_norm,
                 m.cur_dip_rad,

@@ -1,0 +1,819 @@
+//! Fault scenarios with exact truth: the glitches, limits and gaps of real IMU logs, injected
+//! into a motion known in closed form (issue 8's list).
+//!
+//! Every scenario is a seeded, allocation-free stream of [`FaultRow`]s — time stamp, gyro,
+//! accelerometer, magnetometer and the true `q_nav_body` — at any sample rate. The true sample
+//! times are `t_k = k/R`; the time stamps equal them except in [`Scenario::JitterDrop`].
+//!
+//! **Sensor model.** The gyro row `k` is the mean rate over the sensor's own interval
+//! `(t_k − 1/R, t_k]` (as an integrating MEMS gyro with its decimation filter reports it): the
+//! exact increment over `1/R` where the motion has one in closed form (fixed-axis spin, coning),
+//! else the rate at the interval's midpoint (error `O(R⁻³)` per step). A filter that holds the
+//! row's rate over its `dt` therefore integrates exactly when no row is missing. The specific
+//! force is `f_B = C_BN·(a_N + g·ẑ)` (`g` = [`GRAVITY_M_S2`]), the field `m_B = C_BN·m_N`
+//! ([`MAG_ENU_UT`]); white noise (gyro 0.003 rad/s, acc 0.03 m/s², mag 0.3 µT, per sample) and
+//! a constant gyro bias of norm 0.3 °/s (1.3 °/s in [`Scenario::StaticBias`]) along `(0.6, −0.48, 0.64)` are added.
+//!
+//! **Base motion** (unless the scenario says otherwise): ZYX Euler angles
+//! `φ = 30° sin(2π·0.23t)`, `θ = 20° sin(2π·0.17t + 0.5)`, `ψ = 40° + 60° sin(2π·0.11t)`, body
+//! rate from the Euler-rate kinematics
+//!
+//! ```text
+//! ω_x = φ̇ − ψ̇ sin θ,  ω_y = θ̇ cos φ + ψ̇ sin φ cos θ,  ω_z = −θ̇ sin φ + ψ̇ cos φ cos θ
+//! ```
+//!
+//! (rates up to ~0.9 rad/s, tilts up to ~36°), after [`REST_START_S`] at rest and a 2 s smooth
+//! start. Faults start at [`FAULT_TIME_S`].
+//!
+//! [`Scenario::checks`] gives the issue's targets for each scenario as time windows with error
+//! limits; the tests (`crates/attitude/tests/filter_faults.rs`) and the table in
+//! `docs/robustness.md` evaluate exactly these.
+
+use super::{Coning, Motion, GRAVITY_M_S2, MAG_ENU_UT};
+use crate::rotation::{quat_from_rotvec, EulerZyx};
+use crate::{Quat, Real, Vec3};
+
+/// When the (first) fault of a scenario happens, s after the start.
+pub const FAULT_TIME_S: f64 = 10.0;
+/// Gyro full scale assumed by the scenarios (the [`SensorLimits`](crate::filter::SensorLimits)
+/// default), rad/s.
+pub const GYR_FULL_SCALE_RAD_S: f64 = 2000.0 * core::f64::consts::PI / 180.0;
+
+/// The sensor a single-sample fault hits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sensor {
+    /// Gyroscope.
+    Gyr,
+    /// Accelerometer.
+    Acc,
+    /// Magnetometer.
+    Mag,
+}
+
+/// The value a single-sample fault writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Bad {
+    /// NaN in every axis.
+    Nan,
+    /// `+∞` in every axis.
+    Inf,
+    /// `−∞` in every axis.
+    NegInf,
+    /// The zero vector.
+    Zero,
+    /// `10⁶` in the x axis (far beyond any full scale).
+    Huge,
+}
+
+/// The fault scenarios. Names (for the CLI) are [`Scenario::name`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scenario {
+    /// The base motion without faults (the reference row of the table).
+    Clean,
+    /// Three gyro rows of 60 rad/s on x (beyond the 2000 °/s full scale: an SPI glitch; the true
+    /// motion is unchanged).
+    GyrOverrangeBurst,
+    /// One row of one sensor replaced by a bad value.
+    Single(Sensor, Bad),
+    /// Three accelerometer rows with every sign flipped (`−f`).
+    AccSignFlip3,
+    /// Three accelerometer rows of a sensor read upside down (rotated 180° about x: `y, z`
+    /// negated).
+    AccUpsideDown3,
+    /// No magnetometer for 15 s (NaN cells from [`FAULT_TIME_S`]).
+    MagMissing,
+    /// One row whose every cell, time stamp included, is NaN.
+    NanRow,
+    /// Time stamps jittered by up to ±30 % of the step (each stamp moved by up to ±15 %), and
+    /// 3 % of the rows dropped at random (the true sample times stay regular).
+    JitterDrop,
+    /// No rows for 0.25 s during the motion.
+    Gap,
+    /// Three 3 s bursts of linear acceleration (2.5 m/s² horizontal plus 2 m/s² vertical, with
+    /// 0.3 s raised-cosine edges) at 10, 20 and 30 s: |f| and the direction of f change.
+    AccBursts,
+    /// 4 s of a specific force of unchanged norm `g` turned 15° from the vertical (a direction
+    /// change that the gyro does not confirm, invisible to a norm test), 0.3 s edges.
+    AccBurstNormG,
+    /// Rest, a spin about a fixed tilted axis up to 1900 °/s (1 s ramp, 2 s hold, 1 s ramp
+    /// down), then rest; exact gyro increments.
+    FastSpin,
+    /// Classical coning (half angle 10°, 1 Hz) with accelerometer vibration (1.5 m/s² at 37 Hz
+    /// plus 0.5 m/s² at 81 Hz, below Nyquist folded) and 3× the accelerometer noise.
+    ConingVibration,
+    /// A static, tilted sensor with a gyro bias of 1.3 °/s (norm).
+    StaticBias,
+}
+
+/// The errors a [`Check`] bounds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Quantity {
+    /// Total attitude error angle.
+    Total,
+    /// Inclination (tilt) error.
+    Inclination,
+    /// Heading error.
+    Heading,
+}
+
+/// One target: the largest `quantity` error over rows with true time in `[from_s, to_s)` must be
+/// below `limit_deg`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Check {
+    /// Window start (true time), s.
+    pub from_s: f64,
+    /// Window end (true time), s.
+    pub to_s: f64,
+    /// What is bounded.
+    pub quantity: Quantity,
+    /// The limit, degrees.
+    pub limit_deg: f64,
+    /// Short label for tables.
+    pub label: &'static str,
+}
+
+const fn check(from_s: f64, to_s: f64, q: Quantity, limit_deg: f64, label: &'static str) -> Check {
+    Check {
+        from_s,
+        to_s,
+        quantity: q,
+        limit_deg,
+        label,
+    }
+}
+
+const END: f64 = 1e9;
+const SENSORS: [Sensor; 3] = [Sensor::Gyr, Sensor::Acc, Sensor::Mag];
+const BADS: [Bad; 5] = [Bad::Nan, Bad::Inf, Bad::NegInf, Bad::Zero, Bad::Huge];
+/// Start times of the [`Scenario::AccBursts`] bursts, s (each 3 s long).
+pub const ACC_BURST_STARTS_S: [f64; 3] = [10.0, 20.0, 30.0];
+const ACC_BURST_LEN_S: f64 = 3.0;
+const NORM_G_BURST_LEN_S: f64 = 4.0;
+const BURST_EDGE_S: f64 = 0.3;
+const GAP_LEN_S: f64 = 0.25;
+/// The base motion begins after this long at rest, s (a device switched on and left still, as
+/// every BROAD trial begins).
+pub const REST_START_S: f64 = 3.0;
+const SPIN_START_S: f64 = 5.0;
+const SPIN_RAMP_S: f64 = 1.0;
+const SPIN_HOLD_S: f64 = 2.0;
+const SPIN_MAX_RAD_S: f64 = 1900.0 * core::f64::consts::PI / 180.0;
+
+impl Scenario {
+    /// Every scenario, in table order.
+    pub fn all() -> impl Iterator<Item = Scenario> {
+        let head = [
+            Scenario::Clean,
+            Scenario::GyrOverrangeBurst,
+            Scenario::AccSignFlip3,
+            Scenario::AccUpsideDown3,
+            Scenario::NanRow,
+        ];
+        let singles = SENSORS
+            .into_iter()
+            .flat_map(|s| BADS.into_iter().map(move |b| Scenario::Single(s, b)));
+        let tail = [
+            Scenario::MagMissing,
+            Scenario::JitterDrop,
+            Scenario::Gap,
+            Scenario::AccBursts,
+            Scenario::AccBurstNormG,
+            Scenario::FastSpin,
+            Scenario::ConingVibration,
+            Scenario::StaticBias,
+        ];
+        head.into_iter().chain(singles).chain(tail)
+    }
+
+    /// The CLI name, e.g. `gyr-overrange-burst`, `acc-nan`, `mag-huge`.
+    pub fn name(&self) -> &'static str {
+        use Bad::*;
+        use Sensor::*;
+        match self {
+            Scenario::Clean => "clean",
+            Scenario::GyrOverrangeBurst => "gyr-overrange-burst",
+            Scenario::Single(s, b) => match (s, b) {
+                (Gyr, Nan) => "gyr-nan",
+                (Gyr, Inf) => "gyr-inf",
+                (Gyr, NegInf) => "gyr-neginf",
+                (Gyr, Zero) => "gyr-zero",
+                (Gyr, Huge) => "gyr-huge",
+                (Acc, Nan) => "acc-nan",
+                (Acc, Inf) => "acc-inf",
+                (Acc, NegInf) => "acc-neginf",
+                (Acc, Zero) => "acc-zero",
+                (Acc, Huge) => "acc-huge",
+                (Mag, Nan) => "mag-nan",
+                (Mag, Inf) => "mag-inf",
+                (Mag, NegInf) => "mag-neginf",
+                (Mag, Zero) => "mag-zero",
+                (Mag, Huge) => "mag-huge",
+            },
+            Scenario::AccSignFlip3 => "acc-sign-flip3",
+            Scenario::AccUpsideDown3 => "acc-upside-down3",
+            Scenario::MagMissing => "mag-missing",
+            Scenario::NanRow => "nan-row",
+            Scenario::JitterDrop => "jitter-drop",
+            Scenario::Gap => "gap",
+            Scenario::AccBursts => "acc-bursts",
+            Scenario::AccBurstNormG => "acc-burst-norm-g",
+            Scenario::FastSpin => "fast-spin",
+            Scenario::ConingVibration => "coning-vibration",
+            Scenario::StaticBias => "static-bias",
+        }
+    }
+
+    /// The scenario called `name` ([`Scenario::name`]).
+    pub fn from_name(name: &str) -> Option<Scenario> {
+        Scenario::all().find(|s| s.name() == name)
+    }
+
+    /// Length of the simulated log, s.
+    pub fn duration_s(&self) -> f64 {
+        match self {
+            Scenario::AccBursts => 40.0,
+            Scenario::StaticBias => 60.0,
+            Scenario::FastSpin => 20.0,
+            _ => 30.0,
+        }
+    }
+
+    /// A single- or few-sample fault (the "every sample from 3 s" target applies).
+    pub fn is_few_sample(&self) -> bool {
+        matches!(
+            self,
+            Scenario::GyrOverrangeBurst
+                | Scenario::Single(..)
+                | Scenario::AccSignFlip3
+                | Scenario::AccUpsideDown3
+                | Scenario::NanRow
+        )
+    }
+
+    /// The issue's targets for this scenario (9D, default filter). Windows are in true time.
+    pub fn checks(&self) -> &'static [Check] {
+        use Quantity::*;
+        const FEW: &[Check] = &[
+            check(3.0, END, Total, 2.0, "total from 3 s"),
+            check(3.0, END, Inclination, 1.0, "incl from 3 s"),
+        ];
+        const BURST: &[Check] = &[
+            check(3.0, END, Total, 2.0, "total from 3 s"),
+            check(3.0, END, Inclination, 1.0, "incl from 3 s"),
+            check(FAULT_TIME_S + 1.0, END, Total, 2.0, "total 1 s after"),
+        ];
+        const GAP_END: f64 = FAULT_TIME_S + GAP_LEN_S;
+        const ACC_B: &[Check] = &[
+            check(3.0, END, Inclination, 3.0, "incl"),
+            check(13.0, 20.0, Inclination, 1.5, "incl 3 s after #1"),
+            check(23.0, 30.0, Inclination, 1.5, "incl 3 s after #2"),
+            check(33.0, END, Inclination, 1.5, "incl 3 s after #3"),
+            check(3.0, END, Heading, 5.0, "heading"),
+        ];
+        const SPIN_STOP: f64 = SPIN_START_S + 2.0 * SPIN_RAMP_S + SPIN_HOLD_S;
+        const CLEAN: &[Check] = &[
+            check(3.0, END, Total, 2.0, "total from 3 s"),
+            check(3.0, END, Inclination, 1.0, "incl from 3 s"),
+        ];
+        const JITTER: &[Check] = &[check(3.0, END, Total, 1.0, "total from 3 s")];
+        const GAP: &[Check] = &[
+            check(3.0, END, Total, 3.0, "total"),
+            check(3.0, END, Inclination, 2.5, "incl"),
+            check(GAP_END + 2.25, END, Total, 1.0, "total 2.25 s after"),
+        ];
+        const NORM_G: &[Check] = &[
+            check(3.0, END, Total, 4.0, "total"),
+            check(3.0, END, Heading, 5.0, "heading"),
+        ];
+        const SPIN: &[Check] = &[
+            check(3.0, END, Total, 1.5, "total"),
+            check(SPIN_STOP, END, Inclination, 0.5, "incl after stop"),
+        ];
+        const CONING: &[Check] = &[
+            check(3.0, END, Inclination, 1.0, "incl from 3 s"),
+            check(3.0, END, Total, 2.0, "total from 3 s"),
+        ];
+        const STATIC: &[Check] = &[
+            check(10.0, END, Inclination, 0.5, "incl after 10 s"),
+            check(30.0, END, Total, 2.0, "total after 30 s"),
+        ];
+        match self {
+            Scenario::GyrOverrangeBurst => BURST,
+            s if s.is_few_sample() => FEW,
+            Scenario::Clean | Scenario::MagMissing => CLEAN,
+            Scenario::JitterDrop => JITTER,
+            Scenario::Gap => GAP,
+            Scenario::AccBursts => ACC_B,
+            Scenario::AccBurstNormG => NORM_G,
+            Scenario::FastSpin => SPIN,
+            Scenario::ConingVibration => CONING,
+            Scenario::StaticBias => STATIC,
+            _ => &[],
+        }
+    }
+
+    /// The rows of this scenario at `rate_hz` (seeded: the same rows every time).
+    pub fn rows<T: Real>(&self, rate_hz: f64) -> FaultRows<T> {
+        let n = if rate_hz.is_finite() && rate_hz > 0.0 {
+            (self.duration_s() * rate_hz + 1e-9) as u64 + 1
+        } else {
+            0
+        };
+        FaultRows {
+            scenario: *self,
+            rate_hz,
+            k: 0,
+            n,
+            rng: SplitMix(0x5eed_0008 ^ (rate_hz.to_bits())),
+            _t: core::marker::PhantomData,
+        }
+    }
+}
+
+/// One row of a scenario.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FaultRow<T: Real> {
+    /// The time stamp written to the log, s (NaN in [`Scenario::NanRow`]'s bad row).
+    pub t_s: T,
+    /// The true sample time, s (the truth belongs to it).
+    pub t_true_s: T,
+    /// Gyro, rad/s, body frame.
+    pub gyr_rad_s: Vec3<T>,
+    /// Specific force, m/s², body frame.
+    pub acc_m_s2: Vec3<T>,
+    /// Magnetic field, µT, body frame.
+    pub mag_ut: Vec3<T>,
+    /// The true attitude `q_nav_body` (ENU).
+    pub q_nav_body: Quat<T>,
+    /// This row carries an injected fault.
+    pub faulty: bool,
+}
+
+/// The stream of a scenario's rows ([`Scenario::rows`]); dropped rows are not produced.
+#[derive(Clone, Debug)]
+pub struct FaultRows<T> {
+    scenario: Scenario,
+    rate_hz: f64,
+    k: u64,
+    n: u64,
+    rng: SplitMix,
+    _t: core::marker::PhantomData<T>,
+}
+
+/// SplitMix64 (Steele, Lea & Flood, *Fast splittable pseudorandom number generators*, OOPSLA
+/// 2014): a tiny seeded generator, enough for test noise.
+#[derive(Clone, Debug)]
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in `[0, 1)`.
+    fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+    /// Standard normal (Box–Muller).
+    fn normal<T: Real>(&mut self) -> T {
+        let u1 = T::lit(1.0 - self.uniform());
+        let u2 = T::lit(self.uniform());
+        (T::lit(-2.0) * u1.ln()).sqrt() * (T::two_pi() * u2).cos()
+    }
+    fn normal3<T: Real>(&mut self, sigma: f64) -> Vec3<T> {
+        let s = T::lit(sigma);
+        Vec3::new(
+            self.normal::<T>() * s,
+            self.normal::<T>() * s,
+            self.normal::<T>() * s,
+        )
+    }
+}
+
+/// The base motion: truth, body rate and nav-frame linear acceleration at `t`.
+fn wander<T: Real>(t: T) -> (Quat<T>, Vec3<T>) {
+    let deg = T::lit(core::f64::consts::PI / 180.0);
+    let w = |f: f64| T::two_pi() * T::lit(f);
+    let (ar, wr) = (T::lit(30.0) * deg, w(0.23));
+    let (ap, wp, pp) = (T::lit(20.0) * deg, w(0.17), T::lit(0.5));
+    let (ay, wy) = (T::lit(60.0) * deg, w(0.11));
+    let phi = ar * (wr * t).sin();
+    let dphi = ar * wr * (wr * t).cos();
+    let theta = ap * (wp * t + pp).sin();
+    let dtheta = ap * wp * (wp * t + pp).cos();
+    let psi = T::lit(40.0) * deg + ay * (wy * t).sin();
+    let dpsi = ay * wy * (wy * t).cos();
+    let (sf, cf) = phi.sin_cos();
+    let (st, ct) = theta.sin_cos();
+    let rate = Vec3::new(
+        dphi - dpsi * st,
+        dtheta * cf + dpsi * sf * ct,
+        -dtheta * sf + dpsi * cf * ct,
+    );
+    (EulerZyx::new(phi, theta, psi).to_quat(), rate)
+}
+
+/// The base motion starts at rest: time warp `s(t)` with `ṡ = 0` for `t < T₀`, a raised-cosine
+/// ramp of `ṡ` to 1 over `T₁`, then `ṡ = 1` (`T₀` = [`REST_START_S`], `T₁` = 2 s). Returns
+/// `(s, ṡ)`.
+fn start_warp(t: f64) -> (f64, f64) {
+    use core::f64::consts::PI;
+    let (t0, t1) = (REST_START_S, 2.0);
+    let x = t - t0;
+    if x <= 0.0 {
+        (0.0, 0.0)
+    } else if x < t1 {
+        let a = PI * x / t1;
+        (
+            0.5 * (x - t1 / PI * <f64 as nalgebra::ComplexField>::sin(a)),
+            0.5 - 0.5 * cos_f64(a),
+        )
+    } else {
+        (0.5 * t1 + (x - t1), 1.0)
+    }
+}
+
+/// Smooth 0 → 1 → 0 window of length `len` starting at `t0` with raised-cosine edges.
+fn burst_window(t: f64, t0: f64, len: f64) -> f64 {
+    let e = BURST_EDGE_S;
+    let x = t - t0;
+    if x <= 0.0 || x >= len {
+        0.0
+    } else if x < e {
+        0.5 - 0.5 * cos_f64(core::f64::consts::PI * x / e)
+    } else if x > len - e {
+        0.5 - 0.5 * cos_f64(core::f64::consts::PI * (len - x) / e)
+    } else {
+        1.0
+    }
+}
+
+fn cos_f64(x: f64) -> f64 {
+    <f64 as nalgebra::ComplexField>::cos(x)
+}
+
+/// Spin angle about the fixed axis at `t`: smooth (raised-cosine rate) ramps, so the rate is
+/// `ω(t) = Ω·(1 − cos(π(t − t0)/T_r))/2` on the way up; the angle is its integral in closed form.
+fn spin_angle(t: f64) -> f64 {
+    use core::f64::consts::PI;
+    let (t0, tr, th, w) = (SPIN_START_S, SPIN_RAMP_S, SPIN_HOLD_S, SPIN_MAX_RAD_S);
+    // ∫ Ω(1 − cos(πx/T))/2 dx = Ω/2·(x − T/π·sin(πx/T))
+    let ramp = |x: f64| 0.5 * w * (x - tr / PI * <f64 as nalgebra::ComplexField>::sin(PI * x / tr));
+    let full = ramp(tr);
+    let x = t - t0;
+    if x <= 0.0 {
+        0.0
+    } else if x < tr {
+        ramp(x)
+    } else if x < tr + th {
+        full + w * (x - tr)
+    } else if x < 2.0 * tr + th {
+        // The ramp down mirrors the ramp up.
+        2.0 * full + w * th - ramp(2.0 * tr + th - x)
+    } else {
+        2.0 * full + w * th
+    }
+}
+
+impl<T: Real> FaultRows<T> {
+    /// Truth, the gyro row (mean rate over `(t − dt, t]`, without bias and noise) and the
+    /// nav-frame linear acceleration, for the true time `t`.
+    fn motion(&self, t: f64, dt: f64) -> (Quat<T>, Vec3<T>, Vec3<T>) {
+        let deg = core::f64::consts::PI / 180.0;
+        let zero = Vec3::zeros();
+        match self.scenario {
+            Scenario::FastSpin | Scenario::StaticBias => {
+                // A tilted resting attitude; the spin axis is fixed in body and nav frame.
+                let q0 = EulerZyx::new(T::lit(12.0 * deg), T::lit(-8.0 * deg), T::lit(30.0 * deg))
+                    .to_quat();
+                if self.scenario == Scenario::StaticBias {
+                    return (q0, zero, zero);
+                }
+                let axis = Vec3::new(T::lit(0.3), T::lit(-0.2), T::lit(0.93)).normalize();
+                let a1 = spin_angle(t);
+                let a0 = spin_angle(t - dt);
+                let q = q0 * quat_from_rotvec(&(axis * T::lit(a1)));
+                (q, axis * T::lit((a1 - a0) / dt), zero)
+            }
+            Scenario::ConingVibration => {
+                let c = Coning {
+                    half_angle_rad: T::lit(10.0 * deg),
+                    freq_hz: T::one(),
+                };
+                let tt = T::lit(t);
+                let inc = c.increment_body(T::lit(t - dt), tt);
+                (c.attitude(tt), inc / T::lit(dt), zero)
+            }
+            _ => {
+                // Rest, then the wander motion started smoothly: q(t) = W(s(t)), ω = ω_W(s)·ṡ.
+                let (s1, _) = start_warp(t);
+                let (s_mid, ds_mid) = start_warp(t - 0.5 * dt);
+                let (q, _) = wander(T::lit(s1));
+                let (_, w_mid) = wander(T::lit(s_mid));
+                let w_mid = w_mid * T::lit(ds_mid);
+                let a = match self.scenario {
+                    Scenario::AccBursts => {
+                        let s: f64 = ACC_BURST_STARTS_S
+                            .iter()
+                            .map(|&t0| burst_window(t, t0, ACC_BURST_LEN_S))
+                            .sum();
+                        Vec3::new(
+                            T::lit(2.5 * 0.8 * s),
+                            T::lit(2.5 * 0.6 * s),
+                            T::lit(2.0 * s),
+                        )
+                    }
+                    Scenario::AccBurstNormG => {
+                        // f_N = g·(sin β, 0, cos β) with β ramping to 15°: a = f_N − g·ẑ.
+                        let b = 15.0 * deg * burst_window(t, FAULT_TIME_S, NORM_G_BURST_LEN_S);
+                        let (sb, cb) = (<f64 as nalgebra::ComplexField>::sin(b), cos_f64(b));
+                        Vec3::new(
+                            T::lit(GRAVITY_M_S2 * sb),
+                            T::zero(),
+                            T::lit(GRAVITY_M_S2 * (cb - 1.0)),
+                        )
+                    }
+                    _ => zero,
+                };
+                (q, w_mid, a)
+            }
+        }
+    }
+}
+
+impl<T: Real> Iterator for FaultRows<T> {
+    type Item = FaultRow<T>;
+
+    fn next(&mut self) -> Option<FaultRow<T>> {
+        let deg = core::f64::consts::PI / 180.0;
+        loop {
+            if self.k >= self.n {
+                return None;
+            }
+            let k = self.k;
+            self.k += 1;
+            let dt = 1.0 / self.rate_hz;
+            let t = k as f64 * dt;
+            let k_fault = (FAULT_TIME_S * self.rate_hz).round() as u64;
+            let sc = self.scenario;
+
+            // Random draws happen in the same order for every row (dropped or not).
+            let jitter = (self.rng.uniform() - 0.5) * 0.3;
+            let drop = self.rng.uniform() < 0.03;
+            let acc_sigma = if sc == Scenario::ConingVibration {
+                0.09
+            } else {
+                0.03
+            };
+            let n_gyr: Vec3<T> = self.rng.normal3(0.003);
+            let n_acc: Vec3<T> = self.rng.normal3(acc_sigma);
+            let n_mag: Vec3<T> = self.rng.normal3(0.3);
+
+            if sc == Scenario::JitterDrop && drop && k > 0 {
+                continue;
+            }
+            if sc == Scenario::Gap && t > FAULT_TIME_S && t < FAULT_TIME_S + GAP_LEN_S - 1e-9 {
+                continue;
+            }
+
+            let (q, w, a_nav) = self.motion(t, dt);
+            let bias_deg_s = if sc == Scenario::StaticBias { 1.3 } else { 0.3 };
+            let bias =
+                Vec3::new(T::lit(0.6), T::lit(-0.48), T::lit(0.64)) * T::lit(bias_deg_s * deg);
+            let gyr = w + bias + n_gyr;
+            let f_nav = a_nav + Vec3::z() * T::lit(GRAVITY_M_S2);
+            let mut acc = q.inverse() * f_nav + n_acc;
+            if sc == Scenario::ConingVibration {
+                let tt = T::lit(t);
+                let v1 = (T::two_pi() * T::lit(37.0) * tt).sin() * T::lit(1.5);
+                let v2 = (T::two_pi() * T::lit(81.0) * tt).sin() * T::lit(0.5);
+                acc += Vec3::new(v1, v2, v1 * T::lit(0.5) + v2);
+            }
+            let m_nav = Vec3::new(
+                T::lit(MAG_ENU_UT[0]),
+                T::lit(MAG_ENU_UT[1]),
+                T::lit(MAG_ENU_UT[2]),
+            );
+            let mut row = FaultRow {
+                t_s: T::lit(t),
+                t_true_s: T::lit(t),
+                gyr_rad_s: gyr,
+                acc_m_s2: acc,
+                mag_ut: q.inverse() * m_nav + n_mag,
+                q_nav_body: q,
+                faulty: false,
+            };
+            if sc == Scenario::JitterDrop && k > 0 {
+                row.t_s = T::lit(t + jitter * dt);
+            }
+            let nan = Vec3::repeat(T::lit(f64::NAN));
+            let few = |n: u64| k >= k_fault && k < k_fault + n;
+            match sc {
+                Scenario::GyrOverrangeBurst if few(3) => {
+                    row.gyr_rad_s.x = T::lit(60.0);
+                    row.faulty = true;
+                }
+                Scenario::Single(s, bad) if few(1) => {
+                    let v = match bad {
+                        Bad::Nan => nan,
+                        Bad::Inf => Vec3::repeat(T::lit(f64::INFINITY)),
+                        Bad::NegInf => Vec3::repeat(T::lit(f64::NEG_INFINITY)),
+                        Bad::Zero => Vec3::zeros(),
+                        Bad::Huge => Vec3::new(T::lit(1e6), T::zero(), T::zero()),
+                    };
+                    match s {
+                        Sensor::Gyr if bad == Bad::Huge => row.gyr_rad_s.x = v.x,
+                        Sensor::Acc if bad == Bad::Huge => row.acc_m_s2.x = v.x,
+                        Sensor::Mag if bad == Bad::Huge => row.mag_ut.x = v.x,
+                        Sensor::Gyr => row.gyr_rad_s = v,
+                        Sensor::Acc => row.acc_m_s2 = v,
+                        Sensor::Mag => row.mag_ut = v,
+                    }
+                    row.faulty = true;
+                }
+                Scenario::AccSignFlip3 if few(3) => {
+                    row.acc_m_s2 = -row.acc_m_s2;
+                    row.faulty = true;
+                }
+                Scenario::AccUpsideDown3 if few(3) => {
+                    row.acc_m_s2.y = -row.acc_m_s2.y;
+                    row.acc_m_s2.z = -row.acc_m_s2.z;
+                    row.faulty = true;
+                }
+                Scenario::MagMissing if t >= FAULT_TIME_S && t < FAULT_TIME_S + 15.0 => {
+                    row.mag_ut = nan;
+                    row.faulty = true;
+                }
+                Scenario::NanRow if few(1) => {
+                    row.t_s = T::lit(f64::NAN);
+                    row.gyr_rad_s = nan;
+                    row.acc_m_s2 = nan;
+                    row.mag_ut = nan;
+                    row.faulty = true;
+                }
+                _ => {}
+            }
+            return Some(row);
+        }
+    }
+}
+
+/// Most checks a scenario has ([`Scenario::checks`]).
+pub const MAX_CHECKS: usize = 5;
+
+/// The largest error seen in each of a scenario's [`Check`] windows, degrees (in the order of
+/// [`Scenario::checks`]; unused entries 0). A non-finite estimate counts as 180°.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Worst {
+    /// Per check, the largest error in its window, degrees.
+    pub deg: [f64; MAX_CHECKS],
+    /// Number of checks.
+    pub n: usize,
+}
+
+impl Worst {
+    /// Empty: every window's maximum 0.
+    pub fn new(scenario: &Scenario) -> Self {
+        Self {
+            deg: [0.0; MAX_CHECKS],
+            n: scenario.checks().len().min(MAX_CHECKS),
+        }
+    }
+
+    /// Adds one row: its true time, the truth and the estimate.
+    pub fn push<T: Real>(
+        &mut self,
+        scenario: &Scenario,
+        t_true_s: f64,
+        truth: &Quat<T>,
+        est: &Quat<T>,
+    ) {
+        let e = crate::metrics::attitude_errors(est, truth);
+        for (c, w) in scenario.checks().iter().zip(self.deg.iter_mut()) {
+            if t_true_s < c.from_s || t_true_s >= c.to_s {
+                continue;
+            }
+            let v = match c.quantity {
+                Quantity::Total => e.total_rad,
+                Quantity::Inclination => e.inclination_rad,
+                Quantity::Heading => e.heading_rad,
+            }
+            .to_f64()
+            .to_degrees();
+            let v = if v.is_finite() { v } else { 180.0 };
+            if v > *w {
+                *w = v;
+            }
+        }
+    }
+
+    /// Every check below its limit.
+    pub fn passed(&self, scenario: &Scenario) -> bool {
+        scenario
+            .checks()
+            .iter()
+            .zip(self.deg.iter())
+            .all(|(c, w)| *w < c.limit_deg)
+    }
+}
+
+/// Runs a filter over a scenario's rows as `attitude run` does (`dt` from the time stamps; a
+/// NaN stamp gives a NaN `dt` and the previous valid stamp is kept; the first row's `dt` is the
+/// nominal step) and returns the worst errors of its checks. `use_mag: false` is 6D (then the
+/// heading checks compare an arbitrary heading; use them in 9D).
+pub fn evaluate<T: Real, F: crate::filter::OrientationFilter<T> + ?Sized>(
+    filter: &mut F,
+    scenario: &Scenario,
+    rate_hz: f64,
+    use_mag: bool,
+) -> Worst {
+    let mut worst = Worst::new(scenario);
+    let mut t_prev: Option<T> = None;
+    for r in scenario.rows::<T>(rate_hz) {
+        let dt_s = match t_prev {
+            Some(tp) => r.t_s - tp,
+            None => T::lit(1.0 / rate_hz),
+        };
+        if r.t_s.is_finite_val() {
+            t_prev = Some(r.t_s);
+        }
+        let sample = crate::filter::ImuSample {
+            dt_s,
+            gyr_rad_s: r.gyr_rad_s,
+            acc_m_s2: Some(r.acc_m_s2),
+            mag: if use_mag { Some(r.mag_ut) } else { None },
+        };
+        filter.update(&sample);
+        worst.push(
+            scenario,
+            r.t_true_s.to_f64(),
+            &r.q_nav_body,
+            &filter.attitude(),
+        );
+    }
+    worst
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rotation::error_angle;
+
+    /// The Euler-rate kinematics of the base motion agree with the derivative of its attitude:
+    /// `ω ≈ 2·vec(q* ⊗ q̇)` by central differences.
+    #[test]
+    fn wander_rate_is_the_attitude_derivative() {
+        for i in 0..200 {
+            let t = i as f64 * 0.173;
+            let h = 1e-5;
+            let (q0, w) = wander::<f64>(t);
+            let (qm, _) = wander::<f64>(t - h);
+            let (qp, _) = wander::<f64>(t + h);
+            let dq = crate::rotation::rotvec_from_quat(&(qm.inverse() * qp)) / (2.0 * h);
+            assert!((dq - w).norm() < 1e-6, "t {t}: {dq:?} vs {w:?}");
+            let _ = q0;
+        }
+    }
+
+    /// Integrating the gyro rows (bias and noise aside) reproduces the truth of the spin.
+    #[test]
+    fn fast_spin_rows_integrate_to_the_truth() {
+        for rate in [100.0, 400.0] {
+            let rows: FaultRows<f64> = Scenario::FastSpin.rows(rate);
+            let dt = 1.0 / rate;
+            let mut q = None;
+            let mut worst = 0.0f64;
+            let b = 0.3f64.to_radians();
+            let mut prev: Option<FaultRow<f64>> = None;
+            for r in rows {
+                let qe = match (q, prev) {
+                    (None, _) | (_, None) => r.q_nav_body,
+                    (Some(q), Some(_)) => {
+                        // Remove the simulated bias; the noise stays (0.003 rad/s per row).
+                        let w = r.gyr_rad_s - Vec3::new(0.6, -0.48, 0.64) * b;
+                        q * quat_from_rotvec(&(w * dt))
+                    }
+                };
+                worst = worst.max(error_angle(&qe, &r.q_nav_body));
+                q = Some(qe);
+                prev = Some(r);
+            }
+            assert!(
+                worst.to_degrees() < 0.5,
+                "{rate} Hz: {}",
+                worst.to_degrees()
+            );
+        }
+    }
+
+    #[test]
+    fn names_round_trip_and_are_unique() {
+        for s in Scenario::all() {
+            assert_eq!(Scenario::from_name(s.name()), Some(s));
+        }
+        assert_eq!(Scenario::all().count(), 28);
+    }
+}
