@@ -171,6 +171,31 @@ pub enum MotionCmd {
     /// acceleration), mag_* (with --mag: (0, 20, −40) µT ENU in body), q_* (exact truth),
     /// dth_* (exact ∫ω dt over the interval ending at the row; row 0: (t0 − 1/R, t0]).
     Coning(ConingArgs),
+    /// A fault scenario with exact truth (issue 8): glitches, saturation, gaps, bad rows,
+    /// jitter, linear-acceleration bursts, fast spin, vibration, gyro bias.
+    ///
+    /// Columns: t (the time stamp; NaN in `nan-row`'s bad row, jittered in `jitter-drop`),
+    /// gyr_* (rad/s), acc_* (m/s²), mag_* (µT), q_* (exact truth at the true sample time), then
+    /// t_true (the true sample time, s) and fault (1 on rows that carry an injected fault).
+    /// `--list` prints every scenario's name and its targets.
+    Faults(FaultsArgs),
+}
+
+/// `attitude simulate faults`.
+#[derive(Debug, Args)]
+pub struct FaultsArgs {
+    /// Scenario name (see `--list`).
+    #[arg(long, required_unless_present = "list")]
+    pub scenario: Option<String>,
+    /// Sample rate, Hz.
+    #[arg(long, default_value_t = 100.0)]
+    pub rate_hz: f64,
+    /// Output file (`.csv`, or `.csv.gz` for gzip; `-` for stdout).
+    #[arg(short, long, required_unless_present = "list")]
+    pub output: Option<PathBuf>,
+    /// Print the scenarios (name, duration, targets) and exit.
+    #[arg(long)]
+    pub list: bool,
 }
 
 /// `attitude simulate coning`.

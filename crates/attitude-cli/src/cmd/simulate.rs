@@ -1,6 +1,6 @@
-//! `attitude simulate coning`: a synthetic log with exact ground truth.
+//! `attitude simulate coning|faults`: synthetic logs with exact ground truth.
 
-use crate::cli::{ConingArgs, MotionCmd, SimulateArgs};
+use crate::cli::{ConingArgs, FaultsArgs, MotionCmd, SimulateArgs};
 use crate::io::CsvWriter;
 use anyhow::{bail, Result};
 use attitude::rotation::{quat_to_wxyz, up_in_body};
@@ -13,7 +13,64 @@ pub use attitude::sim::{GRAVITY_M_S2, MAG_ENU_UT};
 pub fn run(a: &SimulateArgs) -> Result<()> {
     match &a.motion {
         MotionCmd::Coning(c) => coning(c),
+        MotionCmd::Faults(f) => faults(f),
     }
+}
+
+fn faults(a: &FaultsArgs) -> Result<()> {
+    use attitude::sim::faults::{Quantity, Scenario};
+    if a.list {
+        for s in Scenario::all() {
+            let checks: Vec<String> = s
+                .checks()
+                .iter()
+                .map(|c| {
+                    let q = match c.quantity {
+                        Quantity::Total => "total",
+                        Quantity::Inclination => "incl",
+                        Quantity::Heading => "heading",
+                    };
+                    let to = if c.to_s > 1e8 {
+                        "end".to_string()
+                    } else {
+                        format!("{}", c.to_s)
+                    };
+                    format!("{q} < {}° in [{}, {to}) s", c.limit_deg, c.from_s)
+                })
+                .collect();
+            println!("{}\t{} s\t{}", s.name(), s.duration_s(), checks.join("; "));
+        }
+        return Ok(());
+    }
+    let name = a.scenario.as_deref().unwrap_or_default();
+    let Some(sc) = Scenario::from_name(name) else {
+        let names: Vec<&str> = Scenario::all().map(|s| s.name()).collect();
+        bail!("unknown scenario `{name}`; one of: {}", names.join(", "));
+    };
+    if !(a.rate_hz.is_finite() && a.rate_hz >= 1.0 && a.rate_hz <= 1e5) {
+        bail!("--rate-hz must be within 1 ..= 100000");
+    }
+    let Some(out) = &a.output else {
+        bail!("-o/--output is required");
+    };
+    let header = [
+        "t", "gyr_x", "gyr_y", "gyr_z", "acc_x", "acc_y", "acc_z", "mag_x", "mag_y", "mag_z",
+        "q_w", "q_x", "q_y", "q_z", "t_true", "fault",
+    ];
+    let mut w = CsvWriter::create(out, &header)?;
+    let mut row = Vec::with_capacity(header.len());
+    for r in sc.rows::<f64>(a.rate_hz) {
+        row.clear();
+        row.push(r.t_s);
+        row.extend(r.gyr_rad_s.iter());
+        row.extend(r.acc_m_s2.iter());
+        row.extend(r.mag_ut.iter());
+        row.extend(quat_to_wxyz(&r.q_nav_body));
+        row.push(r.t_true_s);
+        row.push(if r.faulty { 1.0 } else { 0.0 });
+        w.write_row(&row)?;
+    }
+    w.finish()
 }
 
 fn coning(a: &ConingArgs) -> Result<()> {

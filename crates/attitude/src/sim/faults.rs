@@ -98,6 +98,10 @@ pub enum Scenario {
     /// Rest, a spin about a fixed tilted axis up to 1900 °/s (1 s ramp, 2 s hold, 1 s ramp
     /// down), then rest; exact gyro increments.
     FastSpin,
+    /// A flip about the body x axis at up to 50 rad/s (0.1 s ramps, 0.1 s hold) during the
+    /// motion: the gyro clips at its 2000 °/s full scale, so the attitude after it is off by
+    /// tens of degrees for any filter. Not one of the targets; shows the recovery.
+    GyrClippedFlip,
     /// Classical coning (half angle 10°, 1 Hz) with accelerometer vibration (1.5 m/s² at 37 Hz
     /// plus 0.5 m/s² at 81 Hz, below Nyquist folded) and 3× the accelerometer noise.
     ConingVibration,
@@ -158,6 +162,10 @@ const SPIN_START_S: f64 = 5.0;
 const SPIN_RAMP_S: f64 = 1.0;
 const SPIN_HOLD_S: f64 = 2.0;
 const SPIN_MAX_RAD_S: f64 = 1900.0 * core::f64::consts::PI / 180.0;
+const SPIN: (f64, f64, f64, f64) = (SPIN_START_S, SPIN_RAMP_S, SPIN_HOLD_S, SPIN_MAX_RAD_S);
+/// The clipped flip: from [`FAULT_TIME_S`], 0.1 s ramps, 0.1 s at 50 rad/s (4 full turns
+/// minus a little: 10 rad).
+const FLIP: (f64, f64, f64, f64) = (FAULT_TIME_S, 0.1, 0.1, 50.0);
 
 impl Scenario {
     /// Every scenario, in table order.
@@ -179,6 +187,7 @@ impl Scenario {
             Scenario::AccBursts,
             Scenario::AccBurstNormG,
             Scenario::FastSpin,
+            Scenario::GyrClippedFlip,
             Scenario::ConingVibration,
             Scenario::StaticBias,
         ];
@@ -218,6 +227,7 @@ impl Scenario {
             Scenario::AccBursts => "acc-bursts",
             Scenario::AccBurstNormG => "acc-burst-norm-g",
             Scenario::FastSpin => "fast-spin",
+            Scenario::GyrClippedFlip => "gyr-clipped-flip",
             Scenario::ConingVibration => "coning-vibration",
             Scenario::StaticBias => "static-bias",
         }
@@ -289,6 +299,10 @@ impl Scenario {
             check(3.0, END, Total, 1.5, "total"),
             check(SPIN_STOP, END, Inclination, 0.5, "incl after stop"),
         ];
+        const FLIP_CHECKS: &[Check] = &[
+            check(3.0, FAULT_TIME_S, Total, 2.0, "total before"),
+            check(FAULT_TIME_S + 3.0, END, Total, 2.0, "total 3 s after"),
+        ];
         const CONING: &[Check] = &[
             check(3.0, END, Inclination, 1.0, "incl from 3 s"),
             check(3.0, END, Total, 2.0, "total from 3 s"),
@@ -306,6 +320,7 @@ impl Scenario {
             Scenario::AccBursts => ACC_B,
             Scenario::AccBurstNormG => NORM_G,
             Scenario::FastSpin => SPIN,
+            Scenario::GyrClippedFlip => FLIP_CHECKS,
             Scenario::ConingVibration => CONING,
             Scenario::StaticBias => STATIC,
             _ => &[],
@@ -455,11 +470,12 @@ fn cos_f64(x: f64) -> f64 {
     <f64 as nalgebra::ComplexField>::cos(x)
 }
 
-/// Spin angle about the fixed axis at `t`: smooth (raised-cosine rate) ramps, so the rate is
-/// `ω(t) = Ω·(1 − cos(π(t − t0)/T_r))/2` on the way up; the angle is its integral in closed form.
-fn spin_angle(t: f64) -> f64 {
+/// Spin angle about the fixed axis at `t` for the profile `(t0, T_r, T_h, Ω)`: smooth
+/// (raised-cosine rate) ramps of `T_r`, so the rate is `ω(t) = Ω·(1 − cos(π(t − t0)/T_r))/2` on
+/// the way up, a hold of `T_h` at `Ω`, the mirrored ramp down; the angle is the rate's integral
+/// in closed form.
+fn spin_angle(t: f64, (t0, tr, th, w): (f64, f64, f64, f64)) -> f64 {
     use core::f64::consts::PI;
-    let (t0, tr, th, w) = (SPIN_START_S, SPIN_RAMP_S, SPIN_HOLD_S, SPIN_MAX_RAD_S);
     // ∫ Ω(1 − cos(πx/T))/2 dx = Ω/2·(x − T/π·sin(πx/T))
     let ramp = |x: f64| 0.5 * w * (x - tr / PI * <f64 as nalgebra::ComplexField>::sin(PI * x / tr));
     let full = ramp(tr);
@@ -493,10 +509,24 @@ impl<T: Real> FaultRows<T> {
                     return (q0, zero, zero);
                 }
                 let axis = Vec3::new(T::lit(0.3), T::lit(-0.2), T::lit(0.93)).normalize();
-                let a1 = spin_angle(t);
-                let a0 = spin_angle(t - dt);
+                let a1 = spin_angle(t, SPIN);
+                let a0 = spin_angle(t - dt, SPIN);
                 let q = q0 * quat_from_rotvec(&(axis * T::lit(a1)));
                 (q, axis * T::lit((a1 - a0) / dt), zero)
+            }
+            Scenario::GyrClippedFlip => {
+                // The wander motion with a fast flip about the body x axis inserted.
+                let (s1, _) = start_warp(t);
+                let (s_mid, ds_mid) = start_warp(t - 0.5 * dt);
+                let (qw, _) = wander(T::lit(s1));
+                let (_, w_mid) = wander(T::lit(s_mid));
+                let a1 = spin_angle(t, FLIP);
+                let a0 = spin_angle(t - dt, FLIP);
+                // q = W(s) ⊗ Rx(a): body rate = Rx(−a)·ω_W + ẋ·a-rate (the flip is innermost).
+                let rx = quat_from_rotvec(&(Vec3::x() * T::lit(0.5 * (a0 + a1))));
+                let w =
+                    rx.inverse() * (w_mid * T::lit(ds_mid)) + Vec3::x() * T::lit((a1 - a0) / dt);
+                (qw * quat_from_rotvec(&(Vec3::x() * T::lit(a1))), w, zero)
             }
             Scenario::ConingVibration => {
                 let c = Coning {
@@ -583,7 +613,12 @@ impl<T: Real> Iterator for FaultRows<T> {
             let bias_deg_s = if sc == Scenario::StaticBias { 1.3 } else { 0.3 };
             let bias =
                 Vec3::new(T::lit(0.6), T::lit(-0.48), T::lit(0.64)) * T::lit(bias_deg_s * deg);
-            let gyr = w + bias + n_gyr;
+            let mut gyr = w + bias + n_gyr;
+            let fs = T::lit(GYR_FULL_SCALE_RAD_S);
+            let clipped = gyr.iter().any(|c| c.abs() > fs);
+            if clipped {
+                gyr = gyr.map(|c| c.max(-fs).min(fs));
+            }
             let f_nav = a_nav + Vec3::z() * T::lit(GRAVITY_M_S2);
             let mut acc = q.inverse() * f_nav + n_acc;
             if sc == Scenario::ConingVibration {
@@ -604,7 +639,7 @@ impl<T: Real> Iterator for FaultRows<T> {
                 acc_m_s2: acc,
                 mag_ut: q.inverse() * m_nav + n_mag,
                 q_nav_body: q,
-                faulty: false,
+                faulty: clipped,
             };
             if sc == Scenario::JitterDrop && k > 0 {
                 row.t_s = T::lit(t + jitter * dt);
@@ -814,6 +849,6 @@ mod tests {
         for s in Scenario::all() {
             assert_eq!(Scenario::from_name(s.name()), Some(s));
         }
-        assert_eq!(Scenario::all().count(), 28);
+        assert_eq!(Scenario::all().count(), 29);
     }
 }

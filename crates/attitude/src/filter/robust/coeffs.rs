@@ -50,6 +50,8 @@ pub struct Coefficients<T> {
     pub k_rest_gyr: T,
     /// Bias process-noise variance added per gyro step, (rad/s)².
     pub bias_q: T,
+    /// Gain of the gate's low-pass of the rotation-induced specific force (`τ_gate`).
+    pub k_gate_gyr: T,
     /// `dt` of the cached accelerometer gains.
     pub acc_dt_s: T,
     /// Accelerometer Butterworth low-pass, exact discretization: `Φ₁₁ − 1`.
@@ -70,10 +72,11 @@ pub struct Coefficients<T> {
     pub acc_rec_dt_s: T,
     /// The recovery Butterworth transition matrix (`τ_acc_recovery`).
     pub acc_rec_phi: [T; 4],
+    /// The gate reference's Butterworth transition matrix (`acc_gate_ref_tau_s`).
+    pub acc_ref_phi: [T; 4],
     /// Gain of the accelerometer gate's short-term mean.
     pub k_acc_gate: T,
-    /// `cos(acc_gate_angle_rad)`.
-    pub cos_acc_gate: T,
+
     /// Heading-correction gain during a recovery.
     pub k_mag_rec: T,
     /// `dt` of the cached magnetometer gains.
@@ -95,6 +98,7 @@ impl<T: Real> Default for Coefficients<T> {
             gyr_dt_s: z,
             k_rest_gyr: z,
             bias_q: z,
+            k_gate_gyr: z,
             acc_dt_s: z,
             acc_phi11m1: z,
             acc_phi12: z,
@@ -105,8 +109,8 @@ impl<T: Real> Default for Coefficients<T> {
             acc_rest_phi: [z; 4],
             acc_rec_dt_s: z,
             acc_rec_phi: [z; 4],
+            acc_ref_phi: [z; 4],
             k_acc_gate: z,
-            cos_acc_gate: z,
             k_mag_rec: z,
             mag_dt_s: z,
             k_mag: z,
@@ -125,6 +129,7 @@ impl<T: Real> Coefficients<T> {
             self.k_rest_gyr = gain_from_tau(dt_s, p.rest_filter_tau_s);
             let s = p.bias_rw_rad_s_sqrt_s;
             self.bias_q = s * s * dt_s;
+            self.k_gate_gyr = gain_from_tau(dt_s, p.acc_gate_tau_s);
         }
     }
 
@@ -134,7 +139,9 @@ impl<T: Real> Coefficients<T> {
             self.acc_dt_s = dt_s;
             self.k_rest_acc = gain_from_tau(dt_s, p.rest_filter_tau_s);
             self.k_acc_gate = gain_from_tau(dt_s, p.acc_gate_tau_s);
-            self.cos_acc_gate = p.acc_gate_angle_rad.cos();
+            self.acc_ref_phi =
+                butterworth_phi(dt_s.to_f64(), p.acc_gate_ref_tau_s.to_f64()).map(T::lit);
+
             let phi = butterworth_phi(dt_s.to_f64(), p.tau_acc_s.to_f64());
             self.acc_phi11m1 = T::lit(phi[0]);
             self.acc_phi12 = T::lit(phi[1]);

@@ -92,6 +92,8 @@ const MAG_MIN_HORIZONTAL: f64 = 0.052;
 const MOTION_LOOP_RATIO: f64 = 4.0;
 /// Saturation of the sample counters and of `acc_time_s` (only the start-up uses them).
 const COUNT_MAX: u32 = 1 << 30;
+/// A recovery lasts at least this long after its residuals fell below `recovery_end_rad`, s.
+const RECOVERY_HOLD_S: f64 = 0.5;
 /// Gain of the running mean of the step that defines the nominal `dt` (about 20 steps).
 const DT_NOMINAL_GAIN: f64 = 0.05;
 const TIME_MAX_S: f64 = 1e6;
@@ -139,11 +141,29 @@ fn sat_inc(n: u32) -> u32 {
     }
 }
 
+/// Starts (or restarts) a recovery of `recovery_time_s`.
+#[inline]
+fn start_recovery<T: Real>(s: &mut RobustState<T>, p: &RobustParams<T>) {
+    s.recovery_s = p.recovery_time_s;
+    s.recovery_elapsed_s = T::zero();
+}
+
+/// Keeps a recovery running while a residual (tilt of the short-term specific force, heading
+/// error) is above `recovery_end_rad`, with `RECOVERY_HOLD_S` of hysteresis, for at most
+/// `recovery_max_time_s` in all.
+#[inline]
+fn extend_recovery<T: Real>(s: &mut RobustState<T>, p: &RobustParams<T>, residual_rad: T) {
+    if residual_rad > p.recovery_end_rad && s.recovery_elapsed_s < p.recovery_max_time_s {
+        s.recovery_s = s.recovery_s.max(T::lit(RECOVERY_HOLD_S));
+    }
+}
+
 /// Counts a running recovery down by `dt` and reports it.
 #[inline]
 fn recovery_tick<T: Real>(s: &mut RobustState<T>, dt_s: T) -> Status {
     if s.recovery_s > T::zero() {
         s.recovery_s = (s.recovery_s - dt_s).max(T::zero());
+        s.recovery_elapsed_s = (s.recovery_elapsed_s + dt_s).min(T::lit(TIME_MAX_S));
         Status::RECOVERING
     } else {
         Status::empty()
@@ -267,7 +287,7 @@ impl<T: Real> Robust<T> {
             let mut status = Status::GYR_INVALID;
             if saturated {
                 status = Status::GYR_SATURATED;
-                s.recovery_s = p.recovery_time_s;
+                start_recovery(s, &p);
             }
             if s.has_rate {
                 s.q_i_b *= quat_from_rotvec(&(s.last_w_rad_s * dt_s));
@@ -318,12 +338,21 @@ impl<T: Real> Robust<T> {
         let w = gyr_rad_s - s.bias_rad_s;
         let w_step = if gap && s.has_rate {
             if (w - s.last_w_rad_s).norm() * dt_s * T::lit(0.5) > p.gap_recovery_min_rad {
-                s.recovery_s = p.recovery_time_s;
+                start_recovery(s, &p);
             }
             (w + s.last_w_rad_s) * T::lit(0.5)
         } else {
             w
         };
+        // The specific force a rotation makes at a sensor `r` off the rotation centre,
+        // |ω|²·r + |ω̇|·r (centripetal and tangential), from the rate low-passed like the
+        // gate's mean (ω̇ of the raw rate would be gyro noise / dt): the accelerometer gate
+        // allows this much disagreement (it is motion the gyro confirms).
+        let dw = (w - s.acc_gate_w_lp) * c.k_gate_gyr;
+        s.acc_gate_w_lp += dw;
+        let r = p.acc_gate_lever_arm_m;
+        let a_rot = (s.acc_gate_w_lp.norm_squared() + dw.norm() / dt_s) * r;
+        s.acc_gate_rot_m_s2 += (a_rot - s.acc_gate_rot_m_s2) * c.k_gate_gyr;
         s.last_rate_rad_s = w.norm();
         s.last_w_rad_s = w;
         s.has_rate = true;
@@ -363,43 +392,84 @@ impl<T: Real> Robust<T> {
         s.rest_acc_ok =
             (acc_m_s2 - s.rest_acc_lp).norm_squared() < p.rest_th_acc_m_s2 * p.rest_th_acc_m_s2;
 
-        // Gate: in the gyro-propagated frame I a tilt error moves the short-term mean and the
-        // low-pass alike; a difference between them in direction or norm is a change of the
+        // Gate: in the gyro-propagated frame I a tilt error moves the short-term mean and a
+        // slow reference mean of all samples (`acc_gate_ref_tau_s`) alike; a difference between them in direction or norm is a change of the
         // specific force that the gyro does not confirm, i.e. linear acceleration (or a bad
         // row). Such samples are rejected, like an innovation outside its gate in a Kalman
         // filter (Bar-Shalom, Li & Kirubarajan, *Estimation with Applications to Tracking and
-        // Navigation*, 2001, Sec. 5.4). The norm test alone cannot see a direction change at
-        // |f| = g. Gated for `acc_gate_max_time_s` on end, the gyro is suspected instead and a
-        // recovery starts; during a recovery the gate is open.
+        // Navigation*, 2001, Sec. 5.4), whose bound grows with the prediction's uncertainty:
+        // while samples are rejected the gyro alone carries the attitude and can drift by
+        // `σ_b·t` (bias, from its covariance) plus `k_sf·∫|ω|dt` (scale factor and
+        // misalignment, `acc_gate_scale_factor`). The norm test alone cannot see a direction
+        // change at |f| = g. Gated for `acc_gate_max_time_s` on end, the gate opens until the
+        // two agree again (the disagreement is then taken for a tilt error and corrected at the
+        // normal rate); during a recovery the gate is open.
         let acc_i = s.q_i_b * acc_m_s2;
         s.acc_gate_n = sat_inc(s.acc_gate_n);
         s.acc_gate_lp_i += (acc_i - s.acc_gate_lp_i) * ramp(c.k_acc_gate, s.acc_gate_n);
-        if s.acc_initialized && s.acc_time_s > p.tau_acc_s && !(s.recovery_s > T::zero()) {
+        if s.acc_gate_n == 1 {
+            s.acc_ref_i = acc_i;
+        } else {
+            let phi = c.acc_ref_phi;
+            let (e, v) = (s.acc_ref_i - acc_i, s.acc_ref_rate_i);
+            s.acc_ref_i += e * phi[0] + v * phi[1];
+            s.acc_ref_rate_i += e * phi[2] + v * phi[3];
+        }
+        let mut gated = false;
+        if p.acc_gate
+            && s.acc_initialized
+            && s.acc_time_s > p.tau_acc_s
+            && !(s.recovery_s > T::zero())
+        {
             // Both means lag a slowly turning input (a residual gyro bias turns I) by their
-            // delays (the Butterworth's DC group delay τ, the first-order mean's τ_gate):
-            // compare at equal delay, lp + ẏ·(τ − τ_gate).
-            let tau = if s.rest {
-                p.tau_acc_rest_s
-            } else {
-                p.tau_acc_s
-            };
-            let lp = s.acc_lp_i + s.acc_lp_rate_i * (tau - p.acc_gate_tau_s);
+            // delays (the Butterworth's DC group delay τ_ref, the first-order mean's τ_gate):
+            // compare at equal delay, ref + ṙef·(τ_ref − τ_gate).
+            let lp = s.acc_ref_i + s.acc_ref_rate_i * (p.acc_gate_ref_tau_s - p.acc_gate_tau_s);
             let g = s.acc_gate_lp_i;
-            let (nl, ng) = (lp.norm(), g.norm());
-            let off = !(lp.dot(&g) >= c.cos_acc_gate * nl * ng)
-                || !((ng - nl).abs() <= p.acc_gate_norm * nl);
-            if off {
-                s.acc_gated_s = (s.acc_gated_s + dt_s).min(T::lit(TIME_MAX_S));
-                if s.acc_gated_s < p.acc_gate_max_time_s {
-                    return status | Status::ACC_REJECTED;
+            let nl = lp.norm();
+            let angle = lp.cross(&g).norm().atan2(lp.dot(&g));
+            let norm_ok = (g.norm() - nl).abs() <= p.acc_gate_norm * nl + s.acc_gate_rot_m_s2;
+            if s.acc_gate_armed {
+                let p_max = s.bias_p[(0, 0)].max(s.bias_p[(1, 1)]).max(s.bias_p[(2, 2)]);
+                let allowed = p.acc_gate_angle_rad
+                    + s.acc_gate_rot_m_s2 / nl
+                    + p_max.sqrt() * s.acc_gated_s
+                    + p.acc_gate_scale_factor * s.acc_gated_rot_rad;
+                if !(angle <= allowed && norm_ok) {
+                    s.acc_disagree_s = (s.acc_disagree_s + dt_s).min(T::lit(TIME_MAX_S));
+                } else {
+                    s.acc_disagree_s = T::zero();
                 }
-                s.recovery_s = p.recovery_time_s;
+                if s.acc_disagree_s >= p.acc_gate_min_time_s {
+                    s.acc_gated_s = (s.acc_gated_s + dt_s).min(T::lit(TIME_MAX_S));
+                    s.acc_gated_rot_rad =
+                        (s.acc_gated_rot_rad + s.last_rate_rad_s * dt_s).min(T::lit(TIME_MAX_S));
+                    if s.acc_gated_s < p.acc_gate_max_time_s {
+                        gated = true;
+                    } else {
+                        s.acc_gate_armed = false;
+                        s.acc_disagree_s = T::zero();
+                    }
+                }
+                if !gated {
+                    s.acc_gated_s = T::zero();
+                    s.acc_gated_rot_rad = T::zero();
+                }
+            } else if angle <= p.acc_gate_angle_rad && norm_ok {
+                s.acc_gate_armed = true;
             }
-            s.acc_gated_s = T::zero();
+        }
+        if gated {
+            // The inclination low-pass holds; the reference above has taken the sample (it
+            // averages all of them, so the gate never judges by what it let through itself).
+            return status | Status::ACC_REJECTED;
         }
         let recovering = s.recovery_s > T::zero();
         if recovering {
             status |= Status::RECOVERING;
+            let a = s.q_e1_i * s.acc_gate_lp_i;
+            let tilt = (a.x * a.x + a.y * a.y).sqrt().atan2(a.z);
+            extend_recovery(s, &p, tilt);
         }
 
         // Low-pass the specific force in the almost-inertial frame.
@@ -453,7 +523,8 @@ impl<T: Real> Robust<T> {
             return status | Status::INITIALIZED;
         }
         // Motion bias measurement: −c = dt·[LP{C_E'B}]_xy·e_b, once the low-pass has settled.
-        if p.motion_bias_estimation && !s.rest && s.acc_time_s > p.tau_acc_s {
+        // (Not during a recovery: its corrections remove an attitude error, not a bias.)
+        if p.motion_bias_estimation && !s.rest && !recovering && s.acc_time_s > p.tau_acc_s {
             let h0 = s.c_lp.row(0).transpose() * dt_s;
             let h1 = s.c_lp.row(1).transpose() * dt_s;
             let sig = p.bias_sigma_motion_rad_s;
@@ -606,15 +677,17 @@ impl<T: Real> Robust<T> {
             }
         }
 
-        if s.recovery_s > T::zero() {
+        let recovering = s.recovery_s > T::zero();
+        if recovering {
             gain = gain.max(c.k_mag_rec);
             status |= Status::RECOVERING;
+            extend_recovery(s, &p, psi.abs());
         }
         let step = psi * gain;
         s.delta_rad = wrap_pi(s.delta_rad + step);
         status |= Status::MAG_USED;
 
-        if p.mag_bias_estimation && !s.rest {
+        if p.mag_bias_estimation && !s.rest && !recovering {
             // −Δδ = dt·[C_E'B]_z·e_b (the vertical row is heading-independent).
             let r_e1_b = (s.q_e1_i * s.q_i_b).to_rotation_matrix().into_inner();
             let h = r_e1_b.row(2).transpose() * dt_s;

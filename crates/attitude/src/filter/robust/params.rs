@@ -104,14 +104,20 @@ pub struct RobustParams<T> {
     /// row is not used ([`Status::ACC_SATURATED`](crate::filter::Status::ACC_SATURATED)).
     /// Default: [`SensorLimits::default`] (2000 °/s, 16 g).
     pub limits: SensorLimits<T>,
-    /// Length of a recovery, s: after a saturated gyro, a data gap that left the attitude
-    /// uncertain, or an accelerometer rejected for `acc_gate_max_time_s`, the inclination and
+    /// Length of a recovery, s: after a saturated gyro or a data gap that left the attitude
+    /// uncertain, the inclination and
     /// heading corrections run with `tau_acc_recovery_s` / `tau_mag_recovery_s` for this long
     /// ([`Status::RECOVERING`](crate::filter::Status::RECOVERING)). Default 2 s.
     pub recovery_time_s: T,
+    /// A recovery goes on (by 0.5 s at a time) while the tilt of the short-term mean specific
+    /// force or the heading error seen by the magnetometer exceeds this, rad. Default 2°.
+    pub recovery_end_rad: T,
+    /// Longest recovery, s (under sustained linear acceleration the residual never falls).
+    /// Default 20 s.
+    pub recovery_max_time_s: T,
     /// Accelerometer time constant during a recovery, s. Default 0.4 s.
     pub tau_acc_recovery_s: T,
-    /// Heading time constant during a recovery, s. Default 1 s.
+    /// Heading time constant during a recovery, s. Default 0.3 s.
     pub tau_mag_recovery_s: T,
     /// A step `dt` longer than this factor times the nominal step (a running mean of the
     /// steps) is a data gap: the gyro is integrated over it with the mean of the rates before
@@ -121,18 +127,41 @@ pub struct RobustParams<T> {
     /// trapezoidal rule's error bound for a rate that changes monotonically) exceeds this, rad.
     /// Default 0.25°.
     pub gap_recovery_min_rad: T,
+    /// Gate the accelerometer (reject samples whose short-term mean disagrees with a slow
+    /// reference mean for longer than `acc_gate_min_time_s`: sustained linear acceleration that
+    /// the gyro does not confirm). Default `false`: on BROAD's hand-held trials it costs
+    /// accuracy (docs/robustness.md gives the numbers); turn it on for vehicles, whose linear
+    /// accelerations last seconds.
+    pub acc_gate: bool,
     /// Time constant of the short-term mean of the specific force (in the almost-inertial
     /// frame) that the accelerometer gate compares with the long low-pass, s. Default 0.2 s.
     pub acc_gate_tau_s: T,
+    /// Delay of the gate's reference mean of all specific-force samples (a Butterworth like
+    /// the inclination's, but slower, so that a burst of several seconds stands out), s.
+    /// Default 20 s.
+    pub acc_gate_ref_tau_s: T,
     /// Accelerometer gate: largest angle between the short-term mean and the low-passed
     /// specific force, rad. In the gyro-propagated frame a true tilt error changes both alike;
     /// a difference is a direction change the gyro does not confirm — linear acceleration.
     /// Default 3°.
     pub acc_gate_angle_rad: T,
+    /// Accelerometer gate: the bound grows by this fraction of the angle the gyro turned while
+    /// samples were rejected (scale-factor and misalignment errors of a calibrated MEMS gyro
+    /// are ~0.5–2 %). Default 0.02.
+    pub acc_gate_scale_factor: T,
     /// Accelerometer gate: largest relative difference of their norms. Default 0.06.
     pub acc_gate_norm: T,
-    /// After this long of continuous gating, the gyro is suspected instead and a recovery
-    /// starts, s. Default 6 s.
+    /// Accelerometer gate: distance of the sensor from the rotation centre assumed for the
+    /// specific force that rotations make there (`|ω|²·r + |ω̇|·r`, added to the allowed
+    /// disagreement), m. A handheld or body-worn IMU turns about a joint a few cm to dm away.
+    /// Default 0.1 m.
+    pub acc_gate_lever_arm_m: T,
+    /// The gate closes only after the disagreement has lasted this long, s: a hand-held or
+    /// body-worn IMU's linear acceleration reverses within about a second (its velocity stays
+    /// bounded) and the low-pass averages it out; a vehicle's lasts longer. Default 0.5 s.
+    pub acc_gate_min_time_s: T,
+    /// After this long of continuous gating the gate opens until the means agree again, s.
+    /// Default 6 s.
     pub acc_gate_max_time_s: T,
     /// Largest accepted time step, s; longer (and non-finite, or below 1 µs) are rejected as
     /// invalid. Default 1 s.
@@ -178,13 +207,20 @@ impl<T: Real> Default for RobustParams<T> {
             mag_rejection_factor: T::lit(2.0),
             limits: SensorLimits::default(),
             recovery_time_s: T::lit(2.0),
+            recovery_end_rad: T::lit(2.0 * deg),
+            recovery_max_time_s: T::lit(20.0),
             tau_acc_recovery_s: T::lit(0.4),
-            tau_mag_recovery_s: T::lit(1.0),
+            tau_mag_recovery_s: T::lit(0.3),
             gap_factor: T::lit(1.5),
             gap_recovery_min_rad: T::lit(0.25 * deg),
+            acc_gate: false,
             acc_gate_tau_s: T::lit(0.2),
             acc_gate_angle_rad: T::lit(3.0 * deg),
+            acc_gate_scale_factor: T::lit(0.02),
+            acc_gate_ref_tau_s: T::lit(20.0),
+            acc_gate_lever_arm_m: T::lit(0.1),
             acc_gate_norm: T::lit(0.06),
+            acc_gate_min_time_s: T::lit(0.5),
             acc_gate_max_time_s: T::lit(6.0),
             max_dt_s: T::lit(1.0),
             max_gyr_rad_s: T::lit(1000.0),
@@ -240,13 +276,19 @@ impl<T: Real> RobustParams<T> {
             (self.mag_new_min_gyr_rad_s, "mag_new_min_gyr_rad_s"),
             (self.mag_rejection_factor, "mag_rejection_factor"),
             (self.recovery_time_s, "recovery_time_s"),
+            (self.recovery_end_rad, "recovery_end_rad"),
+            (self.recovery_max_time_s, "recovery_max_time_s"),
             (self.tau_acc_recovery_s, "tau_acc_recovery_s"),
             (self.tau_mag_recovery_s, "tau_mag_recovery_s"),
             (self.gap_factor, "gap_factor"),
             (self.gap_recovery_min_rad, "gap_recovery_min_rad"),
             (self.acc_gate_tau_s, "acc_gate_tau_s"),
             (self.acc_gate_angle_rad, "acc_gate_angle_rad"),
+            (self.acc_gate_scale_factor, "acc_gate_scale_factor"),
+            (self.acc_gate_ref_tau_s, "acc_gate_ref_tau_s"),
+            (self.acc_gate_lever_arm_m, "acc_gate_lever_arm_m"),
             (self.acc_gate_norm, "acc_gate_norm"),
+            (self.acc_gate_min_time_s, "acc_gate_min_time_s"),
             (self.acc_gate_max_time_s, "acc_gate_max_time_s"),
             (self.max_dt_s, "max_dt_s"),
             (self.max_gyr_rad_s, "max_gyr_rad_s"),

@@ -57,12 +57,29 @@ pub struct RobustState<T: Real> {
     pub dt_nominal_s: T,
     /// Remaining time of the current recovery, s (0: none).
     pub recovery_s: T,
+    /// Time since the current (or last) recovery started, s.
+    pub recovery_elapsed_s: T,
     /// Short-term mean of the specific force in `I` for the accelerometer gate, m/s².
     pub acc_gate_lp_i: Vec3<T>,
     /// Samples in the gate's mean (saturating).
     pub acc_gate_n: u32,
     /// Time the accelerometer has been gated without interruption, s.
     pub acc_gated_s: T,
+    /// Time the short-term mean has disagreed with the reference without interruption, s.
+    pub acc_disagree_s: T,
+    /// Rotation angle the gyro integrated meanwhile, rad.
+    pub acc_gated_rot_rad: T,
+    /// Low-passed bias-corrected rate for the gate's rotation allowance, rad/s.
+    pub acc_gate_w_lp: Vec3<T>,
+    /// Low-passed rotation-induced specific force at the lever arm, m/s² (gate allowance).
+    pub acc_gate_rot_m_s2: T,
+    /// The gate's reference: all specific-force samples in `I` through a Butterworth
+    /// low-pass of delay `acc_gate_ref_tau_s`, m/s².
+    pub acc_ref_i: Vec3<T>,
+    /// Its time derivative, m/s³.
+    pub acc_ref_rate_i: Vec3<T>,
+    /// The gate may reject (false after it timed out, until the means agree again).
+    pub acc_gate_armed: bool,
     /// Magnetometer part.
     pub mag: MagState<T>,
 }
@@ -156,9 +173,17 @@ impl<T: Real> RobustState<T> {
             has_rate: false,
             dt_nominal_s: T::zero(),
             recovery_s: T::zero(),
+            recovery_elapsed_s: T::zero(),
             acc_gate_lp_i: z,
             acc_gate_n: 0,
             acc_gated_s: T::zero(),
+            acc_gated_rot_rad: T::zero(),
+            acc_disagree_s: T::zero(),
+            acc_gate_w_lp: z,
+            acc_gate_rot_m_s2: T::zero(),
+            acc_gate_armed: true,
+            acc_ref_i: z,
+            acc_ref_rate_i: z,
             mag: MagState::default(),
         }
     }
@@ -183,8 +208,15 @@ impl<T: Real> RobustState<T> {
             && v(&self.last_w_rad_s)
             && self.dt_nominal_s.is_finite_val()
             && self.recovery_s.is_finite_val()
+            && self.recovery_elapsed_s.is_finite_val()
             && v(&self.acc_gate_lp_i)
             && self.acc_gated_s.is_finite_val()
+            && self.acc_gated_rot_rad.is_finite_val()
+            && self.acc_disagree_s.is_finite_val()
+            && self.acc_gate_rot_m_s2.is_finite_val()
+            && v(&self.acc_gate_w_lp)
+            && v(&self.acc_ref_i)
+            && v(&self.acc_ref_rate_i)
             && [
                 m.cur_norm,
                 m.cur_dip_rad,
