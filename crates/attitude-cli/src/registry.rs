@@ -6,7 +6,7 @@ use attitude::filter::common::Propagation;
 use attitude::filter::madgwick::{Madgwick, MadgwickParams};
 use attitude::filter::mahony::{Mahony, MahonyParams};
 use attitude::filter::robust::{Robust, RobustParams};
-use attitude::filter::{ImuSample, OrientationFilter, Status};
+use attitude::filter::{CommonParams, OrientationFilter};
 use attitude::Real;
 use clap::ValueEnum;
 
@@ -84,7 +84,7 @@ pub struct Tuning {
     /// Madgwick: gain β, rad/s [default: 0.1].
     #[arg(long, allow_hyphen_values = true, help_heading = "Filter tuning")]
     pub beta: Option<f64>,
-    /// Ignore the magnetometer (6D): heading from the gyro only.
+    /// Ignore the magnetometer (6D): heading from the gyro only (every filter).
     #[arg(long, help_heading = "Filter tuning")]
     pub no_mag: bool,
     /// Attitude-update method inside the filter.
@@ -98,7 +98,9 @@ pub struct Tuning {
     /// [default: 0, magnetic north].
     #[arg(long, allow_hyphen_values = true, help_heading = "Filter tuning")]
     pub declination_deg: Option<f64>,
-    /// Fast initial convergence: use a high gain for this many seconds [default: 0, off].
+    /// Fast initial convergence for this many seconds after initialization [default: 0, off]
+    /// (Mahony: --kp becomes 10, bias learning frozen; Madgwick: β 2.5; robust: the start-up
+    /// running mean of the accelerometer lasts at least this long).
     #[arg(long, help_heading = "Filter tuning")]
     pub init_period_s: Option<f64>,
     /// Robust: time constant of the accelerometer low-pass in the almost-inertial frame, s
@@ -114,46 +116,68 @@ pub struct Tuning {
     pub mag_delay_s: Option<f64>,
 }
 
-/// The robust filter's parameters from the tuning flags.
-pub fn robust_params<T: Real>(t: &Tuning) -> Result<RobustParams<T>> {
-    let mut p = RobustParams::<T>::default();
-    if t.kp.is_some() || t.ki.is_some() || t.beta.is_some() || t.method.is_some() {
-        bail!("--kp/--ki/--beta/--method are Mahony/Madgwick options (robust takes --tau-acc-s, --tau-mag-s, --mag-delay-s)");
+impl Tuning {
+    /// The options every filter has ([`CommonParams`]) from the command line, the one mapping
+    /// for all filters: `--no-mag`, `--declination-deg`, `--acc-rejection-m-s2` (negative: off),
+    /// `--init-period-s`, `--method`; the rest keeps [`CommonParams::default`].
+    pub fn common<T: Real>(&self) -> CommonParams<T> {
+        let d = CommonParams::<T>::default();
+        CommonParams {
+            use_mag: !self.no_mag,
+            declination_rad: self
+                .declination_deg
+                .map_or(d.declination_rad, |x| T::lit(x.to_radians())),
+            acc_rejection_m_s2: match self.acc_rejection_m_s2 {
+                None => d.acc_rejection_m_s2,
+                Some(x) if x < 0.0 => None,
+                Some(x) => Some(T::lit(x)),
+            },
+            init_period_s: self.init_period_s.map_or(d.init_period_s, T::lit),
+            propagation: self.method.map_or(d.propagation, Propagation::from),
+            ..d
+        }
     }
-    if t.acc_rejection_m_s2.is_some() || t.declination_deg.is_some() || t.init_period_s.is_some() {
-        bail!("--acc-rejection-m-s2/--declination-deg/--init-period-s are Mahony/Madgwick options");
+
+    /// Refuses the options that belong to another filter than `name` (each filter-specific
+    /// option has one owner).
+    fn check_owner(&self, name: FilterName) -> Result<()> {
+        let owned = [
+            ("--kp", self.kp.is_some(), FilterName::Mahony),
+            ("--ki", self.ki.is_some(), FilterName::Mahony),
+            ("--beta", self.beta.is_some(), FilterName::Madgwick),
+            ("--tau-acc-s", self.tau_acc_s.is_some(), FilterName::Robust),
+            ("--tau-mag-s", self.tau_mag_s.is_some(), FilterName::Robust),
+            (
+                "--mag-delay-s",
+                self.mag_delay_s.is_some(),
+                FilterName::Robust,
+            ),
+        ];
+        match owned
+            .iter()
+            .find(|(_, given, owner)| *given && *owner != name)
+        {
+            Some((flag, _, owner)) => bail!(
+                "{flag} is an option of the {} filter, not of {}",
+                owner.as_str(),
+                name.as_str()
+            ),
+            None => Ok(()),
+        }
     }
-    if let Some(v) = t.tau_acc_s {
-        p.tau_acc_s = T::lit(v);
-    }
-    if let Some(v) = t.tau_mag_s {
-        p.tau_mag_s = T::lit(v);
-    }
-    if let Some(v) = t.mag_delay_s {
-        p.mag_delay_s = T::lit(v);
-    }
-    Ok(p)
 }
 
-/// Hides the magnetometer from a filter (6D), for filters without a `use_mag` switch.
-struct NoMag<F>(F);
-
-impl<T: Real, F: OrientationFilter<T>> OrientationFilter<T> for NoMag<F> {
-    fn update(&mut self, sample: &ImuSample<T>) -> Status {
-        self.0.update(&ImuSample {
-            mag: None,
-            ..*sample
-        })
-    }
-    fn attitude(&self) -> attitude::Quat<T> {
-        self.0.attitude()
-    }
-    fn set_attitude(&mut self, q_nav_body: &attitude::Quat<T>) {
-        self.0.set_attitude(q_nav_body)
-    }
-    fn reset(&mut self) {
-        self.0.reset()
-    }
+/// The robust filter's parameters from the tuning flags.
+pub fn robust_params<T: Real>(t: &Tuning) -> Result<RobustParams<T>> {
+    t.check_owner(FilterName::Robust)?;
+    let d = RobustParams::<T>::default();
+    Ok(RobustParams {
+        tau_acc_s: t.tau_acc_s.map_or(d.tau_acc_s, T::lit),
+        tau_mag_s: t.tau_mag_s.map_or(d.tau_mag_s, T::lit),
+        mag_delay_s: t.mag_delay_s.map_or(d.mag_delay_s, T::lit),
+        common: t.common(),
+        ..d
+    })
 }
 
 /// Builds the named filter in precision `T` (`f64` for the CLI, `f32` for `bench`).
@@ -161,75 +185,90 @@ pub fn build<T: Real + 'static>(
     name: FilterName,
     t: &Tuning,
 ) -> Result<Box<dyn OrientationFilter<T> + Send>> {
-    let lit = |x: f64| T::lit(x);
-    let rejection = |d: Option<T>| match t.acc_rejection_m_s2 {
-        None => d,
-        Some(x) if x < 0.0 => None,
-        Some(x) => Some(lit(x)),
-    };
-    let robust_only = t.tau_acc_s.is_some() || t.tau_mag_s.is_some() || t.mag_delay_s.is_some();
-    if robust_only && name.resolve() != FilterName::Robust {
-        bail!("--tau-acc-s/--tau-mag-s/--mag-delay-s are options of the robust filter");
-    }
-    match name.resolve() {
-        FilterName::Robust => {
-            let p = robust_params::<T>(t)?;
-            let f = Robust::new(p).map_err(|e| anyhow::anyhow!("robust: {e}"))?;
-            if t.no_mag {
-                Ok(Box::new(NoMag(f)))
-            } else {
-                Ok(Box::new(f))
-            }
-        }
+    let name = name.resolve();
+    t.check_owner(name)?;
+    let invalid = |e: attitude::ParamError| anyhow::anyhow!("{}: {e}", name.as_str());
+    Ok(match name {
+        FilterName::Robust => Box::new(Robust::new(robust_params::<T>(t)?).map_err(invalid)?),
         FilterName::Mahony => {
-            if t.beta.is_some() {
-                bail!("--beta is a Madgwick option (mahony takes --kp and --ki)");
-            }
-            let mut p = MahonyParams::<T>::default();
-            if let Some(v) = t.kp {
-                p.kp = lit(v);
-            }
-            if let Some(v) = t.ki {
-                p.ki = lit(v);
-            }
-            p.use_mag = !t.no_mag;
-            if let Some(m) = t.method {
-                p.propagation = m.into();
-            }
-            p.acc_rejection_m_s2 = rejection(p.acc_rejection_m_s2);
-            if let Some(d) = t.declination_deg {
-                p.declination_rad = lit(d.to_radians());
-            }
-            if let Some(s) = t.init_period_s {
-                p.init_period_s = lit(s);
-            }
-            Ok(Box::new(
-                Mahony::new(p).map_err(|e| anyhow::anyhow!("mahony: {e}"))?,
-            ))
+            let d = MahonyParams::<T>::default();
+            let p = MahonyParams {
+                kp: t.kp.map_or(d.kp, T::lit),
+                ki: t.ki.map_or(d.ki, T::lit),
+                common: t.common(),
+                ..d
+            };
+            Box::new(Mahony::new(p).map_err(invalid)?)
         }
         FilterName::Madgwick => {
-            if t.kp.is_some() || t.ki.is_some() {
-                bail!("--kp/--ki are Mahony options (madgwick takes --beta)");
-            }
-            let mut p = MadgwickParams::<T>::default();
-            if let Some(v) = t.beta {
-                p.beta_rad_s = lit(v);
-            }
-            p.use_mag = !t.no_mag;
-            if let Some(m) = t.method {
-                p.propagation = m.into();
-            }
-            p.acc_rejection_m_s2 = rejection(p.acc_rejection_m_s2);
-            if let Some(d) = t.declination_deg {
-                p.declination_rad = lit(d.to_radians());
-            }
-            if let Some(s) = t.init_period_s {
-                p.init_period_s = lit(s);
-            }
-            Ok(Box::new(
-                Madgwick::new(p).map_err(|e| anyhow::anyhow!("madgwick: {e}"))?,
-            ))
+            let d = MadgwickParams::<T>::default();
+            let p = MadgwickParams {
+                beta_rad_s: t.beta.map_or(d.beta_rad_s, T::lit),
+                common: t.common(),
+                ..d
+            };
+            Box::new(Madgwick::new(p).map_err(invalid)?)
         }
         FilterName::Default => bail!("internal error: `default` did not resolve to a filter"),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tuning(args: &[&str]) -> Tuning {
+        #[derive(clap::Parser)]
+        struct Cli {
+            #[command(flatten)]
+            t: Tuning,
+        }
+        let argv = std::iter::once("t").chain(args.iter().copied());
+        <Cli as clap::Parser>::try_parse_from(argv).unwrap().t
+    }
+
+    /// The common options reach every filter through one mapping; robust takes them too.
+    #[test]
+    fn common_options_map_once_for_every_filter() {
+        let t = tuning(&[
+            "--declination-deg",
+            "12",
+            "--no-mag",
+            "--acc-rejection-m-s2",
+            "2.5",
+            "--init-period-s",
+            "1.5",
+            "--method",
+            "rk4",
+        ]);
+        let c = t.common::<f64>();
+        assert_eq!(c.declination_rad, 12f64.to_radians());
+        assert!(!c.use_mag);
+        assert_eq!(c.acc_rejection_m_s2, Some(2.5));
+        assert_eq!(c.init_period_s, 1.5);
+        assert_eq!(c.propagation, Propagation::Rk4);
+        assert_eq!(robust_params::<f64>(&t).unwrap().common, c);
+        for name in FilterName::ALL {
+            assert!(build::<f64>(name, &t).is_ok(), "{}", name.as_str());
+        }
+        let off = tuning(&["--acc-rejection-m-s2", "-1"]);
+        assert_eq!(off.common::<f32>().acc_rejection_m_s2, None);
+        assert_eq!(tuning(&[]).common::<f64>(), CommonParams::default());
+    }
+
+    /// A filter-specific option is refused by the other filters, naming its owner; an invalid
+    /// common value is refused by every filter with the same parameter name.
+    #[test]
+    fn options_of_another_filter_and_bad_values_are_refused() {
+        let e = build::<f64>(FilterName::Default, &tuning(&["--kp", "3"])).err();
+        let e = e.map(|e| e.to_string()).unwrap_or_default();
+        assert!(e.contains("--kp") && e.contains("mahony"), "{e}");
+        assert!(build::<f64>(FilterName::Madgwick, &tuning(&["--tau-mag-s", "3"])).is_err());
+        assert!(build::<f64>(FilterName::Mahony, &tuning(&["--beta", "0.2"])).is_err());
+        let bad = tuning(&["--init-period-s=-1"]);
+        for name in FilterName::ALL {
+            let e = build::<f64>(name, &bad).err().map(|e| e.to_string());
+            assert!(e.unwrap_or_default().contains("init_period_s"));
+        }
     }
 }

@@ -21,6 +21,11 @@
 //! - [`rotation`]: quaternion, direction cosine matrix, Euler angles, rotation vector, frames.
 //! - [`kinematics`]: the attitude-update methods (Runge-Kutta, exponential map, Euler-angle ODE,
 //!   DCM ODE, rotation vector with coning compensation).
+//! - [`filter`]: the orientation filters behind [`filter::OrientationFilter`]: Mahony and
+//!   Madgwick (one complementary-filter skeleton, [`filter::complementary`]), a bank of Mahony
+//!   filters ([`filter::multi`]) and [`filter::robust`] (gyro-bias Kalman filter, rest
+//!   detection, magnetic-disturbance rejection, offline smoothing with feature `alloc`); their
+//!   shared options are [`filter::CommonParams`], their one parameter error [`ParamError`].
 //! - [`metrics`]: attitude errors against a ground truth (BROAD's metric) and streaming statistics.
 //! - [`sim`]: motions with closed-form truth (coning, constant rate) for tests and demos.
 #![cfg_attr(not(feature = "std"), no_std)]

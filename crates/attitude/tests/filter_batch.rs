@@ -1,6 +1,7 @@
 //! `update_batch` equals per-sample `update` bit for bit (attitudes and statuses), for both
 //! filters, f32 and f64, 6D and 9D, on the fault-laden input; and it stops at the shortest slice.
 
+use attitude::filter::CommonParams;
 use attitude::filter::{Madgwick, MadgwickParams, Mahony, MahonyParams, OrientationFilter, Status};
 use attitude::{Quat, Real};
 
@@ -27,28 +28,40 @@ fn batch_equals_per_sample_updates() {
     for use_mag in [false, true] {
         same::<f32, _>(
             Mahony::new(MahonyParams {
-                use_mag,
+                common: CommonParams {
+                    use_mag,
+                    ..Default::default()
+                },
                 ..Default::default()
             })
             .unwrap(),
         );
         same::<f64, _>(
             Mahony::new(MahonyParams {
-                use_mag,
+                common: CommonParams {
+                    use_mag,
+                    ..Default::default()
+                },
                 ..Default::default()
             })
             .unwrap(),
         );
         same::<f32, _>(
             Madgwick::new(MadgwickParams {
-                use_mag,
+                common: CommonParams {
+                    use_mag,
+                    ..Default::default()
+                },
                 ..Default::default()
             })
             .unwrap(),
         );
         same::<f64, _>(
             Madgwick::new(MadgwickParams {
-                use_mag,
+                common: CommonParams {
+                    use_mag,
+                    ..Default::default()
+                },
                 ..Default::default()
             })
             .unwrap(),

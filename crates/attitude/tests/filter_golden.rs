@@ -5,6 +5,7 @@
 //! The fixture was written by the implementation before the speed work (issue 5); rewrite it
 //! only for an intended change of results: `ATTITUDE_BLESS=1 cargo test -p attitude --test filter_golden`.
 
+use attitude::filter::CommonParams;
 use attitude::filter::{
     Madgwick, MadgwickParams, Mahony, MahonyParams, OrientationFilter, Propagation,
 };
@@ -22,10 +23,13 @@ type Make<T> = fn(bool, Propagation) -> Box<dyn OrientationFilter<T>>;
 fn mahony<T: Real + 'static>(nine: bool, prop: Propagation) -> Box<dyn OrientationFilter<T>> {
     Box::new(
         Mahony::new(MahonyParams {
-            use_mag: nine,
-            propagation: prop,
             ki: T::lit(0.5),
-            init_period_s: T::lit(0.5),
+            common: CommonParams {
+                use_mag: nine,
+                propagation: prop,
+                init_period_s: T::lit(0.5),
+                ..Default::default()
+            },
             ..Default::default()
         })
         .unwrap(),
@@ -35,9 +39,12 @@ fn mahony<T: Real + 'static>(nine: bool, prop: Propagation) -> Box<dyn Orientati
 fn madgwick<T: Real + 'static>(nine: bool, prop: Propagation) -> Box<dyn OrientationFilter<T>> {
     Box::new(
         Madgwick::new(MadgwickParams {
-            use_mag: nine,
-            propagation: prop,
-            init_period_s: T::lit(0.5),
+            common: CommonParams {
+                use_mag: nine,
+                propagation: prop,
+                init_period_s: T::lit(0.5),
+                ..Default::default()
+            },
             ..Default::default()
         })
         .unwrap(),

@@ -3,6 +3,7 @@
 //! (each lane a different stretch of it, so lanes differ in phase, faults and initialization).
 
 use attitude::filter::multi::{BankSamples, MahonyBank};
+use attitude::filter::CommonParams;
 use attitude::filter::{ImuSample, Mahony, MahonyParams, OrientationFilter, Propagation, Status};
 use attitude::{Real, Vec3};
 
@@ -70,8 +71,8 @@ fn same<T: Real, const L: usize>(p: MahonyParams<T>, nine: bool) {
             assert_eq!(st[i], want, "status, lane {i}, sample {k}: {s:?}");
             let (x, y) = (bank.state(i).unwrap(), f.state());
             assert_eq!(
-                x.q_nav_body.coords.map(bits),
-                y.q_nav_body.coords.map(bits),
+                x.core.q_nav_body.coords.map(bits),
+                y.core.q_nav_body.coords.map(bits),
                 "attitude, lane {i}, sample {k}"
             );
             assert_eq!(
@@ -79,9 +80,12 @@ fn same<T: Real, const L: usize>(p: MahonyParams<T>, nine: bool) {
                 y.gyr_bias_rad_s.map(bits),
                 "bias, lane {i}, sample {k}"
             );
-            assert_eq!(bits(x.time_since_init_s), bits(y.time_since_init_s));
-            assert_eq!(x.initialized, y.initialized);
-            assert_eq!(x.heading_initialized, y.heading_initialized);
+            assert_eq!(
+                bits(x.core.time_since_init_s),
+                bits(y.core.time_since_init_s)
+            );
+            assert_eq!(x.core.initialized, y.core.initialized);
+            assert_eq!(x.core.heading_initialized, y.core.heading_initialized);
         }
     }
 }
@@ -91,19 +95,28 @@ fn params<T: Real>() -> Vec<MahonyParams<T>> {
         MahonyParams::default(),
         MahonyParams {
             ki: T::lit(5.0),
-            init_period_s: T::lit(0.5),
-            acc_rejection_m_s2: None,
-            declination_rad: T::lit(0.2),
             mag_weight: T::lit(0.5),
+            common: CommonParams {
+                init_period_s: T::lit(0.5),
+                acc_rejection_m_s2: None,
+                declination_rad: T::lit(0.2),
+                ..Default::default()
+            },
             ..Default::default()
         },
         MahonyParams {
-            propagation: Propagation::Rk2,
+            common: CommonParams {
+                propagation: Propagation::Rk2,
+                ..Default::default()
+            },
             ..Default::default()
         },
         MahonyParams {
-            use_mag: false,
             kp: T::zero(),
+            common: CommonParams {
+                use_mag: false,
+                ..Default::default()
+            },
             ..Default::default()
         },
     ]

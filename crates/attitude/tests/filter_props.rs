@@ -3,6 +3,7 @@
 //! finite unit quaternion after every sample, the bias stays finite and inside its box, and a
 //! sample with an invalid `dt` changes nothing.
 
+use attitude::filter::CommonParams;
 use attitude::filter::{
     ImuSample, Madgwick, MadgwickParams, Mahony, MahonyParams, OrientationFilter, Propagation,
     Status,
@@ -93,9 +94,12 @@ fn check<T: Real>(f: &mut dyn OrientationFilter<T>, input: &[ImuSample<T>], tol:
 
 fn mahony_check<T: Real>(input: &[ImuSample<T>], prop: Propagation, tol: f64) {
     let p = MahonyParams {
-        propagation: prop,
         ki: T::lit(5.0), // large, to exercise the anti-windup box
-        init_period_s: T::lit(0.05),
+        common: CommonParams {
+            init_period_s: T::lit(0.05),
+            propagation: prop,
+            ..Default::default()
+        },
         ..Default::default()
     };
     let mut f = Mahony::new(p).unwrap();
@@ -106,8 +110,11 @@ fn mahony_check<T: Real>(input: &[ImuSample<T>], prop: Propagation, tol: f64) {
         .all(|x| x.is_finite_val() && x.abs() <= p.bias_limit_rad_s));
     // The same input with 6D forced and no rejection gate.
     let mut f = Mahony::new(MahonyParams {
-        use_mag: false,
-        acc_rejection_m_s2: None,
+        common: CommonParams {
+            use_mag: false,
+            acc_rejection_m_s2: None,
+            ..p.common
+        },
         ..p
     })
     .unwrap();
@@ -116,15 +123,21 @@ fn mahony_check<T: Real>(input: &[ImuSample<T>], prop: Propagation, tol: f64) {
 
 fn madgwick_check<T: Real>(input: &[ImuSample<T>], prop: Propagation, tol: f64) {
     let p = MadgwickParams {
-        propagation: prop,
-        init_period_s: T::lit(0.05),
+        common: CommonParams {
+            propagation: prop,
+            init_period_s: T::lit(0.05),
+            ..Default::default()
+        },
         ..Default::default()
     };
     let mut f = Madgwick::new(p).unwrap();
     check(&mut f, input, tol);
     let mut f = Madgwick::new(MadgwickParams {
-        use_mag: false,
-        acc_rejection_m_s2: None,
+        common: CommonParams {
+            use_mag: false,
+            acc_rejection_m_s2: None,
+            ..p.common
+        },
         ..p
     })
     .unwrap();
@@ -161,7 +174,7 @@ proptest! {
         let mut f = Mahony::<f64>::new(MahonyParams::default()).unwrap();
         f.set_attitude(&q);
         let mut s = f.state();
-        s.q_nav_body = q;
+        s.core.q_nav_body = q;
         s.gyr_bias_rad_s = Vec3::new(x, y, z);
         f.set_state(s);
         let a = f.attitude();

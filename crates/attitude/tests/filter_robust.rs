@@ -2,7 +2,7 @@
 //! multi-rate updates, NaN robustness, and a BROAD regression.
 
 use attitude::filter::robust::{Robust, RobustParams};
-use attitude::filter::{ImuSample, OrientationFilter, Status};
+use attitude::filter::{CommonParams, ImuSample, OrientationFilter, Propagation, Status};
 use attitude::rotation::{error_angle, quat_from_rotvec, up_in_body, EulerZyx};
 use attitude::{Quat, Real, Vec3};
 use proptest::prelude::*;
@@ -436,6 +436,159 @@ fn params_are_validated() {
     assert!(Robust::new(p).is_err());
     p.tau_acc_s = f64::NAN;
     assert!(Robust::new(p).is_err());
+    // The one `ParamError`, and the common block validated as in the other filters.
+    p.tau_acc_s = 3.0;
+    p.common.declination_rad = f64::INFINITY;
+    assert_eq!(Robust::new(p).unwrap_err().name, "declination_rad");
+    p.common.declination_rad = 0.0;
+    p.mag_delay_s = -0.5; // a lead is allowed
+    assert!(Robust::new(p).is_ok());
+    p.mag_delay_s = f64::NAN;
+    let e = Robust::new(p).unwrap_err();
+    assert_eq!(e.name, "mag_delay_s");
+    assert!(!e.to_string().contains("> 0"), "{e}");
+}
+
+/// `set_attitude` keeps the state's invariant: the inclination part `q_E'_I` is a rotation
+/// about a horizontal axis (no vertical component), the heading goes into `δ`, and the
+/// attitude read back is the one set (also after strapdown motion, so `q_I_B ≠ 1`).
+#[test]
+fn set_attitude_splits_heading_from_inclination() {
+    let log = synthetic_log(300);
+    for target in [
+        EulerZyx::new(10.0 * DEG, -20.0 * DEG, 135.0 * DEG).to_quat(),
+        EulerZyx::new(0.0, 0.0, -170.0 * DEG).to_quat(),
+        EulerZyx::new(180.0 * DEG, 0.0, 30.0 * DEG).to_quat(),
+    ] {
+        let mut f = new_f64();
+        for s in &log {
+            f.update(s);
+        }
+        f.set_attitude(&target);
+        let st = f.state();
+        assert!(
+            st.q_e1_i.k.abs() < 1e-12,
+            "q_E'_I has a vertical part: {:?}",
+            st.q_e1_i
+        );
+        assert!(error_angle(&f.attitude(), &target) < 1e-12);
+        assert!(st.delta_rad.abs() <= core::f64::consts::PI);
+    }
+    let mut f = new_f64();
+    let before = f.state();
+    let nan = Quat::new_unchecked(attitude::nalgebra::Quaternion::new(f64::NAN, 0.0, 0.0, 0.0));
+    f.set_attitude(&nan);
+    assert_eq!(f.state(), before, "a NaN attitude is ignored");
+}
+
+/// `set_state` refuses a state with a NaN (as Mahony's does): the filter restarts from its
+/// initial state instead of carrying the NaN into every later attitude.
+#[test]
+fn set_state_repairs_a_nan_state() {
+    let log = synthetic_log(300);
+    let mut f = new_f64();
+    for s in &log {
+        f.update(s);
+    }
+    let good = f.state();
+    let mut g = new_f64();
+    g.set_state(&good);
+    assert_eq!(g.state(), good, "a valid state is kept bit for bit");
+    let mut bad = good;
+    bad.acc_lp_i.x = f64::NAN;
+    g.set_state(&bad);
+    assert_eq!(g.state(), new_f64().state());
+    for s in &log {
+        g.update(s);
+        assert!(g.attitude().coords.iter().all(|c| c.is_finite()));
+    }
+}
+
+/// The options every filter has, in Robust: the declination references the heading to true
+/// north, `use_mag = false` equals a log without magnetometer, the acceleration gate rejects
+/// with the same flag as the other filters, and the propagation methods agree on a slow turn.
+#[test]
+fn common_options_apply_to_robust() {
+    // Declination δ = +12°: the field points at azimuth δ east of true north (= nav y).
+    let d = 12.0 * DEG;
+    let truth = EulerZyx::new(10.0 * DEG, 5.0 * DEG, -135.0 * DEG).to_quat();
+    let m_true_nav = Quat::from_axis_angle(&Vec3::z_axis(), -d) * mag_nav();
+    let p = RobustParams {
+        common: CommonParams {
+            declination_rad: d,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let mut f = Robust::new(p).unwrap();
+    let (acc, _) = readings(&truth);
+    let s = ImuSample {
+        dt_s: 0.01,
+        gyr_rad_s: Vec3::zeros(),
+        acc_m_s2: Some(acc),
+        mag: Some(truth.inverse() * m_true_nav),
+    };
+    for _ in 0..500 {
+        f.update(&s);
+    }
+    let err = error_angle(&f.attitude(), &truth);
+    assert!(err < 1e-6, "declination: {err}");
+
+    // use_mag = false is the 6D filter.
+    let log = synthetic_log(500);
+    let no_mag = RobustParams {
+        common: CommonParams {
+            use_mag: false,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let (mut a, mut b) = (Robust::new(no_mag).unwrap(), new_f64());
+    for s in &log {
+        a.update(s);
+        b.update(&ImuSample { mag: None, ..*s });
+    }
+    assert_eq!(a.state(), b.state());
+
+    // The acceleration gate.
+    let gated = RobustParams {
+        common: CommonParams {
+            acc_rejection_m_s2: Some(2.0),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let mut f = Robust::new(gated).unwrap();
+    let st = f.update(&ImuSample {
+        acc_m_s2: Some(Vec3::new(0.0, 0.0, 15.0)),
+        ..log[0]
+    });
+    assert!(st.contains(Status::ACC_REJECTED) && !st.contains(Status::ACC_USED));
+    assert!(f.update(&log[0]).contains(Status::ACC_USED));
+
+    // Every propagation method: the same attitude to well below a degree after 5 s of the log.
+    let exp = {
+        let mut f = new_f64();
+        log.iter().for_each(|s| {
+            f.update(s);
+        });
+        f.attitude()
+    };
+    for m in [Propagation::Rk1, Propagation::Rk2, Propagation::Rk4] {
+        let p = RobustParams {
+            common: CommonParams {
+                propagation: m,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let mut f = Robust::new(p).unwrap();
+        log.iter().for_each(|s| {
+            f.update(s);
+        });
+        let e = error_angle(&f.attitude(), &exp);
+        assert!(e < 0.01 * DEG, "{m:?}: {e}");
+    }
 }
 
 /// BROAD regression (real IMU data, optical ground truth): 9D total and inclination RMSE over the

@@ -1,6 +1,7 @@
 //! Filters against independent truth: static and constant-rate motions generated here from the
 //! conventions (acc = g·up_in_body(q), mag = q⁻¹·m_nav, gyro = ω + bias), never from filter code.
 
+use attitude::filter::CommonParams;
 use attitude::filter::{
     ImuSample, Madgwick, MadgwickParams, Mahony, MahonyParams, OrientationFilter, Propagation,
     Status,
@@ -56,14 +57,20 @@ fn both_gated<T: Real + 'static>() -> Vec<(&'static str, Box<dyn OrientationFilt
         (
             "mahony",
             Box::new(mahony::<T>(MahonyParams {
-                acc_rejection_m_s2: gate,
+                common: CommonParams {
+                    acc_rejection_m_s2: gate,
+                    ..Default::default()
+                },
                 ..MahonyParams::default()
             })),
         ),
         (
             "madgwick",
             Box::new(madgwick::<T>(MadgwickParams {
-                acc_rejection_m_s2: gate,
+                common: CommonParams {
+                    acc_rejection_m_s2: gate,
+                    ..Default::default()
+                },
                 ..MadgwickParams::default()
             })),
         ),
@@ -186,15 +193,19 @@ fn heading_from_mag_with_and_without_declination() {
     let d = 12.0 * DEG;
     let m_true_nav = Quat::from_axis_angle(&Vec3::z_axis(), -d) * m_nav::<f64>();
     assert!(m_true_nav.x > 0.0);
+    let common = CommonParams {
+        declination_rad: d,
+        ..Default::default()
+    };
     for name in ["mahony", "madgwick"] {
         let mut f: Box<dyn OrientationFilter<f64>> = if name == "mahony" {
             Box::new(mahony(MahonyParams {
-                declination_rad: d,
+                common,
                 ..Default::default()
             }))
         } else {
             Box::new(madgwick(MadgwickParams {
-                declination_rad: d,
+                common,
                 ..Default::default()
             }))
         };
@@ -280,7 +291,10 @@ fn acceleration_rejection_flags_and_limits_error() {
     let a_nav = Vec3::new(8.0, 0.0, 0.0); // 8 m/s² east for 2 s
     let run = |rej: Option<f64>| -> (f64, usize) {
         let mut f = mahony::<f64>(MahonyParams {
-            acc_rejection_m_s2: rej,
+            common: CommonParams {
+                acc_rejection_m_s2: rej,
+                ..Default::default()
+            },
             ..Default::default()
         });
         for _ in 0..100 {
@@ -391,12 +405,18 @@ fn propagation_methods_agree_on_small_steps() {
         Propagation::Exp,
     ] {
         let mut f = mahony::<f64>(MahonyParams {
-            propagation: m,
+            common: CommonParams {
+                propagation: m,
+                ..Default::default()
+            },
             ..Default::default()
         });
         errs.push(run_rotation(&mut f, 500));
         let mut g = madgwick::<f64>(MadgwickParams {
-            propagation: m,
+            common: CommonParams {
+                propagation: m,
+                ..Default::default()
+            },
             ..Default::default()
         });
         errs.push(run_rotation(&mut g, 500));
@@ -432,8 +452,11 @@ fn madgwick_beta_is_the_quaternion_convergence_rate() {
 fn fast_initial_convergence() {
     let truth = EulerZyx::new(40.0 * DEG, 0.0, 0.0).to_quat();
     let p = MahonyParams {
-        init_period_s: 1.0,
         init_kp: 10.0,
+        common: CommonParams {
+            init_period_s: 1.0,
+            ..Default::default()
+        },
         ..Default::default()
     };
     let mut fast = mahony::<f64>(p);
@@ -559,22 +582,34 @@ fn mahony_state_round_trip() {
 #[test]
 fn params_validation() {
     assert!(Mahony::<f64>::new(MahonyParams {
-        acc_rejection_m_s2: Some(0.0),
+        common: CommonParams {
+            acc_rejection_m_s2: Some(0.0),
+            ..Default::default()
+        },
         ..Default::default()
     })
     .is_err());
     assert!(Mahony::<f64>::new(MahonyParams {
-        gravity_m_s2: 0.0,
+        common: CommonParams {
+            gravity_m_s2: 0.0,
+            ..Default::default()
+        },
         ..Default::default()
     })
     .is_err());
     assert!(Mahony::<f64>::new(MahonyParams {
-        declination_rad: f64::NAN,
+        common: CommonParams {
+            declination_rad: f64::NAN,
+            ..Default::default()
+        },
         ..Default::default()
     })
     .is_err());
     assert!(Madgwick::<f32>::new(MadgwickParams {
-        init_period_s: -1.0,
+        common: CommonParams {
+            init_period_s: -1.0,
+            ..Default::default()
+        },
         ..Default::default()
     })
     .is_err());

@@ -5,6 +5,7 @@
 //!
 //! (The core forbids `unsafe`; this test crate needs it only for the `GlobalAlloc` impl.)
 
+use attitude::filter::CommonParams;
 use attitude::filter::{
     ImuSample, Madgwick, MadgwickParams, Mahony, MahonyParams, OrientationFilter, Propagation,
     Status,
@@ -93,18 +94,24 @@ fn filters<T: Real + 'static>() -> Vec<Box<dyn OrientationFilter<T>>> {
         for use_mag in [false, true] {
             out.push(Box::new(
                 Mahony::new(MahonyParams {
-                    propagation: prop,
-                    use_mag,
-                    init_period_s: T::lit(0.2),
+                    common: CommonParams {
+                        propagation: prop,
+                        use_mag,
+                        init_period_s: T::lit(0.2),
+                        ..Default::default()
+                    },
                     ..Default::default()
                 })
                 .unwrap(),
             ));
             out.push(Box::new(
                 Madgwick::new(MadgwickParams {
-                    propagation: prop,
-                    use_mag,
-                    init_period_s: T::lit(0.2),
+                    common: CommonParams {
+                        propagation: prop,
+                        use_mag,
+                        init_period_s: T::lit(0.2),
+                        ..Default::default()
+                    },
                     ..Default::default()
                 })
                 .unwrap(),
@@ -163,8 +170,11 @@ fn bank_updates_do_not_allocate() {
     for p in [
         MahonyParams::default(),
         MahonyParams {
-            propagation: Propagation::Rk4,
-            use_mag: false,
+            common: CommonParams {
+                propagation: Propagation::Rk4,
+                use_mag: false,
+                ..Default::default()
+            },
             ..Default::default()
         },
     ] {

@@ -5,7 +5,14 @@
 //! Everything here is allocation-free, never panics and never returns NaN: invalid input gives
 //! `None` (or a flag), so a filter can skip that sensor for the sample.
 //!
-//! # Validation rules (every filter)
+//! # Validation rules (Mahony, Madgwick and the bank)
+//!
+//! These are the rules of the complementary filters ([`super::complementary`]) and of
+//! [`super::multi`]. [`Robust`](super::robust::Robust) applies its own, documented in
+//! [`RobustParams`](super::robust::RobustParams): `dt` within `[1 µs, max_dt_s]`, gyro norm
+//! `≤ max_gyr_rad_s` and accelerometer norm `≤ max_acc_m_s2` (else `*_INVALID`), accelerometer
+//! norms below 0.1 m/s² and fields with a horizontal part below sin 3° of their norm count as
+//! zero; the acceleration gate (`ACC_REJECTED`) is the same.
 //!
 //! | input | rejected when | flag | effect |
 //! |---|---|---|---|

@@ -35,7 +35,7 @@
 //! q     ← normalize(q + (½ q ⊗ ω + q̇_ε)·T)
 //! ```
 //! implemented as a corrected body rate: the tangent part of `∇f` maps to the body-rate gradient
-//! `g = ½·vec(q* ⊗ ∇f)`, and `ω_c = ω − 2β·g/‖g‖`, propagated with [`Propagation`] (Exp by default).
+//! `g = ½·vec(q* ⊗ ∇f)`, and `ω_c = ω − 2β·g/‖g‖`, propagated with [`Propagation`](super::Propagation) (Exp by default).
 //! This differs from the paper's step in four documented ways:
 //! - **gradient at the prediction.** `∇f` is evaluated at the gyro prediction
 //!   `q⁻ = propagate(q_{k−1}, ω, T)` (the attitude at the measurement's time), not at `q_{k−1}`;
@@ -63,8 +63,9 @@
 //! fifth of it; [`gradient`] keeps the paper's form for reference, and the tests check the two
 //! agree.
 
-use super::common::{self, Propagation};
-use super::{ImuSample, OrientationFilter, Status};
+use super::common;
+use super::complementary::{Aiding, Complementary, ComplementaryState, Correction};
+use super::{CommonParams, Status};
 use crate::{ParamError, Quat, Real, Vec3};
 use nalgebra::Quaternion;
 
@@ -76,45 +77,17 @@ pub struct MadgwickParams<T> {
     /// choice; the paper suggests `√(3/4)·ω̃` for gyro error ω̃; the BROAD benchmark's tuned value
     /// for its implementation is 0.12). `≥ 0`.
     pub beta_rad_s: T,
-    /// Use the magnetometer when a sample carries one (9D). `false` forces 6D. Default `true`.
-    pub use_mag: bool,
-    /// Magnetic declination δ, radians, east positive; 0 (default): nav y = magnetic north.
-    pub declination_rad: T,
-    /// Expected specific-force norm at rest, m/s². Default 9.81. `> 0`.
-    pub gravity_m_s2: T,
-    /// Acceleration-rejection gate: the accelerometer is ignored (`ACC_REJECTED`) when
-    /// `|‖a‖ − g| >` this, m/s² (e.g. `Some(2.0)`, ≈ 0.2 g). `> 0` when set.
-    /// Default `None` (never rejected, as in the seed and the papers): a norm gate without a
-    /// recovery timeout can shut the accelerometer out for seconds during sustained motion, and
-    /// the attitude then drifts on the gyro alone. Measured on the 30 BROAD trials
-    /// (`bash bench/accuracy.sh`, docs/accuracy.md): with `Some(2.0)` Mahony's mean 9D total
-    /// RMSE was 25.0° against 16.0° without it, Madgwick's 7.7° against 5.0°.
-    pub acc_rejection_m_s2: Option<T>,
-    /// β used for the first `init_period_s` seconds after initialization, rad/s. Default 2.5.
+    /// β used for the first `common.init_period_s` seconds after initialization, rad/s.
+    /// Default 2.5. `≥ 0`.
     pub init_beta_rad_s: T,
-    /// Length of the fast-convergence phase, s. Default 0.0 (off). `≥ 0`.
-    pub init_period_s: T,
-    /// How the attitude is propagated with the corrected rate. Default [`Propagation::Exp`].
-    pub propagation: Propagation,
-}
-
-impl<T: Real> Default for MadgwickParams<T> {
-    fn default() -> Self {
-        Self {
-            beta_rad_s: T::lit(0.1),
-            use_mag: true,
-            declination_rad: T::zero(),
-            gravity_m_s2: T::lit(9.81),
-            acc_rejection_m_s2: None,
-            init_beta_rad_s: T::lit(2.5),
-            init_period_s: T::zero(),
-            propagation: Propagation::Exp,
-        }
-    }
+    /// The options every filter has (magnetometer use, declination, gravity, acceleration
+    /// gate, fast-convergence period, propagation, sensor limits).
+    pub common: CommonParams<T>,
 }
 
 impl<T: Real> MadgwickParams<T> {
-    /// Checks every field's range (see the field docs).
+    /// Checks every field's range: the common block ([`CommonParams::validate`]), then the
+    /// gains (see the field docs).
     ///
     /// ```
     /// use attitude::filter::madgwick::MadgwickParams;
@@ -123,52 +96,30 @@ impl<T: Real> MadgwickParams<T> {
     /// assert_eq!(bad.validate().unwrap_err().name, "beta_rad_s");
     /// ```
     pub fn validate(&self) -> Result<(), ParamError> {
+        self.common.validate()?;
         common::check_ge("beta_rad_s", self.beta_rad_s, 0.0, "finite and >= 0")?;
-        if !self.declination_rad.is_finite_val() {
-            return Err(ParamError::new(
-                "declination_rad",
-                self.declination_rad.to_f64(),
-                "finite",
-            ));
-        }
-        common::check_gt("gravity_m_s2", self.gravity_m_s2, 0.0, "finite and > 0")?;
-        if let Some(t) = self.acc_rejection_m_s2 {
-            common::check_gt("acc_rejection_m_s2", t, 0.0, "finite and > 0 (or None)")?;
-        }
         common::check_ge(
             "init_beta_rad_s",
             self.init_beta_rad_s,
             0.0,
             "finite and >= 0",
         )?;
-        common::check_ge("init_period_s", self.init_period_s, 0.0, "finite and >= 0")?;
         Ok(())
     }
 }
 
-/// Everything of [`Madgwick`] that changes per sample.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MadgwickState<T: Real> {
-    /// Attitude `q_nav_body` (ENU).
-    pub q_nav_body: Quat<T>,
-    /// The attitude has been initialized (from the accelerometer or by `set_attitude`).
-    pub initialized: bool,
-    /// The heading has been initialized (from the magnetometer or by `set_attitude`).
-    pub heading_initialized: bool,
-    /// Time since initialization, s (saturates).
-    pub time_since_init_s: T,
-}
-
-impl<T: Real> Default for MadgwickState<T> {
+impl<T: Real> Default for MadgwickParams<T> {
     fn default() -> Self {
         Self {
-            q_nav_body: Quat::identity(),
-            initialized: false,
-            heading_initialized: false,
-            time_since_init_s: T::zero(),
+            beta_rad_s: T::lit(0.1),
+            init_beta_rad_s: T::lit(2.5),
+            common: CommonParams::default(),
         }
     }
 }
+
+/// Everything of [`Madgwick`] that changes per sample: exactly the skeleton's state.
+pub type MadgwickState<T> = ComplementaryState<T>;
 
 /// The paper's gradient `∇f = Jᵀ·f` of `f(q) = Cᵀ(q)·d − s` over the quaternion components
 /// `(w, x, y, z)` (report eq. 20, 25, 28–31 for a general reference `d`), with the paper's
@@ -221,7 +172,7 @@ pub fn gradient<T: Real>(q: &Quat<T>, d: &Vec3<T>, s: &Vec3<T>) -> Quaternion<T>
 }
 
 /// The body-rate form of a quaternion gradient: `½·vec(q* ⊗ ∇f)` (the radial part drops out).
-/// The filter uses its closed form (see `Madgwick::correction`); the tests check the two agree.
+/// The filter uses its closed form (see `MadgwickParams::correction`); the tests check the two agree.
 #[cfg(test)]
 fn body_gradient<T: Real>(q: &Quat<T>, grad: &Quaternion<T>) -> Vec3<T> {
     (q.quaternion().conjugate() * grad).imag() * T::lit(0.5)
@@ -237,95 +188,63 @@ fn body_gradient<T: Real>(q: &Quat<T>, grad: &Quaternion<T>) -> Vec3<T> {
 /// assert!(f.update(&s).contains(Status::GYR_USED | Status::ACC_USED));
 /// assert!(f.attitude().angle() < 1e-6);
 /// ```
-#[derive(Clone, Debug)]
-pub struct Madgwick<T: Real> {
-    params: MadgwickParams<T>,
-    state: MadgwickState<T>,
-    /// `(sin δ, cos δ, 0)` from `params.declination_rad` ([`common::mag_north_nav`]), computed
-    /// when the parameters are set instead of on every sample.
-    north_nav: Vec3<T>,
-}
+pub type Madgwick<T> = Complementary<T, MadgwickParams<T>>;
 
 impl<T: Real> Madgwick<T> {
-    /// A filter with validated parameters, uninitialized (the first valid accelerometer sample
-    /// sets the attitude).
-    ///
-    /// ```
-    /// use attitude::filter::madgwick::{Madgwick, MadgwickParams};
-    /// let f = Madgwick::<f64>::new(MadgwickParams { beta_rad_s: 0.12, ..Default::default() }).unwrap();
-    /// assert_eq!(f.params().beta_rad_s, 0.12);
-    /// assert!(Madgwick::<f64>::new(MadgwickParams { beta_rad_s: -0.1, ..Default::default() }).is_err());
-    /// ```
-    pub fn new(params: MadgwickParams<T>) -> Result<Self, ParamError> {
-        params.validate()?;
-        Ok(Self {
-            params,
-            state: MadgwickState::default(),
-            north_nav: common::mag_north_nav(params.declination_rad),
-        })
-    }
-
-    /// The parameters.
-    pub fn params(&self) -> &MadgwickParams<T> {
-        &self.params
-    }
-
-    /// Replaces the parameters (validated first; the state is kept).
-    pub fn set_params(&mut self, params: MadgwickParams<T>) -> Result<(), ParamError> {
-        params.validate()?;
-        self.params = params;
-        self.north_nav = common::mag_north_nav(params.declination_rad);
-        Ok(())
-    }
-
     /// The full state.
     pub fn state(&self) -> MadgwickState<T> {
-        self.state
+        *self.parts().0
     }
 
-    /// Restores a state; a non-finite or zero attitude becomes identity and uninitialized.
+    /// Restores a state ([`ComplementaryState::sanitized`]: a non-finite or zero attitude
+    /// becomes identity and uninitialized).
     pub fn set_state(&mut self, state: MadgwickState<T>) {
-        let mut s = state;
-        match common::try_unit_quat(s.q_nav_body.as_ref()) {
-            Some(q) => s.q_nav_body = q,
-            None => {
-                s.q_nav_body = Quat::identity();
-                s.initialized = false;
-                s.heading_initialized = false;
-            }
-        }
-        if !(s.time_since_init_s.is_finite_val() && s.time_since_init_s >= T::zero()) {
-            s.time_since_init_s = T::zero();
-        }
-        self.state = s;
+        self.set_parts(state.sanitized(), ());
+    }
+}
+
+/// Madgwick's correction for the [skeleton](super::complementary): the normalized gradient step (no
+/// state of its own).
+impl<T: Real> Correction<T> for MadgwickParams<T> {
+    type Extra = ();
+
+    fn common(&self) -> &CommonParams<T> {
+        &self.common
     }
 
-    /// The corrective body rate `−min(2β, ‖g‖/T)·g/‖g‖` at attitude `q` (zero when the gradient
-    /// vanishes).
-    fn correction(
-        north_nav: &Vec3<T>,
-        q: &Quat<T>,
-        acc: Option<&Vec3<T>>,
-        mag: Option<&Vec3<T>>,
-        beta: T,
-        dt: T,
-        st: &mut Status,
-    ) -> Vec3<T> {
+    fn check(&self) -> Result<(), ParamError> {
+        self.validate()
+    }
+
+    /// `ω` (Madgwick's filter estimates no bias).
+    fn predicted_rate(&self, _: &(), gyr_rad_s: &Vec3<T>) -> Vec3<T> {
+        *gyr_rad_s
+    }
+
+    /// The corrective body rate `−min(2β, ‖g‖/T)·g/‖g‖` at the prediction (zero when the
+    /// gradient vanishes); β is `init_beta_rad_s` in the fast phase.
+    fn correction(&self, _: &mut (), x: &Aiding<'_, T>, st: &mut Status) -> Vec3<T> {
+        let (q, dt) = (x.q_pred, x.dt_s);
+        let beta = if x.fast {
+            self.init_beta_rad_s
+        } else {
+            self.beta_rad_s
+        };
         // The body-rate gradients in closed form: for a unit `q`,
         // `½·vec(q* ⊗ Jᵀ(q, d)·f(q, d, s)) = (Cᵀ(q)·d) × s` exactly (so `v̂ × â` for gravity).
         // `gradient` + `body_gradient` compute the same thing the paper's way (about 110 more
         // flops); the unit tests `gradient_matches_cross_product` pin the identity.
         let v_hat = crate::rotation::up_in_body(q);
         let mut g = Vec3::zeros();
-        if let Some(a) = acc {
+        if let Some(a) = x.acc_unit {
             g += v_hat.cross(a);
             st.insert(Status::ACC_USED);
         }
-        if let Some(m) = mag {
+        if let Some(m) = x.mag_unit {
             let h = q * m;
             let hn = (h.x * h.x + h.y * h.y).sqrt();
             if hn >= T::lit(common::MAG_MIN_HORIZONTAL) {
-                let d_b = north_nav * hn + Vec3::new(T::zero(), T::zero(), h.z);
+                let d_b = x.north_nav * hn + Vec3::new(T::zero(), T::zero(), h.z);
                 let g_b = q.inverse_transform_vector(&d_b).cross(m);
                 g += v_hat * g_b.dot(&v_hat);
                 st.insert(Status::MAG_USED);
@@ -345,131 +264,6 @@ impl<T: Real> Madgwick<T> {
             }
             None => Vec3::zeros(),
         }
-    }
-}
-
-impl<T: Real> OrientationFilter<T> for Madgwick<T> {
-    fn update(&mut self, sample: &ImuSample<T>) -> Status {
-        let p = &self.params;
-        let dt = sample.dt_s;
-        if !common::dt_is_valid(dt) {
-            return Status::DT_INVALID;
-        }
-        let mut st = Status::empty();
-        let gyr_ok = common::is_finite3(&sample.gyr_rad_s);
-        if !gyr_ok {
-            st |= Status::GYR_INVALID;
-        }
-        let (acc, fa) = common::check_acc(
-            sample.acc_m_s2.as_ref(),
-            p.gravity_m_s2,
-            p.acc_rejection_m_s2,
-        );
-        st |= fa;
-        let (mag, fm) = match (p.use_mag, sample.mag.as_ref()) {
-            (true, Some(m)) => common::check_mag(Some(m)),
-            _ => (None, Status::empty()),
-        };
-        st |= fm;
-
-        if !self.state.initialized {
-            if let Some(a) = acc {
-                let (q, heading, fi) = common::initialize(&a, mag.as_ref(), p.declination_rad);
-                self.state.q_nav_body = q;
-                self.state.heading_initialized = heading;
-                self.state.initialized = true;
-                self.state.time_since_init_s = T::zero();
-                return st | fi;
-            }
-        }
-        if !gyr_ok {
-            return st;
-        }
-
-        let fast = self.state.time_since_init_s < p.init_period_s;
-        let beta = if fast {
-            p.init_beta_rad_s
-        } else {
-            p.beta_rad_s
-        };
-        let acc_c = if self.state.initialized { acc } else { None };
-        let mag_c = if self.state.initialized && self.state.heading_initialized {
-            mag
-        } else {
-            None
-        };
-        let w = sample.gyr_rad_s;
-        let q = self.state.q_nav_body;
-        // The prediction is left unnormalized (its norm is 1 to rounding, and the gradient's
-        // direction does not depend on it); it is normalized only if it becomes the attitude.
-        let q_pred = match p.propagation {
-            Propagation::Exp => {
-                let th = w * dt;
-                let Some((c, k)) = common::exp_coefficients(&th) else {
-                    return st | Status::GYR_INVALID; // absurd rate: attitude held
-                };
-                Quat::new_unchecked(common::mul_exp_raw(&q, &th, c, k))
-            }
-            method => match common::propagate(&q, &w, dt, method) {
-                Some(qp) => qp,
-                None => return st | Status::GYR_INVALID,
-            },
-        };
-        let w_corr = Self::correction(
-            &self.north_nav,
-            &q_pred,
-            acc_c.as_ref(),
-            mag_c.as_ref(),
-            beta,
-            dt,
-            &mut st,
-        );
-        let mut q_new = None;
-        if w_corr != Vec3::zeros() {
-            q_new = common::propagate(&q, &(w + w_corr), dt, p.propagation);
-        }
-        // (`q_pred` is finite and of norm 1 to rounding, so this never falls back to `q`.)
-        let q_new = q_new
-            .or_else(|| common::try_unit_quat(q_pred.quaternion()))
-            .unwrap_or(q);
-        self.state.q_nav_body = q_new;
-        st |= Status::GYR_USED;
-
-        if self.state.initialized && !self.state.heading_initialized {
-            if let Some(m) = mag {
-                let (q, fh) = common::snap_heading(&self.state.q_nav_body, &m, p.declination_rad);
-                if let Some(q) = q {
-                    self.state.q_nav_body = q;
-                    self.state.heading_initialized = true;
-                }
-                st |= fh;
-            }
-        }
-        if self.state.initialized {
-            let t = self.state.time_since_init_s + dt;
-            if t.is_finite_val() && t < T::lit(1e9) {
-                self.state.time_since_init_s = t;
-            }
-        }
-        st
-    }
-
-    fn attitude(&self) -> Quat<T> {
-        self.state.q_nav_body
-    }
-
-    /// Sets the attitude and marks tilt and heading initialized. A non-finite quaternion is ignored.
-    fn set_attitude(&mut self, q_nav_body: &Quat<T>) {
-        if let Some(q) = common::try_unit_quat(q_nav_body.as_ref()) {
-            self.state.q_nav_body = q;
-            self.state.initialized = true;
-            self.state.heading_initialized = true;
-            self.state.time_since_init_s = T::zero();
-        }
-    }
-
-    fn reset(&mut self) {
-        self.state = MadgwickState::default();
     }
 }
 

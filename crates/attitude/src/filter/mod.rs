@@ -9,21 +9,32 @@
 //! | Mahony PI complementary filter (the seed's), bias learning | [`mahony`] | [`MahonyParams`] | 6D / 9D |
 //! | Madgwick gradient descent | [`madgwick`] | [`MadgwickParams`] | 6D / 9D |
 //! | many Mahony filters at once (structure of arrays, SIMD) | [`multi`] | [`MahonyParams`] | 6D / 9D |
+//! | Robust: gyro-bias Kalman filter, rest detection, inertial-frame accelerometer low-pass, magnetic-disturbance rejection (the CLI's default) | [`robust`] | [`RobustParams`] | 6D / 9D |
 //!
-//! Shared validation, initialization and propagation are in [`common`]. 9D means a magnetometer
-//! is in the sample (and `use_mag` is on); it corrects the heading only, referenced to magnetic
-//! north (ENU y axis) unless a declination is given.
+//! The options every filter has (magnetometer use, declination, gravity, acceleration gate,
+//! fast-convergence period, propagation, sensor limits) are one block, [`CommonParams`]
+//! ([`params`]), embedded as the field `common` of each filter's parameters and validated once
+//! by [`CommonParams::validate`]; every filter refuses bad values with [`crate::ParamError`].
+//! Mahony and Madgwick are one update skeleton ([`complementary`]) with their own correction;
+//! shared validation, initialization and propagation are in [`common`]. 9D means a
+//! magnetometer is in the sample (and `use_mag` is on); it corrects the heading only,
+//! referenced to magnetic north (ENU y axis) unless a declination is given.
 
 pub mod common;
+pub mod complementary;
 pub mod limits;
 pub mod madgwick;
 pub mod mahony;
 pub mod multi;
+pub mod params;
 
 pub use common::Propagation;
+pub use complementary::ComplementaryState;
 pub use limits::SensorLimits;
 pub use madgwick::{Madgwick, MadgwickParams, MadgwickState};
 pub use mahony::{Mahony, MahonyParams, MahonyState};
+pub use params::CommonParams;
+pub use robust::{Robust, RobustParams};
 
 use crate::{Quat, Real, Vec3};
 

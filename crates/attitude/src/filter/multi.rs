@@ -38,6 +38,7 @@
 
 use super::common::{self, Propagation};
 use super::mahony::{Mahony, MahonyParams, MahonyState};
+use super::ComplementaryState;
 use super::{ImuSample, OrientationFilter, Status};
 use crate::{ParamError, Quat, Real, Vec3};
 use nalgebra::Quaternion;
@@ -90,10 +91,10 @@ impl<T: Real, const N: usize> MahonyBank<T, N> {
         Ok(Self {
             scalar,
             q: [
-                [s.q_nav_body.w; N],
-                [s.q_nav_body.i; N],
-                [s.q_nav_body.j; N],
-                [s.q_nav_body.k; N],
+                [s.core.q_nav_body.w; N],
+                [s.core.q_nav_body.i; N],
+                [s.core.q_nav_body.j; N],
+                [s.core.q_nav_body.k; N],
             ],
             bias: [[T::zero(); N]; 3],
             time_since_init_s: [T::zero(); N],
@@ -111,16 +112,18 @@ impl<T: Real, const N: usize> MahonyBank<T, N> {
     pub fn state(&self, i: usize) -> Option<MahonyState<T>> {
         let g = |a: &[T; N]| a.get(i).copied();
         Some(MahonyState {
-            q_nav_body: Quat::new_unchecked(Quaternion::new(
-                g(&self.q[0])?,
-                g(&self.q[1])?,
-                g(&self.q[2])?,
-                g(&self.q[3])?,
-            )),
+            core: ComplementaryState {
+                q_nav_body: Quat::new_unchecked(Quaternion::new(
+                    g(&self.q[0])?,
+                    g(&self.q[1])?,
+                    g(&self.q[2])?,
+                    g(&self.q[3])?,
+                )),
+                initialized: *self.initialized.get(i)?,
+                heading_initialized: *self.heading_initialized.get(i)?,
+                time_since_init_s: g(&self.time_since_init_s)?,
+            },
             gyr_bias_rad_s: Vec3::new(g(&self.bias[0])?, g(&self.bias[1])?, g(&self.bias[2])?),
-            initialized: *self.initialized.get(i)?,
-            heading_initialized: *self.heading_initialized.get(i)?,
-            time_since_init_s: g(&self.time_since_init_s)?,
         })
     }
 
@@ -134,7 +137,7 @@ impl<T: Real, const N: usize> MahonyBank<T, N> {
 
     /// The attitude `q_nav_body` of filter `i` (`None` past the last lane).
     pub fn attitude(&self, i: usize) -> Option<Quat<T>> {
-        self.state(i).map(|s| s.q_nav_body)
+        self.state(i).map(|s| s.core.q_nav_body)
     }
 
     /// Every filter back to its state after construction.
@@ -146,7 +149,8 @@ impl<T: Real, const N: usize> MahonyBank<T, N> {
     }
 
     fn put(&mut self, i: usize, s: &MahonyState<T>) {
-        let q = s.q_nav_body;
+        let (c, b) = (&s.core, &s.gyr_bias_rad_s);
+        let q = c.q_nav_body;
         let [qw, qx, qy, qz] = &mut self.q;
         let [bx, by, bz] = &mut self.bias;
         let vals = [
@@ -154,10 +158,10 @@ impl<T: Real, const N: usize> MahonyBank<T, N> {
             (qx, q.i),
             (qy, q.j),
             (qz, q.k),
-            (bx, s.gyr_bias_rad_s.x),
-            (by, s.gyr_bias_rad_s.y),
-            (bz, s.gyr_bias_rad_s.z),
-            (&mut self.time_since_init_s, s.time_since_init_s),
+            (bx, b.x),
+            (by, b.y),
+            (bz, b.z),
+            (&mut self.time_since_init_s, c.time_since_init_s),
         ];
         for (a, v) in vals {
             if let Some(x) = a.get_mut(i) {
@@ -165,10 +169,10 @@ impl<T: Real, const N: usize> MahonyBank<T, N> {
             }
         }
         if let Some(x) = self.initialized.get_mut(i) {
-            *x = s.initialized;
+            *x = c.initialized;
         }
         if let Some(x) = self.heading_initialized.get_mut(i) {
-            *x = s.heading_initialized;
+            *x = c.heading_initialized;
         }
     }
 
@@ -176,9 +180,9 @@ impl<T: Real, const N: usize> MahonyBank<T, N> {
     /// [`Mahony::update`] on every lane, bit for bit. Never allocates or panics.
     pub fn update(&mut self, samples: &BankSamples<T, N>, status: &mut [Status; N]) {
         let p = *self.scalar.params();
-        let mut scalar = [p.propagation != Propagation::Exp; N];
-        if p.propagation == Propagation::Exp {
-            match (&samples.mag, p.use_mag) {
+        let mut scalar = [p.common.propagation != Propagation::Exp; N];
+        if p.common.propagation == Propagation::Exp {
+            match (&samples.mag, p.common.use_mag) {
                 (Some(m), true) => self.kernel::<true>(samples, m, status, &mut scalar),
                 _ => {
                     let m = &samples.acc_m_s2; // unused by the 6D kernel
@@ -191,7 +195,7 @@ impl<T: Real, const N: usize> MahonyBank<T, N> {
             if need {
                 if let (Some(state), Some(s)) = (self.state(i), samples.lane(i)) {
                     let mut f = self.scalar.clone();
-                    *f.state_mut() = state;
+                    f.set_state_unchecked(state);
                     *st = f.update(&s);
                     self.put(i, &f.state());
                 }
@@ -262,13 +266,13 @@ struct Consts<T> {
 impl<T: Real> Consts<T> {
     fn new(p: &MahonyParams<T>, north: &Vec3<T>) -> Self {
         Self {
-            gravity: p.gravity_m_s2,
-            gate: p.acc_rejection_m_s2.is_some(),
-            gate_m_s2: p.acc_rejection_m_s2.unwrap_or(T::zero()),
+            gravity: p.common.gravity_m_s2,
+            gate: p.common.acc_rejection_m_s2.is_some(),
+            gate_m_s2: p.common.acc_rejection_m_s2.unwrap_or(T::zero()),
             kp: p.kp,
             init_kp: p.init_kp,
             ki: p.ki,
-            init_period_s: p.init_period_s,
+            init_period_s: p.common.init_period_s,
             bias_limit: p.bias_limit_rad_s,
             mag_weight: p.mag_weight,
             north_x: north.x,

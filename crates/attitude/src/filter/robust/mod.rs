@@ -73,12 +73,13 @@ pub mod params;
 pub mod state;
 
 pub use coeffs::Coefficients;
-pub use params::{ParamError, RobustParams};
+pub use params::RobustParams;
 pub use state::{MagState, RobustState};
 
+use super::common::{self, Propagation};
 use super::{ImuSample, OrientationFilter, Status};
 use crate::rotation::quat_from_rotvec;
-use crate::{Mat3, Quat, Real, Vec3};
+use crate::{Mat3, ParamError, Quat, Real, Vec3};
 
 /// Smallest accepted time step, s (no IMU samples at more than 1 MHz).
 const MIN_DT_S: f64 = 1e-6;
@@ -109,7 +110,7 @@ const TIME_MAX_S: f64 = 1e6;
 /// for _ in 0..100 {
 ///     f.update(&s);
 /// }
-/// assert!(f.attitude().angle() < 1e-6); // level, facing north: identity in ENU
+/// assert!(f.attitude().angle() < 1e-6); // identity in ENU: level, body x east, y (magnetic) north
 /// ```
 #[derive(Clone, Debug)]
 pub struct Robust<T: Real> {
@@ -177,9 +178,33 @@ impl<T: Real> Robust<T> {
     }
 
     /// Restores a state from [`Self::state`]: continuing from it reproduces the original run
-    /// bit-exactly (the cached coefficients depend only on `dt` and the parameters).
+    /// bit-exactly (the cached coefficients depend only on `dt` and the parameters). A state
+    /// that breaks the invariants is repaired as [`Mahony::set_state`](super::Mahony::set_state)
+    /// does: a state with any non-finite number, or a zero quaternion, is replaced by the
+    /// initial state (uninitialized; the attitude is then set again by the sensors); a
+    /// quaternion whose squared norm is off 1 by more than 10⁻³ is renormalized (a state from
+    /// [`Self::state`] is kept as it is); the bias is clipped to `±bias_clip_rad_s`.
     pub fn set_state(&mut self, state: &RobustState<T>) {
-        self.state = *state;
+        let mut s = *state;
+        let unit = |q: &Quat<T>| {
+            let n2 = q.as_ref().norm_squared();
+            if (n2 - T::one()).abs() <= T::lit(1e-3) {
+                Some(*q)
+            } else {
+                common::try_unit_quat(q.as_ref())
+            }
+        };
+        let qs = (unit(&s.q_i_b), unit(&s.q_e1_i));
+        match (s.is_finite(), qs) {
+            (true, (Some(q_i_b), Some(q_e1_i))) => {
+                s.q_i_b = q_i_b;
+                s.q_e1_i = q_e1_i;
+                let clip = self.params.bias_clip_rad_s;
+                s.bias_rad_s = s.bias_rad_s.map(|x| x.max(-clip).min(clip));
+                self.state = s;
+            }
+            _ => self.state = RobustState::initial(self.params.bias_sigma_init_rad_s),
+        }
     }
 
     /// The gyro bias estimate, rad/s, body frame.
@@ -277,7 +302,15 @@ impl<T: Real> Robust<T> {
         let w = gyr_rad_s - s.bias_rad_s;
         s.last_rate_rad_s = w.norm();
         s.last_w_rad_s = w;
-        s.q_i_b *= quat_from_rotvec(&(w * dt_s));
+        match p.common.propagation {
+            Propagation::Exp => s.q_i_b *= quat_from_rotvec(&(w * dt_s)),
+            // `w` is finite and bounded by `max_gyr_rad_s`, so the step is finite.
+            method => {
+                if let Some(q) = common::propagate(&s.q_i_b, &w, dt_s, method) {
+                    s.q_i_b = q;
+                }
+            }
+        }
         status
     }
 
@@ -290,10 +323,16 @@ impl<T: Real> Robust<T> {
         if !vec_ok(acc_m_s2) || acc_m_s2.norm() > self.params.max_acc_m_s2 {
             return Status::ACC_INVALID;
         }
-        if acc_m_s2.norm() < T::lit(ACC_ZERO_M_S2) {
+        let acc_norm = acc_m_s2.norm();
+        if acc_norm < T::lit(ACC_ZERO_M_S2) {
             return Status::ACC_ZERO;
         }
         let p = self.params;
+        if let Some(th) = p.common.acc_rejection_m_s2 {
+            if (acc_norm - p.common.gravity_m_s2).abs() > th {
+                return Status::ACC_REJECTED;
+            }
+        }
         self.coeffs.for_acc(&p, dt_s);
         if self.state.rest {
             self.coeffs.for_acc_rest(&p, dt_s);
@@ -314,8 +353,9 @@ impl<T: Real> Robust<T> {
         s.acc_n = sat_inc(s.acc_n);
         s.acc_time_s = (s.acc_time_s + dt_s).min(T::lit(TIME_MAX_S));
         let c_e1_b = (s.q_e1_i * s.q_i_b).to_rotation_matrix().into_inner();
-        if T::lit(s.acc_n as f64) * dt_s < p.tau_acc_s {
-            // Start-up: the running mean of the samples so far, no lag to speak of.
+        if T::lit(s.acc_n as f64) * dt_s < p.tau_acc_s.max(p.common.init_period_s) {
+            // Start-up (the fast-convergence phase): the running mean of the samples so far,
+            // no lag to speak of.
             let inv_n = T::one() / T::lit(s.acc_n as f64);
             s.acc_lp_i += (acc_i - s.acc_lp_i) * inv_n;
             s.c_lp += (c_e1_b - s.c_lp) * inv_n;
@@ -419,11 +459,17 @@ impl<T: Real> Robust<T> {
         }
         let dip = (-m.z).atan2(horiz);
         // Heading error after the current correction δ: rotating by ψ about z brings the
-        // horizontal field of Rz(δ)·m_E' to north (+y): ψ = atan2(m_x, m_y) of that vector.
+        // horizontal field of Rz(δ)·m_E' to magnetic north (+y, or azimuth `declination_rad`
+        // east of it): ψ = atan2(m_x, m_y) − declination of that vector.
         let (sd, cd) = s.delta_rad.sin_cos();
         let mx = cd * m.x - sd * m.y;
         let my = sd * m.x + cd * m.y;
-        let psi = mx.atan2(my);
+        let psi = if p.common.declination_rad == T::zero() {
+            mx.atan2(my)
+        } else {
+            // North is `(sin δ, cos δ, 0)`: bring the field's azimuth to δ.
+            wrap_pi(mx.atan2(my) - p.common.declination_rad)
+        };
 
         let ms = &mut s.mag;
         ms.cur_n = sat_inc(ms.cur_n);
@@ -592,6 +638,30 @@ fn limit_covariance<T: Real>(p: &mut Mat3<T>, max: T) {
     }
 }
 
+/// `q = Rz(δ) ⊗ s` with `s` a rotation about a horizontal axis (`s.k = 0`): the twist about
+/// the vertical `(w, 0, 0, z)/‖·‖` and the swing `s = twist* ⊗ q`. When `w = z = 0` (a half
+/// turn about a horizontal axis) the twist is undefined and taken as the identity.
+fn split_heading<T: Real>(q: &Quat<T>) -> (T, Quat<T>) {
+    let n = (q.w * q.w + q.k * q.k).sqrt();
+    if !(n > T::eps()) {
+        return (T::zero(), *q);
+    }
+    let twist = Quat::new_unchecked(nalgebra::Quaternion::new(
+        q.w / n,
+        T::zero(),
+        T::zero(),
+        q.k / n,
+    ));
+    let swing = twist.inverse() * q;
+    let swing = Quat::new_normalize(nalgebra::Quaternion::new(
+        swing.w,
+        swing.i,
+        swing.j,
+        T::zero(),
+    ));
+    (wrap_pi(T::lit(2.0) * q.k.atan2(q.w)), swing)
+}
+
 impl<T: Real> OrientationFilter<T> for Robust<T> {
     fn update(&mut self, sample: &ImuSample<T>) -> Status {
         if !self.dt_ok(sample.dt_s) {
@@ -601,7 +671,7 @@ impl<T: Real> OrientationFilter<T> for Robust<T> {
         if let Some(a) = &sample.acc_m_s2 {
             st |= self.update_acc(a, sample.dt_s);
         }
-        if let Some(m) = &sample.mag {
+        if let (true, Some(m)) = (self.params.common.use_mag, &sample.mag) {
             st |= self.update_mag(m, sample.dt_s);
         }
         st
@@ -614,13 +684,23 @@ impl<T: Real> OrientationFilter<T> for Robust<T> {
         Quat::new_normalize((rz * s.q_e1_i * s.q_i_b).into_inner())
     }
 
-    /// Sets `q_E_B`; keeps the bias and the magnetic reference. The accelerometer low-pass is
-    /// re-aligned so that the inclination is then corrected gradually (time constant `τ_acc`),
-    /// not reset at the next sample; the heading is marked initialized.
+    /// Sets `q_E_B`; keeps the bias and the magnetic reference. The attitude is split as the
+    /// state's invariant requires: `q_E_B ⊗ q_I_B* = Rz(δ) ⊗ q_E'_I` with `q_E'_I` a rotation
+    /// about a horizontal axis (swing-twist decomposition about the vertical: for
+    /// `(w, x, y, z)`, `δ = 2·atan2(z, w)` and `q_E'_I = Rz(δ)* ⊗ (w, x, y, z)`, whose `z`
+    /// component is zero). The accelerometer low-pass is re-aligned so that the inclination is
+    /// then corrected gradually (time constant `τ_acc`), not reset at the next sample; the
+    /// heading is marked initialized. A non-finite or zero quaternion is ignored.
     fn set_attitude(&mut self, q_nav_body: &Quat<T>) {
+        let Some(q_nav_body) = super::common::try_unit_quat(q_nav_body.as_ref()) else {
+            return;
+        };
+        let q_nav_body = &q_nav_body;
         let s = &mut self.state;
-        s.delta_rad = T::zero();
-        s.q_e1_i = q_nav_body * s.q_i_b.inverse();
+        let q_e_i = q_nav_body * s.q_i_b.inverse();
+        let (delta, q_e1_i) = split_heading(&q_e_i);
+        s.delta_rad = delta;
+        s.q_e1_i = q_e1_i;
         let up_i = s.q_e1_i.inverse() * Vec3::z();
         s.acc_lp_i = up_i * s.acc_lp_i.norm();
         s.acc_lp_rate_i = Vec3::zeros();

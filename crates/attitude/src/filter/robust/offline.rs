@@ -21,9 +21,10 @@
 //! backward estimate is rotated about the vertical by the circular mean of the heading
 //! difference between the passes.
 
-use super::{ParamError, Robust, RobustParams};
+use super::{Robust, RobustParams};
 use crate::filter::{ImuSample, OrientationFilter, Status};
 use crate::rotation::{quat_from_rotvec, rotvec_from_quat};
+use crate::ParamError;
 use crate::{Mat3, Quat, Real, Vec3};
 use alloc::vec::Vec;
 

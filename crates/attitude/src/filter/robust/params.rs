@@ -1,7 +1,9 @@
 //! Tuning of [`Robust`](super::Robust): physical time constants and sensor-noise levels,
 //! independent of the sampling rate.
 
-use crate::Real;
+use crate::filter::common::check_gt;
+use crate::filter::CommonParams;
+use crate::{ParamError, Real};
 
 /// Parameters of [`Robust`](super::Robust). Every field is rate-independent (seconds, rad/s,
 /// m/s², ratios); the per-sample gains are derived from them and `dt` in
@@ -106,6 +108,16 @@ pub struct RobustParams<T> {
     /// Largest plausible accelerometer norm, m/s²; larger readings are treated as invalid.
     /// Default 10⁴ m/s².
     pub max_acc_m_s2: T,
+
+    /// The options every filter has ([`CommonParams`]). In Robust: `use_mag` (`false`: the
+    /// magnetometer of a sample is not used, 6D), `declination_rad` (the heading correction
+    /// brings the field to `(sin δ, cos δ, 0)` instead of the nav y axis), `gravity_m_s2` and
+    /// `acc_rejection_m_s2` (the same norm gate as the other filters, before the accelerometer
+    /// enters the low-pass; off by default — the inertial-frame low-pass already rejects
+    /// linear acceleration), `init_period_s` (the start-up running mean of the accelerometer,
+    /// the fastest-converging unbiased average, lasts `max(τ_acc, init_period_s)`),
+    /// `propagation` (the strapdown integration of `q_I_B`), `limits` (validated, carried).
+    pub common: CommonParams<T>,
 }
 
 impl<T: Real> Default for RobustParams<T> {
@@ -142,30 +154,26 @@ impl<T: Real> Default for RobustParams<T> {
             max_dt_s: T::lit(1.0),
             max_gyr_rad_s: T::lit(1000.0),
             max_acc_m_s2: T::lit(1e4),
+            common: CommonParams::default(),
         }
     }
 }
-
-/// Why [`RobustParams`] were refused by [`Robust::new`](super::Robust::new).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ParamError {
-    /// The named field is not finite or not strictly positive.
-    NotPositive(&'static str),
-}
-
-impl core::fmt::Display for ParamError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            Self::NotPositive(name) => write!(f, "parameter `{name}` must be finite and > 0"),
-        }
-    }
-}
-
-impl core::error::Error for ParamError {}
 
 impl<T: Real> RobustParams<T> {
-    /// Checks that every time constant, threshold and noise level is finite and positive.
+    /// Checks the common block ([`CommonParams::validate`]), then that every time constant,
+    /// threshold and noise level is finite and positive, and that `mag_delay_s` is finite with
+    /// `|mag_delay_s| ≤ 1 s` (negative delays, a lead, are allowed).
+    ///
+    /// ```
+    /// use attitude::filter::robust::RobustParams;
+    /// assert!(RobustParams::<f64> { mag_delay_s: -0.02, ..Default::default() }.validate().is_ok());
+    /// let e = RobustParams::<f64> { mag_delay_s: 2.0, ..Default::default() }.validate().unwrap_err();
+    /// assert_eq!((e.name, e.requirement), ("mag_delay_s", "finite and within [-1, 1] s"));
+    /// let e = RobustParams::<f64> { tau_acc_s: 0.0, ..Default::default() }.validate().unwrap_err();
+    /// assert_eq!(e.name, "tau_acc_s");
+    /// ```
     pub fn validate(&self) -> Result<(), ParamError> {
+        self.common.validate()?;
         let fields = [
             (self.tau_acc_s, "tau_acc_s"),
             (self.tau_mag_s, "tau_mag_s"),
@@ -196,13 +204,15 @@ impl<T: Real> RobustParams<T> {
             (self.max_gyr_rad_s, "max_gyr_rad_s"),
             (self.max_acc_m_s2, "max_acc_m_s2"),
         ];
-        if !self.mag_delay_s.is_finite_val() || self.mag_delay_s.abs() > T::one() {
-            return Err(ParamError::NotPositive("mag_delay_s (finite, |d| ≤ 1 s)"));
+        if !(self.mag_delay_s.is_finite_val() && self.mag_delay_s.abs() <= T::one()) {
+            return Err(ParamError::new(
+                "mag_delay_s",
+                self.mag_delay_s.to_f64(),
+                "finite and within [-1, 1] s",
+            ));
         }
         for (v, name) in fields {
-            if !(v.is_finite_val() && v > T::zero()) {
-                return Err(ParamError::NotPositive(name));
-            }
+            check_gt(name, v, 0.0, "finite and > 0")?;
         }
         Ok(())
     }
