@@ -1,6 +1,6 @@
 //! The CSV reader (streaming, plain or gzip) and writer (full f64 precision, plain or gzip).
 
-use super::{parse_cols, ColSpec, InputOptions, Record};
+use super::{parse_cols, ColSpec, InputOptions, ProblemCounts, Record, RowProblem};
 use anyhow::{anyhow, bail, Context, Result};
 use attitude::{rotation::try_quat_from_wxyz, Vec3};
 use std::fs::File;
@@ -28,7 +28,7 @@ pub fn open_maybe_gz(path: &Path) -> Result<Box<dyn Read + Send>> {
 }
 
 /// A group of columns of [`Record`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Group {
     /// gyr_x, gyr_y, gyr_z.
     Gyr,
@@ -42,6 +42,20 @@ pub enum Group {
     Dth,
     /// movement.
     Movement,
+}
+
+impl Group {
+    /// The group's short name, as in the status names (`gyr` → `gyr_invalid`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Group::Gyr => "gyr",
+            Group::Acc => "acc",
+            Group::Mag => "mag",
+            Group::Q => "q",
+            Group::Dth => "dth",
+            Group::Movement => "movement",
+        }
+    }
 }
 
 /// Resolved column positions.
@@ -58,6 +72,12 @@ struct Cols {
 
 /// Streams the [`Record`]s of an IMU log, one row at a time (an iterator of `Result<Record>`;
 /// after the first error it ends).
+///
+/// Every data row gives a record (a blank line is not a data row). What is wrong with a row is
+/// in [`Record::problems`] and counted in [`RecordReader::problems`]; with
+/// [`InputOptions::strict`] the first such problem is an error naming file, line and column
+/// instead. Errors that end the stream: the file cannot be read (I/O, a broken gzip stream), or a
+/// problem in strict mode.
 pub struct RecordReader {
     path: PathBuf,
     rdr: ::csv::Reader<Box<dyn Read + Send>>,
@@ -70,6 +90,9 @@ pub struct RecordReader {
     time_scale: f64,
     index: u64,
     prev: Option<(f64, u64)>,
+    /// Cells a row must have: the header's count, or (`--no-header`) the first data row's.
+    ncells: Option<usize>,
+    problems: ProblemCounts,
     done: bool,
 }
 
@@ -269,6 +292,7 @@ impl RecordReader {
             None if nh => None,
             None => header.iter().position(|h| h == "movement"),
         };
+        let ncells = (!opts.no_header).then_some(header.len());
         Ok(Self {
             path: path.to_path_buf(),
             rdr,
@@ -286,9 +310,11 @@ impl RecordReader {
             gyr_scale: opts.gyr_scale(),
             acc_scale: opts.acc_scale(),
             time_scale: opts.time_scale(),
+            ncells,
             opts: opts.clone(),
             index: 0,
             prev: None,
+            problems: ProblemCounts::default(),
             done: false,
         })
     }
@@ -300,6 +326,10 @@ impl RecordReader {
     /// The header names (empty with `--no-header`).
     pub fn header(&self) -> &[String] {
         &self.header
+    }
+    /// The row problems met so far (after the last row: of the whole file).
+    pub fn problems(&self) -> &ProblemCounts {
+        &self.problems
     }
     /// The file has gyro columns.
     pub fn has_gyr(&self) -> bool {
@@ -351,104 +381,164 @@ impl RecordReader {
         Ok(())
     }
 
-    fn cell(&self, i: usize, line: u64) -> Result<f64> {
+    /// The value of cell `i`: `Ok(NaN)` for an empty cell or `NaN`, `Err(text)` for a cell that
+    /// is not a number.
+    fn cell(&self, i: usize) -> Result<f64, String> {
         let Some(raw) = self.rec.get(i) else {
-            // A short row: the cell is missing.
             return Ok(f64::NAN);
         };
         if raw.is_empty() {
             return Ok(f64::NAN);
         }
-        let s = std::str::from_utf8(raw).map_err(|_| {
-            anyhow!(
-                "{}:{line}: column {}: the cell is not valid UTF-8",
-                self.path.display(),
-                self.name(i)
-            )
-        })?;
-        s.parse::<f64>().map_err(|_| {
-            anyhow!(
-                "{}:{line}: column {}: '{s}' is not a number",
-                self.path.display(),
-                self.name(i)
-            )
-        })
+        let s = std::str::from_utf8(raw).map_err(|_| String::from_utf8_lossy(raw).into_owned())?;
+        s.parse::<f64>().map_err(|_| s.to_string())
     }
 
-    fn name(&self, i: usize) -> String {
+    /// The column's name for messages: `3 ('gyr_y')` (1-based, as editors count).
+    pub fn column_name(&self, i: usize) -> String {
         match self.header.get(i) {
-            Some(h) => format!("'{h}'"),
-            None => format!("#{i}"),
+            Some(h) => format!("{} ('{h}')", i + 1),
+            None => format!("{}", i + 1),
         }
     }
 
-    fn vec3(&self, c: Option<[usize; 3]>, scale: f64, line: u64) -> Result<Option<Vec3<f64>>> {
-        let Some(c) = c else { return Ok(None) };
-        let mut v = [0.0; 3];
+    /// `N` cells of a group: `None` when any is missing or not a number (a problem then).
+    fn cells<const N: usize>(
+        &self,
+        c: Option<[usize; N]>,
+        group: Group,
+        problems: &mut Vec<RowProblem>,
+    ) -> Option<[f64; N]> {
+        let c = c?;
+        let mut v = [0.0; N];
+        let mut ok = true;
         for (o, &i) in v.iter_mut().zip(&c) {
-            *o = self.cell(i, line)?;
+            match self.cell(i) {
+                Ok(x) => *o = x,
+                Err(text) => {
+                    ok = false;
+                    problems.push(RowProblem::NotANumber {
+                        group,
+                        column: i,
+                        text,
+                    });
+                }
+            }
         }
-        Ok(v.iter()
-            .all(|x| x.is_finite())
-            .then(|| Vec3::new(v[0], v[1], v[2]) * scale))
+        (ok && v.iter().all(|x| x.is_finite())).then_some(v)
     }
 
-    fn parse_row(&mut self) -> Result<Record> {
+    fn vec3(
+        &self,
+        c: Option<[usize; 3]>,
+        scale: f64,
+        group: Group,
+        problems: &mut Vec<RowProblem>,
+    ) -> Option<Vec3<f64>> {
+        self.cells(c, group, problems)
+            .map(|v| Vec3::new(v[0], v[1], v[2]) * scale)
+    }
+
+    fn parse_row(&mut self) -> Record {
         let line = self.rec.position().map_or(0, |p| p.line());
+        let mut problems = Vec::new();
+        let cells = self.rec.len();
+        let expected = *self.ncells.get_or_insert(cells);
         let t_s = match self.cols.t {
             None => self.index as f64 / self.opts.rate_hz.unwrap_or(1.0),
-            Some(i) => {
-                let t = self.cell(i, line)? * self.time_scale;
-                if !t.is_finite() {
-                    bail!(
-                        "{}:{line}: time {} is missing or not finite",
-                        self.path.display(),
-                        self.name(i)
-                    );
+            Some(i) => match self.cell(i) {
+                Ok(t) if (t * self.time_scale).is_finite() => t * self.time_scale,
+                Ok(t) => {
+                    if cells == expected {
+                        problems.push(RowProblem::TimeMissing {
+                            column: i,
+                            text: if t.is_nan() { String::new() } else { t.to_string() },
+                        });
+                    }
+                    f64::NAN
                 }
-                t
-            }
-        };
-        if let Some((pt, pl)) = self.prev {
-            if t_s <= pt {
-                bail!(
-                    "{}:{line}: time {t_s} s is not after {pt} s on line {pl}: \
-                     time must be strictly increasing",
-                    self.path.display()
-                );
-            }
-        }
-        self.prev = Some((t_s, line));
-        let q = match self.cols.q {
-            None => None,
-            Some(c) => {
-                let mut v = [0.0; 4];
-                for (o, &i) in v.iter_mut().zip(&c) {
-                    *o = self.cell(i, line)?;
+                Err(text) => {
+                    if cells == expected {
+                        problems.push(RowProblem::TimeMissing { column: i, text });
+                    }
+                    f64::NAN
                 }
-                try_quat_from_wxyz(v)
-            }
+            },
         };
-        let movement = match self.cols.movement {
-            None => None,
-            Some(i) => {
-                let m = self.cell(i, line)?;
-                (!m.is_nan()).then_some(m != 0.0)
-            }
-        };
-        let r = Record {
+        let empty = Record {
             line,
             index: self.index,
             t_s,
-            gyr_rad_s: self.vec3(self.cols.gyr, self.gyr_scale, line)?,
-            acc_m_s2: self.vec3(self.cols.acc, self.acc_scale, line)?,
-            mag: self.vec3(self.cols.mag, 1.0, line)?,
-            q,
-            dth_rad: self.vec3(self.cols.dth, 1.0, line)?,
-            movement,
+            gyr_rad_s: None,
+            acc_m_s2: None,
+            mag: None,
+            q: None,
+            dth_rad: None,
+            movement: None,
+            problems: Vec::new(),
         };
         self.index += 1;
-        Ok(r)
+        if cells != expected {
+            // The columns cannot be trusted: no value of the row is used.
+            return Record {
+                problems: vec![RowProblem::CellCount { cells, expected }],
+                ..empty
+            };
+        }
+        if t_s.is_finite() {
+            match self.prev {
+                Some((pt, pl)) if t_s <= pt => problems.push(RowProblem::TimeNotIncreasing {
+                    column: self.cols.t.unwrap_or(0),
+                    t_s,
+                    prev_t_s: pt,
+                    prev_line: pl,
+                }),
+                _ => self.prev = Some((t_s, line)),
+            }
+        }
+        let q = self
+            .cells(self.cols.q, Group::Q, &mut problems)
+            .and_then(try_quat_from_wxyz);
+        let movement = match self.cols.movement {
+            None => None,
+            Some(i) => match self.cell(i) {
+                Ok(m) => (!m.is_nan()).then_some(m != 0.0),
+                Err(text) => {
+                    problems.push(RowProblem::NotANumber {
+                        group: Group::Movement,
+                        column: i,
+                        text,
+                    });
+                    None
+                }
+            },
+        };
+        let gyr_rad_s = self.vec3(self.cols.gyr, self.gyr_scale, Group::Gyr, &mut problems);
+        let acc_m_s2 = self.vec3(self.cols.acc, self.acc_scale, Group::Acc, &mut problems);
+        let mag = self.vec3(self.cols.mag, 1.0, Group::Mag, &mut problems);
+        let dth_rad = self.vec3(self.cols.dth, 1.0, Group::Dth, &mut problems);
+        Record {
+            gyr_rad_s,
+            acc_m_s2,
+            mag,
+            q,
+            dth_rad,
+            movement,
+            problems,
+            ..empty
+        }
+    }
+
+    /// The error of `--strict` for the first problem of a record.
+    fn strict_error(&self, r: &Record) -> Option<anyhow::Error> {
+        let p = r.problems.first()?;
+        let col = p.column().map_or(0, |c| c + 1);
+        Some(anyhow!(
+            "{}:{}:{col}: {} (--strict refuses the file)",
+            self.path.display(),
+            r.line,
+            p.describe(&self.header)
+        ))
     }
 }
 
@@ -476,10 +566,14 @@ impl Iterator for RecordReader {
             }
             Ok(true) => {
                 let r = self.parse_row();
-                if r.is_err() {
-                    self.done = true;
+                if self.opts.strict {
+                    if let Some(e) = self.strict_error(&r) {
+                        self.done = true;
+                        return Some(Err(e));
+                    }
                 }
-                Some(r)
+                self.problems.add(&r);
+                Some(Ok(r))
             }
         }
     }
@@ -494,10 +588,15 @@ enum Sink {
 /// Writes a CSV of numbers with full f64 precision (shortest round-trip representation, so a
 /// value read back is bit-identical). Gzip (level 1, fast) when the file name ends in `.gz`;
 /// `-` is stdout.
-/// Call [`CsvWriter::finish`] to flush (and complete the gzip stream).
+///
+/// Atomic: the rows go to a temporary file beside the target (`.<name>.tmp-<pid>-<n>`), which
+/// [`CsvWriter::finish`] renames to the target. A writer dropped without `finish` (an error
+/// on the way) removes its temporary file, so a failed run leaves no file at the output path
+/// (a file already there stays as it was).
 pub struct CsvWriter {
-    sink: Sink,
+    sink: Option<Sink>,
     path: PathBuf,
+    tmp: Option<PathBuf>,
     line: String,
     ncols: usize,
 }
@@ -510,27 +609,55 @@ impl std::fmt::Debug for CsvWriter {
     }
 }
 
+/// The temporary file beside `path` that [`CsvWriter`] writes before renaming.
+fn temp_beside(path: &Path) -> PathBuf {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static N: AtomicU64 = AtomicU64::new(0);
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let n = N.fetch_add(1, Ordering::Relaxed);
+    path.with_file_name(format!(".{name}.tmp-{}-{n}", std::process::id()))
+}
+
+impl Drop for CsvWriter {
+    fn drop(&mut self) {
+        // Not finished: remove the partial temporary file.
+        self.sink = None;
+        if let Some(t) = self.tmp.take() {
+            let _ = std::fs::remove_file(t);
+        }
+    }
+}
+
 impl CsvWriter {
-    /// Creates `path` and writes the header.
+    /// Creates the (temporary) file for `path` and writes the header.
     pub fn create(path: &Path, header: &[&str]) -> Result<Self> {
-        let sink = if path.as_os_str() == "-" {
-            Sink::Stdout(BufWriter::new(std::io::stdout()))
+        let (sink, tmp) = if path.as_os_str() == "-" {
+            (Sink::Stdout(BufWriter::new(std::io::stdout())), None)
         } else {
-            let f =
-                File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+            if path.is_dir() {
+                bail!("cannot create {}: it is a folder", path.display());
+            }
+            let tmp = temp_beside(path);
+            let f = File::create(&tmp)
+                .with_context(|| format!("cannot create {}", tmp.display()))?;
             let w = BufWriter::with_capacity(1 << 16, f);
-            if path.extension().is_some_and(|e| e == "gz") {
+            let sink = if path.extension().is_some_and(|e| e == "gz") {
                 Sink::Gz(flate2::write::GzEncoder::new(
                     w,
                     flate2::Compression::fast(),
                 ))
             } else {
                 Sink::Plain(w)
-            }
+            };
+            (sink, Some(tmp))
         };
         let mut w = Self {
-            sink,
+            sink: Some(sink),
             path: path.to_path_buf(),
+            tmp,
             line: String::with_capacity(256),
             ncols: header.len(),
         };
@@ -540,17 +667,20 @@ impl CsvWriter {
         Ok(w)
     }
 
-    fn out(&mut self) -> &mut dyn Write {
-        match &mut self.sink {
-            Sink::Plain(w) => w,
-            Sink::Gz(w) => w,
-            Sink::Stdout(w) => w,
+    fn out(&mut self) -> Option<&mut dyn Write> {
+        match self.sink.as_mut()? {
+            Sink::Plain(w) => Some(w),
+            Sink::Gz(w) => Some(w),
+            Sink::Stdout(w) => Some(w),
         }
     }
 
     fn flush_line(&mut self) -> Result<()> {
         let line = std::mem::take(&mut self.line);
-        let r = self.out().write_all(line.as_bytes());
+        let r = match self.out() {
+            Some(o) => o.write_all(line.as_bytes()),
+            None => Err(std::io::Error::other("writer already finished")),
+        };
         self.line = line;
         self.line.clear();
         r.with_context(|| format!("cannot write {}", self.path.display()))
@@ -592,14 +722,28 @@ impl CsvWriter {
         self.flush_line()
     }
 
-    /// Flushes and closes the file (completing the gzip stream).
-    pub fn finish(self) -> Result<()> {
-        let path = self.path;
-        let r = match self.sink {
-            Sink::Plain(mut w) => w.flush(),
-            Sink::Stdout(mut w) => w.flush(),
-            Sink::Gz(w) => w.finish().and_then(|mut w| w.flush()),
+    /// Flushes and closes the file (completing the gzip stream) and renames it to the target.
+    pub fn finish(mut self) -> Result<()> {
+        let path = self.path.clone();
+        let r = match self.sink.take() {
+            Some(Sink::Plain(w)) => w
+                .into_inner()
+                .map_err(|e| e.into_error())
+                .and_then(|f| f.sync_data()),
+            Some(Sink::Stdout(mut w)) => w.flush(),
+            Some(Sink::Gz(w)) => w
+                .finish()
+                .and_then(|w| w.into_inner().map_err(|e| e.into_error()))
+                .and_then(|f| f.sync_data()),
+            None => Ok(()),
         };
-        r.with_context(|| format!("cannot write {}", path.display()))
+        r.with_context(|| format!("cannot write {}", path.display()))?;
+        if let Some(tmp) = self.tmp.take() {
+            if let Err(e) = std::fs::rename(&tmp, &path) {
+                let _ = std::fs::remove_file(&tmp);
+                return Err(e).with_context(|| format!("cannot write {}", path.display()));
+            }
+        }
+        Ok(())
     }
 }

@@ -8,16 +8,261 @@
 //!
 //! The default input format is `FORMAT.md` (columns found by name, extra columns ignored);
 //! [`InputOptions`] adapts to other logs: column names or 0-based positions, units, time base.
-//! A missing value (empty field or `NaN`) never is a parse error: the affected group of columns
-//! is `None` in that [`Record`]. Malformed input (a cell that is not a number, a missing required
-//! column, time not strictly increasing) is an error naming the file and the line.
+//!
+//! # Row rules: the reader never throws a row away
+//!
+//! Every data row of the file gives one [`Record`] (blank lines are not data rows). A missing
+//! value (an empty field or `NaN`, FORMAT.md's way of writing one) makes its group of columns
+//! `None` in that record. What is wrong with a row is data, [`Record::problems`]
+//! ([`RowProblem`], grouped by [`ProblemKind`]):
+//!
+//! | problem | kind | the record |
+//! |---|---|---|
+//! | a cell that is not a number | `gyr_invalid`, `acc_invalid`, … (its group) | that group `None` |
+//! | a row with another number of cells than the header | `row_invalid` | every group `None` |
+//! | a time that is missing, not a number, or not after the previous valid time | `dt_invalid` | `t_s` as read (NaN when missing); the previous valid time is kept for the next row |
+//!
+//! The reader counts them ([`ProblemCounts`], with the first line numbers of each kind) for the
+//! caller's summary. With [`InputOptions::strict`] the first problem is instead an error that
+//! names file, line and column. A file that cannot be read (I/O error, a broken gzip stream) or
+//! whose header lacks a required column is an error in both modes.
+//! [`SampleRows`] turns records into filter samples with these rules.
+//!
+//! Writing: [`CsvWriter`] writes atomically (a temporary file beside the target, renamed by
+//! [`CsvWriter::finish`]; dropped unfinished, it removes the temporary file), so a failed run
+//! never leaves a file at the output path.
 
 pub mod csv;
+pub mod samples;
 
 pub use self::csv::{CsvWriter, Group, RecordReader};
+pub use self::samples::{RowStatus, SampleRow, SampleRows};
 
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use attitude::{Quat, Vec3};
+use std::path::{Path, PathBuf};
+
+/// The log files of a folder (`*.csv`, `*.csv.gz`), sorted by name: the one folder listing of
+/// the project (folder mode of `run`, `eval --truth-dir`, the benches).
+pub fn log_files(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("cannot read folder {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            let n = p.to_string_lossy();
+            p.is_file() && (n.ends_with(".csv") || n.ends_with(".csv.gz"))
+        })
+        .collect();
+    files.sort();
+    Ok(files)
+}
+
+/// The trial name of a log: its file name without `.csv.gz` / `.csv`
+/// (`dir/02_slow.csv.gz` → `02_slow`). Estimates are matched to truths by it.
+pub fn trial_name(p: &Path) -> String {
+    let n = p
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    for ext in [".csv.gz", ".csv"] {
+        if let Some(s) = n.strip_suffix(ext) {
+            return s.to_string();
+        }
+    }
+    n
+}
+
+/// The kind of a [`RowProblem`]: what the status column and the summary call it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ProblemKind {
+    /// The row has another number of cells than the header: no value of it is used.
+    RowInvalid,
+    /// The time is missing, not a number, or does not increase.
+    DtInvalid,
+    /// A cell of this group is not a number: the group's value is missing in this row.
+    CellInvalid(Group),
+}
+
+impl ProblemKind {
+    /// `row_invalid`, `dt_invalid`, `gyr_invalid`, `acc_invalid`, `mag_invalid`, `q_invalid`,
+    /// `dth_invalid`, `movement_invalid`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ProblemKind::RowInvalid => "row_invalid",
+            ProblemKind::DtInvalid => "dt_invalid",
+            ProblemKind::CellInvalid(g) => match g {
+                Group::Gyr => "gyr_invalid",
+                Group::Acc => "acc_invalid",
+                Group::Mag => "mag_invalid",
+                Group::Q => "q_invalid",
+                Group::Dth => "dth_invalid",
+                Group::Movement => "movement_invalid",
+            },
+        }
+    }
+}
+
+/// One thing wrong with a data row (the row is still returned; see the crate's row rules).
+/// Columns are 0-based positions.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RowProblem {
+    /// A cell that is neither a number nor empty / `NaN`.
+    NotANumber {
+        /// The group the cell belongs to.
+        group: Group,
+        /// Its column.
+        column: usize,
+        /// The cell's text.
+        text: String,
+    },
+    /// The row has `cells` cells, the header `expected`.
+    CellCount {
+        /// Cells in this row.
+        cells: usize,
+        /// Cells of the header (without one: of the first data row).
+        expected: usize,
+    },
+    /// The time cell is empty, `NaN`, infinite or not a number.
+    TimeMissing {
+        /// The time column.
+        column: usize,
+        /// The cell's text (empty when the cell is empty).
+        text: String,
+    },
+    /// The time is not after the previous valid time.
+    TimeNotIncreasing {
+        /// The time column.
+        column: usize,
+        /// This row's time, s.
+        t_s: f64,
+        /// The previous valid time, s.
+        prev_t_s: f64,
+        /// The line of the previous valid time.
+        prev_line: u64,
+    },
+}
+
+impl RowProblem {
+    /// Its kind.
+    pub fn kind(&self) -> ProblemKind {
+        match self {
+            RowProblem::NotANumber { group, .. } => ProblemKind::CellInvalid(*group),
+            RowProblem::CellCount { .. } => ProblemKind::RowInvalid,
+            RowProblem::TimeMissing { .. } | RowProblem::TimeNotIncreasing { .. } => {
+                ProblemKind::DtInvalid
+            }
+        }
+    }
+
+    /// The 0-based column it is about (for a wrong cell count: the first missing or extra
+    /// cell).
+    pub fn column(&self) -> Option<usize> {
+        match self {
+            RowProblem::NotANumber { column, .. }
+            | RowProblem::TimeMissing { column, .. }
+            | RowProblem::TimeNotIncreasing { column, .. } => Some(*column),
+            RowProblem::CellCount { cells, expected } => Some(*cells.min(expected)),
+        }
+    }
+
+    /// A sentence for messages; `header` names the columns (may be empty).
+    pub fn describe(&self, header: &[String]) -> String {
+        let col = |i: usize| match header.get(i) {
+            Some(h) => format!("column {} ('{h}')", i + 1),
+            None => format!("column {}", i + 1),
+        };
+        match self {
+            RowProblem::NotANumber { column, text, .. } => {
+                format!("{}: '{text}' is not a number", col(*column))
+            }
+            RowProblem::CellCount { cells, expected } => {
+                format!("the row has {cells} cells, the header {expected}")
+            }
+            RowProblem::TimeMissing { column, text } if text.is_empty() => {
+                format!("{}: the time is missing", col(*column))
+            }
+            RowProblem::TimeMissing { column, text } => {
+                format!("{}: time '{text}' is not a finite number", col(*column))
+            }
+            RowProblem::TimeNotIncreasing {
+                column,
+                t_s,
+                prev_t_s,
+                prev_line,
+            } => format!(
+                "{}: time {t_s} s is not after {prev_t_s} s on line {prev_line}: \
+                 time must be strictly increasing",
+                col(*column)
+            ),
+        }
+    }
+}
+
+/// How many rows had each kind of problem, with the first line numbers of each: the summary a
+/// reader keeps ([`RecordReader::problems`]).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ProblemCounts {
+    /// Rows with at least one problem.
+    pub rows: u64,
+    /// Per kind (in [`ProblemKind`] order): rows with it, and its first
+    /// [`ProblemCounts::FIRST_LINES`] line numbers.
+    pub kinds: std::collections::BTreeMap<ProblemKind, (u64, Vec<u64>)>,
+}
+
+impl ProblemCounts {
+    /// How many line numbers are kept per kind.
+    pub const FIRST_LINES: usize = 5;
+
+    /// Counts the problems of one record (each kind once per row).
+    pub fn add(&mut self, r: &Record) {
+        if r.problems.is_empty() {
+            return;
+        }
+        self.rows += 1;
+        let mut seen: Vec<ProblemKind> = Vec::new();
+        for p in &r.problems {
+            let k = p.kind();
+            if seen.contains(&k) {
+                continue;
+            }
+            seen.push(k);
+            let (n, lines) = self.kinds.entry(k).or_default();
+            *n += 1;
+            if lines.len() < Self::FIRST_LINES {
+                lines.push(r.line);
+            }
+        }
+    }
+
+    /// Rows that had a problem of this kind.
+    pub fn count(&self, k: ProblemKind) -> u64 {
+        self.kinds.get(&k).map_or(0, |(n, _)| *n)
+    }
+
+    /// No row had a problem.
+    pub fn is_empty(&self) -> bool {
+        self.rows == 0
+    }
+
+    /// `3 rows with problems, all kept: row_invalid 1 (line 7), dt_invalid 2 (lines 9, 12)`.
+    pub fn describe(&self) -> String {
+        let parts: Vec<String> = self
+            .kinds
+            .iter()
+            .map(|(k, (n, lines))| {
+                let l: Vec<String> = lines.iter().map(u64::to_string).collect();
+                let more = if *n as usize > lines.len() { ", …" } else { "" };
+                let s = if lines.len() == 1 { "" } else { "s" };
+                format!("{} {n} (line{s} {}{more})", k.as_str(), l.join(", "))
+            })
+            .collect();
+        format!(
+            "{} row(s) with problems, all kept: {}",
+            self.rows,
+            parts.join(", ")
+        )
+    }
+}
 
 /// One way to name a column: by header name, or by 0-based position.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -174,6 +419,12 @@ pub struct InputOptions {
     /// acc=4,5,6; mag, q, dth and movement only when given with --col-*).
     #[cfg_attr(feature = "clap", arg(long, help_heading = "Input format"))]
     pub no_header: bool,
+    /// Refuse the file at the first row problem (a cell that is not a number, a row with the
+    /// wrong number of cells, a time that is missing or does not increase), naming file, line
+    /// and column. Without it such rows are kept, flagged and summarized on stderr. Empty cells
+    /// and `NaN` are missing values (FORMAT.md), not problems.
+    #[cfg_attr(feature = "clap", arg(long, help_heading = "Input format"))]
+    pub strict: bool,
 }
 
 impl InputOptions {
@@ -202,14 +453,16 @@ impl InputOptions {
 }
 
 /// One data row of an IMU log, in SI units. A group is `None` when its columns are absent from
-/// the file or any of its cells in this row is empty or NaN.
+/// the file, any of its cells in this row is empty, NaN or not a number, or the row is
+/// `row_invalid`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Record {
     /// 1-based line number in the file (for messages).
     pub line: u64,
     /// 0-based data-row index.
     pub index: u64,
-    /// Time, seconds (strictly increasing; always finite).
+    /// Time, seconds, as read (NaN when missing). Finite and strictly increasing over the rows
+    /// that are not [`Record::row_status`] `row_invalid` / `dt_invalid`.
     pub t_s: f64,
     /// Angular rate, rad/s.
     pub gyr_rad_s: Option<Vec3<f64>>,
@@ -223,4 +476,22 @@ pub struct Record {
     pub dth_rad: Option<Vec3<f64>>,
     /// Movement mask (`cell != 0`).
     pub movement: Option<bool>,
+    /// What is wrong with this row (empty for a clean row); see the crate's row rules.
+    pub problems: Vec<RowProblem>,
+}
+
+impl Record {
+    /// The row as a whole: [`RowStatus::RowInvalid`] (no value usable),
+    /// [`RowStatus::DtInvalid`] (no usable time), else [`RowStatus::Ok`] (cells may still be
+    /// missing).
+    pub fn row_status(&self) -> RowStatus {
+        let has = |k| self.problems.iter().any(|p| p.kind() == k);
+        if has(ProblemKind::RowInvalid) {
+            RowStatus::RowInvalid
+        } else if has(ProblemKind::DtInvalid) {
+            RowStatus::DtInvalid
+        } else {
+            RowStatus::Ok
+        }
+    }
 }

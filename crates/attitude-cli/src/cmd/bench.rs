@@ -20,7 +20,11 @@ fn load(a: &BenchArgs) -> Result<Vec<ImuSample<f64>>> {
     let mut out = vec![];
     match &a.input {
         None => out = imu_samples(&simulate_flight(&FlightConfig::default()), true),
-        Some(path) => out = super::run::read_samples(path, &a.input_opts, false)?.1,
+        Some(path) => {
+            // Every data row, as `run` sees it (rejected rows included: dt NaN).
+            let (rows, _) = crate::io::SampleRows::read_all(path, &a.input_opts, false)?;
+            out = rows.into_iter().map(|r| r.sample).collect();
+        }
     }
     if out.is_empty() {
         bail!("no samples to time");

@@ -127,17 +127,12 @@ pub fn evaluate(samples: &[FlightSample], cfg_bias: [f64; 3]) -> Result<Vec<Demo
     // The robust filter's offline (forward-backward) estimate of the whole flight.
     for nine_d in [true, false] {
         let input = imu_samples(samples, nine_d);
-        let mut params = registry::robust_params::<f64>(&Tuning::default())?;
-        if nine_d {
-            // As `run --offline`: the magnetometer latency measured from the log.
-            params.mag_delay_s = attitude::filter::robust::offline::estimate_mag_delay_s(
-                &input,
-                super::run::MAX_MAG_DELAY_S,
-            )
-            .unwrap_or(0.0);
-        }
-        let est = attitude::filter::robust::offline::estimate_offline(params, &input)
-            .map_err(|e| anyhow::anyhow!("robust: {e}"))?;
+        let params = registry::robust_params::<f64>(&Tuning::default())?;
+        // As `run --offline`: the magnetometer latency measured from the log (9D only: the 6D
+        // input has no magnetometer).
+        let est = attitude::filter::robust::offline::smooth_log(params, &input, true)
+            .map_err(|e| anyhow::anyhow!("robust: {e}"))?
+            .estimate;
         let label = format!("robust offline {}", if nine_d { "9d" } else { "6d" });
         rows.push(row(label, samples, est.attitude, !nine_d));
     }

@@ -4,8 +4,9 @@
 //! applies the movement mask, accumulates, and prints.
 
 use crate::cli::{EvalArgs, EvalMode};
-use crate::io::{Group, InputOptions, Record, RecordReader};
-use anyhow::{anyhow, bail, Result};
+use crate::io::{log_files, trial_name, Group, InputOptions, ProblemCounts, Record, RecordReader};
+use crate::io::RowStatus;
+use anyhow::{bail, Result};
 use attitude::metrics::{
     error_quat, errors_of_error_quat, remove_heading_offset, AttitudeErrorStats, ErrorStats,
     HeadingOffset,
@@ -65,6 +66,15 @@ pub struct EvalResult {
     pub estimate_rows: u64,
     /// Estimate rows not matched with any truth row.
     pub estimate_unmatched: u64,
+    /// Truth rows rejected by the reader (`row_invalid`, `dt_invalid`): not evaluated.
+    pub truth_rejected: u64,
+    /// Estimate rows rejected by the reader (`row_invalid`, `dt_invalid`): never matched
+    /// (included in `estimate_rows` and `estimate_unmatched`).
+    pub estimate_rejected: u64,
+    /// The truth file's row problems.
+    pub truth_problems: ProblemCounts,
+    /// The estimate file's row problems.
+    pub estimate_problems: ProblemCounts,
     /// 6D: the heading offset removed, radians.
     pub heading_offset_rad: Option<f64>,
     /// Statistics over the evaluated samples.
@@ -78,15 +88,18 @@ impl EvalResult {
     }
 }
 
-/// Reads the next record of an optional stream.
-fn next_rec(it: &mut RecordReader, n: &mut u64) -> Result<Option<Record>> {
-    match it.next() {
-        None => Ok(None),
-        Some(r) => {
-            *n += 1;
-            r.map(Some)
+/// Reads the next record with a valid time, counting every row in `n` and the rows the reader
+/// rejected (`row_invalid`, `dt_invalid`: no time to match by) in `rejected`.
+fn next_rec(it: &mut RecordReader, n: &mut u64, rejected: &mut u64) -> Result<Option<Record>> {
+    for r in it.by_ref() {
+        let r = r?;
+        *n += 1;
+        if r.row_status() == RowStatus::Ok {
+            return Ok(Some(r));
         }
+        *rejected += 1;
     }
+    Ok(None)
 }
 
 /// Evaluates one estimate file against one truth file.
@@ -131,6 +144,10 @@ pub fn evaluate(est_path: &Path, truth_path: &Path, o: &EvalOptions) -> Result<E
         estimate_invalid: 0,
         estimate_rows: 0,
         estimate_unmatched: 0,
+        truth_rejected: 0,
+        estimate_rejected: 0,
+        truth_problems: ProblemCounts::default(),
+        estimate_problems: ProblemCounts::default(),
         heading_offset_rad: None,
         stats: AttitudeErrorStats::new(),
     };
@@ -138,14 +155,14 @@ pub fn evaluate(est_path: &Path, truth_path: &Path, o: &EvalOptions) -> Result<E
     let mut offset = HeadingOffset::new();
 
     let mut est_cur: Option<Record> = None;
-    let mut est_next = next_rec(&mut est, &mut r.estimate_rows)?;
+    let mut est_next = next_rec(&mut est, &mut r.estimate_rows, &mut r.estimate_rejected)?;
     let mut matched = 0u64;
     let mut last_matched: Option<u64> = None;
 
     let mut t_prev: Option<f64> = None;
-    let mut cur = next_rec(&mut truth, &mut r.truth_rows)?;
+    let mut cur = next_rec(&mut truth, &mut r.truth_rows, &mut r.truth_rejected)?;
     while let Some(tr) = cur {
-        let next = next_rec(&mut truth, &mut r.truth_rows)?;
+        let next = next_rec(&mut truth, &mut r.truth_rows, &mut r.truth_rejected)?;
         let t = tr.t_s;
         let t_next = next.as_ref().map(|n| n.t_s);
         let tol = o.time_tol_s.unwrap_or_else(|| {
@@ -161,7 +178,7 @@ pub fn evaluate(est_path: &Path, truth_path: &Path, o: &EvalOptions) -> Result<E
         // so that "unmatched estimate rows" means rows with no truth row at their time).
         while est_next.as_ref().is_some_and(|n| n.t_s <= t) {
             est_cur = est_next.take();
-            est_next = next_rec(&mut est, &mut r.estimate_rows)?;
+            est_next = next_rec(&mut est, &mut r.estimate_rows, &mut r.estimate_rejected)?;
         }
         let best = [est_cur.as_ref(), est_next.as_ref()]
             .into_iter()
@@ -207,8 +224,10 @@ pub fn evaluate(est_path: &Path, truth_path: &Path, o: &EvalOptions) -> Result<E
         }
     }
     // Count (and validate) the rest of the estimate file.
-    while next_rec(&mut est, &mut r.estimate_rows)?.is_some() {}
+    while next_rec(&mut est, &mut r.estimate_rows, &mut r.estimate_rejected)?.is_some() {}
     r.estimate_unmatched = r.estimate_rows - matched;
+    r.truth_problems = truth.problems().clone();
+    r.estimate_problems = est.problems().clone();
     if o.mode == EvalMode::SixD {
         let d = offset.offset_rad();
         r.heading_offset_rad = Some(d);
@@ -235,6 +254,8 @@ fn options(a: &EvalArgs) -> EvalOptions {
         est_opts: InputOptions {
             col_t: a.est_col_t.clone(),
             col_q: a.est_col_q.clone(),
+            // --strict applies to both files.
+            strict: a.input_opts.strict,
             ..InputOptions::default()
         },
     }
@@ -247,6 +268,7 @@ pub fn run(a: &EvalArgs) -> Result<()> {
         (Some(td), Some(ed), _, _) => batch(td, ed, &o, a),
         (_, _, Some(est), Some(truth)) => {
             let r = evaluate(est, truth, &o)?;
+            report_problems(&r);
             if r.evaluated() == 0 {
                 eprintln!(
                     "warning: no sample evaluated ({} truth rows: {} movement=0, {} without \
@@ -267,37 +289,17 @@ pub fn run(a: &EvalArgs) -> Result<()> {
     }
 }
 
-/// The file name without `.csv` / `.csv.gz`.
-pub fn trial_name(p: &Path) -> String {
-    let n = p
-        .file_name()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    for ext in [".csv.gz", ".csv"] {
-        if let Some(s) = n.strip_suffix(ext) {
-            return s.to_string();
+/// The row problems of both files of one evaluation, on stderr (rows kept and counted).
+fn report_problems(r: &EvalResult) {
+    for (path, p) in [(&r.truth, &r.truth_problems), (&r.est, &r.estimate_problems)] {
+        if !p.is_empty() {
+            eprintln!("{}: {}", path.display(), p.describe());
         }
     }
-    n
-}
-
-fn csv_files(dir: &Path) -> Result<Vec<PathBuf>> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map_err(|e| anyhow!("cannot read directory {}: {e}", dir.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            p.is_file() && {
-                let n = p.to_string_lossy();
-                n.ends_with(".csv") || n.ends_with(".csv.gz")
-            }
-        })
-        .collect();
-    v.sort();
-    Ok(v)
 }
 
 fn batch(truth_dir: &Path, est_dir: &Path, o: &EvalOptions, a: &EvalArgs) -> Result<()> {
-    let truths = csv_files(truth_dir)?;
+    let truths = log_files(truth_dir)?;
     if truths.is_empty() {
         bail!("{}: no .csv or .csv.gz files", truth_dir.display());
     }
@@ -358,6 +360,7 @@ fn batch(truth_dir: &Path, est_dir: &Path, o: &EvalOptions, a: &EvalArgs) -> Res
                 }
             }
             Some(Ok(r)) => {
+                report_problems(r);
                 ok.push(r);
                 if a.csv {
                     writeln!(out, "{}", csv_row(name, r))?;
@@ -457,7 +460,7 @@ fn mode_name(m: EvalMode) -> &'static str {
 }
 
 /// Columns of `--csv` (angles in degrees; empty = not available).
-pub const CSV_HEADER: [&str; 25] = [
+pub const CSV_HEADER: [&str; 27] = [
     "trial",
     "est",
     "truth",
@@ -470,6 +473,8 @@ pub const CSV_HEADER: [&str; 25] = [
     "estimate_invalid",
     "estimate_rows",
     "estimate_unmatched",
+    "truth_rejected",
+    "estimate_rejected",
     "heading_offset_deg",
     "total_rmse_deg",
     "total_mean_deg",
@@ -514,6 +519,8 @@ fn csv_row(name: &str, r: &EvalResult) -> String {
         r.estimate_invalid,
         r.estimate_rows,
         r.estimate_unmatched,
+        r.truth_rejected,
+        r.estimate_rejected,
     ] {
         c.push(n.to_string());
     }
@@ -570,6 +577,13 @@ pub fn table(r: &EvalResult) -> String {
         r.estimate_unmatched,
         r.estimate_rows
     );
+    if r.truth_rejected + r.estimate_rejected > 0 {
+        s += &format!(
+            "rejected: {} truth rows and {} estimate rows without a valid time \
+             (row_invalid / dt_invalid; see stderr)\n",
+            r.truth_rejected, r.estimate_rejected
+        );
+    }
     match r.heading_offset_rad {
         Some(d) => {
             s += &format!(

@@ -2,7 +2,7 @@
 
 use crate::cli::{FamilyArg, IntegrateArgs};
 use crate::cmd::{quat_row, ATTITUDE_HEADER};
-use crate::io::{CsvWriter, Group, Record, RecordReader};
+use crate::io::{CsvWriter, Group, ProblemCounts, Record, RecordReader, RowStatus};
 use anyhow::{anyhow, bail, Context, Result};
 use attitude::kinematics::{
     AttitudeUpdate, ConingCoefficients, ConingFamily, GyroInterval, Integrator, Method, UpdateError,
@@ -27,6 +27,8 @@ pub struct Summary {
     pub used_dth: bool,
     /// Gyro intervals per update of the method.
     pub intervals_per_update: u64,
+    /// The input's row problems (rows kept, see the row rules in `attitude_io`).
+    pub problems: ProblemCounts,
 }
 
 /// Parses `--method` with `--samples` / `--family`.
@@ -95,6 +97,13 @@ pub fn run(a: &IntegrateArgs) -> Result<()> {
             a.input.display()
         );
     }
+    if !s.problems.is_empty() {
+        eprintln!(
+            "{}: {}; the updates over row_invalid / dt_invalid rows held the attitude",
+            a.input.display(),
+            s.problems.describe()
+        );
+    }
     Ok(())
 }
 
@@ -143,6 +152,10 @@ pub fn integrate(a: &IntegrateArgs) -> Result<Summary> {
         };
         let r = r?;
         s.rows += 1;
+        if r.row_status() != RowStatus::Ok {
+            // No usable time: counted with the row problems, not a start.
+            continue;
+        }
         if !from_truth || r.q.is_some() {
             break r;
         }
@@ -166,11 +179,20 @@ pub fn integrate(a: &IntegrateArgs) -> Result<Summary> {
     let mut bad_line: Option<u64> = None;
     let mut first_held_line: Option<u64> = None;
     let mut prev: Record = first;
+    // A rejected row (row_invalid, dt_invalid) is skipped: the next interval runs from the
+    // previous valid row (its time kept) and is held, since the motion over it is unknown.
+    let mut over_rejected = false;
     for r in rows.by_ref() {
         let r = r?;
         s.rows += 1;
+        if r.row_status() != RowStatus::Ok {
+            over_rejected = true;
+            continue;
+        }
         let dt = r.t_s - prev.t_s;
-        let iv = match (use_dth, prev.gyr_rad_s, r.gyr_rad_s, r.dth_rad) {
+        let held = std::mem::take(&mut over_rejected);
+        let gyr = |g: Option<attitude::Vec3<f64>>| g.filter(|_| !held);
+        let iv = match (use_dth, gyr(prev.gyr_rad_s), gyr(r.gyr_rad_s), gyr(r.dth_rad)) {
             (true, Some(w0), Some(w1), Some(d)) => Some(GyroInterval {
                 dtheta_rad: Some(d),
                 ..GyroInterval::from_rates(dt, w0, w1)
@@ -196,14 +218,14 @@ pub fn integrate(a: &IntegrateArgs) -> Result<Summary> {
                 s.held_updates += 1;
                 first_held_line.get_or_insert(l);
             } else if let Err(e) = integ.update(&buf) {
-                out.finish()?;
+                // The output is not written (`out` is dropped unfinished).
                 return Err(match e {
                     UpdateError::EulerSingularity { .. } => anyhow!(
-                        "{path}:{}: {method}: {e} in the update ending at t = {} s; \
-                         output written up to t = {} s (use a quaternion method)",
+                        "{path}:{}: {method}: {e} in the update from t = {} s to t = {} s \
+                         (use a quaternion method); no output written",
                         r.line,
-                        r.t_s,
-                        prev_update_t(&buf, r.t_s)
+                        prev_update_t(&buf, r.t_s),
+                        r.t_s
                     ),
                     _ => anyhow!(
                         "{path}:{}: {method}: update ending at t = {} s failed: {e}",
@@ -219,6 +241,7 @@ pub fn integrate(a: &IntegrateArgs) -> Result<Summary> {
         prev = r;
     }
     s.leftover_rows = buf.len() as u64;
+    s.problems = rows.problems().clone();
     out.finish()
         .with_context(|| format!("writing {}", a.output.display()))?;
     if s.held_updates > 0 {

@@ -2,7 +2,7 @@
 
 use crate::cli::PlotArgs;
 use crate::io::csv::{Group, RecordReader};
-use crate::io::InputOptions;
+use crate::io::{trial_name, InputOptions, RowStatus};
 use crate::plot::{plot_attitude, Track};
 use anyhow::{bail, Result};
 use attitude::Quat;
@@ -30,27 +30,27 @@ pub fn read_track(path: &Path, opts: &InputOptions) -> Result<Track> {
         f64::NAN,
         f64::NAN,
     ));
-    for r in rows {
+    for r in rows.by_ref() {
         let r = r?;
+        // A row without a valid time has no place on the time axis (counted below).
+        if r.row_status() != RowStatus::Ok {
+            continue;
+        }
         t_s.push(r.t_s);
         q_nav_body.push(r.q.unwrap_or(nan));
     }
+    if !rows.problems().is_empty() {
+        eprintln!(
+            "{}: {}; rows without a valid time are not plotted",
+            path.display(),
+            rows.problems().describe()
+        );
+    }
     Ok(Track {
-        name: track_name(path),
+        name: trial_name(path),
         t_s,
         q_nav_body,
     })
-}
-
-/// The file name without `.csv`/`.csv.gz`.
-pub fn track_name(path: &Path) -> String {
-    let n = path
-        .file_name()
-        .map(|n| n.to_string_lossy().to_string())
-        .unwrap_or_default();
-    n.trim_end_matches(".gz")
-        .trim_end_matches(".csv")
-        .to_string()
 }
 
 /// Runs `attitude plot`.
@@ -58,7 +58,11 @@ pub fn run(a: &PlotArgs) -> Result<()> {
     let first = read_track(&a.input, &a.input_opts)?;
     let mut estimates = vec![];
     for e in &a.estimates {
-        estimates.push(read_track(e, &InputOptions::default())?);
+        let o = InputOptions {
+            strict: a.input_opts.strict,
+            ..InputOptions::default()
+        };
+        estimates.push(read_track(e, &o)?);
     }
     let (truth, estimates) = if estimates.is_empty() {
         (None, vec![first])
@@ -70,7 +74,7 @@ pub fn run(a: &PlotArgs) -> Result<()> {
     if estimates.iter().all(|e| e.t_s.is_empty()) {
         bail!("nothing to plot: the files have no rows");
     }
-    let title = a.title.clone().unwrap_or_else(|| track_name(&a.input));
+    let title = a.title.clone().unwrap_or_else(|| trial_name(&a.input));
     plot_attitude(truth.as_ref(), &estimates, &a.output, &title)?;
     eprintln!("wrote {}", a.output.display());
     Ok(())

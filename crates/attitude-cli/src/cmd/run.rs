@@ -1,18 +1,14 @@
 //! `attitude run`: an orientation filter over IMU logs, one output row per input row.
 
 use crate::cli::RunArgs;
-use crate::io::csv::{CsvWriter, Group, RecordReader};
+use crate::io::{log_files, CsvWriter, ProblemCounts, RowStatus, SampleRows};
 use crate::registry::{self, FilterName};
 use anyhow::{bail, Context, Result};
-use attitude::filter::{ImuSample, OrientationFilter, Status};
+use attitude::filter::{OrientationFilter, Status};
 use attitude::rotation::frames::{convert_nav, NavFrame};
-use attitude::Vec3;
 use rayon::prelude::*;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-
-/// The largest magnetometer latency `--offline` looks for, s.
-pub const MAX_MAG_DELAY_S: f64 = 0.05;
 
 /// The columns of `attitude run`'s output.
 pub const RUN_HEADER: [&str; 9] = [
@@ -30,15 +26,19 @@ pub const RUN_HEADER: [&str; 9] = [
 /// What one run did, for the summary line.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct RunSummary {
-    /// Input rows read (= output rows written).
-    pub rows: u64,
-    /// How many rows carried each status flag, in `Status` bit order.
+    /// Data rows read.
+    pub rows_in: u64,
+    /// Rows written (one per data row read).
+    pub rows_out: u64,
+    /// How many rows carried each filter status flag, in `Status` bit order.
     pub flag_counts: [u64; 16],
+    /// Rows the filter did not see: `row_invalid` (wrong number of cells) and `dt_invalid`
+    /// (time missing or not increasing), counted by the reader with the other row problems.
+    pub problems: ProblemCounts,
 }
 
 impl RunSummary {
     fn count(&mut self, s: Status) {
-        self.rows += 1;
         for (bit, c) in self.flag_counts.iter_mut().enumerate() {
             if s.0 & (1 << bit) != 0 {
                 *c += 1;
@@ -46,7 +46,8 @@ impl RunSummary {
         }
     }
 
-    /// `rows N; gyr N, acc N, ...` with every flag that occurred.
+    /// `N rows in, N rows out; gyr N, acc N, ...` with every flag that occurred, and the row
+    /// problems of the input.
     pub fn describe(&self) -> String {
         let mut parts = vec![];
         for (bit, c) in self.flag_counts.iter().enumerate() {
@@ -54,12 +55,25 @@ impl RunSummary {
                 parts.push(format!("{} {c}", Status(1 << bit)));
             }
         }
-        format!(
+        for k in [
+            crate::io::ProblemKind::RowInvalid,
+            crate::io::ProblemKind::DtInvalid,
+        ] {
+            let n = self.problems.count(k);
+            if n > 0 {
+                parts.push(format!("{} {n}", k.as_str()));
+            }
+        }
+        let mut s = format!(
             "{} rows in, {} rows out; {}",
-            self.rows,
-            self.rows,
+            self.rows_in,
+            self.rows_out,
             parts.join(", ")
-        )
+        );
+        if !self.problems.is_empty() {
+            s += &format!("\n  input: {}", self.problems.describe());
+        }
+        s
     }
 }
 
@@ -98,20 +112,6 @@ fn progress(input: &Path) -> Option<indicatif::ProgressBar> {
     Some(b)
 }
 
-/// The log files of a folder (`*.csv`, `*.csv.gz`), sorted.
-pub fn log_files(dir: &Path) -> Result<Vec<PathBuf>> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .with_context(|| format!("cannot read folder {}", dir.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            let n = p.to_string_lossy();
-            p.is_file() && (n.ends_with(".csv") || n.ends_with(".csv.gz"))
-        })
-        .collect();
-    files.sort();
-    Ok(files)
-}
-
 fn run_folder(a: &RunArgs) -> Result<()> {
     let files = log_files(&a.input)?;
     if files.is_empty() {
@@ -139,23 +139,33 @@ fn run_folder(a: &RunArgs) -> Result<()> {
             })
             .collect()
     });
-    let mut failed = 0;
+    // The successes first, then every failure together at the end (their outputs were not
+    // written: the writer is atomic).
     for (f, r) in &results {
-        match r {
-            Ok(s) => eprintln!("{}: {}", f.display(), s.describe()),
-            Err(e) => {
-                failed += 1;
-                eprintln!("{}: error: {e:#}", f.display());
-            }
+        if let Ok(s) = r {
+            eprintln!("{}: {}", f.display(), s.describe());
         }
     }
-    if failed > 0 {
-        bail!("{failed} of {} files failed", results.len());
+    let failed: Vec<_> = results
+        .iter()
+        .filter_map(|(f, r)| r.as_ref().err().map(|e| (f, e)))
+        .collect();
+    if !failed.is_empty() {
+        eprintln!(
+            "{} of {} files failed (no output written for them):",
+            failed.len(),
+            results.len()
+        );
+        for (f, e) in &failed {
+            eprintln!("  {}: {e:#}", f.display());
+        }
+        bail!("{} of {} files failed", failed.len(), results.len());
     }
     Ok(())
 }
 
-/// Runs the filter of `a` over one file, writing `out`.
+/// Runs the filter of `a` over one file, writing `out` (atomically: nothing is left at `out`
+/// when this fails).
 pub fn run_file(
     a: &RunArgs,
     input: &Path,
@@ -166,98 +176,31 @@ pub fn run_file(
         return run_file_offline(a, input, out);
     }
     let mut filter = registry::build::<f64>(a.filter, &a.tuning)?;
-    let rows = SampleRows::open(input, &a.input_opts, false)?;
+    let mut rows = SampleRows::open(input, &a.input_opts, false)?;
     let mut w = CsvWriter::create(out, &RUN_HEADER)?;
     let mut summary = RunSummary::default();
     let nav = a.nav.into();
-    for row in rows {
-        let (t_s, sample) = row?;
-        let status = filter.update(&sample);
-        summary.count(status);
-        write_attitude(&mut w, t_s, filter.as_ref(), nav, status)?;
+    for row in rows.by_ref() {
+        let row = row?;
+        summary.rows_in += 1;
+        // A row the reader rejected is not given to the filter: the attitude is held.
+        let status = match row.row {
+            RowStatus::Ok => {
+                let s = filter.update(&row.sample);
+                summary.count(s);
+                s.to_string()
+            }
+            r => r.as_str().unwrap_or_default().to_string(),
+        };
+        write_attitude(&mut w, row.t_s, filter.as_ref(), nav, &status)?;
+        summary.rows_out += 1;
         if let Some(b) = bar {
             b.inc(1);
         }
     }
     w.finish()?;
+    summary.problems = rows.problems().clone();
     Ok(summary)
-}
-
-/// Streams a log as filter samples `(t_s, ImuSample)`: `dt` of row k is `t_k − t_(k−1)` and
-/// row 0 takes the first interval's (one row of look-ahead). A sensor whose columns exist but
-/// whose cells are empty in a row is NaN for that row (the filter skips it and says so); a sensor
-/// without columns (or the magnetometer with `no_mag`) is absent.
-pub struct SampleRows {
-    rows: RecordReader,
-    has_acc: bool,
-    has_mag: bool,
-    prev_t: Option<f64>,
-    pending: Option<crate::io::Record>,
-}
-
-impl SampleRows {
-    /// Opens `input`; errors when it has no gyro columns.
-    pub fn open(input: &Path, opts: &crate::io::InputOptions, no_mag: bool) -> Result<Self> {
-        let mut rows = RecordReader::open(input, opts)?;
-        rows.ignore(Group::Q);
-        rows.ignore(Group::Dth);
-        rows.ignore(Group::Movement);
-        if !rows.has_gyr() {
-            bail!("{}: no gyro columns", input.display());
-        }
-        let (has_acc, has_mag) = (rows.has_acc(), rows.has_mag() && !no_mag);
-        let pending = rows.next().transpose()?;
-        Ok(Self {
-            rows,
-            has_acc,
-            has_mag,
-            prev_t: None,
-            pending,
-        })
-    }
-
-    fn step(&mut self) -> Result<Option<(f64, ImuSample<f64>)>> {
-        let Some(rec) = self.pending.take() else {
-            return Ok(None);
-        };
-        self.pending = self.rows.next().transpose()?;
-        let dt_s = match (self.prev_t, &self.pending) {
-            (Some(p), _) => rec.t_s - p,
-            (None, Some(next)) => next.t_s - rec.t_s,
-            (None, None) => f64::NAN,
-        };
-        self.prev_t = Some(rec.t_s);
-        let nan3 = Vec3::repeat(f64::NAN);
-        let sample = ImuSample {
-            dt_s,
-            gyr_rad_s: rec.gyr_rad_s.unwrap_or(nan3),
-            acc_m_s2: self.has_acc.then(|| rec.acc_m_s2.unwrap_or(nan3)),
-            mag: self.has_mag.then(|| rec.mag.unwrap_or(nan3)),
-        };
-        Ok(Some((rec.t_s, sample)))
-    }
-}
-
-impl Iterator for SampleRows {
-    type Item = Result<(f64, ImuSample<f64>)>;
-    fn next(&mut self) -> Option<Self::Item> {
-        self.step().transpose()
-    }
-}
-
-/// Reads a whole log as filter samples and their times ([`SampleRows`], collected).
-pub fn read_samples(
-    input: &Path,
-    opts: &crate::io::InputOptions,
-    no_mag: bool,
-) -> Result<(Vec<f64>, Vec<ImuSample<f64>>)> {
-    let (mut t, mut s) = (vec![], vec![]);
-    for row in SampleRows::open(input, opts, no_mag)? {
-        let (t_s, sample) = row?;
-        t.push(t_s);
-        s.push(sample);
-    }
-    Ok((t, s))
 }
 
 fn run_file_offline(a: &RunArgs, input: &Path, out: &Path) -> Result<RunSummary> {
@@ -267,40 +210,50 @@ fn run_file_offline(a: &RunArgs, input: &Path, out: &Path) -> Result<RunSummary>
             a.filter.as_str()
         );
     }
-    let mut params = registry::robust_params::<f64>(&a.tuning)?;
-    let (t, samples) = read_samples(input, &a.input_opts, a.tuning.no_mag)?;
+    let params = registry::robust_params::<f64>(&a.tuning)?;
+    let (rows, problems) = SampleRows::read_all(input, &a.input_opts, a.tuning.no_mag)?;
+    let samples: Vec<_> = rows.iter().map(|r| r.sample).collect();
     // Offline, the magnetometer's latency behind the gyro is measured from the log itself
     // (no ground truth needed) unless --mag-delay-s gives it.
-    if a.tuning.mag_delay_s.is_none() && samples.iter().any(|s| s.mag.is_some()) {
-        if let Some(d) =
-            attitude::filter::robust::offline::estimate_mag_delay_s(&samples, MAX_MAG_DELAY_S)
-        {
-            eprintln!(
-                "{}: magnetometer latency estimated from the log: {:.1} ms",
-                input.display(),
-                d * 1e3
-            );
-            params.mag_delay_s = d;
-        }
+    let smoothed = attitude::filter::robust::offline::smooth_log(
+        params,
+        &samples,
+        a.tuning.mag_delay_s.is_none(),
+    )
+    .map_err(|e| anyhow::anyhow!("robust: {e}"))?;
+    if let Some(d) = smoothed.mag_delay_s {
+        eprintln!(
+            "{}: magnetometer latency estimated from the log: {:.1} ms",
+            input.display(),
+            d * 1e3
+        );
     }
-    let est = attitude::filter::robust::offline::estimate_offline(params, &samples)
-        .map_err(|e| anyhow::anyhow!("robust: {e}"))?;
-    let mut w = CsvWriter::create(out, &RUN_HEADER)?;
-    let mut summary = RunSummary::default();
-    let nav = a.nav.into();
-    if est.attitude.len() != t.len() || est.status.len() != t.len() {
+    let est = smoothed.estimate;
+    if est.attitude.len() != rows.len() || est.status.len() != rows.len() {
         bail!(
             "internal error: offline estimate has {} rows for {} input rows",
             est.attitude.len(),
-            t.len()
+            rows.len()
         );
     }
-    for ((t_s, q), status) in t.iter().zip(&est.attitude).zip(&est.status) {
+    let mut w = CsvWriter::create(out, &RUN_HEADER)?;
+    let mut summary = RunSummary::default();
+    let nav = a.nav.into();
+    for ((row, q), status) in rows.iter().zip(&est.attitude).zip(&est.status) {
+        summary.rows_in += 1;
         let q = convert_nav(q, NavFrame::Enu, nav);
-        summary.count(*status);
-        w.write_row_text(&super::quat_row(*t_s, &q), &status.to_string())?;
+        let text = match row.row.as_str() {
+            Some(t) => t.to_string(),
+            None => {
+                summary.count(*status);
+                status.to_string()
+            }
+        };
+        w.write_row_text(&super::quat_row(row.t_s, &q), &text)?;
+        summary.rows_out += 1;
     }
     w.finish()?;
+    summary.problems = problems;
     Ok(summary)
 }
 
@@ -309,11 +262,11 @@ fn write_attitude(
     t_s: f64,
     f: &(dyn OrientationFilter<f64> + Send),
     nav: NavFrame,
-    status: Status,
+    status: &str,
 ) -> Result<()> {
     let q = convert_nav(&f.attitude(), NavFrame::Enu, nav);
     let row = super::quat_row(t_s, &q);
-    w.write_row_text(&row, &status.to_string())
+    w.write_row_text(&row, status)
 }
 
 /// Used by tests and `demo`: the filter for a name with default tuning.

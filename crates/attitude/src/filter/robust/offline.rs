@@ -270,3 +270,52 @@ fn fuse_bias<T: Real>(bf: &Vec3<T>, pf: &Mat3<T>, bb: &Vec3<T>, pb: &Mat3<T>) ->
         _ => (bf + bb) * T::lit(0.5),
     }
 }
+
+/// The largest magnetometer latency [`smooth_log`] looks for, s.
+pub const MAX_MAG_DELAY_S: f64 = 0.05;
+
+/// What [`smooth_log`] returns.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SmoothedLog<T: Real> {
+    /// The smoothed estimates, one per input sample.
+    pub estimate: OfflineEstimate<T>,
+    /// The magnetometer latency measured from the log and used, s (`None`: not measured, or
+    /// no clear estimate; then `params.mag_delay_s` was used).
+    pub mag_delay_s: Option<T>,
+}
+
+/// The offline pipeline of a whole log, the one used by `attitude run --offline` and `attitude
+/// demo`: when `measure_mag_delay` and the log has magnetometer samples, the magnetometer's
+/// latency is measured from the log itself ([`estimate_mag_delay_s`] up to
+/// [`MAX_MAG_DELAY_S`], over the samples whose `dt_s` is finite, since a rejected row has no
+/// time) and replaces `params.mag_delay_s` when found; then the log is smoothed
+/// ([`estimate_offline`]).
+pub fn smooth_log<T: Real>(
+    params: RobustParams<T>,
+    samples: &[ImuSample<T>],
+    measure_mag_delay: bool,
+) -> Result<SmoothedLog<T>, ParamError> {
+    let mut params = params;
+    let mut mag_delay_s = None;
+    if measure_mag_delay && samples.iter().any(|s| s.mag.is_some()) {
+        let max = T::lit(MAX_MAG_DELAY_S);
+        let d = if samples.iter().all(|s| s.dt_s.is_finite_val()) {
+            estimate_mag_delay_s(samples, max)
+        } else {
+            let timed: Vec<ImuSample<T>> = samples
+                .iter()
+                .filter(|s| s.dt_s.is_finite_val())
+                .copied()
+                .collect();
+            estimate_mag_delay_s(&timed, max)
+        };
+        if let Some(d) = d {
+            params.mag_delay_s = d;
+            mag_delay_s = Some(d);
+        }
+    }
+    Ok(SmoothedLog {
+        estimate: estimate_offline(params, samples)?,
+        mag_delay_s,
+    })
+}
