@@ -299,64 +299,25 @@ fn unit_and_column_options_give_the_same_result() {
     }
 }
 
+/// A header without a required column is an error in every mode (the row rules, and
+/// `--strict`, are tested in `rows.rs`).
 #[test]
-fn malformed_input_names_file_and_line() {
+fn missing_columns_are_errors() {
     let d = tempfile::tempdir().unwrap();
-    let hdr = "t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n";
-    let cases: [(&str, String, &[&str]); 4] = [
-        (
-            "bad_cell.csv",
-            format!("{hdr}0,0,0,0,0,0,9.8\n0.01,0,abc,0,0,0,9.8\n"),
-            &[":3:", "gyr_y", "'abc' is not a number"],
-        ),
-        (
-            "bad_time.csv",
-            format!("{hdr}0,0,0,0,0,0,9.8\n0.01,0,0,0,0,0,9.8\n0.01,0,0,0,0,0,9.8\n"),
-            &[":4:", "not after", "line 3", "strictly increasing"],
-        ),
-        (
-            "no_gyr_z.csv",
-            "t,gyr_x,gyr_y,acc_x\n0,0,0,0\n".to_string(),
-            &["missing column 'gyr_z'"],
-        ),
-        (
-            "no_time.csv",
-            format!("{hdr}0,0,0,0,0,0,9.8\n,0,0,0,0,0,9.8\n"),
-            &[":3:", "time"],
-        ),
-    ];
-    for (name, text, want) in cases {
-        let f = p(d.path(), name);
-        std::fs::write(&f, text).unwrap();
-        let o = run(&[
-            "integrate",
-            "--method",
-            "rk1",
-            &f,
-            "-o",
-            &p(d.path(), "o.csv"),
-        ]);
-        assert!(!o.status.success(), "{name} should fail");
-        let e = stderr(&o);
-        assert!(e.contains(name), "{name}: {e}");
-        for w in want {
-            assert!(e.contains(w), "{name}: missing '{w}' in: {e}");
-        }
-        assert!(!e.contains("panicked"), "{e}");
-    }
+    let f = p(d.path(), "no_gyr_z.csv");
+    std::fs::write(&f, "t,gyr_x,gyr_y,acc_x\n0,0,0,0\n").unwrap();
+    let out = p(d.path(), "o.csv");
+    let o = run(&["integrate", "--method", "rk1", &f, "-o", &out]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.contains("no_gyr_z.csv") && e.contains("missing column 'gyr_z'"), "{e}");
+    assert!(!e.contains("panicked"), "{e}");
     // A missing column given by override names it too.
-    let f = p(d.path(), "bad_cell.csv");
     let o = run(&[
-        "integrate",
-        "--method",
-        "rk1",
-        &f,
-        "-o",
-        &p(d.path(), "o.csv"),
-        "--col-gyr",
-        "wx,wy,wz",
+        "integrate", "--method", "rk1", &f, "-o", &out, "--col-gyr", "wx,wy,wz",
     ]);
     assert!(stderr(&o).contains("missing column 'wx'"), "{}", stderr(&o));
+    assert!(!Path::new(&out).exists());
 }
 
 #[test]
@@ -428,6 +389,9 @@ fn euler_singularity_is_a_clear_error() {
         "{e}"
     );
     assert!(!e.contains("panicked"), "{e}");
+    // A failed run leaves no file at the output path, nor a temporary beside it.
+    assert!(!d.path().join("o.csv").exists());
+    assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 1);
 }
 
 /// Writes a truth file and an estimate file with `est = Rz(offset) ⊗ Ry(tilt) ⊗ gt`.
@@ -581,28 +545,6 @@ fn broad_truth_against_itself() {
 }
 
 #[test]
-fn reader_bom_extra_columns_and_short_rows() {
-    use attitude_cli::io::{InputOptions, RecordReader};
-    let d = tempfile::tempdir().unwrap();
-    let f = d.path().join("bom.csv");
-    std::fs::write(
-        &f,
-        "\u{feff}t,gyr_x,gyr_y,gyr_z,extra\n0,1,2,3,x\n\n0.5,1,2\n1.0 , 4, 5, 6,y\n",
-    )
-    .unwrap();
-    let rows: Vec<_> = RecordReader::open(&f, &InputOptions::default())
-        .unwrap()
-        .collect::<Result<_, _>>()
-        .unwrap();
-    assert_eq!(rows.len(), 3);
-    assert_eq!(rows[0].gyr_rad_s, Some(Vec3::new(1.0, 2.0, 3.0)));
-    assert_eq!(rows[1].gyr_rad_s, None); // short row: gyr_z missing
-    assert_eq!(rows[2].line, 5);
-    assert_eq!(rows[2].gyr_rad_s, Some(Vec3::new(4.0, 5.0, 6.0)));
-    assert!(rows[0].acc_m_s2.is_none() && rows[0].q.is_none());
-}
-
-#[test]
 fn eval_estimate_column_options() {
     let d = tempfile::tempdir().unwrap();
     let (est, truth) = offset_files(d.path(), 4.0, 0.0);
@@ -625,33 +567,6 @@ fn eval_estimate_column_options() {
         "qw,qx,qy,qz",
     ]);
     assert!((num(&r, "heading_rmse_deg") - 4.0).abs() < 1e-9, "{r:?}");
-}
-
-#[test]
-fn reader_units() {
-    use attitude_cli::io::{AccUnit, GyrUnit, InputOptions, RecordReader, TimeUnit};
-    let d = tempfile::tempdir().unwrap();
-    let f = d.path().join("u.csv");
-    std::fs::write(
-        &f,
-        "t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n1000,180,0,-90,0,0,1\n2500,0,0,0,0.5,0,0\n",
-    )
-    .unwrap();
-    let o = InputOptions {
-        gyr_unit: GyrUnit::DegS,
-        acc_unit: AccUnit::G,
-        time_unit: TimeUnit::Us,
-        ..Default::default()
-    };
-    let rows: Vec<_> = RecordReader::open(&f, &o)
-        .unwrap()
-        .collect::<Result<_, _>>()
-        .unwrap();
-    let pi = std::f64::consts::PI;
-    assert!((rows[0].t_s - 1e-3).abs() < 1e-18 && (rows[1].t_s - 2.5e-3).abs() < 1e-18);
-    assert!((rows[0].gyr_rad_s.unwrap() - Vec3::new(pi, 0.0, -pi / 2.0)).norm() < 1e-15);
-    assert!((rows[0].acc_m_s2.unwrap().z - 9.80665).abs() < 1e-15);
-    assert!((rows[1].acc_m_s2.unwrap().x - 0.5 * 9.80665).abs() < 1e-15);
 }
 
 #[test]

@@ -561,8 +561,14 @@ impl Iterator for RecordReader {
             }
             Err(e) => {
                 self.done = true;
-                let line = e.position().map_or(0, |p| p.line());
-                Some(Err(anyhow!("{}:{line}: {e}", self.path.display())))
+                Some(Err(match e.position().map(|p| p.line()).filter(|l| *l > 0) {
+                    Some(line) => anyhow!("{}:{line}: {e}", self.path.display()),
+                    None => anyhow!(
+                        "{}: cannot read the file after data row {}: {e}",
+                        self.path.display(),
+                        self.index
+                    ),
+                }))
             }
             Ok(true) => {
                 let r = self.parse_row();

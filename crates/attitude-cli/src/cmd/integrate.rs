@@ -246,8 +246,8 @@ pub fn integrate(a: &IntegrateArgs) -> Result<Summary> {
         .with_context(|| format!("writing {}", a.output.display()))?;
     if s.held_updates > 0 {
         eprintln!(
-            "warning: {} update(s) held the attitude because a gyro value was missing \
-             (first at line {})",
+            "warning: {} update(s) held the attitude because a gyro value was missing or a row \
+             was rejected (first at line {})",
             s.held_updates,
             first_held_line.unwrap_or(0)
         );

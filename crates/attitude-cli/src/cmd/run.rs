@@ -212,7 +212,13 @@ fn run_file_offline(a: &RunArgs, input: &Path, out: &Path) -> Result<RunSummary>
     }
     let params = registry::robust_params::<f64>(&a.tuning)?;
     let (rows, problems) = SampleRows::read_all(input, &a.input_opts, a.tuning.no_mag)?;
-    let samples: Vec<_> = rows.iter().map(|r| r.sample).collect();
+    // The smoother sees the rows with a valid time only (as if the rejected rows were not in
+    // the file); a rejected row then holds the attitude of the row before it.
+    let samples: Vec<_> = rows
+        .iter()
+        .filter(|r| r.row == RowStatus::Ok)
+        .map(|r| r.sample)
+        .collect();
     // Offline, the magnetometer's latency behind the gyro is measured from the log itself
     // (no ground truth needed) unless --mag-delay-s gives it.
     let smoothed = attitude::filter::robust::offline::smooth_log(
@@ -229,27 +235,33 @@ fn run_file_offline(a: &RunArgs, input: &Path, out: &Path) -> Result<RunSummary>
         );
     }
     let est = smoothed.estimate;
-    if est.attitude.len() != rows.len() || est.status.len() != rows.len() {
+    if est.attitude.len() != samples.len() || est.status.len() != samples.len() {
         bail!(
             "internal error: offline estimate has {} rows for {} input rows",
             est.attitude.len(),
-            rows.len()
+            samples.len()
         );
     }
     let mut w = CsvWriter::create(out, &RUN_HEADER)?;
     let mut summary = RunSummary::default();
     let nav = a.nav.into();
-    for ((row, q), status) in rows.iter().zip(&est.attitude).zip(&est.status) {
+    let mut smoothed_rows = est.attitude.iter().zip(&est.status);
+    let mut q = attitude::Quat::identity();
+    for row in &rows {
         summary.rows_in += 1;
-        let q = convert_nav(q, NavFrame::Enu, nav);
         let text = match row.row.as_str() {
             Some(t) => t.to_string(),
             None => {
+                let (q_k, status) = smoothed_rows
+                    .next()
+                    .context("internal error: offline estimate too short")?;
+                q = *q_k;
                 summary.count(*status);
                 status.to_string()
             }
         };
-        w.write_row_text(&super::quat_row(row.t_s, &q), &text)?;
+        let q_out = convert_nav(&q, NavFrame::Enu, nav);
+        w.write_row_text(&super::quat_row(row.t_s, &q_out), &text)?;
         summary.rows_out += 1;
     }
     w.finish()?;
