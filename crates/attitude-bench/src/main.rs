@@ -19,10 +19,11 @@
 //! rest phase, which is there for initialization.
 
 use anyhow::{bail, Context, Result};
-use std::io::{BufRead, BufReader, Write};
+use attitude_io::{log_files, trial_name, CsvWriter, InputOptions, RecordReader};
 use std::path::{Path, PathBuf};
 
-/// The columns a peer needs from a log.
+/// The columns a peer needs from a log (a missing value is NaN; rows with problems are kept,
+/// as `attitude run` keeps them, and reported on stderr).
 struct Log {
     t: Vec<f64>,
     gyr: Vec<[f64; 3]>,
@@ -31,63 +32,43 @@ struct Log {
 }
 
 fn read_log(path: &Path) -> Result<Log> {
-    let file = std::fs::File::open(path).with_context(|| format!("open {}", path.display()))?;
-    let reader: Box<dyn BufRead> = if path.extension().is_some_and(|e| e == "gz") {
-        Box::new(BufReader::new(flate2::read::GzDecoder::new(file)))
-    } else {
-        Box::new(BufReader::new(file))
-    };
-    let mut lines = reader.lines();
-    let header = lines.next().context("empty file")??;
-    let names: Vec<&str> = header.split(',').map(str::trim).collect();
-    let col = |n: &str| -> Result<usize> {
-        names
-            .iter()
-            .position(|c| *c == n)
-            .with_context(|| format!("{}: no column {n}", path.display()))
-    };
-    let idx = |p: &str| -> Result<[usize; 3]> {
-        Ok([
-            col(&format!("{p}_x"))?,
-            col(&format!("{p}_y"))?,
-            col(&format!("{p}_z"))?,
-        ])
-    };
-    let (it, ig, ia, im) = (col("t")?, idx("gyr")?, idx("acc")?, idx("mag")?);
+    let mut rows = RecordReader::open(path, &InputOptions::default())?;
+    for (has, what) in [
+        (rows.has_gyr(), "gyr"),
+        (rows.has_acc(), "acc"),
+        (rows.has_mag(), "mag"),
+    ] {
+        if !has {
+            bail!("{}: no {what}_x,{what}_y,{what}_z columns", path.display());
+        }
+    }
     let mut log = Log {
         t: vec![],
         gyr: vec![],
         acc: vec![],
         mag: vec![],
     };
-    for (k, line) in lines.enumerate() {
-        let line = line?;
-        let cells: Vec<&str> = line.split(',').collect();
-        let get = |i: usize| -> Result<f64> {
-            let s = cells.get(i).map(|s| s.trim()).unwrap_or("");
-            if s.is_empty() {
-                return Ok(f64::NAN);
-            }
-            s.parse::<f64>()
-                .with_context(|| format!("{}:{}: bad number {s:?}", path.display(), k + 2))
-        };
-        let v3 = |i: [usize; 3]| -> Result<[f64; 3]> { Ok([get(i[0])?, get(i[1])?, get(i[2])?]) };
-        log.t.push(get(it)?);
-        log.gyr.push(v3(ig)?);
-        log.acc.push(v3(ia)?);
-        log.mag.push(v3(im)?);
+    let a = |v: Option<attitude::Vec3<f64>>| v.map_or([f64::NAN; 3], |v| [v.x, v.y, v.z]);
+    for r in rows.by_ref() {
+        let r = r?;
+        log.t.push(r.t_s);
+        log.gyr.push(a(r.gyr_rad_s));
+        log.acc.push(a(r.acc_m_s2));
+        log.mag.push(a(r.mag));
+    }
+    if !rows.problems().is_empty() {
+        eprintln!("{}: {}", path.display(), rows.problems().describe());
     }
     Ok(log)
 }
 
 fn write_est(path: &Path, t: &[f64], q: &[[f64; 4]]) -> Result<()> {
     std::fs::create_dir_all(path.parent().unwrap_or(Path::new(".")))?;
-    let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
-    writeln!(w, "t,q_w,q_x,q_y,q_z")?;
+    let mut w = CsvWriter::create(path, &["t", "q_w", "q_x", "q_y", "q_z"])?;
     for (t, q) in t.iter().zip(q) {
-        writeln!(w, "{t},{},{},{},{}", q[0], q[1], q[2], q[3])?;
+        w.write_row(&[*t, q[0], q[1], q[2], q[3]])?;
     }
-    Ok(())
+    w.finish()
 }
 
 /// `q_enu_body = q_z(+90°) ⊗ q_nwu_body`, in `[w, x, y, z]`.
@@ -235,18 +216,8 @@ fn main() -> Result<()> {
         );
         return Ok(());
     }
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&broad)?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.to_string_lossy().ends_with(".csv.gz"))
-        .collect();
-    files.sort();
-    for f in files {
-        let trial = f
-            .file_name()
-            .unwrap()
-            .to_string_lossy()
-            .trim_end_matches(".csv.gz")
-            .to_string();
+    for f in log_files(&broad)? {
+        let trial = trial_name(&f);
         let log = read_log(&f)?;
         let mut est = run_ahrs(&log, kp, ki, beta);
         est.extend(run_vqf_rs(&log));

@@ -95,8 +95,15 @@ The status column lists what the filter did with the row, joined by '|':
   acc_invalid, acc_zero  accelerometer missing/NaN or zero: skipped
   acc_rejected           |‖a‖ − g| above --acc-rejection-m-s2: skipped (linear acceleration)
   mag_invalid, mag_zero, mag_rejected   the same for the magnetometer
-  dt_invalid             dt NaN, <= 0 or > 1 s: row rejected, state unchanged
+  dt_invalid             dt NaN, <= 0 or > 1 s, or the row's time missing or not after the
+                         previous valid time: row rejected, state unchanged, the previous
+                         valid time kept
+  row_invalid            the row has another number of cells than the header: no value used,
+                         attitude held (a row-level status of the CLI, printed alone)
   init                   this row initialized the attitude
+A cell that is not a number is a missing value of its sensor (counted). A summary on stderr counts
+each kind of row problem with its first line numbers; --strict makes the first one an error with
+file:line:column. The output is written atomically: a failed run leaves no file at -o.
 A missing sensor column (e.g. no mag_* in the file) is the same as --no-mag.";
 
 /// `attitude plot`.
@@ -246,6 +253,8 @@ How the gyro data are used:
   otherwise the trapezoid rule (ω_k + ω_(k+1))/2·dt. rotvec consumes --samples intervals per
   update. One output row per update; the first is the initial attitude at t0.
   A row with a missing gyro value holds the attitude over its update (counted on stderr).
+  A row rejected by the row rules (wrong number of cells, time missing or not increasing) is
+  skipped; the update over it holds the attitude.
   Rows that do not fill a whole update at the end are reported on stderr, not integrated.
   Rows before the first ground-truth attitude (when it is the initial attitude) are skipped.";
 

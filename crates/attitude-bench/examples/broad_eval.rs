@@ -9,185 +9,129 @@
 //! ```
 //!
 //! ```text
-//! cargo run --release -p attitude --example broad_eval [-- --est-dir DIR] [--trial SUBSTR]
-//!                                                      [--no-offline] [--set NAME=VALUE]...
-//!                                                      [--out-dir DIR] [--f32]
+//! cargo run --release -p attitude-bench --example broad_eval [-- --est-dir DIR] [--trial SUBSTR]
+//!                                                            [--no-offline] [--set NAME=VALUE]...
+//!                                                            [--out-dir DIR] [--f32]
 //! ```
-//! `--f32` runs the online filter in `f32` (default parameters). `--est-dir DIR` evaluates estimates `DIR/<trial>.csv` (columns `t,q_w,q_x,q_y,q_z`) instead of
-//! running the filter (9D and 6D metrics). Data: `$ATTITUDE_DATA/broad`, else
-//! `../shared/data/broad` relative to the workspace root.
+//! `--f32` runs the online filter in `f32` (default parameters). `--est-dir DIR` evaluates
+//! estimates `DIR/<trial>.csv` (columns `t,q_w,q_x,q_y,q_z`) instead of running the filter (9D
+//! and 6D metrics). Data: `$ATTITUDE_DATA/broad`, else `../shared/data/broad` relative to the
+//! workspace root. The logs are read by `attitude-io` (the project's one reader: samples as
+//! `attitude run` sees them), the errors are `attitude::metrics` (as `attitude eval`).
 
 use attitude::filter::robust::{Robust, RobustParams};
 use attitude::filter::{ImuSample, OrientationFilter};
-use attitude::rotation::quat_from_wxyz;
-use attitude::{Quat, Vec3};
-use std::io::{BufRead, BufReader};
+use attitude::metrics::{
+    error_quat, errors_of_error_quat, remove_heading_offset, AttitudeErrorStats, ErrorStats,
+    HeadingOffset,
+};
+use attitude::{Quat, Real, Vec3};
+use attitude_io::{log_files, trial_name, CsvWriter, InputOptions, RecordReader, SampleRows};
 use std::path::{Path, PathBuf};
 
 struct Trial {
     name: String,
     t: Vec<f64>,
-    gyr: Vec<Vec3<f64>>,
-    acc: Vec<Vec3<f64>>,
-    mag: Vec<Vec3<f64>>,
+    /// 9D samples, one per row (`attitude run`'s view of the log).
+    samples: Vec<ImuSample<f64>>,
     gt: Vec<Option<Quat<f64>>>,
     movement: Vec<bool>,
 }
 
-fn parse_f(s: &str) -> f64 {
-    // Tolerate numbers written as `np.float64(x)` by a peer script.
-    let s = s.trim();
-    let s = s
-        .strip_prefix("np.float64(")
-        .and_then(|r| r.strip_suffix(')'))
-        .unwrap_or(s);
-    if s.is_empty() {
-        f64::NAN
-    } else {
-        s.parse().unwrap_or(f64::NAN)
+impl Trial {
+    /// The samples without the magnetometer (6D).
+    fn samples_6d(&self) -> Vec<ImuSample<f64>> {
+        self.samples
+            .iter()
+            .map(|s| ImuSample { mag: None, ..*s })
+            .collect()
     }
 }
 
-fn read_trial(path: &Path) -> std::io::Result<Trial> {
-    let f = std::fs::File::open(path)?;
-    let r = BufReader::new(flate2::read::GzDecoder::new(f));
-    let mut lines = r.lines();
-    let header = lines.next().transpose()?.unwrap_or_default();
-    let cols: Vec<&str> = header.split(',').map(|c| c.trim()).collect();
-    let idx = |n: &str| cols.iter().position(|c| *c == n).expect("column missing");
-    let ix = [
-        "t", "gyr_x", "gyr_y", "gyr_z", "acc_x", "acc_y", "acc_z", "mag_x", "mag_y", "mag_z",
-        "q_w", "q_x", "q_y", "q_z", "movement",
-    ]
-    .map(idx);
-    let name = path
-        .file_name()
-        .unwrap()
-        .to_string_lossy()
-        .trim_end_matches(".csv.gz")
-        .to_string();
-    let mut tr = Trial {
-        name,
-        t: vec![],
-        gyr: vec![],
-        acc: vec![],
-        mag: vec![],
-        gt: vec![],
-        movement: vec![],
-    };
-    for line in lines {
-        let line = line?;
-        let v: Vec<f64> = line.split(',').map(parse_f).collect();
-        let g = |i: usize| v[ix[i]];
-        tr.t.push(g(0));
-        tr.gyr.push(Vec3::new(g(1), g(2), g(3)));
-        tr.acc.push(Vec3::new(g(4), g(5), g(6)));
-        tr.mag.push(Vec3::new(g(7), g(8), g(9)));
-        let q = [g(10), g(11), g(12), g(13)];
-        tr.gt.push(if q.iter().all(|c| c.is_finite()) {
-            Some(quat_from_wxyz(q))
-        } else {
-            None
-        });
-        tr.movement.push(g(14) == 1.0);
+fn read_trial(path: &Path) -> anyhow::Result<Trial> {
+    let o = InputOptions::default();
+    let (rows, problems) = SampleRows::read_all(path, &o, false)?;
+    if !problems.is_empty() {
+        eprintln!("{}: {}", path.display(), problems.describe());
     }
-    Ok(tr)
+    let (mut gt, mut movement) = (vec![], vec![]);
+    for r in RecordReader::open(path, &o)? {
+        let r = r?;
+        gt.push(r.q);
+        movement.push(r.movement == Some(true));
+    }
+    Ok(Trial {
+        name: trial_name(path),
+        t: rows.iter().map(|r| r.t_s).collect(),
+        samples: rows.into_iter().map(|r| r.sample).collect(),
+        gt,
+        movement,
+    })
 }
 
-/// Per-trial RMSE in degrees: (total, heading, inclination, total with one heading offset removed).
+/// Per-trial RMSE in degrees: (total, heading, inclination, total with one heading offset
+/// removed), over the samples with movement = 1 and a ground truth.
 fn metric(tr: &Trial, est: &[Quat<f64>]) -> [f64; 4] {
     let errs: Vec<Quat<f64>> = (0..tr.t.len())
-        .filter(|&i| tr.movement[i] && tr.gt[i].is_some())
-        .map(|i| est[i] * tr.gt[i].unwrap().inverse())
+        .filter_map(|i| {
+            let gt = tr.gt[i].filter(|_| tr.movement[i])?;
+            Some(error_quat(&est[i], &gt))
+        })
         .collect();
-    let n = errs.len() as f64;
-    let rms = |f: &dyn Fn(&Quat<f64>) -> f64| {
-        (errs.iter().map(|e| f(e).powi(2)).sum::<f64>() / n)
-            .sqrt()
-            .to_degrees()
-    };
-    let total = |e: &Quat<f64>| 2.0 * e.w.abs().clamp(0.0, 1.0).acos();
-    let heading = |e: &Quat<f64>| 2.0 * (e.k / e.w).atan().abs();
-    let incl = |e: &Quat<f64>| 2.0 * (e.w * e.w + e.k * e.k).sqrt().clamp(0.0, 1.0).acos();
-    let (mut ss, mut cs) = (0.0, 0.0);
+    let mut s9 = AttitudeErrorStats::new();
+    let mut offset = HeadingOffset::new();
     for e in &errs {
-        let h = 2.0 * (e.k / e.w).atan();
-        ss += h.sin();
-        cs += h.cos();
+        s9.push(&errors_of_error_quat(e));
+        offset.push(e);
     }
-    let off = ss.atan2(cs);
-    let rz = Quat::from_axis_angle(&Vec3::z_axis(), -off);
-    let total6 = |e: &Quat<f64>| total(&(rz * e));
-    [rms(&total), rms(&heading), rms(&incl), rms(&total6)]
+    let d = offset.offset_rad();
+    let mut total6 = ErrorStats::new();
+    for e in &errs {
+        total6.push(errors_of_error_quat(&remove_heading_offset(e, d)).total_rad);
+    }
+    let deg = |x: Option<f64>| x.unwrap_or(f64::NAN).to_degrees();
+    [
+        deg(s9.total.rmse()),
+        deg(s9.heading.rmse()),
+        deg(s9.inclination.rmse()),
+        deg(total6.rmse()),
+    ]
 }
 
-/// The same run in `f32` (inputs rounded to f32, output widened), for `--f32`.
-fn run_online_f32(tr: &Trial, use_mag: bool) -> Vec<Quat<f64>> {
-    let mut f = Robust::<f32>::new(RobustParams::default()).expect("params");
-    let c = |v: &Vec3<f64>| v.map(|x| x as f32);
-    let mut out = Vec::with_capacity(tr.t.len());
-    for i in 0..tr.t.len() {
-        let dt = if i == 0 {
-            tr.t[1] - tr.t[0]
-        } else {
-            tr.t[i] - tr.t[i - 1]
-        };
-        f.update(&ImuSample {
-            dt_s: dt as f32,
-            gyr_rad_s: c(&tr.gyr[i]),
-            acc_m_s2: Some(c(&tr.acc[i])),
-            mag: if use_mag { Some(c(&tr.mag[i])) } else { None },
-        });
-        let q = f.attitude();
-        out.push(quat_from_wxyz([q.w, q.i, q.j, q.k].map(|x| x as f64)));
-    }
-    out
+/// The online filter over the samples in `T` (inputs rounded to `T`, output widened).
+fn run_online<T: Real>(samples: &[ImuSample<f64>], p: RobustParams<T>) -> Vec<Quat<f64>> {
+    let mut f = Robust::<T>::new(p).expect("params");
+    let c = |v: &Vec3<f64>| v.map(T::lit);
+    samples
+        .iter()
+        .map(|s| {
+            f.update(&ImuSample {
+                dt_s: T::lit(s.dt_s),
+                gyr_rad_s: c(&s.gyr_rad_s),
+                acc_m_s2: s.acc_m_s2.as_ref().map(c),
+                mag: s.mag.as_ref().map(c),
+            });
+            let q = f.attitude();
+            attitude::rotation::quat_from_wxyz([q.w, q.i, q.j, q.k].map(|x| x.to_f64()))
+        })
+        .collect()
 }
 
-fn run_online(tr: &Trial, p: RobustParams<f64>, use_mag: bool) -> Vec<Quat<f64>> {
-    let mut f = Robust::new(p).expect("params");
-    let mut out = Vec::with_capacity(tr.t.len());
-    for i in 0..tr.t.len() {
-        let dt = if i == 0 {
-            tr.t[1] - tr.t[0]
-        } else {
-            tr.t[i] - tr.t[i - 1]
-        };
-        let s = ImuSample {
-            dt_s: dt,
-            gyr_rad_s: tr.gyr[i],
-            acc_m_s2: Some(tr.acc[i]),
-            mag: if use_mag { Some(tr.mag[i]) } else { None },
-        };
-        f.update(&s);
-        out.push(f.attitude());
-    }
-    out
-}
-
-fn read_est(path: &Path) -> std::io::Result<Vec<Quat<f64>>> {
-    let s = std::fs::read_to_string(path)?;
-    let mut out = vec![];
-    for line in s.lines().skip(1) {
-        let v: Vec<f64> = line.split(',').map(parse_f).collect();
-        let q = [v[1], v[2], v[3], v[4]];
-        out.push(if q.iter().all(|c| c.is_finite()) {
-            quat_from_wxyz(q)
-        } else {
-            Quat::identity()
-        });
-    }
-    Ok(out)
+/// An estimate file's attitudes (identity where a row has none).
+fn read_est(path: &Path) -> anyhow::Result<Vec<Quat<f64>>> {
+    let mut r = RecordReader::open(path, &InputOptions::default())?;
+    r.require_q()?;
+    r.map(|x| x.map(|x| x.q.unwrap_or_else(Quat::identity)))
+        .collect()
 }
 
 fn write_est(path: &Path, t: &[f64], est: &[Quat<f64>]) {
-    use std::io::Write;
     std::fs::create_dir_all(path.parent().unwrap()).expect("create output dir");
-    let mut w = std::io::BufWriter::new(std::fs::File::create(path).expect("create file"));
-    writeln!(w, "t,q_w,q_x,q_y,q_z").unwrap();
+    let mut w = CsvWriter::create(path, &["t", "q_w", "q_x", "q_y", "q_z"]).expect("create file");
     for (t, q) in t.iter().zip(est) {
-        writeln!(w, "{t},{},{},{},{}", q.w, q.i, q.j, q.k).unwrap();
+        w.write_row(&[*t, q.w, q.i, q.j, q.k]).expect("write");
     }
+    w.finish().expect("write");
 }
 
 fn set_param(p: &mut RobustParams<f64>, kv: &str) {
@@ -256,22 +200,11 @@ fn main() {
         }
         i += 1;
     }
-    #[cfg(not(feature = "alloc"))]
-    {
-        offline = false;
-    }
     let dir = match std::env::var_os("ATTITUDE_DATA") {
         Some(d) => PathBuf::from(d).join("broad"),
         None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/broad"),
     };
-    let mut files: Vec<PathBuf> = match std::fs::read_dir(&dir) {
-        Ok(rd) => rd
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.to_string_lossy().ends_with(".csv.gz"))
-            .collect(),
-        Err(_) => vec![],
-    };
-    files.sort();
+    let mut files: Vec<PathBuf> = log_files(&dir).unwrap_or_default();
     if let Some(f) = &filt {
         files.retain(|p| p.to_string_lossy().contains(f.as_str()));
     }
@@ -307,8 +240,9 @@ fn main() {
         let tr = read_trial(path).expect("read trial");
         let mut res: Vec<[f64; 4]> = vec![];
         if use_f32 {
-            res.push(metric(&tr, &run_online_f32(&tr, true)));
-            let m6 = metric(&tr, &run_online_f32(&tr, false));
+            let p = RobustParams::<f32>::default();
+            res.push(metric(&tr, &run_online(&tr.samples, p)));
+            let m6 = metric(&tr, &run_online(&tr.samples_6d(), p));
             res.push([m6[3], m6[1], m6[2], m6[3]]);
         } else if let Some(d) = &est_dir {
             let est = read_est(&d.join(format!("{}.csv", tr.name))).expect("estimate file");
@@ -317,14 +251,13 @@ fn main() {
             res.push(m);
             res.push([m[3], m[1], m[2], m[3]]);
         } else {
-            let est9 = run_online(&tr, params, true);
+            let est9 = run_online(&tr.samples, params);
             res.push(metric(&tr, &est9));
             if let Some(d) = &out_dir {
                 write_est(&d.join(format!("{}.csv", tr.name)), &tr.t, &est9);
             }
-            let m6 = metric(&tr, &run_online(&tr, params, false));
+            let m6 = metric(&tr, &run_online(&tr.samples_6d(), params));
             res.push([m6[3], m6[1], m6[2], m6[3]]);
-            #[cfg(feature = "alloc")]
             if offline {
                 res.extend(run_offline(&tr, params, out_dir.as_deref()));
             }
@@ -368,37 +301,27 @@ thread_local! {
     static MAG_DELAYS: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
-#[cfg(feature = "alloc")]
 fn run_offline(tr: &Trial, p: RobustParams<f64>, out_dir: Option<&Path>) -> Vec<[f64; 4]> {
-    use attitude::filter::robust::offline::{estimate_mag_delay_s, estimate_offline};
+    use attitude::filter::robust::offline::smooth_log;
     let mut out = vec![];
-    let mut p = p;
     for use_mag in [true, false] {
-        let samples: Vec<ImuSample<f64>> = (0..tr.t.len())
-            .map(|i| ImuSample {
-                dt_s: if i == 0 {
-                    tr.t[1] - tr.t[0]
-                } else {
-                    tr.t[i] - tr.t[i - 1]
-                },
-                gyr_rad_s: tr.gyr[i],
-                acc_m_s2: Some(tr.acc[i]),
-                mag: if use_mag { Some(tr.mag[i]) } else { None },
-            })
-            .collect();
+        let samples = if use_mag {
+            tr.samples.clone()
+        } else {
+            tr.samples_6d()
+        };
+        // Offline, the magnetometer latency is estimated from the log itself (no ground truth),
+        // by the pipeline `attitude run --offline` uses.
+        let s = smooth_log(p, &samples, true).expect("params");
         if use_mag {
-            // Offline, the magnetometer latency is estimated from the log itself (no ground truth).
-            let d = estimate_mag_delay_s(&samples, 0.05).unwrap_or(0.0);
-            MAG_DELAYS.with(|v| v.borrow_mut().push(d));
-            p.mag_delay_s = d;
+            MAG_DELAYS.with(|v| v.borrow_mut().push(s.mag_delay_s.unwrap_or(0.0)));
         }
-        let est = estimate_offline(p, &samples).expect("params");
-        let m = metric(tr, &est.attitude);
+        let m = metric(tr, &s.estimate.attitude);
         if let (Some(d), true) = (out_dir, use_mag) {
             write_est(
                 &d.join(format!("{}_offline.csv", tr.name)),
                 &tr.t,
-                &est.attitude,
+                &s.estimate.attitude,
             );
         }
         out.push(if use_mag { m } else { [m[3], m[1], m[2], m[3]] });
