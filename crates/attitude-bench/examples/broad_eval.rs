@@ -119,7 +119,7 @@ fn run_online<T: Real>(samples: &[ImuSample<f64>], p: RobustParams<T>) -> Vec<Qu
 
 /// An estimate file's attitudes (identity where a row has none).
 fn read_est(path: &Path) -> anyhow::Result<Vec<Quat<f64>>> {
-    let mut r = RecordReader::open(path, &InputOptions::default())?;
+    let r = RecordReader::open(path, &InputOptions::default())?;
     r.require_q()?;
     r.map(|x| x.map(|x| x.q.unwrap_or_else(Quat::identity)))
         .collect()

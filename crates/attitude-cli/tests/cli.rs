@@ -4,33 +4,11 @@ use attitude::sim::{ConstantRate, Motion};
 use attitude::{Quat, Vec3};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_attitude"))
-}
+mod common;
 
-fn run(args: &[&str]) -> Output {
-    bin().args(args).output().expect("run attitude")
-}
-
-fn run_ok(args: &[&str]) -> Output {
-    let o = run(args);
-    assert!(
-        o.status.success(),
-        "attitude {args:?} failed:\n{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    o
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn p(dir: &Path, name: &str) -> String {
-    dir.join(name).to_string_lossy().into_owned()
-}
+use common::{p, run, run_ok, stderr};
 
 /// Reads a plain numeric CSV: header and rows.
 fn read_csv(path: &str) -> (Vec<String>, Vec<Vec<f64>>) {
@@ -310,11 +288,21 @@ fn missing_columns_are_errors() {
     let o = run(&["integrate", "--method", "rk1", &f, "-o", &out]);
     assert!(!o.status.success());
     let e = stderr(&o);
-    assert!(e.contains("no_gyr_z.csv") && e.contains("missing column 'gyr_z'"), "{e}");
+    assert!(
+        e.contains("no_gyr_z.csv") && e.contains("missing column 'gyr_z'"),
+        "{e}"
+    );
     assert!(!e.contains("panicked"), "{e}");
     // A missing column given by override names it too.
     let o = run(&[
-        "integrate", "--method", "rk1", &f, "-o", &out, "--col-gyr", "wx,wy,wz",
+        "integrate",
+        "--method",
+        "rk1",
+        &f,
+        "-o",
+        &out,
+        "--col-gyr",
+        "wx,wy,wz",
     ]);
     assert!(stderr(&o).contains("missing column 'wx'"), "{}", stderr(&o));
     assert!(!Path::new(&out).exists());

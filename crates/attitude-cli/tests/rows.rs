@@ -2,41 +2,10 @@
 //! row with a status that says what was wrong, `--strict` refuses with file:line:column, and a
 //! failed run leaves no file at the output path (single file and folder mode).
 
+mod common;
+
+use common::{lines, p, run, run_ok, stderr};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_attitude"))
-        .args(args)
-        .output()
-        .expect("run attitude")
-}
-
-fn run_ok(args: &[&str]) -> Output {
-    let o = run(args);
-    assert!(
-        o.status.success(),
-        "attitude {args:?} failed:\n{}",
-        stderr(&o)
-    );
-    o
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn p(dir: &Path, name: &str) -> String {
-    dir.join(name).to_string_lossy().into_owned()
-}
-
-fn lines(path: &str) -> Vec<String> {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .map(str::to_string)
-        .collect()
-}
 
 /// A clean simulated log (t, gyr, acc, mag, q, dth; 100 Hz) as lines, header first.
 fn clean_log(dir: &Path, duration_s: &str) -> Vec<String> {
@@ -141,7 +110,11 @@ fn run_keeps_every_row_and_equals_the_log_without_the_bad_rows() {
             assert_eq!(status(&lb[k + 1]), what, "row {k}: {}", lb[k + 1]);
             assert_eq!(q_of(&lb[k + 1]), q_of(&lb[k]), "row {k} holds the attitude");
         }
-        assert!(status(&lb[BAD_CELL + 1]).contains("gyr_invalid"), "{}", lb[BAD_CELL + 1]);
+        assert!(
+            status(&lb[BAD_CELL + 1]).contains("gyr_invalid"),
+            "{}",
+            lb[BAD_CELL + 1]
+        );
         // Without the rejected rows: identical to the reference, bit for bit (time included).
         let kept: Vec<&String> = lb
             .iter()
@@ -154,7 +127,10 @@ fn run_keeps_every_row_and_equals_the_log_without_the_bad_rows() {
             assert_eq!(*a, b, "offline = {offline}");
         }
         let e = stderr(&o);
-        assert!(e.contains("rows in, ") && e.contains(&format!("{} rows out", bad.len() - 1)), "{e}");
+        assert!(
+            e.contains("rows in, ") && e.contains(&format!("{} rows out", bad.len() - 1)),
+            "{e}"
+        );
         assert!(e.contains("row_invalid 3 (lines 3, 83, 152)"), "{e}");
         assert!(e.contains("dt_invalid 2 (lines 82, 122)"), "{e}");
         assert!(e.contains("gyr_invalid 1 (line 52)"), "{e}");
@@ -190,12 +166,24 @@ fn strict_refuses_with_file_line_and_column_and_writes_nothing() {
         assert!(!o.status.success(), "{args:?} must fail");
         let e = stderr(&o);
         assert!(e.contains(&at), "{args:?}: {e}");
-        assert!(e.contains("5 cells, the header 17") && e.contains("--strict"), "{e}");
+        assert!(
+            e.contains("5 cells, the header 17") && e.contains("--strict"),
+            "{e}"
+        );
         assert!(!e.contains("panicked"), "{e}");
-        assert!(!Path::new(&out).exists() && !Path::new(&png).exists(), "{args:?}");
+        assert!(
+            !Path::new(&out).exists() && !Path::new(&png).exists(),
+            "{args:?}"
+        );
         let hidden = std::fs::read_dir(d.path())
             .unwrap()
-            .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().starts_with('.'))
+            .filter(|e| {
+                e.as_ref()
+                    .unwrap()
+                    .file_name()
+                    .to_string_lossy()
+                    .starts_with('.')
+            })
             .count();
         assert_eq!(hidden, 0, "no temporary file left");
     }
@@ -223,7 +211,10 @@ fn integrate_holds_over_rejected_rows() {
     // Five rejected rows make four held updates (rows 80 and 81 are one gap), plus the two
     // intervals that touch the gyro cell "abc".
     assert!(e.contains("6 update(s) held"), "{e}");
-    assert!(e.contains("row_invalid 3") && e.contains("dt_invalid 2"), "{e}");
+    assert!(
+        e.contains("row_invalid 3") && e.contains("dt_invalid 2"),
+        "{e}"
+    );
     // The attitude does not move over a held update: the output row after row 0 (the gap of
     // row 1) equals the initial attitude.
     assert_eq!(cells(&l[1])[1..5], cells(&l[2])[1..5]);
@@ -252,7 +243,10 @@ fn eval_counts_rejected_rows() {
     // (eval does not parse the gyro columns: the row with gyr_y "abc" is a normal truth row.)
     assert_eq!(evaluated, 201 - 5, "{text}");
     let e = stderr(&o);
-    assert!(e.contains("bad.csv: 5 row(s) with problems, all kept"), "{e}");
+    assert!(
+        e.contains("bad.csv: 5 row(s) with problems, all kept"),
+        "{e}"
+    );
 }
 
 /// Folder mode: good and corrupted logs succeed by default; a file that cannot be read fails,
@@ -279,23 +273,45 @@ fn folder_lists_failures_at_the_end_and_leaves_no_partial_output() {
     assert!(!o.status.success());
     let e = stderr(&o);
     let tail = &e[e.find("1 of 3 files failed").expect(&e)..];
-    assert!(tail.contains("c_cut.csv.gz"), "failures listed at the end: {e}");
-    assert!(!tail.contains("a_good") && !tail.contains("b_corrupt"), "{e}");
+    assert!(
+        tail.contains("c_cut.csv.gz"),
+        "failures listed at the end: {e}"
+    );
+    assert!(
+        !tail.contains("a_good") && !tail.contains("b_corrupt"),
+        "{e}"
+    );
     let mut names: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    assert_eq!(names, ["a_good.csv", "b_corrupt.csv"], "no partial or temporary file");
+    assert_eq!(
+        names,
+        ["a_good.csv", "b_corrupt.csv"],
+        "no partial or temporary file"
+    );
     assert_eq!(lines(&p(&out, "b_corrupt.csv")).len(), bad.len());
     // --strict: the corrupted log fails too, and its old output stays as it was.
     let before = std::fs::read_to_string(out.join("b_corrupt.csv")).unwrap();
-    let o = run(&["run", "--strict", &dir.to_string_lossy(), "-o", &out.to_string_lossy()]);
+    let o = run(&[
+        "run",
+        "--strict",
+        &dir.to_string_lossy(),
+        "-o",
+        &out.to_string_lossy(),
+    ]);
     assert!(!o.status.success());
     let e = stderr(&o);
     let tail = &e[e.find("2 of 3 files failed").expect(&e)..];
-    assert!(tail.contains("b_corrupt.csv:") && tail.contains("c_cut.csv.gz"), "{e}");
-    assert_eq!(std::fs::read_to_string(out.join("b_corrupt.csv")).unwrap(), before);
+    assert!(
+        tail.contains("b_corrupt.csv:") && tail.contains("c_cut.csv.gz"),
+        "{e}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("b_corrupt.csv")).unwrap(),
+        before
+    );
 }
 
 /// A corrupted copy for 1 s logs (the rows of `corrupt_log` that exist in 101 rows).
@@ -373,7 +389,11 @@ fn four_hundred_corrupted_copies_none_refused_all_rows_accounted() {
     assert_eq!(outs, 400, "no file refused");
     for copy in 0..400 {
         let l = lines(&p(&out, &format!("copy_{copy:03}.csv")));
-        assert_eq!(l.len() - 1, n_rows, "copy {copy}: every data row has an output row");
+        assert_eq!(
+            l.len() - 1,
+            n_rows,
+            "copy {copy}: every data row has an output row"
+        );
     }
     let o = run_ok(&[
         "eval",

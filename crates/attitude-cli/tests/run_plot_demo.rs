@@ -1,36 +1,9 @@
 //! End-to-end tests of `attitude run`, `plot` and `demo`.
 
+mod common;
+
+use common::{lines, p, run, run_ok};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_attitude"))
-        .args(args)
-        .output()
-        .expect("run attitude")
-}
-
-fn run_ok(args: &[&str]) -> Output {
-    let o = run(args);
-    assert!(
-        o.status.success(),
-        "attitude {args:?} failed:\n{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    o
-}
-
-fn p(dir: &Path, name: &str) -> String {
-    dir.join(name).to_string_lossy().into_owned()
-}
-
-fn lines(path: &str) -> Vec<String> {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .map(str::to_string)
-        .collect()
-}
 
 /// `eval --csv` output as (header, last row) cells.
 fn eval_total_rmse(est: &str, truth: &str) -> f64 {

@@ -452,7 +452,11 @@ impl RecordReader {
                     if cells == expected {
                         problems.push(RowProblem::TimeMissing {
                             column: i,
-                            text: if t.is_nan() { String::new() } else { t.to_string() },
+                            text: if t.is_nan() {
+                                String::new()
+                            } else {
+                                t.to_string()
+                            },
                         });
                     }
                     f64::NAN
@@ -561,14 +565,16 @@ impl Iterator for RecordReader {
             }
             Err(e) => {
                 self.done = true;
-                Some(Err(match e.position().map(|p| p.line()).filter(|l| *l > 0) {
-                    Some(line) => anyhow!("{}:{line}: {e}", self.path.display()),
-                    None => anyhow!(
-                        "{}: cannot read the file after data row {}: {e}",
-                        self.path.display(),
-                        self.index
-                    ),
-                }))
+                Some(Err(
+                    match e.position().map(|p| p.line()).filter(|l| *l > 0) {
+                        Some(line) => anyhow!("{}:{line}: {e}", self.path.display()),
+                        None => anyhow!(
+                            "{}: cannot read the file after data row {}: {e}",
+                            self.path.display(),
+                            self.index
+                        ),
+                    },
+                ))
             }
             Ok(true) => {
                 let r = self.parse_row();
@@ -647,8 +653,8 @@ impl CsvWriter {
                 bail!("cannot create {}: it is a folder", path.display());
             }
             let tmp = temp_beside(path);
-            let f = File::create(&tmp)
-                .with_context(|| format!("cannot create {}", tmp.display()))?;
+            let f =
+                File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
             let w = BufWriter::with_capacity(1 << 16, f);
             let sink = if path.extension().is_some_and(|e| e == "gz") {
                 Sink::Gz(flate2::write::GzEncoder::new(

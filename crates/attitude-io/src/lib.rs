@@ -251,7 +251,11 @@ impl ProblemCounts {
             .iter()
             .map(|(k, (n, lines))| {
                 let l: Vec<String> = lines.iter().map(u64::to_string).collect();
-                let more = if *n as usize > lines.len() { ", …" } else { "" };
+                let more = if *n as usize > lines.len() {
+                    ", …"
+                } else {
+                    ""
+                };
                 let s = if lines.len() == 1 { "" } else { "s" };
                 format!("{} {n} (line{s} {}{more})", k.as_str(), l.join(", "))
             })

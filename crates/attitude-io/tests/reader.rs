@@ -2,8 +2,8 @@
 
 use attitude::Vec3;
 use attitude_io::{
-    log_files, trial_name, AccUnit, CsvWriter, Group, GyrUnit, InputOptions, ProblemKind,
-    Record, RecordReader, RowProblem, RowStatus, SampleRows, TimeUnit,
+    log_files, trial_name, AccUnit, CsvWriter, Group, GyrUnit, InputOptions, ProblemKind, Record,
+    RecordReader, RowProblem, RowStatus, SampleRows, TimeUnit,
 };
 use std::path::{Path, PathBuf};
 
@@ -194,8 +194,15 @@ fn the_first_few_lines_are_kept_per_kind() {
     assert_eq!(r.by_ref().count(), 20);
     let c = r.problems();
     assert_eq!(c.count(ProblemKind::CellInvalid(Group::Gyr)), 20);
-    assert_eq!(c.kinds[&ProblemKind::CellInvalid(Group::Gyr)].1, vec![2, 3, 4, 5, 6]);
-    assert!(c.describe().contains("(lines 2, 3, 4, 5, 6, …)"), "{}", c.describe());
+    assert_eq!(
+        c.kinds[&ProblemKind::CellInvalid(Group::Gyr)].1,
+        vec![2, 3, 4, 5, 6]
+    );
+    assert!(
+        c.describe().contains("(lines 2, 3, 4, 5, 6, …)"),
+        "{}",
+        c.describe()
+    );
 }
 
 /// `--strict`: each kind of problem is an error naming file, line and (1-based) column.
@@ -204,12 +211,42 @@ fn strict_names_file_line_and_column() {
     let d = tempfile::tempdir().unwrap();
     let ok = "0,0,0,0,0,0,9.8\n";
     let cases = [
-        ("cell.csv", format!("{HDR}{ok}0.01,0,abc,0,0,0,9.8\n"), ":3:3:", "'abc' is not a number"),
-        ("short.csv", format!("{HDR}{ok}0.01,0,0\n"), ":3:4:", "3 cells, the header 7"),
-        ("long.csv", format!("{HDR}{ok}0.01,0,0,0,0,0,9.8,1\n"), ":3:8:", "8 cells"),
-        ("time.csv", format!("{HDR}{ok}{ok}"), ":3:1:", "not after 0 s on line 2"),
-        ("notime.csv", format!("{HDR}{ok},0,0,0,0,0,9.8\n"), ":3:1:", "time is missing"),
-        ("badtime.csv", format!("{HDR}{ok}x,0,0,0,0,0,9.8\n"), ":3:1:", "time 'x'"),
+        (
+            "cell.csv",
+            format!("{HDR}{ok}0.01,0,abc,0,0,0,9.8\n"),
+            ":3:3:",
+            "'abc' is not a number",
+        ),
+        (
+            "short.csv",
+            format!("{HDR}{ok}0.01,0,0\n"),
+            ":3:4:",
+            "3 cells, the header 7",
+        ),
+        (
+            "long.csv",
+            format!("{HDR}{ok}0.01,0,0,0,0,0,9.8,1\n"),
+            ":3:8:",
+            "8 cells",
+        ),
+        (
+            "time.csv",
+            format!("{HDR}{ok}{ok}"),
+            ":3:1:",
+            "not after 0 s on line 2",
+        ),
+        (
+            "notime.csv",
+            format!("{HDR}{ok},0,0,0,0,0,9.8\n"),
+            ":3:1:",
+            "time is missing",
+        ),
+        (
+            "badtime.csv",
+            format!("{HDR}{ok}x,0,0,0,0,0,9.8\n"),
+            ":3:1:",
+            "time 'x'",
+        ),
     ];
     let o = InputOptions {
         strict: true,
@@ -235,7 +272,11 @@ fn strict_names_file_line_and_column() {
 #[test]
 fn no_header_rows_must_match_the_first_row() {
     let d = tempfile::tempdir().unwrap();
-    let f = write(d.path(), "nh.csv", "0,1,2,3,4,5,6\n1,1,2,3\n2,1,2,3,4,5,6\n");
+    let f = write(
+        d.path(),
+        "nh.csv",
+        "0,1,2,3,4,5,6\n1,1,2,3\n2,1,2,3,4,5,6\n",
+    );
     let o = InputOptions {
         no_header: true,
         ..Default::default()
@@ -267,8 +308,14 @@ fn sample_rows_keep_the_previous_valid_time() {
     assert!((rows[0].sample.dt_s - 0.5).abs() < 1e-12);
     assert!(rows[1].sample.dt_s.is_nan() && rows[2].sample.dt_s.is_nan());
     assert!(rows[2].sample.gyr_rad_s.x.is_nan());
-    assert!((rows[3].sample.dt_s - 0.5).abs() < 1e-12, "from the previous valid time 1.0");
-    assert!(rows[3].sample.acc_m_s2.unwrap().y.is_nan(), "the bad acc cell is NaN");
+    assert!(
+        (rows[3].sample.dt_s - 0.5).abs() < 1e-12,
+        "from the previous valid time 1.0"
+    );
+    assert!(
+        rows[3].sample.acc_m_s2.unwrap().y.is_nan(),
+        "the bad acc cell is NaN"
+    );
     assert_eq!(rows[3].sample.gyr_rad_s, Vec3::new(0.0, 0.0, 0.1));
     assert!((rows[4].sample.dt_s - 0.1).abs() < 1e-12);
     assert_eq!(problems.rows, 3);
@@ -285,7 +332,11 @@ fn writer_is_atomic() {
         assert!(!out.exists(), "nothing at the target before finish");
         drop(w);
         assert!(!out.exists(), "a dropped writer leaves nothing");
-        assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 0, "no temporary left");
+        assert_eq!(
+            std::fs::read_dir(d.path()).unwrap().count(),
+            0,
+            "no temporary left"
+        );
         let mut w = CsvWriter::create(&out, &["a", "b"]).unwrap();
         w.write_row(&[1.0, f64::NAN]).unwrap();
         w.finish().unwrap();

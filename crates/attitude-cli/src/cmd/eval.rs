@@ -4,8 +4,8 @@
 //! applies the movement mask, accumulates, and prints.
 
 use crate::cli::{EvalArgs, EvalMode};
-use crate::io::{log_files, trial_name, Group, InputOptions, ProblemCounts, Record, RecordReader};
 use crate::io::RowStatus;
+use crate::io::{log_files, trial_name, Group, InputOptions, ProblemCounts, Record, RecordReader};
 use anyhow::{bail, Result};
 use attitude::metrics::{
     error_quat, errors_of_error_quat, remove_heading_offset, AttitudeErrorStats, ErrorStats,
@@ -291,7 +291,10 @@ pub fn run(a: &EvalArgs) -> Result<()> {
 
 /// The row problems of both files of one evaluation, on stderr (rows kept and counted).
 fn report_problems(r: &EvalResult) {
-    for (path, p) in [(&r.truth, &r.truth_problems), (&r.est, &r.estimate_problems)] {
+    for (path, p) in [
+        (&r.truth, &r.truth_problems),
+        (&r.est, &r.estimate_problems),
+    ] {
         if !p.is_empty() {
             eprintln!("{}: {}", path.display(), p.describe());
         }

@@ -192,7 +192,12 @@ pub fn integrate(a: &IntegrateArgs) -> Result<Summary> {
         let dt = r.t_s - prev.t_s;
         let held = std::mem::take(&mut over_rejected);
         let gyr = |g: Option<attitude::Vec3<f64>>| g.filter(|_| !held);
-        let iv = match (use_dth, gyr(prev.gyr_rad_s), gyr(r.gyr_rad_s), gyr(r.dth_rad)) {
+        let iv = match (
+            use_dth,
+            gyr(prev.gyr_rad_s),
+            gyr(r.gyr_rad_s),
+            gyr(r.dth_rad),
+        ) {
             (true, Some(w0), Some(w1), Some(d)) => Some(GyroInterval {
                 dtheta_rad: Some(d),
                 ..GyroInterval::from_rates(dt, w0, w1)
