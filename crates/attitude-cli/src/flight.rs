@@ -16,7 +16,7 @@
 //! truth. Everything is deterministic from [`FlightConfig::seed`] (a local SplitMix64 generator and
 //! Box–Muller normals; no global state).
 
-use anyhow::{ensure, Context};
+use anyhow::ensure;
 use attitude::rotation::EulerZyx;
 use attitude::{Quat, Vec3};
 use std::path::Path;
@@ -552,22 +552,18 @@ pub fn imu_samples(
 /// Writes the samples as CSV (FORMAT.md columns `t, gyr_*, acc_*, mag_*, q_w..q_z, dth_*`), every
 /// value with full `f64` precision (shortest round-trip representation).
 pub fn write_csv(samples: &[FlightSample], path: &Path) -> anyhow::Result<()> {
-    let mut w = csv::Writer::from_path(path)
-        .with_context(|| format!("cannot create {}", path.display()))?;
-    w.write_record(CSV_HEADER)?;
-    let mut row: Vec<String> = Vec::with_capacity(17);
+    // The project's one writer: full precision, gzip by name, atomic.
+    let mut w = crate::io::CsvWriter::create(path, &CSV_HEADER)?;
+    let mut row: Vec<f64> = Vec::with_capacity(CSV_HEADER.len());
     for s in samples {
         row.clear();
-        let q = attitude::rotation::quat_to_wxyz(&s.q_nav_body_true);
-        row.push(s.t_s.to_string());
+        row.push(s.t_s);
         for v in [&s.gyr_rad_s, &s.acc_m_s2, &s.mag_ut] {
-            row.extend(v.iter().map(|x| x.to_string()));
+            row.extend(v.iter());
         }
-        row.extend(q.iter().map(|x| x.to_string()));
-        row.extend(s.dtheta_rad.iter().map(|x| x.to_string()));
-        w.write_record(&row)?;
+        row.extend(attitude::rotation::quat_to_wxyz(&s.q_nav_body_true));
+        row.extend(s.dtheta_rad.iter());
+        w.write_row(&row)?;
     }
-    w.flush()
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    Ok(())
+    w.finish()
 }

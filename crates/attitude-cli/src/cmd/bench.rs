@@ -22,7 +22,10 @@ fn load(a: &BenchArgs) -> Result<Vec<ImuSample<f64>>> {
         None => out = imu_samples(&simulate_flight(&FlightConfig::default()), true),
         Some(path) => {
             // Every data row, as `run` sees it (rejected rows included: dt NaN).
-            let (rows, _) = crate::io::SampleRows::read_all(path, &a.input_opts, false)?;
+            let (rows, problems) = crate::io::SampleRows::read_all(path, &a.input_opts, false)?;
+            if !problems.is_empty() {
+                eprintln!("{}: {}", path.display(), problems.describe());
+            }
             out = rows.into_iter().map(|r| r.sample).collect();
         }
     }
