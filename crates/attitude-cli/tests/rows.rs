@@ -312,6 +312,19 @@ fn folder_lists_failures_at_the_end_and_leaves_no_partial_output() {
         std::fs::read_to_string(out.join("b_corrupt.csv")).unwrap(),
         before
     );
+    // eval over the folders: by default the corrupted truth is scored (c_cut has no estimate);
+    // with --strict it fails, listed at the end with file:line:column.
+    let (td, ed) = (dir.to_string_lossy(), out.to_string_lossy());
+    let o = run(&["eval", "--truth-dir", &td, "--est-dir", &ed]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(&["eval", "--strict", "--truth-dir", &td, "--est-dir", &ed]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    let tail = &e[e.find("1 of 3 trial(s) failed:").expect(&e)..];
+    assert!(
+        tail.contains("b_corrupt: ") && tail.contains("b_corrupt.csv:4:"),
+        "{e}"
+    );
 }
 
 /// A corrupted copy for 1 s logs (the rows of `corrupt_log` that exist in 101 rows).

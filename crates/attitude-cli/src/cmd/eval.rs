@@ -326,6 +326,7 @@ fn batch(truth_dir: &Path, est_dir: &Path, o: &EvalOptions, a: &EvalArgs) -> Res
     let mut out = std::io::stdout().lock();
     let mut ok: Vec<&EvalResult> = Vec::new();
     let mut failed = 0usize;
+    let mut failures: Vec<String> = Vec::new();
     let mut missing = 0usize;
     if a.csv {
         writeln!(out, "{}", CSV_HEADER.join(","))?;
@@ -357,7 +358,7 @@ fn batch(truth_dir: &Path, est_dir: &Path, o: &EvalOptions, a: &EvalArgs) -> Res
             }
             Some(Err(e)) => {
                 failed += 1;
-                eprintln!("error: {name}: {e:#}");
+                failures.push(format!("  {name}: {e:#}"));
                 if !a.csv {
                     writeln!(out, "{name:<44} {:>8}", "error")?;
                 }
@@ -417,6 +418,13 @@ fn batch(truth_dir: &Path, est_dir: &Path, o: &EvalOptions, a: &EvalArgs) -> Res
         )?;
     }
     drop(out);
+    // Every failure together at the end.
+    if failed > 0 {
+        eprintln!("{failed} of {} trial(s) failed:", jobs.len());
+        for f in &failures {
+            eprintln!("{f}");
+        }
+    }
     if failed > 0 || ok.is_empty() {
         bail!("{failed} trial(s) failed, {missing} without estimate");
     }
