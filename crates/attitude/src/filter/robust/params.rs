@@ -1,8 +1,9 @@
 //! Tuning of [`Robust`](super::Robust): physical time constants and sensor-noise levels,
 //! independent of the sampling rate.
 
-use crate::filter::SensorLimits;
-use crate::Real;
+use crate::filter::common::check_gt;
+use crate::filter::CommonParams;
+use crate::{ParamError, Real};
 
 /// Parameters of [`Robust`](super::Robust). Every field is rate-independent (seconds, rad/s,
 /// m/s², ratios); the per-sample gains are derived from them and `dt` in
@@ -98,12 +99,6 @@ pub struct RobustParams<T> {
     /// accumulated meanwhile. Default 2.
     pub mag_rejection_factor: T,
 
-    /// Full-scale ranges of the sensors. A gyro row at or beyond full scale
-    /// ([`Status::GYR_SATURATED`](crate::filter::Status::GYR_SATURATED)) is replaced by the
-    /// previous valid rate and starts a recovery; a saturated accelerometer (or magnetometer)
-    /// row is not used ([`Status::ACC_SATURATED`](crate::filter::Status::ACC_SATURATED)).
-    /// Default: [`SensorLimits::default`] (2000 °/s, 16 g).
-    pub limits: SensorLimits<T>,
     /// Length of a recovery, s: after a saturated gyro or a data gap that left the attitude
     /// uncertain, the inclination and
     /// heading corrections run with `tau_acc_recovery_s` / `tau_mag_recovery_s` for this long
@@ -172,6 +167,18 @@ pub struct RobustParams<T> {
     /// Largest plausible accelerometer norm, m/s²; larger readings are treated as invalid.
     /// Default 10⁴ m/s².
     pub max_acc_m_s2: T,
+
+    /// The options every filter has ([`CommonParams`]). In Robust: `use_mag` (`false`: the
+    /// magnetometer of a sample is not used, 6D), `declination_rad` (the heading correction
+    /// brings the field to `(sin δ, cos δ, 0)` instead of the nav y axis), `gravity_m_s2` and
+    /// `acc_rejection_m_s2` (the same norm gate as the other filters, before the accelerometer
+    /// enters the low-pass; off by default — the inertial-frame low-pass already rejects
+    /// linear acceleration), `init_period_s` (the start-up running mean of the accelerometer,
+    /// the fastest-converging unbiased average, lasts `max(τ_acc, init_period_s)`),
+    /// `propagation` (the strapdown integration of `q_I_B`), `limits` (a gyro row at or beyond
+    /// full scale, `GYR_SATURATED`, is replaced by the previous valid rate and starts a
+    /// recovery; a saturated accelerometer or magnetometer row is not used, `ACC_SATURATED`).
+    pub common: CommonParams<T>,
 }
 
 impl<T: Real> Default for RobustParams<T> {
@@ -205,7 +212,6 @@ impl<T: Real> Default for RobustParams<T> {
             mag_new_first_time_s: T::lit(5.0),
             mag_new_min_gyr_rad_s: T::lit(20.0 * deg),
             mag_rejection_factor: T::lit(2.0),
-            limits: SensorLimits::default(),
             recovery_time_s: T::lit(2.0),
             recovery_end_rad: T::lit(2.0 * deg),
             recovery_max_time_s: T::lit(20.0),
@@ -225,30 +231,26 @@ impl<T: Real> Default for RobustParams<T> {
             max_dt_s: T::lit(1.0),
             max_gyr_rad_s: T::lit(1000.0),
             max_acc_m_s2: T::lit(1e4),
+            common: CommonParams::default(),
         }
     }
 }
-
-/// Why [`RobustParams`] were refused by [`Robust::new`](super::Robust::new).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ParamError {
-    /// The named field is not finite or not strictly positive.
-    NotPositive(&'static str),
-}
-
-impl core::fmt::Display for ParamError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            Self::NotPositive(name) => write!(f, "parameter `{name}` must be finite and > 0"),
-        }
-    }
-}
-
-impl core::error::Error for ParamError {}
 
 impl<T: Real> RobustParams<T> {
-    /// Checks that every time constant, threshold and noise level is finite and positive.
+    /// Checks the common block ([`CommonParams::validate`]), then that every time constant,
+    /// threshold and noise level is finite and positive, and that `mag_delay_s` is finite with
+    /// `|mag_delay_s| ≤ 1 s` (negative delays, a lead, are allowed).
+    ///
+    /// ```
+    /// use attitude::filter::robust::RobustParams;
+    /// assert!(RobustParams::<f64> { mag_delay_s: -0.02, ..Default::default() }.validate().is_ok());
+    /// let e = RobustParams::<f64> { mag_delay_s: 2.0, ..Default::default() }.validate().unwrap_err();
+    /// assert_eq!((e.name, e.requirement), ("mag_delay_s", "finite and within [-1, 1] s"));
+    /// let e = RobustParams::<f64> { tau_acc_s: 0.0, ..Default::default() }.validate().unwrap_err();
+    /// assert_eq!(e.name, "tau_acc_s");
+    /// ```
     pub fn validate(&self) -> Result<(), ParamError> {
+        self.common.validate()?;
         let fields = [
             (self.tau_acc_s, "tau_acc_s"),
             (self.tau_mag_s, "tau_mag_s"),
@@ -294,16 +296,15 @@ impl<T: Real> RobustParams<T> {
             (self.max_gyr_rad_s, "max_gyr_rad_s"),
             (self.max_acc_m_s2, "max_acc_m_s2"),
         ];
-        if !self.mag_delay_s.is_finite_val() || self.mag_delay_s.abs() > T::one() {
-            return Err(ParamError::NotPositive("mag_delay_s (finite, |d| ≤ 1 s)"));
-        }
-        if let Some(name) = self.limits.first_invalid() {
-            return Err(ParamError::NotPositive(name));
+        if !(self.mag_delay_s.is_finite_val() && self.mag_delay_s.abs() <= T::one()) {
+            return Err(ParamError::new(
+                "mag_delay_s",
+                self.mag_delay_s.to_f64(),
+                "finite and within [-1, 1] s",
+            ));
         }
         for (v, name) in fields {
-            if !(v.is_finite_val() && v > T::zero()) {
-                return Err(ParamError::NotPositive(name));
-            }
+            check_gt(name, v, 0.0, "finite and > 0")?;
         }
         Ok(())
     }
