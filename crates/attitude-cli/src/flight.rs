@@ -327,16 +327,12 @@ pub fn truth_at(cfg: &FlightConfig, t_s: f64) -> Truth {
     }
 }
 
-/// SplitMix64 (Steele, Lea, Flood 2014): a small, fast, well-mixed 64-bit generator.
-struct SplitMix64(u64);
+/// The flight's noise source: [`attitude::sim::SplitMix64`] with uniform and normal draws.
+struct SplitMix64(attitude::sim::SplitMix64);
 
 impl SplitMix64 {
     fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        self.0.next_u64()
     }
     /// Uniform in (0, 1].
     fn uniform(&mut self) -> f64 {
@@ -464,7 +460,7 @@ pub fn try_simulate_flight(cfg: &FlightConfig) -> anyhow::Result<Vec<FlightSampl
     cfg.validate()?;
     let dt = 1.0 / cfg.rate_hz;
     let n = (cfg.duration_s * cfg.rate_hz + 1e-9).floor() as usize + 1;
-    let mut rng = SplitMix64(cfg.seed);
+    let mut rng = SplitMix64(attitude::sim::SplitMix64(cfg.seed));
     let tau = std::f64::consts::TAU;
     // Random vibration phases, one per axis and sensor.
     let ph_acc: [f64; 3] = std::array::from_fn(|_| tau * rng.uniform());

@@ -114,6 +114,10 @@ pub struct Tuning {
     /// [default: 0].
     #[arg(long, allow_hyphen_values = true, help_heading = "Filter tuning")]
     pub mag_delay_s: Option<f64>,
+    /// Robust: turn on the accelerometer gate (sustained linear acceleration that the gyro does
+    /// not confirm is rejected; for vehicles, see docs/robustness.md) [default: off].
+    #[arg(long, help_heading = "Filter tuning")]
+    pub acc_gate: bool,
 }
 
 impl Tuning {
@@ -152,6 +156,7 @@ impl Tuning {
                 self.mag_delay_s.is_some(),
                 FilterName::Robust,
             ),
+            ("--acc-gate", self.acc_gate, FilterName::Robust),
         ];
         match owned
             .iter()
@@ -175,6 +180,7 @@ pub fn robust_params<T: Real>(t: &Tuning) -> Result<RobustParams<T>> {
         tau_acc_s: t.tau_acc_s.map_or(d.tau_acc_s, T::lit),
         tau_mag_s: t.tau_mag_s.map_or(d.tau_mag_s, T::lit),
         mag_delay_s: t.mag_delay_s.map_or(d.mag_delay_s, T::lit),
+        acc_gate: t.acc_gate || d.acc_gate,
         common: t.common(),
         ..d
     })

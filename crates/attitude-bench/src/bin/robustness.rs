@@ -1,5 +1,6 @@
 //! The table of docs/robustness.md: every fault scenario of `attitude::sim::faults` × filter
-//! (mahony, madgwick, robust, 9D, default parameters) and, when given, the official VQF's
+//! (mahony, madgwick, robust, 9D, default parameters; robust also with its opt-in
+//! accelerometer gate) and, when given, the official VQF's
 //! estimates on the same files (`bench/peers/robustness_vqf.py`).
 //!
 //! ```sh
@@ -18,6 +19,9 @@ use attitude::rotation::quat_from_wxyz;
 use attitude::sim::faults::{evaluate, Scenario, Worst};
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
+
+/// Builds one filter of the table.
+type MakeFilter = fn() -> Box<dyn OrientationFilter<f64>>;
 
 fn vqf_worst(dir: &Path, sc: &Scenario, rate: f64) -> Result<Option<Worst>> {
     let path = dir.join(format!("{}_{}.csv", sc.name(), rate));
@@ -81,7 +85,7 @@ fn main() -> Result<()> {
         }
         i += 1;
     }
-    let filters: [(&str, fn() -> Box<dyn OrientationFilter<f64>>); 3] = [
+    let filters: [(&str, MakeFilter); 4] = [
         ("mahony", || {
             Box::new(Mahony::new(MahonyParams::default()).unwrap())
         }),
@@ -90,6 +94,13 @@ fn main() -> Result<()> {
         }),
         ("robust", || {
             Box::new(Robust::new(RobustParams::default()).unwrap())
+        }),
+        ("robust, acc_gate on", || {
+            let p = RobustParams {
+                acc_gate: true,
+                ..Default::default()
+            };
+            Box::new(Robust::new(p).unwrap())
         }),
     ];
     let mut header = "| scenario | Hz | targets (°) |".to_string();

@@ -44,18 +44,7 @@ pub struct ComplementaryState<T: Real> {
     pub recovery_s: T,
     /// The last valid gyro sample, rad/s (extrapolated over a saturated one).
     pub last_gyr_rad_s: Vec3<T>,
-    /// Time the accelerometer has pointed more than [`ACC_OUTLIER_DEG`] from the predicted
-    /// vertical without interruption, s.
-    pub acc_outlier_s: T,
 }
-
-/// An accelerometer sample more than this far from the predicted vertical is an outlier (a
-/// flipped or glitched row: linear acceleration of a body that turns with it rarely tilts the
-/// specific force that far) and is rejected, for at most [`ACC_OUTLIER_MAX_S`] in a row (after
-/// that, the attitude is taken to be wrong instead). Not during a recovery.
-pub const ACC_OUTLIER_DEG: f64 = 60.0;
-/// See [`ACC_OUTLIER_DEG`], s.
-pub const ACC_OUTLIER_MAX_S: f64 = 1.0;
 
 impl<T: Real> Default for ComplementaryState<T> {
     fn default() -> Self {
@@ -66,7 +55,6 @@ impl<T: Real> Default for ComplementaryState<T> {
             time_since_init_s: T::zero(),
             recovery_s: T::zero(),
             last_gyr_rad_s: Vec3::zeros(),
-            acc_outlier_s: T::zero(),
         }
     }
 }
@@ -89,9 +77,6 @@ impl<T: Real> ComplementaryState<T> {
         }
         if !(s.recovery_s.is_finite_val() && s.recovery_s >= T::zero()) {
             s.recovery_s = T::zero();
-        }
-        if !(s.acc_outlier_s.is_finite_val() && s.acc_outlier_s >= T::zero()) {
-            s.acc_outlier_s = T::zero();
         }
         if !common::is_finite3(&s.last_gyr_rad_s) {
             s.last_gyr_rad_s = Vec3::zeros();
@@ -314,22 +299,7 @@ pub fn update<T: Real, P: Correction<T>>(
     } else {
         None
     };
-    let mut acc_c = if s.initialized { acc } else { None };
-    if let Some(a) = acc_c {
-        // Outlier test against the predicted vertical (see ACC_OUTLIER_DEG).
-        let up = crate::rotation::up_in_body(&s.q_nav_body);
-        let cos_max = T::lit(ACC_OUTLIER_DEG.to_radians().cos());
-        if a.dot(&up) < cos_max * a.norm() * up.norm()
-            && s.recovery_s <= T::zero()
-            && s.acc_outlier_s < T::lit(ACC_OUTLIER_MAX_S)
-        {
-            s.acc_outlier_s += dt;
-            st |= Status::ACC_REJECTED;
-            acc_c = None;
-        } else {
-            s.acc_outlier_s = T::zero();
-        }
-    }
+    let acc_c = if s.initialized { acc } else { None };
     let w = law.predicted_rate(extra, &sample.gyr_rad_s);
     let q = s.q_nav_body;
     let q_pred = match p.propagation {

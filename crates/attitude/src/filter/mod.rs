@@ -65,7 +65,8 @@ impl Status {
     pub const ACC_USED: Status = Status(1 << 1);
     /// The magnetometer corrected the heading.
     pub const MAG_USED: Status = Status(1 << 2);
-    /// Gyro NaN/infinite: attitude held for this sample.
+    /// Gyro NaN/infinite: not used for this sample (Mahony and Madgwick hold the attitude,
+    /// Robust extrapolates the previous valid rate).
     pub const GYR_INVALID: Status = Status(1 << 3);
     /// Accelerometer NaN/infinite: skipped.
     pub const ACC_INVALID: Status = Status(1 << 4);

@@ -130,7 +130,6 @@ impl<T: Real, const N: usize> MahonyBank<T, N> {
                 // The bank does not check the sensor limits (see the module docs).
                 recovery_s: T::zero(),
                 last_gyr_rad_s: Vec3::zeros(),
-                acc_outlier_s: T::zero(),
             },
             gyr_bias_rad_s: Vec3::new(g(&self.bias[0])?, g(&self.bias[1])?, g(&self.bias[2])?),
         })

@@ -339,7 +339,7 @@ impl Scenario {
             rate_hz,
             k: 0,
             n,
-            rng: SplitMix(0x5eed_0008 ^ (rate_hz.to_bits())),
+            rng: SplitMix(super::SplitMix64(0x5eed_0008 ^ (rate_hz.to_bits()))),
             _t: core::marker::PhantomData,
         }
     }
@@ -375,18 +375,13 @@ pub struct FaultRows<T> {
     _t: core::marker::PhantomData<T>,
 }
 
-/// SplitMix64 (Steele, Lea & Flood, *Fast splittable pseudorandom number generators*, OOPSLA
-/// 2014): a tiny seeded generator, enough for test noise.
+/// The scenarios' noise generator ([`super::SplitMix64`]) with uniform and normal draws.
 #[derive(Clone, Debug)]
-struct SplitMix(u64);
+struct SplitMix(super::SplitMix64);
 
 impl SplitMix {
     fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        self.0.next_u64()
     }
     /// Uniform in `[0, 1)`.
     fn uniform(&mut self) -> f64 {
@@ -678,7 +673,7 @@ impl<T: Real> Iterator for FaultRows<T> {
                     row.acc_m_s2.z = -row.acc_m_s2.z;
                     row.faulty = true;
                 }
-                Scenario::MagMissing if t >= FAULT_TIME_S && t < FAULT_TIME_S + 15.0 => {
+                Scenario::MagMissing if (FAULT_TIME_S..FAULT_TIME_S + 15.0).contains(&t) => {
                     row.mag_ut = nan;
                     row.faulty = true;
                 }

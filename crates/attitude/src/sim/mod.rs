@@ -13,6 +13,22 @@ pub use coning::Coning;
 pub use constant_rate::ConstantRate;
 pub use faults::{FaultRow, Scenario};
 
+/// SplitMix64 (Steele, Lea & Flood, *Fast splittable pseudorandom number generators*, OOPSLA
+/// 2014): a tiny, seeded, well-mixed 64-bit generator for simulated noise.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SplitMix64(pub u64);
+
+impl SplitMix64 {
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+}
+
 /// Gravity magnitude of the simulated accelerometers, m/s².
 pub const GRAVITY_M_S2: f64 = 9.81;
 /// The simulated magnetic field in the ENU navigation frame, µT (dip ≈ 63°).

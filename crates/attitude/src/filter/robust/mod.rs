@@ -62,6 +62,37 @@
 //! accelerometer sample sets the inclination and the first magnetometer samples the heading.
 //!
 //! **Rest**: while rest is detected the accelerometer time constant is `tau_acc_rest_s`.
+//!
+//! # Faults: sensor limits, gaps, recovery (issue 8; measured in `docs/robustness.md`)
+//!
+//! - **Unknown gyro rate** (NaN/inf: `GYR_INVALID`; at or beyond `common.limits`' full scale:
+//!   `GYR_SATURATED`): the previous valid bias-corrected rate is extrapolated over the step
+//!   (zero-order hold), and the gyro enters neither rest detection nor the bias filter. A clipped
+//!   gyro reports only a lower bound of the rate, so the attitude is then off by an unknown
+//!   amount: a **recovery** starts (Fusion's angular-rate recovery, Madgwick et al., Fusion
+//!   README; VQF's faster correction after a rejection, Laidig & Seel 2023 Sec. 3.5): for at
+//!   least `recovery_time_s` the inclination low-pass runs with `tau_acc_recovery_s` and the
+//!   heading with `tau_mag_recovery_s`, and it goes on while the tilt of the short-term mean
+//!   specific force or the magnetometer's heading error exceeds `recovery_end_rad` (at most
+//!   `recovery_max_time_s`). No bias is learned during a recovery (its corrections remove an
+//!   attitude error, not a bias). `RECOVERING` is set while it lasts.
+//! - **Data gaps**: a step longer than `gap_factor` × the nominal step (a running mean of the
+//!   other steps) is integrated with the mean of the rates before and after it (trapezoidal
+//!   rule); when its error bound `|ω_after − ω_before|·dt/2` exceeds `gap_recovery_min_rad` a
+//!   recovery starts. A dropped sample in smooth motion costs nothing; a 0.25 s gap during a
+//!   turn converges at the recovery's rate.
+//! - A saturated accelerometer or magnetometer row is not used (`ACC_SATURATED`).
+//! - **Accelerometer gate** (`acc_gate`, off by default): a specific-force direction or norm
+//!   change that the gyro does not confirm is linear acceleration. The short-term mean of the
+//!   specific force in `I` (`acc_gate_tau_s`) is compared with a slow reference mean of *all*
+//!   samples (`acc_gate_ref_tau_s`; both compared at equal delay) and, when they disagree by more
+//!   than `acc_gate_angle_rad` (plus what the gyro's bias and scale-factor uncertainty and a
+//!   lever arm `acc_gate_lever_arm_m` explain) for longer than `acc_gate_min_time_s`, the
+//!   sample is rejected (`ACC_REJECTED`) and the inclination low-pass holds, for at most
+//!   `acc_gate_max_time_s`. The reference takes every sample so that the gate never judges by
+//!   what it let through itself (a gate against its own estimate locks out the accelerometer
+//!   for good once the estimate is off). Off by default: on BROAD's hand-held trials, whose
+//!   linear accelerations the low-pass in `I` already averages out, it costs accuracy.
 
 // `!(x > y)` is deliberate throughout: it is also true when `x` is NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
