@@ -13,11 +13,12 @@
 //!
 //! Frames: ENU navigation frame, FLU body axes, Hamilton quaternions (CONVENTIONS.md).
 //! Sensor errors (bias, vibration, white noise) are added to the sensor outputs only, never to the
-//! truth. Everything is deterministic from [`FlightConfig::seed`] (a local SplitMix64 generator and
+//! truth. Everything is deterministic from [`FlightConfig::seed`] ([`attitude::sim::rng::SplitMix64`] and
 //! Box–Muller normals; no global state).
 
 use anyhow::{ensure, Context};
 use attitude::rotation::EulerZyx;
+use attitude::sim::rng::SplitMix64;
 use attitude::{Quat, Vec3};
 use std::path::Path;
 
@@ -327,32 +328,6 @@ pub fn truth_at(cfg: &FlightConfig, t_s: f64) -> Truth {
     }
 }
 
-/// SplitMix64 (Steele, Lea, Flood 2014): a small, fast, well-mixed 64-bit generator.
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in (0, 1].
-    fn uniform(&mut self) -> f64 {
-        ((self.next_u64() >> 11) as f64 + 1.0) * (1.0 / (1u64 << 53) as f64)
-    }
-    /// Standard normal (Box–Muller, one value per call for simplicity).
-    fn normal(&mut self) -> f64 {
-        let u1 = self.uniform();
-        let u2 = self.uniform();
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-    }
-    fn normal3(&mut self, sigma: f64) -> Vec3<f64> {
-        Vec3::new(self.normal(), self.normal(), self.normal()) * sigma
-    }
-}
-
 /// 3-point Gauss–Legendre nodes on [−1, 1] and weights: exact for polynomials up to degree 5.
 const GL3: [(f64, f64); 3] = [
     (-0.774_596_669_241_483_4, 5.0 / 9.0),
@@ -464,7 +439,7 @@ pub fn try_simulate_flight(cfg: &FlightConfig) -> anyhow::Result<Vec<FlightSampl
     cfg.validate()?;
     let dt = 1.0 / cfg.rate_hz;
     let n = (cfg.duration_s * cfg.rate_hz + 1e-9).floor() as usize + 1;
-    let mut rng = SplitMix64(cfg.seed);
+    let mut rng = SplitMix64::new(cfg.seed);
     let tau = std::f64::consts::TAU;
     // Random vibration phases, one per axis and sensor.
     let ph_acc: [f64; 3] = std::array::from_fn(|_| tau * rng.uniform());

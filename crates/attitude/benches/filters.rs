@@ -7,27 +7,12 @@ use attitude::filter::mahony::{Mahony, MahonyParams};
 use attitude::filter::robust::{Robust, RobustParams};
 use attitude::filter::{ImuSample, OrientationFilter};
 use attitude::rotation::up_in_body;
-use attitude::sim::{Coning, Motion};
+use attitude::sim::{rng::SplitMix64, Coning, Motion};
 use attitude::{Real, Vec3};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::hint::black_box;
 
 const N: usize = 4096;
-
-/// A seeded xorshift64* generator, uniform in [-1, 1).
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let x = self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11;
-        x as f64 / (1u64 << 52) as f64 - 1.0
-    }
-    fn vec(&mut self, s: f64) -> Vec3<f64> {
-        Vec3::new(self.next() * s, self.next() * s, self.next() * s)
-    }
-}
 
 /// Seeded samples in f64; converted per precision.
 pub fn samples<T: Real>(nine_d: bool) -> Vec<ImuSample<T>> {
@@ -35,7 +20,7 @@ pub fn samples<T: Real>(nine_d: bool) -> Vec<ImuSample<T>> {
         half_angle_rad: 20f64.to_radians(),
         freq_hz: 0.5,
     };
-    let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+    let mut rng = SplitMix64::new(0x9E37_79B9_7F4A_7C15);
     let dt = 1.0 / 200.0;
     let bias = Vec3::new(0.01, -0.02, 0.005);
     let mag_nav = Vec3::new(0.0, 20.0, -40.0);
@@ -44,9 +29,9 @@ pub fn samples<T: Real>(nine_d: bool) -> Vec<ImuSample<T>> {
         .map(|k| {
             let t = k as f64 * dt;
             let q = m.attitude(t);
-            let gyr = m.rate_body(t) + bias + rng.vec(0.01);
-            let acc = up_in_body(&q) * 9.81 + rng.vec(0.1);
-            let mag = q.inverse_transform_vector(&mag_nav) + rng.vec(0.5);
+            let gyr = m.rate_body(t) + bias + rng.uniform3(0.01);
+            let acc = up_in_body(&q) * 9.81 + rng.uniform3(0.1);
+            let mag = q.inverse_transform_vector(&mag_nav) + rng.uniform3(0.5);
             ImuSample {
                 dt_s: T::lit(dt),
                 gyr_rad_s: c(gyr),

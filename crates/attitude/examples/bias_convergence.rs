@@ -12,32 +12,14 @@ use attitude::filter::mahony::{Mahony, MahonyParams};
 use attitude::filter::robust::{Robust, RobustParams};
 use attitude::filter::{ImuSample, OrientationFilter};
 use attitude::rotation::{error_angle, up_in_body, EulerZyx};
-use attitude::sim::{Coning, ConstantRate, Motion};
+use attitude::sim::{rng::SplitMix64, Coning, ConstantRate, Motion};
 use attitude::Vec3;
-
-/// Seeded Gaussian noise (xorshift64* + Box–Muller).
-struct Noise(u64);
-impl Noise {
-    fn uniform(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        ((self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    }
-    fn gauss(&mut self) -> f64 {
-        let (u, v) = (self.uniform(), self.uniform());
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-    }
-    fn vec(&mut self, s: f64) -> Vec3<f64> {
-        Vec3::new(self.gauss() * s, self.gauss() * s, self.gauss() * s)
-    }
-}
 
 const RATE_HZ: f64 = 200.0;
 const BIAS: [f64; 3] = [0.010, -0.008, 0.006];
 
 fn samples(motion: &dyn Motion<f64>, duration_s: f64) -> Vec<(f64, ImuSample<f64>)> {
-    let mut n = Noise(0x1234_5678_9ABC_DEF1);
+    let mut n = SplitMix64::new(0x1234_5678_9ABC_DEF1);
     let m_nav = Vec3::new(0.0, 20.0, -40.0);
     let dt = 1.0 / RATE_HZ;
     (0..(duration_s * RATE_HZ) as usize)
@@ -48,9 +30,9 @@ fn samples(motion: &dyn Motion<f64>, duration_s: f64) -> Vec<(f64, ImuSample<f64
                 t,
                 ImuSample {
                     dt_s: dt,
-                    gyr_rad_s: motion.rate_body(t) + Vec3::from(BIAS) + n.vec(0.005),
-                    acc_m_s2: Some(up_in_body(&q) * 9.81 + n.vec(0.05)),
-                    mag: Some(q.inverse_transform_vector(&m_nav) + n.vec(0.5)),
+                    gyr_rad_s: motion.rate_body(t) + Vec3::from(BIAS) + n.normal3(0.005),
+                    acc_m_s2: Some(up_in_body(&q) * 9.81 + n.normal3(0.05)),
+                    mag: Some(q.inverse_transform_vector(&m_nav) + n.normal3(0.5)),
                 },
             )
         })

@@ -96,29 +96,24 @@ fn read_trial(path: &Path) -> std::io::Result<Trial> {
 
 /// Per-trial RMSE in degrees: (total, heading, inclination, total with one heading offset removed).
 fn metric(tr: &Trial, est: &[Quat<f64>]) -> [f64; 4] {
-    let errs: Vec<Quat<f64>> = (0..tr.t.len())
-        .filter(|&i| tr.movement[i] && tr.gt[i].is_some())
-        .map(|i| est[i] * tr.gt[i].unwrap().inverse())
-        .collect();
-    let n = errs.len() as f64;
-    let rms = |f: &dyn Fn(&Quat<f64>) -> f64| {
-        (errs.iter().map(|e| f(e).powi(2)).sum::<f64>() / n)
-            .sqrt()
-            .to_degrees()
+    use attitude::metrics::{
+        error_quat, errors_of_error_quat, remove_heading_offset, AttitudeErrorStats, ErrorStats,
+        HeadingOffset,
     };
-    let total = |e: &Quat<f64>| 2.0 * e.w.abs().clamp(0.0, 1.0).acos();
-    let heading = |e: &Quat<f64>| 2.0 * (e.k / e.w).atan().abs();
-    let incl = |e: &Quat<f64>| 2.0 * (e.w * e.w + e.k * e.k).sqrt().clamp(0.0, 1.0).acos();
-    let (mut ss, mut cs) = (0.0, 0.0);
+    let errs: Vec<Quat<f64>> = (0..tr.t.len())
+        .filter_map(|i| Some((i, tr.gt[i]?)).filter(|_| tr.movement[i]))
+        .map(|(i, gt)| error_quat(&est[i], &gt))
+        .collect();
+    let mut offset = HeadingOffset::new();
+    errs.iter().for_each(|e| offset.push(e));
+    let (mut stats, mut total6) = (AttitudeErrorStats::new(), ErrorStats::new());
     for e in &errs {
-        let h = 2.0 * (e.k / e.w).atan();
-        ss += h.sin();
-        cs += h.cos();
+        stats.push(&errors_of_error_quat(e));
+        let e6 = remove_heading_offset(e, offset.offset_rad());
+        total6.push(errors_of_error_quat(&e6).total_rad);
     }
-    let off = ss.atan2(cs);
-    let rz = Quat::from_axis_angle(&Vec3::z_axis(), -off);
-    let total6 = |e: &Quat<f64>| total(&(rz * e));
-    [rms(&total), rms(&heading), rms(&incl), rms(&total6)]
+    [stats.total, stats.heading, stats.inclination, total6]
+        .map(|s| s.rmse().unwrap_or(f64::NAN).to_degrees())
 }
 
 /// The same run in `f32` (inputs rounded to f32, output widened), for `--f32`.

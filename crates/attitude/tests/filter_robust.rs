@@ -4,6 +4,7 @@
 use attitude::filter::robust::{Robust, RobustParams};
 use attitude::filter::{CommonParams, ImuSample, OrientationFilter, Propagation, Status};
 use attitude::rotation::{error_angle, quat_from_rotvec, up_in_body, EulerZyx};
+use attitude::sim::rng::SplitMix64;
 use attitude::{Quat, Real, Vec3};
 use proptest::prelude::*;
 
@@ -13,20 +14,6 @@ fn mag_nav() -> Vec3<f64> {
     Vec3::new(0.0, 20.0, -40.0)
 }
 const G: f64 = 9.81;
-
-/// A small deterministic noise source (xorshift), uniform in [−1, 1].
-struct Noise(u64);
-impl Noise {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    }
-    fn vec(&mut self, s: f64) -> Vec3<f64> {
-        Vec3::new(self.next(), self.next(), self.next()) * s
-    }
-}
 
 /// Ideal sensor readings of a body at attitude `q` (static specific force).
 fn readings(q: &Quat<f64>) -> (Vec3<f64>, Vec3<f64>) {
@@ -44,15 +31,15 @@ fn bias_converges_at_rest() {
     let q = EulerZyx::new(0.3, -0.2, 1.0).to_quat();
     let (acc, mag) = readings(&q);
     let mut f = new_f64();
-    let mut n = Noise(7);
+    let mut n = SplitMix64::new(7);
     let dt = 0.005;
     let mut t_conv = None;
     for k in 0..(20.0 / dt) as usize {
         let s = ImuSample {
             dt_s: dt,
-            gyr_rad_s: bias + n.vec(0.2 * DEG),
-            acc_m_s2: Some(acc + n.vec(0.05)),
-            mag: Some(mag + n.vec(0.3)),
+            gyr_rad_s: bias + n.uniform3(0.2 * DEG),
+            acc_m_s2: Some(acc + n.uniform3(0.05)),
+            mag: Some(mag + n.uniform3(0.3)),
         };
         f.update(&s);
         let err = (f.bias_rad_s() - bias).norm();
@@ -224,7 +211,7 @@ fn long_steady_disturbance_becomes_new_reference() {
 }
 
 fn synthetic_log(n: usize) -> Vec<ImuSample<f64>> {
-    let mut noise = Noise(99);
+    let mut noise = SplitMix64::new(99);
     let mut q = Quat::identity();
     let dt = 0.005;
     let bias = Vec3::new(0.3, -0.2, 0.4) * DEG;
@@ -245,10 +232,10 @@ fn synthetic_log(n: usize) -> Vec<ImuSample<f64>> {
             let disturbed = (6.0..8.0).contains(&t);
             ImuSample {
                 dt_s: dt,
-                gyr_rad_s: w + bias + noise.vec(0.3 * DEG),
-                acc_m_s2: Some(acc + noise.vec(0.1)),
+                gyr_rad_s: w + bias + noise.uniform3(0.3 * DEG),
+                acc_m_s2: Some(acc + noise.uniform3(0.1)),
                 mag: Some(
-                    mag + noise.vec(0.5)
+                    mag + noise.uniform3(0.5)
                         + if disturbed {
                             Vec3::new(25.0, 0.0, 0.0)
                         } else {
@@ -614,7 +601,7 @@ fn broad_regression() {
         use std::io::BufRead;
         let r = std::io::BufReader::new(flate2::read::GzDecoder::new(file));
         let mut f = new_f64();
-        let (mut se_tot, mut se_inc, mut n) = (0.0, 0.0, 0.0);
+        let mut stats = attitude::metrics::AttitudeErrorStats::<f64>::new();
         let mut t_prev = f64::NAN;
         for line in r.lines().skip(1) {
             let line = line.unwrap();
@@ -641,15 +628,10 @@ fn broad_regression() {
             if v[14] != 1.0 {
                 continue;
             }
-            let e = f.attitude() * gt.inverse();
-            let tot = 2.0 * e.w.abs().min(1.0).acos();
-            let inc = 2.0 * (e.w * e.w + e.k * e.k).sqrt().min(1.0).acos();
-            se_tot += tot * tot;
-            se_inc += inc * inc;
-            n += 1.0;
+            stats.push(&attitude::metrics::attitude_errors(&f.attitude(), &gt));
         }
-        let tot = (se_tot / n).sqrt() / DEG;
-        let inc = (se_inc / n).sqrt() / DEG;
+        let tot = stats.total.rmse().unwrap_or(f64::NAN) / DEG;
+        let inc = stats.inclination.rmse().unwrap_or(f64::NAN) / DEG;
         println!("broad_regression {trial}: total {tot:.3}°, inclination {inc:.3}°");
         assert!(tot < total_deg + 0.05, "{trial}: total {tot}");
         assert!(inc < incl_deg + 0.05, "{trial}: inclination {inc}");

@@ -1,12 +1,13 @@
 //! Motions with closed-form truth: attitude, body rate and exact angle increments.
 //!
 //! Used by the tests and the `compare_methods` example to measure the attitude-update methods
-//! against an independent truth.
+//! against an independent truth. [`rng`] is the one seeded noise generator of the project.
 
 use crate::{Quat, Real, Vec3};
 
 pub mod coning;
 pub mod constant_rate;
+pub mod rng;
 
 pub use coning::Coning;
 pub use constant_rate::ConstantRate;
