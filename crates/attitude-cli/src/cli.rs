@@ -239,9 +239,9 @@ pub struct IntegrateArgs {
 const INTEGRATE_HELP: &str = "\
 How the gyro data are used:
   Rows k and k+1 bound the interval [t_k, t_(k+1)], dt = t_(k+1) − t_k from the data.
-  Rate methods (rk1, rk1-normalized, rk2, euler-angles, dcm) step from row k to row k+1 with
+  Rate methods (rk1, rk1-normalized, rk2, euler-angles) step from row k to row k+1 with
   the rates of both rows; rk4 steps from row k to row k+2 with row k+1 as the mid-step.
-  Increment methods (exp, rotvec) use the dth_x,dth_y,dth_z columns when the file has them
+  Increment methods (exp, dcm, rotvec) use the dth_x,dth_y,dth_z columns when the file has them
   (dth on row k+1 = ∫ω dt over (t_k, t_(k+1)]; the dth of the first row is not used),
   otherwise the trapezoid rule (ω_k + ω_(k+1))/2·dt. rotvec consumes --samples intervals per
   update. One output row per update; the first is the initial attitude at t0.

@@ -699,4 +699,21 @@ fn increment_methods_use_dth_columns_when_present() {
     let rb = eval_csv(&[&b, "--truth", &f]);
     assert!(num(&ra, "total_max_deg") < 1e-9, "{ra:?}");
     assert!(num(&rb, "total_max_deg") > 10.0, "{rb:?}");
+    // dcm is an increment method too: from dth alone it gives what it gives from the rates of
+    // the original file (for a constant rate the trapezoid increment is exact), and its own
+    // error stays the method's, |ω|³h²/3 per second (2.36 rad/s, h = 0.01 s: 0.025° after 1 s).
+    let c = p(d.path(), "c.csv");
+    let o = integrate(&z, &c, &["dcm"]);
+    assert!(stderr(&o).contains("gyro input: dth_* increments"));
+    let r = p(d.path(), "r.csv");
+    run_ok(&["integrate", "-m", "dcm", "--ignore-dth", &f, "-o", &r]);
+    let (rc, rr) = (
+        eval_csv(&[&c, "--truth", &f]),
+        eval_csv(&[&r, "--truth", &f]),
+    );
+    let (ec, er) = (num(&rc, "total_max_deg"), num(&rr, "total_max_deg"));
+    assert!(
+        (ec - er).abs() < 1e-9 && ec < 0.03 && ec > 0.01,
+        "{rc:?} {rr:?}"
+    );
 }

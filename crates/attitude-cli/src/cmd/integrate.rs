@@ -66,10 +66,6 @@ pub fn parse_method(a: &IntegrateArgs) -> Result<Method> {
     Ok(m)
 }
 
-fn is_increment_method(m: &Method) -> bool {
-    matches!(m, Method::Exp | Method::RotVec { .. })
-}
-
 /// Runs `attitude integrate`.
 pub fn run(a: &IntegrateArgs) -> Result<()> {
     let s = integrate(a)?;
@@ -103,13 +99,13 @@ pub fn integrate(a: &IntegrateArgs) -> Result<Summary> {
     let method = parse_method(a)?;
     let mut rows = RecordReader::open(&a.input, &a.input_opts)?;
     let path = a.input.display().to_string();
-    let use_dth = is_increment_method(&method) && rows.has_dth() && !a.ignore_dth;
+    let use_dth = method.uses_increment() && rows.has_dth() && !a.ignore_dth;
     let has_gyr = rows.has_gyr();
     if !has_gyr && !use_dth {
         bail!(
             "{path}: no gyro columns gyr_x,gyr_y,gyr_z (or --col-gyr){}; the header has: {}",
             if rows.has_dth() {
-                " (dth_* columns are used by the increment methods exp and rotvec only)"
+                " (dth_* columns are used by the increment methods exp, dcm and rotvec only)"
             } else {
                 ""
             },

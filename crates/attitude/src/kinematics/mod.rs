@@ -350,6 +350,20 @@ impl Method {
             family: ConingFamily::PolynomialFit,
         },
     ];
+
+    /// `true` for the methods whose update is a function of the angle increments `Δθ` alone
+    /// ([`GyroInterval::increment`]): `exp`, `dcm` and `rotvec`. They use a delivered `Δθ`
+    /// (the `dth_*` columns) when there is one; the Runge-Kutta and Euler-angle methods use the
+    /// rates at the interval ends.
+    ///
+    /// ```
+    /// use attitude::kinematics::Method;
+    /// assert!(Method::Dcm.uses_increment() && Method::Exp.uses_increment());
+    /// assert!(!Method::Rk2.uses_increment());
+    /// ```
+    pub fn uses_increment(&self) -> bool {
+        matches!(self, Method::Exp | Method::Dcm | Method::RotVec { .. })
+    }
 }
 
 /// A method name that [`Method::from_str`](core::str::FromStr::from_str) does not know.
