@@ -25,7 +25,7 @@ fn bench_precision<T: Real>(c: &mut Criterion, name: &str) {
     let mut g = c.benchmark_group(format!("kinematics/{name}"));
     g.throughput(Throughput::Elements(N as u64));
     for method in Method::ALL {
-        let mut integ = Integrator::<T>::new(method, Quat::identity());
+        let mut integ = Integrator::<T>::new(method, Quat::identity()).expect("Method::ALL");
         let n = integ.intervals_per_update();
         g.bench_function(BenchmarkId::from_parameter(method), |b| {
             b.iter(|| {

@@ -87,7 +87,7 @@ fn intervals<M: Motion<f64>>(m: &M, exact: bool) -> Vec<GyroInterval<f64>> {
 
 /// Final error (rad) and ns per gyro sample.
 fn run<M: Motion<f64>>(method: Method, m: &M, ivs: &[GyroInterval<f64>]) -> (f64, f64) {
-    let mut integ = Integrator::new(method, m.attitude(0.0));
+    let mut integ = Integrator::new(method, m.attitude(0.0)).expect("Method::ALL has integrators");
     let n = integ.intervals_per_update();
     let start = Instant::now();
     let mut used = 0;

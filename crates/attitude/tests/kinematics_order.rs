@@ -160,7 +160,7 @@ fn invalid_input_leaves_state_unchanged() {
     let w = Vec3::new(0.1, 0.2, 0.3);
     let nan = Vec3::new(f64::NAN, 0.0, 0.0);
     for method in Method::ALL {
-        let mut m = Integrator::new(method, q0);
+        let mut m = Integrator::new(method, q0).unwrap();
         let n = m.intervals_per_update();
         let good = [GyroInterval::from_rates(0.01, w, w); 4];
         let wrong = if n == 1 { 2 } else { n - 1 };

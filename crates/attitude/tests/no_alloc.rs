@@ -200,7 +200,7 @@ fn kinematics_updates_do_not_allocate() {
     ivs[10].dtheta_rad = Some(Vec3::new(0.01, 0.0, 0.0));
     ivs[11].dtheta_rad = Some(Vec3::new(f64::NAN, 0.0, 0.0));
     for method in Method::ALL {
-        let mut m = Integrator::<f64>::new(method, Quat::identity());
+        let mut m = Integrator::<f64>::new(method, Quat::identity()).unwrap();
         let k = m.intervals_per_update();
         let n = allocations(|| {
             for chunk in ivs.chunks(k) {

@@ -58,12 +58,16 @@ fn run_kinematics(d: &[Raw], reps: usize) -> usize {
     let mut n = 0;
     for _ in 0..reps {
         for m in Method::ALL {
-            let mut it = Integrator::<f64>::new(m, attitude::Quat::identity());
+            let Ok(mut it) = Integrator::<f64>::new(m, attitude::Quat::identity()) else {
+                continue;
+            };
             for c in ivs.chunks(it.intervals_per_update()) {
                 let _ = black_box(it.update(black_box(c)));
                 n += 1;
             }
-            let mut it = Integrator::<f32>::new(m, attitude::Quat::identity());
+            let Ok(mut it) = Integrator::<f32>::new(m, attitude::Quat::identity()) else {
+                continue;
+            };
             let _ = black_box(it.update(&[]));
         }
     }

@@ -72,9 +72,10 @@ fn gyro_only(
     method: Method,
     bias: Option<Vec3<f64>>,
     label: &str,
-) -> DemoRow {
+) -> Result<DemoRow> {
     let b = bias.unwrap_or_else(Vec3::zeros);
-    let mut integ = Integrator::<f64>::new(method, samples[0].q_nav_body_true);
+    let mut integ = Integrator::<f64>::new(method, samples[0].q_nav_body_true)
+        .map_err(|e| anyhow::anyhow!("{method}: {e}"))?;
     let n = integ.intervals_per_update();
     // Scored at the update instants only (every n-th sample for multi-sample methods): a
     // method has no attitude between its updates.
@@ -97,7 +98,7 @@ fn gyro_only(
         at.push(samples[k]);
         q.push(integ.attitude());
     }
-    row(label.to_string(), &at, q, false)
+    Ok(row(label.to_string(), &at, q, false))
 }
 
 /// Runs every filter and method on the flight and returns the table rows. `cfg_bias` is the
@@ -150,11 +151,11 @@ pub fn evaluate(samples: &[FlightSample], cfg_bias: [f64; 3]) -> Result<Vec<Demo
         Method::Exp,
         None,
         "gyro-only exp (biased gyro)",
-    ));
+    )?);
     let bias = Vec3::from(cfg_bias);
     for method in Method::ALL {
         let label = format!("gyro-only {method} (bias removed)");
-        rows.push(gyro_only(samples, method, Some(bias), &label));
+        rows.push(gyro_only(samples, method, Some(bias), &label)?);
     }
     Ok(rows)
 }

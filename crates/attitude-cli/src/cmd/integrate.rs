@@ -152,7 +152,8 @@ pub fn integrate(a: &IntegrateArgs) -> Result<Summary> {
     }
     let q0 = initial.or(first.q).unwrap_or_else(Quat::identity);
 
-    let mut integ = Integrator::<f64>::new(method, q0);
+    let mut integ =
+        Integrator::<f64>::new(method, q0).map_err(|e| anyhow::anyhow!("{method}: {e}"))?;
     let per_update = integ.intervals_per_update();
     s.intervals_per_update = per_update as u64;
     let mut out = CsvWriter::create(&a.output, &ATTITUDE_HEADER)?;

@@ -450,10 +450,17 @@ pub enum Integrator<T: Real> {
 }
 
 impl<T: Real> Integrator<T> {
-    /// The integrator for `method` starting at `q0`. A `RotVec` sample count outside 1..=4 is
-    /// clamped into that range.
-    pub fn new(method: Method, q0: Quat<T>) -> Self {
-        match method {
+    /// The integrator for `method` starting at `q0`; [`UnknownMethod`] for a `RotVec` whose
+    /// sample count is outside 1..=4 (the only `Method` values without an integrator).
+    ///
+    /// ```
+    /// use attitude::{Quat, kinematics::{ConingFamily, Integrator, Method}};
+    /// assert!(Integrator::<f64>::new(Method::Dcm, Quat::identity()).is_ok());
+    /// let bad = Method::RotVec { samples: 5, family: ConingFamily::ConingOptimal };
+    /// assert!(Integrator::<f64>::new(bad, Quat::identity()).is_err());
+    /// ```
+    pub fn new(method: Method, q0: Quat<T>) -> Result<Self, UnknownMethod> {
+        Ok(match method {
             Method::Rk1 => Self::Rk1(Rk1::new(q0, false)),
             Method::Rk1Normalized => Self::Rk1(Rk1::new(q0, true)),
             Method::Rk2 => Self::Rk2(Rk2::new(q0)),
@@ -462,13 +469,9 @@ impl<T: Real> Integrator<T> {
             Method::EulerAngles => Self::EulerAngles(EulerOde::new(q0)),
             Method::Dcm => Self::Dcm(DcmOde::new(q0)),
             Method::RotVec { samples, family } => {
-                let n = samples.clamp(1, 4);
-                match RotVec::new(q0, n, family) {
-                    Some(r) => Self::RotVec(r),
-                    None => Self::Exp(ExpMap::new(q0)),
-                }
+                Self::RotVec(RotVec::new(q0, samples, family).ok_or(UnknownMethod)?)
             }
-        }
+        })
     }
 
     fn inner(&self) -> &dyn AttitudeUpdate<T> {

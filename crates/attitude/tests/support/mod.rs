@@ -75,7 +75,7 @@ pub fn run<M: Motion<f64>>(
     steps: usize,
     exact: bool,
 ) -> (Quat<f64>, Quat<f64>) {
-    let mut integ = Integrator::new(method, motion.attitude(0.0));
+    let mut integ = Integrator::new(method, motion.attitude(0.0)).expect("a supported method");
     let n = integ.intervals_per_update();
     let updates = steps / n;
     let mut buf = [GyroInterval::from_rates(h, Vec3::zeros(), Vec3::zeros()); 4];

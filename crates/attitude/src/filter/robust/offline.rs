@@ -14,8 +14,13 @@
 //! motion, the other leads it), so they are fused by their relative rotation,
 //! `q = q_f ⊗ exp(½·log(q_f⁻¹ ⊗ q_b))` — the geodesic midpoint, the two-point Fréchet mean on
 //! SO(3) (Moakher, *Means and averaging in the group of rotations*, SIAM J. Matrix Anal. Appl.
-//! 24(1), 2002). The bias estimate is fused by inverse-covariance weighting (Rauch–Tung–Striebel
-//! style two-filter smoothing: Fraser & Potter, IEEE TAC 14(4), 1969).
+//! 24(1), 2002). The two bias estimates are combined by a precision-weighted average
+//! ([`precision_weighted_bias_mean`], weights `P⁻¹`). This is a heuristic average, not a
+//! two-filter smoother: the Fraser–Potter combination (IEEE TAC 14(4), 1969) is optimal only
+//! for *independent* estimates, and these are not (pass 3 starts from pass 2's bias, and both
+//! see the same data), so `(P_f⁻¹ + P_b⁻¹)⁻¹` would overstate the certainty; no covariance is
+//! reported for the average. It favours, per direction, the pass whose own filter is more
+//! certain.
 //!
 //! Without any magnetometer sample (6D) the two passes have unrelated headings: before fusing, the
 //! backward estimate is rotated about the vertical by the circular mean of the heading
@@ -148,7 +153,7 @@ pub fn estimate_offline<T: Real>(
     let bias_rad_s = bias_f
         .iter()
         .zip(&bias_b)
-        .map(|((bf, pf), (bb, pb))| fuse_bias(bf, pf, bb, pb))
+        .map(|((bf, pf), (bb, pb))| precision_weighted_bias_mean(bf, pf, bb, pb))
         .collect();
     Ok(OfflineEstimate {
         attitude,
@@ -260,9 +265,15 @@ pub fn estimate_mag_delay_s<T: Real>(samples: &[ImuSample<T>], max_lag_s: T) -> 
     Some(T::lit((lag + 0.5) * dt))
 }
 
-/// Inverse-covariance weighted mean of two bias estimates (falls back to their plain mean when a
-/// covariance is singular).
-fn fuse_bias<T: Real>(bf: &Vec3<T>, pf: &Mat3<T>, bb: &Vec3<T>, pb: &Mat3<T>) -> Vec3<T> {
+/// The precision-weighted average `(P_f⁻¹ + P_b⁻¹)⁻¹·(P_f⁻¹·b_f + P_b⁻¹·b_b)` of two bias
+/// estimates (their plain mean when a covariance is singular). The two passes are correlated,
+/// so this is a weighting, not a fusion of independent information (see the module docs).
+fn precision_weighted_bias_mean<T: Real>(
+    bf: &Vec3<T>,
+    pf: &Mat3<T>,
+    bb: &Vec3<T>,
+    pb: &Mat3<T>,
+) -> Vec3<T> {
     match (pf.try_inverse(), pb.try_inverse()) {
         (Some(if_), Some(ib)) => match (if_ + ib).try_inverse() {
             Some(p) => p * (if_ * bf + ib * bb),
