@@ -72,47 +72,52 @@ impl From<PropagationArg> for Propagation {
     }
 }
 
+/// The help heading of the tuning options.
+const H: &str = "Filter tuning";
+
 /// Tuning from the command line; `None` keeps the filter's default.
+/// Every number may be negative on the command line (`allow_hyphen_values`), so that an
+/// out-of-range value reaches the filter's validation and its `ParamError`.
 #[derive(Clone, Debug, Default, clap::Args)]
 pub struct Tuning {
     /// Mahony: proportional gain Kp, 1/s [default: 2.0].
-    #[arg(long, allow_hyphen_values = true, help_heading = "Filter tuning")]
+    #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub kp: Option<f64>,
     /// Mahony: integral gain Ki, 1/s² [default: 0.1 = the seed's 0.001 per sample at 100 Hz].
-    #[arg(long, allow_hyphen_values = true, help_heading = "Filter tuning")]
+    #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub ki: Option<f64>,
     /// Madgwick: gain β, rad/s [default: 0.1].
-    #[arg(long, allow_hyphen_values = true, help_heading = "Filter tuning")]
+    #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub beta: Option<f64>,
     /// Ignore the magnetometer (6D): heading from the gyro only (every filter).
-    #[arg(long, help_heading = "Filter tuning")]
+    #[arg(long, help_heading = H)]
     pub no_mag: bool,
     /// Attitude-update method inside the filter.
-    #[arg(long, value_enum, help_heading = "Filter tuning")]
+    #[arg(long, value_enum, help_heading = H)]
     pub method: Option<PropagationArg>,
     /// Acceleration rejection: skip the accelerometer when |‖a‖ − g| exceeds this, m/s²
     /// (e.g. 2.0) [default: off]; a negative value turns rejection off.
-    #[arg(long, allow_hyphen_values = true, help_heading = "Filter tuning")]
+    #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub acc_rejection_m_s2: Option<f64>,
     /// Magnetic declination, degrees east; heading is then referenced to true north
     /// [default: 0, magnetic north].
-    #[arg(long, allow_hyphen_values = true, help_heading = "Filter tuning")]
+    #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub declination_deg: Option<f64>,
     /// Fast initial convergence for this many seconds after initialization [default: 0, off]
     /// (Mahony: --kp becomes 10, bias learning frozen; Madgwick: β 2.5; robust: the start-up
     /// running mean of the accelerometer lasts at least this long).
-    #[arg(long, help_heading = "Filter tuning")]
+    #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub init_period_s: Option<f64>,
     /// Robust: time constant of the accelerometer low-pass in the almost-inertial frame, s
     /// [default: 3.0].
-    #[arg(long, help_heading = "Filter tuning")]
+    #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub tau_acc_s: Option<f64>,
     /// Robust: time constant of the heading correction from the magnetometer, s [default: 9.0].
-    #[arg(long, help_heading = "Filter tuning")]
+    #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub tau_mag_s: Option<f64>,
     /// Robust: magnetometer latency behind the gyro, s (`--offline` estimates it per log)
     /// [default: 0].
-    #[arg(long, allow_hyphen_values = true, help_heading = "Filter tuning")]
+    #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub mag_delay_s: Option<f64>,
 }
 
@@ -265,7 +270,7 @@ mod tests {
         assert!(e.contains("--kp") && e.contains("mahony"), "{e}");
         assert!(build::<f64>(FilterName::Madgwick, &tuning(&["--tau-mag-s", "3"])).is_err());
         assert!(build::<f64>(FilterName::Mahony, &tuning(&["--beta", "0.2"])).is_err());
-        let bad = tuning(&["--init-period-s=-1"]);
+        let bad = tuning(&["--init-period-s", "-1"]);
         for name in FilterName::ALL {
             let e = build::<f64>(name, &bad).err().map(|e| e.to_string());
             assert!(e.unwrap_or_default().contains("init_period_s"));
