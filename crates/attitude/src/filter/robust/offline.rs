@@ -15,7 +15,7 @@
 //! `q = q_f ⊗ exp(½·log(q_f⁻¹ ⊗ q_b))` — the geodesic midpoint, the two-point Fréchet mean on
 //! SO(3) (Moakher, *Means and averaging in the group of rotations*, SIAM J. Matrix Anal. Appl.
 //! 24(1), 2002). The two bias estimates are combined by a precision-weighted average
-//! ([`precision_weighted_bias_mean`], weights `P⁻¹`). This is a heuristic average, not a
+//! (`precision_weighted_bias_mean`, weights `P⁻¹`). This is a heuristic average, not a
 //! two-filter smoother: the Fraser–Potter combination (IEEE TAC 14(4), 1969) is optimal only
 //! for *independent* estimates, and these are not (pass 3 starts from pass 2's bias, and both
 //! see the same data), so `(P_f⁻¹ + P_b⁻¹)⁻¹` would overstate the certainty; no covariance is
