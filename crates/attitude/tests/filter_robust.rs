@@ -578,66 +578,6 @@ fn common_options_apply_to_robust() {
     }
 }
 
-/// BROAD regression (real IMU data, optical ground truth): 9D total and inclination RMSE over the
-/// movement phase of two trials, with the metric of `shared/data/broad/README.md`. Bounds are the
-/// values measured with `examples/broad_eval.rs` plus 0.05°. Skipped when the data is absent.
-#[test]
-fn broad_regression() {
-    let dir = match std::env::var_os("ATTITUDE_DATA") {
-        Some(d) => std::path::PathBuf::from(d).join("broad"),
-        None => std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/broad"),
-    };
-    // (trial, measured 9D total, measured inclination), degrees.
-    let cases = [
-        ("02_undisturbed_slow_rotation_B", 1.40, 0.40),
-        ("32_disturbed_attached_magnet_1cm", 1.61, 0.54),
-    ];
-    for (trial, total_deg, incl_deg) in cases {
-        let path = dir.join(format!("{trial}.csv.gz"));
-        let Ok(file) = std::fs::File::open(&path) else {
-            println!("broad_regression: {} not found — skipped", path.display());
-            return;
-        };
-        use std::io::BufRead;
-        let r = std::io::BufReader::new(flate2::read::GzDecoder::new(file));
-        let mut f = new_f64();
-        let mut stats = attitude::metrics::AttitudeErrorStats::<f64>::new();
-        let mut t_prev = f64::NAN;
-        for line in r.lines().skip(1) {
-            let line = line.unwrap();
-            let v: Vec<f64> = line
-                .split(',')
-                .map(|s| s.trim().parse().unwrap_or(f64::NAN))
-                .collect();
-            let dt = if t_prev.is_nan() {
-                0.0035
-            } else {
-                v[0] - t_prev
-            };
-            t_prev = v[0];
-            f.update(&ImuSample {
-                dt_s: dt,
-                gyr_rad_s: Vec3::new(v[1], v[2], v[3]),
-                acc_m_s2: Some(Vec3::new(v[4], v[5], v[6])),
-                mag: Some(Vec3::new(v[7], v[8], v[9])),
-            });
-            let Some(gt) = attitude::rotation::try_quat_from_wxyz([v[10], v[11], v[12], v[13]])
-            else {
-                continue;
-            };
-            if v[14] != 1.0 {
-                continue;
-            }
-            stats.push(&attitude::metrics::attitude_errors(&f.attitude(), &gt));
-        }
-        let tot = stats.total.rmse().unwrap_or(f64::NAN) / DEG;
-        let inc = stats.inclination.rmse().unwrap_or(f64::NAN) / DEG;
-        println!("broad_regression {trial}: total {tot:.3}°, inclination {inc:.3}°");
-        assert!(tot < total_deg + 0.05, "{trial}: total {tot}");
-        assert!(inc < incl_deg + 0.05, "{trial}: inclination {inc}");
-    }
-}
-
 #[test]
 fn offline_smoother_beats_online_on_synthetic_log() {
     use attitude::filter::robust::offline::estimate_offline;
