@@ -1,0 +1,323 @@
+//! The settings structs of the C API and their conversion into the core's parameters: one
+//! function per filter ([`robust_params`], [`mahony_params`], [`madgwick_params`]) plus one for the
+//! block every filter shares ([`apply_common`]), so a change of the core's parameter types is
+//! adapted here and nowhere else. C has no `Option`: a value of 0 means "off"/"none" where the
+//! core takes `None` (documented per field).
+
+use attitude::filter::common::Propagation;
+use attitude::filter::madgwick::MadgwickParams;
+use attitude::filter::mahony::MahonyParams;
+use attitude::filter::robust::RobustParams;
+use attitude::filter::SensorLimits;
+use attitude::Real;
+
+/// `AttCommonSettings.propagation`: first-order Runge-Kutta (the seed's update).
+pub const ATT_PROPAGATION_RK1: u32 = 0;
+/// `AttCommonSettings.propagation`: second-order Runge-Kutta (Heun).
+pub const ATT_PROPAGATION_RK2: u32 = 1;
+/// `AttCommonSettings.propagation`: fourth-order Runge-Kutta.
+pub const ATT_PROPAGATION_RK4: u32 = 2;
+/// `AttCommonSettings.propagation`: exponential map, exact for a constant rate (default).
+pub const ATT_PROPAGATION_EXP: u32 = 3;
+
+/// Full-scale ranges of the sensors, per axis; a reading at or beyond 0.999 × full scale counts
+/// as clipped (`ATT_STATUS_GYR_SATURATED`, `ATT_STATUS_ACC_SATURATED`). 0 = no limit.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AttSensorLimits<T> {
+    /// Gyro full scale, rad/s. Default 2000 °/s = 34.907 rad/s.
+    pub gyr_full_scale_rad_s: T,
+    /// Accelerometer full scale, m/s². Default 16 g = 156.91 m/s².
+    pub acc_full_scale_m_s2: T,
+    /// Magnetometer full scale, in the unit of the samples. Default 0 (none).
+    pub mag_full_scale: T,
+}
+
+/// The options every filter has.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AttCommonSettings<T> {
+    /// Use the magnetometer when a sample has one (9D); `false`: heading from the gyro only (6D).
+    /// Default `true`.
+    pub use_mag: bool,
+    /// Magnetic declination, rad, east positive; the heading is then referenced to true north.
+    /// Default 0 (magnetic north on the navigation y axis).
+    pub declination_rad: T,
+    /// Specific-force norm at rest, m/s². Default 9.81.
+    pub gravity_m_s2: T,
+    /// Accelerometer rejection: skip it when `|‖a‖ − g|` exceeds this, m/s². Default 0 (off).
+    pub acc_rejection_m_s2: T,
+    /// Fast initial convergence for this many seconds after initialization. Default 0 (off).
+    pub init_period_s: T,
+    /// Attitude propagation, `ATT_PROPAGATION_*`. Default `ATT_PROPAGATION_EXP`.
+    pub propagation: u32,
+    /// Full-scale ranges of the sensors.
+    pub limits: AttSensorLimits<T>,
+}
+
+/// Settings of the robust filter (the default filter; docs/robust_filter.md). The remaining
+/// parameters of the core keep their defaults.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AttRobustSettings<T> {
+    /// The options every filter has.
+    pub common: AttCommonSettings<T>,
+    /// Time constant of the accelerometer low-pass in the almost-inertial frame, s. Default 3.0.
+    pub tau_acc_s: T,
+    /// Time constant of the heading correction from the magnetometer, s. Default 9.0.
+    pub tau_mag_s: T,
+    /// Magnetometer latency behind the gyro, s (|d| ≤ 1). Default 0.
+    pub mag_delay_s: T,
+    /// Estimate the gyro bias while moving (from the accelerometer). Default `true`.
+    pub motion_bias_estimation: bool,
+    /// Estimate the gyro bias at rest. Default `true`.
+    pub rest_bias_estimation: bool,
+    /// Reject disturbed magnetic field samples. Default `true`.
+    pub mag_dist_rejection: bool,
+    /// Initial standard deviation of the gyro bias, rad/s. Default 0.5 °/s.
+    pub bias_sigma_init_rad_s: T,
+    /// Rest detection: gyro deviation threshold, rad/s. Default 2 °/s.
+    pub rest_th_gyr_rad_s: T,
+    /// Rest detection: accelerometer deviation threshold, m/s². Default 0.5.
+    pub rest_th_acc_m_s2: T,
+    /// Largest time step accepted, s (a larger `dt` is a data gap: `ATT_STATUS_DT_INVALID`).
+    /// Default 1.0.
+    pub max_dt_s: T,
+}
+
+/// Settings of Mahony's PI complementary filter (the seed's).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AttMahonySettings<T> {
+    /// The options every filter has.
+    pub common: AttCommonSettings<T>,
+    /// Proportional gain Kp, 1/s. Default 2.0 (the seed's).
+    pub kp: T,
+    /// Integral gain Ki, 1/s² (the seed's 0.001 per sample at 100 Hz = 0.1). Default 0.1.
+    pub ki: T,
+    /// Weight of the heading error relative to the tilt error. Default 1.0.
+    pub mag_weight: T,
+    /// Anti-windup: each bias component is clamped to ± this, rad/s. Default 0.1745 (10 °/s).
+    pub bias_limit_rad_s: T,
+    /// Kp during the fast initial convergence (`common.init_period_s`), 1/s. Default 10.
+    pub init_kp: T,
+}
+
+/// Settings of Madgwick's gradient-descent filter.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AttMadgwickSettings<T> {
+    /// The options every filter has.
+    pub common: AttCommonSettings<T>,
+    /// Gain β, rad/s. Default 0.1.
+    pub beta_rad_s: T,
+    /// β during the fast initial convergence (`common.init_period_s`), rad/s. Default 2.5.
+    pub init_beta_rad_s: T,
+}
+
+/// Single-precision common settings.
+pub type AttCommonSettingsF32 = AttCommonSettings<f32>;
+/// Double-precision common settings.
+pub type AttCommonSettingsF64 = AttCommonSettings<f64>;
+/// Single-precision robust settings.
+pub type AttRobustSettingsF32 = AttRobustSettings<f32>;
+/// Double-precision robust settings.
+pub type AttRobustSettingsF64 = AttRobustSettings<f64>;
+/// Single-precision Mahony settings.
+pub type AttMahonySettingsF32 = AttMahonySettings<f32>;
+/// Double-precision Mahony settings.
+pub type AttMahonySettingsF64 = AttMahonySettings<f64>;
+/// Single-precision Madgwick settings.
+pub type AttMadgwickSettingsF32 = AttMadgwickSettings<f32>;
+/// Double-precision Madgwick settings.
+pub type AttMadgwickSettingsF64 = AttMadgwickSettings<f64>;
+
+/// 0 → `None` (the C convention for "off"), anything else → `Some` (validated by the core).
+fn opt<T: Real>(x: T) -> Option<T> {
+    (x != T::zero()).then_some(x)
+}
+
+fn unopt<T: Real>(x: Option<T>) -> T {
+    x.unwrap_or_else(T::zero)
+}
+
+fn propagation(p: u32) -> Option<Propagation> {
+    Some(match p {
+        ATT_PROPAGATION_RK1 => Propagation::Rk1,
+        ATT_PROPAGATION_RK2 => Propagation::Rk2,
+        ATT_PROPAGATION_RK4 => Propagation::Rk4,
+        ATT_PROPAGATION_EXP => Propagation::Exp,
+        _ => return None,
+    })
+}
+
+fn propagation_code(p: Propagation) -> u32 {
+    match p {
+        Propagation::Rk1 => ATT_PROPAGATION_RK1,
+        Propagation::Rk2 => ATT_PROPAGATION_RK2,
+        Propagation::Rk4 => ATT_PROPAGATION_RK4,
+        Propagation::Exp => ATT_PROPAGATION_EXP,
+    }
+}
+
+fn limits<T: Real>(l: &AttSensorLimits<T>) -> SensorLimits<T> {
+    SensorLimits {
+        gyr_full_scale_rad_s: opt(l.gyr_full_scale_rad_s),
+        acc_full_scale_m_s2: opt(l.acc_full_scale_m_s2),
+        mag_full_scale: opt(l.mag_full_scale),
+    }
+}
+
+/// The common block with the core's defaults.
+pub(crate) fn default_common<T: Real>() -> AttCommonSettings<T> {
+    let l = SensorLimits::<T>::default();
+    let m = MahonyParams::<T>::default();
+    AttCommonSettings {
+        use_mag: m.use_mag,
+        declination_rad: m.declination_rad,
+        gravity_m_s2: m.gravity_m_s2,
+        acc_rejection_m_s2: unopt(m.acc_rejection_m_s2),
+        init_period_s: m.init_period_s,
+        propagation: propagation_code(m.propagation),
+        limits: AttSensorLimits {
+            gyr_full_scale_rad_s: unopt(l.gyr_full_scale_rad_s),
+            acc_full_scale_m_s2: unopt(l.acc_full_scale_m_s2),
+            mag_full_scale: unopt(l.mag_full_scale),
+        },
+    }
+}
+
+/// The common options in the core's form (`None` for an unknown propagation code).
+pub(crate) struct Common<T> {
+    pub use_mag: bool,
+    pub declination_rad: T,
+    pub gravity_m_s2: T,
+    pub acc_rejection_m_s2: Option<T>,
+    pub init_period_s: T,
+    pub propagation: Propagation,
+    /// Validated; passed on once the core's filter parameters carry `SensorLimits`.
+    #[allow(dead_code)]
+    pub limits: SensorLimits<T>,
+}
+
+/// Converts the common block; `None` when the propagation code is unknown or a limit is
+/// invalid (negative, not finite).
+pub(crate) fn apply_common<T: Real>(c: &AttCommonSettings<T>) -> Option<Common<T>> {
+    let l = limits(&c.limits);
+    if l.first_invalid().is_some() {
+        return None;
+    }
+    Some(Common {
+        use_mag: c.use_mag,
+        declination_rad: c.declination_rad,
+        gravity_m_s2: c.gravity_m_s2,
+        acc_rejection_m_s2: opt(c.acc_rejection_m_s2),
+        init_period_s: c.init_period_s,
+        propagation: propagation(c.propagation)?,
+        limits: l,
+    })
+}
+
+/// Robust settings with the core's defaults.
+pub(crate) fn default_robust<T: Real>() -> AttRobustSettings<T> {
+    let p = RobustParams::<T>::default();
+    AttRobustSettings {
+        common: default_common(),
+        tau_acc_s: p.tau_acc_s,
+        tau_mag_s: p.tau_mag_s,
+        mag_delay_s: p.mag_delay_s,
+        motion_bias_estimation: p.motion_bias_estimation,
+        rest_bias_estimation: p.rest_bias_estimation,
+        mag_dist_rejection: p.mag_dist_rejection,
+        bias_sigma_init_rad_s: p.bias_sigma_init_rad_s,
+        rest_th_gyr_rad_s: p.rest_th_gyr_rad_s,
+        rest_th_acc_m_s2: p.rest_th_acc_m_s2,
+        max_dt_s: p.max_dt_s,
+    }
+}
+
+/// The core's robust parameters (not yet validated; the constructor does), or `None` when the
+/// settings cannot be expressed. `use_mag` is applied by the C layer (it drops the magnetometer).
+pub(crate) fn robust_params<T: Real>(s: &AttRobustSettings<T>) -> Option<RobustParams<T>> {
+    let c = apply_common(&s.common)?;
+    let d = default_common::<T>();
+    // The core's robust filter has no declination, gravity, rejection gate, init period or
+    // propagation option yet: anything but their defaults is refused rather than ignored.
+    let same = c.declination_rad == d.declination_rad
+        && c.gravity_m_s2 == d.gravity_m_s2
+        && c.acc_rejection_m_s2.is_none()
+        && c.init_period_s == d.init_period_s
+        && c.propagation == Propagation::Exp;
+    if !same {
+        return None;
+    }
+    Some(RobustParams {
+        tau_acc_s: s.tau_acc_s,
+        tau_mag_s: s.tau_mag_s,
+        mag_delay_s: s.mag_delay_s,
+        motion_bias_estimation: s.motion_bias_estimation,
+        rest_bias_estimation: s.rest_bias_estimation,
+        mag_dist_rejection: s.mag_dist_rejection,
+        bias_sigma_init_rad_s: s.bias_sigma_init_rad_s,
+        rest_th_gyr_rad_s: s.rest_th_gyr_rad_s,
+        rest_th_acc_m_s2: s.rest_th_acc_m_s2,
+        max_dt_s: s.max_dt_s,
+        ..RobustParams::default()
+    })
+}
+
+/// Mahony settings with the core's defaults.
+pub(crate) fn default_mahony<T: Real>() -> AttMahonySettings<T> {
+    let p = MahonyParams::<T>::default();
+    AttMahonySettings {
+        common: default_common(),
+        kp: p.kp,
+        ki: p.ki,
+        mag_weight: p.mag_weight,
+        bias_limit_rad_s: p.bias_limit_rad_s,
+        init_kp: p.init_kp,
+    }
+}
+
+/// The core's Mahony parameters, or `None` when the common block is invalid.
+pub(crate) fn mahony_params<T: Real>(s: &AttMahonySettings<T>) -> Option<MahonyParams<T>> {
+    let c = apply_common(&s.common)?;
+    Some(MahonyParams {
+        kp: s.kp,
+        ki: s.ki,
+        mag_weight: s.mag_weight,
+        use_mag: c.use_mag,
+        declination_rad: c.declination_rad,
+        gravity_m_s2: c.gravity_m_s2,
+        acc_rejection_m_s2: c.acc_rejection_m_s2,
+        bias_limit_rad_s: s.bias_limit_rad_s,
+        init_kp: s.init_kp,
+        init_period_s: c.init_period_s,
+        propagation: c.propagation,
+    })
+}
+
+/// Madgwick settings with the core's defaults.
+pub(crate) fn default_madgwick<T: Real>() -> AttMadgwickSettings<T> {
+    let p = MadgwickParams::<T>::default();
+    AttMadgwickSettings {
+        common: default_common(),
+        beta_rad_s: p.beta_rad_s,
+        init_beta_rad_s: p.init_beta_rad_s,
+    }
+}
+
+/// The core's Madgwick parameters, or `None` when the common block is invalid.
+pub(crate) fn madgwick_params<T: Real>(s: &AttMadgwickSettings<T>) -> Option<MadgwickParams<T>> {
+    let c = apply_common(&s.common)?;
+    Some(MadgwickParams {
+        beta_rad_s: s.beta_rad_s,
+        use_mag: c.use_mag,
+        declination_rad: c.declination_rad,
+        gravity_m_s2: c.gravity_m_s2,
+        acc_rejection_m_s2: c.acc_rejection_m_s2,
+        init_beta_rad_s: s.init_beta_rad_s,
+        init_period_s: c.init_period_s,
+        propagation: c.propagation,
+    })
+}

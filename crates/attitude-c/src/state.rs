@@ -1,0 +1,375 @@
+//! Saved states as plain bytes: `"ATTS"`, the format version (`u16`), the object kind (`u8`), the
+//! scalar size (`u8`: 4 or 8), then every field of the filter's state in declaration order,
+//! little-endian (scalars as IEEE 754 bits, counters `u32`, flags one byte 0/1). The bytes are the
+//! same on every target, so a state saved on the host can be restored on the firmware of the same
+//! version. Restoring checks the header, the length, every flag byte, that every scalar is finite
+//! and every quaternion a unit one (|‖q‖ − 1| ≤ 1e-3): a damaged buffer is refused, never loaded.
+//!
+//! One function per state type lists its fields ([`SavedState::visit`]); saving, restoring and
+//! counting the bytes all walk that one list, and it destructures the state exhaustively, so a
+//! field added to a state type is a compile error here until it is saved too.
+
+use attitude::filter::madgwick::MadgwickState;
+use attitude::filter::mahony::MahonyState;
+use attitude::filter::robust::state::MagState;
+use attitude::filter::robust::RobustState;
+use attitude::nalgebra::Quaternion;
+use attitude::rotation::quat_to_wxyz;
+use attitude::{Mat3, Quat, Real, Vec3};
+
+use crate::api::{ATT_ERR_BUFFER_TOO_SMALL, ATT_ERR_STATE, ATT_STATE_VERSION};
+
+/// A scalar type of the API (`f32`, `f64`) and its little-endian bytes.
+pub trait Scalar: Real {
+    /// Bytes per scalar.
+    const BYTES: usize;
+    /// Writes `self` into `out` (`out.len() == BYTES`).
+    fn put(self, out: &mut [u8]);
+    /// Reads one scalar (`b.len() == BYTES`).
+    fn get(b: &[u8]) -> Self;
+}
+
+impl Scalar for f32 {
+    const BYTES: usize = 4;
+    fn put(self, out: &mut [u8]) {
+        out.copy_from_slice(&self.to_le_bytes());
+    }
+    fn get(b: &[u8]) -> Self {
+        let mut a = [0u8; 4];
+        a.copy_from_slice(b);
+        f32::from_le_bytes(a)
+    }
+}
+
+impl Scalar for f64 {
+    const BYTES: usize = 8;
+    fn put(self, out: &mut [u8]) {
+        out.copy_from_slice(&self.to_le_bytes());
+    }
+    fn get(b: &[u8]) -> Self {
+        let mut a = [0u8; 8];
+        a.copy_from_slice(b);
+        f64::from_le_bytes(a)
+    }
+}
+
+/// Something that walks a state's fields (saving reads them, restoring writes them).
+pub trait Visit<T> {
+    /// A scalar field.
+    fn real(&mut self, x: &mut T);
+    /// A boolean field.
+    fn flag(&mut self, b: &mut bool);
+    /// A counter field.
+    fn count(&mut self, n: &mut u32);
+    /// A unit quaternion field (`w, x, y, z`).
+    fn quat(&mut self, q: &mut Quat<T>);
+}
+
+/// A filter state that can be saved.
+pub trait SavedState<T: Real>: Copy {
+    /// Walks every field in declaration order.
+    fn visit(&mut self, v: &mut dyn Visit<T>);
+}
+
+fn vec3<T: Real>(v: &mut dyn Visit<T>, x: &mut Vec3<T>) {
+    for c in x.iter_mut() {
+        v.real(c);
+    }
+}
+
+fn mat3<T: Real>(v: &mut dyn Visit<T>, m: &mut Mat3<T>) {
+    for c in m.iter_mut() {
+        v.real(c);
+    }
+}
+
+impl<T: Real> SavedState<T> for MahonyState<T> {
+    fn visit(&mut self, v: &mut dyn Visit<T>) {
+        let MahonyState {
+            q_nav_body,
+            gyr_bias_rad_s,
+            initialized,
+            heading_initialized,
+            time_since_init_s,
+        } = self;
+        v.quat(q_nav_body);
+        vec3(v, gyr_bias_rad_s);
+        v.flag(initialized);
+        v.flag(heading_initialized);
+        v.real(time_since_init_s);
+    }
+}
+
+impl<T: Real> SavedState<T> for MadgwickState<T> {
+    fn visit(&mut self, v: &mut dyn Visit<T>) {
+        let MadgwickState {
+            q_nav_body,
+            initialized,
+            heading_initialized,
+            time_since_init_s,
+        } = self;
+        v.quat(q_nav_body);
+        v.flag(initialized);
+        v.flag(heading_initialized);
+        v.real(time_since_init_s);
+    }
+}
+
+impl<T: Real> SavedState<T> for RobustState<T> {
+    fn visit(&mut self, v: &mut dyn Visit<T>) {
+        let RobustState {
+            q_i_b,
+            q_e1_i,
+            delta_rad,
+            acc_lp_i,
+            acc_lp_rate_i,
+            c_lp,
+            c_lp_rate,
+            acc_n,
+            acc_time_s,
+            acc_initialized,
+            bias_rad_s,
+            bias_p,
+            rest_gyr_lp,
+            rest_acc_lp,
+            rest_gyr_n,
+            rest_acc_n,
+            rest_acc_ok,
+            rest_time_s,
+            rest,
+            last_w_rad_s,
+            last_rate_rad_s,
+            mag,
+        } = self;
+        v.quat(q_i_b);
+        v.quat(q_e1_i);
+        v.real(delta_rad);
+        vec3(v, acc_lp_i);
+        vec3(v, acc_lp_rate_i);
+        mat3(v, c_lp);
+        mat3(v, c_lp_rate);
+        v.count(acc_n);
+        v.real(acc_time_s);
+        v.flag(acc_initialized);
+        vec3(v, bias_rad_s);
+        mat3(v, bias_p);
+        vec3(v, rest_gyr_lp);
+        vec3(v, rest_acc_lp);
+        v.count(rest_gyr_n);
+        v.count(rest_acc_n);
+        v.flag(rest_acc_ok);
+        v.real(rest_time_s);
+        v.flag(rest);
+        vec3(v, last_w_rad_s);
+        v.real(last_rate_rad_s);
+        let MagState {
+            heading_initialized,
+            cur_n,
+            cur_norm,
+            cur_dip_rad,
+            ref_norm,
+            ref_dip_rad,
+            ref_n,
+            ref_confirmed,
+            disturbed,
+            undisturbed_time_s,
+            rejection_time_s,
+            cand_norm,
+            cand_dip_rad,
+            cand_n,
+            cand_time_s,
+        } = mag;
+        v.flag(heading_initialized);
+        v.count(cur_n);
+        v.real(cur_norm);
+        v.real(cur_dip_rad);
+        v.real(ref_norm);
+        v.real(ref_dip_rad);
+        v.count(ref_n);
+        v.flag(ref_confirmed);
+        v.flag(disturbed);
+        v.real(undisturbed_time_s);
+        v.real(rejection_time_s);
+        v.real(cand_norm);
+        v.real(cand_dip_rad);
+        v.count(cand_n);
+        v.real(cand_time_s);
+    }
+}
+
+/// Header length: magic (4), version (2), kind (1), scalar size (1).
+const HEADER: usize = 8;
+const MAGIC: &[u8; 4] = b"ATTS";
+
+struct Writer<'a> {
+    out: &'a mut [u8],
+    pos: usize,
+    overflow: bool,
+}
+
+impl Writer<'_> {
+    fn bytes(&mut self, b: &[u8]) {
+        match self.out.get_mut(self.pos..self.pos + b.len()) {
+            Some(dst) => dst.copy_from_slice(b),
+            None => self.overflow = true,
+        }
+        self.pos += b.len();
+    }
+}
+
+impl<T: Scalar> Visit<T> for Writer<'_> {
+    fn real(&mut self, x: &mut T) {
+        let mut b = [0u8; 8];
+        if let Some(dst) = b.get_mut(..T::BYTES) {
+            x.put(dst);
+            self.bytes(dst);
+        }
+    }
+    fn flag(&mut self, b: &mut bool) {
+        self.bytes(&[u8::from(*b)]);
+    }
+    fn count(&mut self, n: &mut u32) {
+        self.bytes(&n.to_le_bytes());
+    }
+    fn quat(&mut self, q: &mut Quat<T>) {
+        for mut c in quat_to_wxyz(q) {
+            self.real(&mut c);
+        }
+    }
+}
+
+struct Reader<'a> {
+    data: &'a [u8],
+    pos: usize,
+    ok: bool,
+}
+
+impl<'a> Reader<'a> {
+    fn bytes(&mut self, n: usize) -> Option<&'a [u8]> {
+        let b = self.data.get(self.pos..self.pos + n);
+        self.pos += n;
+        if b.is_none() {
+            self.ok = false;
+        }
+        b
+    }
+}
+
+impl<T: Scalar> Visit<T> for Reader<'_> {
+    fn real(&mut self, x: &mut T) {
+        if let Some(b) = self.bytes(T::BYTES) {
+            let v = T::get(b);
+            if v.is_finite_val() {
+                *x = v;
+            } else {
+                self.ok = false;
+            }
+        }
+    }
+    fn flag(&mut self, b: &mut bool) {
+        match self.bytes(1) {
+            Some([0]) => *b = false,
+            Some([1]) => *b = true,
+            _ => self.ok = false,
+        }
+    }
+    fn count(&mut self, n: &mut u32) {
+        if let Some(b) = self.bytes(4) {
+            *n = u32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+        }
+    }
+    fn quat(&mut self, q: &mut Quat<T>) {
+        let mut c = [T::zero(); 4];
+        for x in c.iter_mut() {
+            self.real(x);
+        }
+        let raw = Quaternion::new(c[0], c[1], c[2], c[3]);
+        if (raw.norm() - T::one()).abs() <= T::lit(1e-3) {
+            // Kept as saved (not renormalized), so a restored run continues bit for bit.
+            *q = Quat::new_unchecked(raw);
+        } else {
+            self.ok = false;
+        }
+    }
+}
+
+/// Counts the bytes of a state (the `ATT_*_STATE_SIZE` constants are checked against it).
+struct Counter(usize);
+
+impl<T: Scalar> Visit<T> for Counter {
+    fn real(&mut self, _: &mut T) {
+        self.0 += T::BYTES;
+    }
+    fn flag(&mut self, _: &mut bool) {
+        self.0 += 1;
+    }
+    fn count(&mut self, _: &mut u32) {
+        self.0 += 4;
+    }
+    fn quat(&mut self, _: &mut Quat<T>) {
+        self.0 += 4 * T::BYTES;
+    }
+}
+
+/// Bytes of a saved state of this type (header included).
+pub fn saved_size<T: Scalar, S: SavedState<T>>(s: &S) -> usize {
+    let mut c = Counter(HEADER);
+    let mut copy = *s;
+    copy.visit(&mut c);
+    c.0
+}
+
+fn header<T: Scalar>(kind: u16) -> [u8; HEADER] {
+    let v = ATT_STATE_VERSION.to_le_bytes();
+    [
+        MAGIC[0],
+        MAGIC[1],
+        MAGIC[2],
+        MAGIC[3],
+        v[0],
+        v[1],
+        kind as u8,
+        T::BYTES as u8,
+    ]
+}
+
+/// Writes `s` into `out`; the number of bytes written, or `ATT_ERR_BUFFER_TOO_SMALL`.
+pub fn save<T: Scalar, S: SavedState<T>>(s: &S, kind: u16, out: &mut [u8]) -> Result<usize, i32> {
+    let n = saved_size(s);
+    if out.len() < n {
+        return Err(ATT_ERR_BUFFER_TOO_SMALL);
+    }
+    let mut w = Writer {
+        out,
+        pos: 0,
+        overflow: false,
+    };
+    w.bytes(&header::<T>(kind));
+    let mut copy = *s;
+    copy.visit(&mut w);
+    if w.overflow {
+        return Err(ATT_ERR_BUFFER_TOO_SMALL);
+    }
+    Ok(w.pos)
+}
+
+/// Fills `s` from `data` (exactly one saved state of this kind and precision), or
+/// `ATT_ERR_STATE` with `s` unchanged.
+pub fn restore<T: Scalar, S: SavedState<T>>(s: &mut S, kind: u16, data: &[u8]) -> Result<(), i32> {
+    if data.len() != saved_size(s) || data.get(..HEADER) != Some(&header::<T>(kind)[..]) {
+        return Err(ATT_ERR_STATE);
+    }
+    let mut r = Reader {
+        data,
+        pos: HEADER,
+        ok: true,
+    };
+    let mut copy = *s;
+    copy.visit(&mut r);
+    if r.ok && r.pos == data.len() {
+        *s = copy;
+        Ok(())
+    } else {
+        Err(ATT_ERR_STATE)
+    }
+}
