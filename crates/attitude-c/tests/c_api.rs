@@ -53,7 +53,9 @@ fn rows() -> Vec<Row> {
         let acc = q.inverse_transform_vector(&g_nav);
         let mag = q.inverse_transform_vector(&m_nav);
         let gyr = w + bias;
-        let n3 = |v: Vec3<f64>, s: f64, n: &mut dyn FnMut(f64) -> f64| [v.x + n(s), v.y + n(s), v.z + n(s)];
+        let n3 = |v: Vec3<f64>, s: f64, n: &mut dyn FnMut(f64) -> f64| {
+            [v.x + n(s), v.y + n(s), v.z + n(s)]
+        };
         let mut row = Row {
             dt_s: match k {
                 1000 => 0.0,
@@ -85,13 +87,21 @@ fn write_rows(path: &Path, rows: &[Row]) {
         for x in v {
             s.push_str(&format!("{:016x} ", x.to_bits()));
         }
-        s.push_str(&format!("{} {}\n", r.acc.is_some() as u8, r.mag.is_some() as u8));
+        s.push_str(&format!(
+            "{} {}\n",
+            r.acc.is_some() as u8,
+            r.mag.is_some() as u8
+        ));
     }
     std::fs::write(path, s).unwrap();
 }
 
 /// The Rust filter's rows: status and the quaternion's bits, formatted like the C program's.
-fn expected<T: Real, F: OrientationFilter<T>>(mut f: F, rows: &[Row], bits: fn(T) -> String) -> Vec<String> {
+fn expected<T: Real, F: OrientationFilter<T>>(
+    mut f: F,
+    rows: &[Row],
+    bits: fn(T) -> String,
+) -> Vec<String> {
     let v = |a: [f64; 3]| Vec3::new(T::lit(a[0]), T::lit(a[1]), T::lit(a[2]));
     rows.iter()
         .map(|r| {
@@ -102,7 +112,14 @@ fn expected<T: Real, F: OrientationFilter<T>>(mut f: F, rows: &[Row], bits: fn(T
                 mag: r.mag.map(v),
             });
             let q = quat_to_wxyz(&f.attitude());
-            format!("{} {} {} {} {}", st.0, bits(q[0]), bits(q[1]), bits(q[2]), bits(q[3]))
+            format!(
+                "{} {} {} {} {}",
+                st.0,
+                bits(q[0]),
+                bits(q[1]),
+                bits(q[2]),
+                bits(q[3])
+            )
         })
         .collect()
 }
@@ -125,10 +142,21 @@ fn profile_dir() -> PathBuf {
 pub fn compile_c(sources: &[&Path], out: &Path) -> PathBuf {
     let crate_dir = Path::new(env!("CARGO_MANIFEST_DIR"));
     let lib = profile_dir().join("libattitude_c.a");
-    assert!(lib.exists(), "{} not built (cargo builds it with this test)", lib.display());
+    assert!(
+        lib.exists(),
+        "{} not built (cargo builds it with this test)",
+        lib.display()
+    );
     let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
     let status = Command::new(&cc)
-        .args(["-std=c99", "-O1", "-Wall", "-Wextra", "-Werror", "-pedantic"])
+        .args([
+            "-std=c99",
+            "-O1",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-pedantic",
+        ])
         .arg("-I")
         .arg(crate_dir.join("include"))
         .args(sources)
@@ -147,7 +175,10 @@ fn c_tests_pass_and_match_the_rust_filters() {
     let crate_dir = Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = std::env::temp_dir().join(format!("attitude-c-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let exe = compile_c(&[&crate_dir.join("tests/c/test_api.c")], &dir.join("test_api"));
+    let exe = compile_c(
+        &[&crate_dir.join("tests/c/test_api.c")],
+        &dir.join("test_api"),
+    );
     let rows = rows();
     let input = dir.join("samples.txt");
     write_rows(&input, &rows);
@@ -158,19 +189,68 @@ fn c_tests_pass_and_match_the_rust_filters() {
     assert!(out.status.success(), "the C tests failed (see above)");
 
     let cases: Vec<(&str, Vec<String>)> = vec![
-        ("robust_f32", expected(Robust::<f32>::new(RobustParams::default()).unwrap(), &rows, bits32)),
-        ("robust_f64", expected(Robust::<f64>::new(RobustParams::default()).unwrap(), &rows, bits64)),
-        ("mahony_f32", expected(Mahony::<f32>::new(MahonyParams::default()).unwrap(), &rows, bits32)),
-        ("mahony_f64", expected(Mahony::<f64>::new(MahonyParams::default()).unwrap(), &rows, bits64)),
-        ("madgwick_f32", expected(Madgwick::<f32>::new(MadgwickParams::default()).unwrap(), &rows, bits32)),
-        ("madgwick_f64", expected(Madgwick::<f64>::new(MadgwickParams::default()).unwrap(), &rows, bits64)),
+        (
+            "robust_f32",
+            expected(
+                Robust::<f32>::new(RobustParams::default()).unwrap(),
+                &rows,
+                bits32,
+            ),
+        ),
+        (
+            "robust_f64",
+            expected(
+                Robust::<f64>::new(RobustParams::default()).unwrap(),
+                &rows,
+                bits64,
+            ),
+        ),
+        (
+            "mahony_f32",
+            expected(
+                Mahony::<f32>::new(MahonyParams::default()).unwrap(),
+                &rows,
+                bits32,
+            ),
+        ),
+        (
+            "mahony_f64",
+            expected(
+                Mahony::<f64>::new(MahonyParams::default()).unwrap(),
+                &rows,
+                bits64,
+            ),
+        ),
+        (
+            "madgwick_f32",
+            expected(
+                Madgwick::<f32>::new(MadgwickParams::default()).unwrap(),
+                &rows,
+                bits32,
+            ),
+        ),
+        (
+            "madgwick_f64",
+            expected(
+                Madgwick::<f64>::new(MadgwickParams::default()).unwrap(),
+                &rows,
+                bits64,
+            ),
+        ),
     ];
     for (name, want) in cases {
         let got = std::fs::read_to_string(dir.join(format!("{name}.txt"))).unwrap();
         let got: Vec<&str> = got.lines().collect();
-        assert_eq!(got.len(), rows.len(), "{name}: one output row per input row");
+        assert_eq!(
+            got.len(),
+            rows.len(),
+            "{name}: one output row per input row"
+        );
         for (k, (g, w)) in got.iter().zip(&want).enumerate() {
-            assert_eq!(*g, w, "{name}: row {k} differs between C and Rust (status q_w q_x q_y q_z bits)");
+            assert_eq!(
+                *g, w,
+                "{name}: row {k} differs between C and Rust (status q_w q_x q_y q_z bits)"
+            );
         }
     }
     std::fs::remove_dir_all(&dir).ok();

@@ -35,10 +35,23 @@ fn simulated_log(path: &Path) {
     for k in 0..3000 {
         let t = 0.005 * k as f64 + if k > 1500 { 0.2 } else { 0.0 }; // a 0.2 s gap
         let (r, p) = (0.4 * (0.9 * t).sin(), 0.3 * (0.6 * t).cos());
-        let acc = [-9.81 * p.sin(), 9.81 * p.cos() * r.sin(), 9.81 * p.cos() * r.cos()];
-        let gyr = [0.36 * (0.9 * t).cos() + 0.01, -0.18 * (0.6 * t).sin(), 0.2 * (0.1 * t).sin()];
+        let acc = [
+            -9.81 * p.sin(),
+            9.81 * p.cos() * r.sin(),
+            9.81 * p.cos() * r.cos(),
+        ];
+        let gyr = [
+            0.36 * (0.9 * t).cos() + 0.01,
+            -0.18 * (0.6 * t).sin(),
+            0.2 * (0.1 * t).sin(),
+        ];
         let mag = if k % 4 == 0 {
-            format!("{},{},{}", 20.0 * (0.1 * t).cos(), 20.0 * (0.1 * t).sin(), -40.0)
+            format!(
+                "{},{},{}",
+                20.0 * (0.1 * t).cos(),
+                20.0 * (0.1 * t).sin(),
+                -40.0
+            )
         } else {
             ",,".into()
         };
@@ -47,7 +60,10 @@ fn simulated_log(path: &Path) {
         } else {
             format!("{},{},{}", acc[0], acc[1], acc[2])
         };
-        s.push_str(&format!("{t},{},{},{},{acc_s},{mag},{k}\n", gyr[0], gyr[1], gyr[2]));
+        s.push_str(&format!(
+            "{t},{},{},{},{acc_s},{mag},{k}\n",
+            gyr[0], gyr[1], gyr[2]
+        ));
     }
     std::fs::write(path, s).unwrap();
 }
@@ -103,7 +119,10 @@ fn check_log(input: &Path, what: &str) {
         d.push((filter, d64, d32));
     }
     for (filter, d64, d32) in d {
-        assert!(d64 <= 1e-12, "{what}: {filter} --double differs from the CLI by {d64:e}");
+        assert!(
+            d64 <= 1e-12,
+            "{what}: {filter} --double differs from the CLI by {d64:e}"
+        );
         if filter == "robust" {
             // The robust filter makes discrete decisions (rest, magnetic disturbance, acceptance
             // of a new field) at thresholds; in float a decision can fall on another sample than
@@ -113,9 +132,15 @@ fn check_log(input: &Path, what: &str) {
             // here the float estimate must be the same attitude within 0.5° (a largest component
             // difference d bounds ‖q₁ − q₂‖ by 2d, so the rotation between them by 4·asin(d)).
             let angle_deg = (4.0 * d32.min(1.0).asin()).to_degrees();
-            assert!(angle_deg <= 0.5, "{what}: robust (float) is {angle_deg}° from the CLI");
+            assert!(
+                angle_deg <= 0.5,
+                "{what}: robust (float) is {angle_deg}° from the CLI"
+            );
         } else {
-            assert!(d32 <= 1e-5, "{what}: {filter} (float) differs from the CLI by {d32:e}");
+            assert!(
+                d32 <= 1e-5,
+                "{what}: {filter} (float) differs from the CLI by {d32:e}"
+            );
         }
     }
 }
@@ -150,7 +175,9 @@ fn run_csv_matches_the_cli_on_a_broad_trial() {
 
 #[test]
 fn flight_loop_tracks_the_tilt() {
-    let out = Command::new(examples().join("flight_loop")).output().unwrap();
+    let out = Command::new(examples().join("flight_loop"))
+        .output()
+        .unwrap();
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
     for filter in ["robust", "mahony"] {
@@ -159,7 +186,18 @@ fn flight_loop_tracks_the_tilt() {
             .find(|l| l.starts_with(&format!("{filter}: tilt error")))
             .unwrap_or_else(|| panic!("no {filter} summary in:\n{text}"));
         println!("{line}");
-        let rms: f64 = line.split("RMS ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
-        assert!(rms.is_finite() && rms < 3.0, "{filter}: tilt RMS {rms}° in the seed's loop");
+        let rms: f64 = line
+            .split("RMS ")
+            .nth(1)
+            .unwrap()
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(
+            rms.is_finite() && rms < 3.0,
+            "{filter}: tilt RMS {rms}° in the seed's loop"
+        );
     }
 }
