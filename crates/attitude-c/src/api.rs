@@ -8,10 +8,10 @@ use attitude::filter::mahony::Mahony;
 use attitude::filter::robust::Robust;
 use attitude::filter::Status;
 use attitude::kinematics::{AttitudeUpdate, ConingFamily, GyroInterval, Integrator, Method};
-use attitude::rotation::{quat_to_wxyz, try_quat_from_wxyz};
-use attitude::{Quat, Real, Vec3};
+use attitude::rotation::quat_to_wxyz;
+use attitude::{Real, Vec3};
 
-use crate::object::{self, code, get, get_mut, put, read_n, write_n, Storage};
+use crate::object::{self, code, get, get_mut, put, read_quat, write_n, Storage};
 use crate::settings::*;
 
 /// Success.
@@ -903,9 +903,8 @@ where
     T: Real,
     S: Storage<T = T, Inner = Integrator<T>>,
 {
-    let q0 = match read_n::<T, 4>(q0_wxyz).map(try_quat_from_wxyz) {
-        Ok(Some(q)) => q,
-        Ok(None) => return ATT_ERR_VALUE,
+    let q0 = match read_quat(q0_wxyz) {
+        Ok(q) => q,
         Err(e) => return e,
     };
     match method(method_code, samples) {
@@ -963,19 +962,10 @@ where
     T: Real,
     S: Storage<T = T, Inner = Integrator<T>>,
 {
-    let slot = match get_mut(obj) {
-        Ok(s) => s,
-        Err(e) => return e,
-    };
-    match read_n::<T, 4>(q_wxyz).map(try_quat_from_wxyz) {
-        Ok(Some(q)) => {
-            let q: Quat<T> = q;
-            slot.filter_mut().set_attitude(&q);
-            ATT_OK
-        }
-        Ok(None) => ATT_ERR_VALUE,
-        Err(e) => e,
-    }
+    code(get_mut(obj).and_then(|slot| {
+        slot.filter_mut().set_attitude(&read_quat(q_wxyz)?);
+        Ok(ATT_OK)
+    }))
 }
 
 unsafe fn integrator_intervals<S, T>(obj: *const S) -> i32

@@ -11,7 +11,7 @@ use attitude::filter::robust::{Robust, RobustState};
 use attitude::filter::{ImuSample, OrientationFilter};
 use attitude::kinematics::Integrator;
 use attitude::rotation::{quat_to_wxyz, try_quat_from_wxyz, EulerZyx};
-use attitude::{Real, Vec3};
+use attitude::{Quat, Real, Vec3};
 
 use crate::api::*;
 use crate::state::{self, SavedState};
@@ -236,23 +236,21 @@ where
     }))
 }
 
+/// A quaternion `w, x, y, z` from C, normalized: `ATT_ERR_NULL`, or `ATT_ERR_VALUE` when a
+/// component is not finite or the norm is near zero.
+pub(crate) unsafe fn read_quat<T: Real>(q_wxyz: *const T) -> Result<Quat<T>, i32> {
+    try_quat_from_wxyz(read_n::<T, 4>(q_wxyz)?).ok_or(ATT_ERR_VALUE)
+}
+
 pub(crate) unsafe fn set_quaternion<S>(obj: *mut S, q_wxyz: *const S::T) -> i32
 where
     S: Storage,
     S::Inner: OrientationFilter<S::T>,
 {
-    let slot = match get_mut(obj) {
-        Ok(s) => s,
-        Err(e) => return e,
-    };
-    match read_n::<S::T, 4>(q_wxyz).map(try_quat_from_wxyz) {
-        Ok(Some(q)) => {
-            slot.filter.set_attitude(&q);
-            ATT_OK
-        }
-        Ok(None) => ATT_ERR_VALUE,
-        Err(e) => e,
-    }
+    code(get_mut(obj).and_then(|slot| {
+        slot.filter.set_attitude(&read_quat(q_wxyz)?);
+        Ok(ATT_OK)
+    }))
 }
 
 pub(crate) unsafe fn reset<S>(obj: *mut S) -> i32
