@@ -3,8 +3,10 @@
 # filter on a Cortex-M4F (thumbv7em-none-eabihf), beside Fusion's C AHRS built for the same target
 # with the same C flags, and whether the filters give the host's float results under emulation.
 #
-#   FUSION_DIR=/path/to/Fusion bash bench/firmware.sh
+#   FUSION_DIR=/path/to/Fusion OPT=2 bash bench/firmware.sh
 #
+# OPT (2, 3 or s; default 2): the optimization level of both languages — gcc -O$OPT for the C code,
+# Rust opt-level $OPT for the library (built in target/firmware-cargo so the CI cache stays).
 # FUSION_DIR: a checkout of https://github.com/xioTechnologies/Fusion (the folder holding
 # Fusion/FusionAhrs.c); without it only this library is measured. Needs rustup's
 # thumbv7em-none-eabihf target, Debian's gcc-arm-none-eabi and libnewlib-arm-none-eabi, and for
@@ -13,17 +15,18 @@
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 fw="$root/bench/firmware"
-out="${OUT:-$root/target/firmware}"
+opt="${OPT:-2}"
+out="${OUT:-$root/target/firmware/O$opt}"
 mkdir -p "$out"
 target="${CARGO_TARGET_DIR:-$root/target}"
 
-cargo build --release --manifest-path "$root/Cargo.toml" -p attitude-c \
-    --target thumbv7em-none-eabihf --no-default-features
+CARGO_PROFILE_RELEASE_OPT_LEVEL="$opt" cargo build --release --manifest-path "$root/Cargo.toml" \
+    -p attitude-c --target thumbv7em-none-eabihf --no-default-features --target-dir "$target/firmware-cargo"
 cargo build --release --manifest-path "$root/Cargo.toml" -p attitude-c
-arm_lib="$target/thumbv7em-none-eabihf/release/libattitude_c.a"
+arm_lib="$target/firmware-cargo/thumbv7em-none-eabihf/release/libattitude_c.a"
 host_lib="$target/release/libattitude_c.a"
 
-cflags=(-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -O2 -std=c99
+cflags=(-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -O"$opt" -std=c99
         -ffunction-sections -fdata-sections -ffp-contract=off -Wall)
 ldflags=(-T "$fw/mps2_an386.ld" -nostartfiles --specs=nano.specs --specs=nosys.specs -Wl,--gc-sections)
 inc=(-I "$root/crates/attitude-c/include")
@@ -39,7 +42,7 @@ else
     echo "FUSION_DIR not set (or no Fusion/FusionAhrs.c in it): measuring this library only"
 fi
 echo "arm-none-eabi-gcc $(arm-none-eabi-gcc -dumpversion), $(rustc --version)"
-echo "C flags: ${cflags[*]}; Rust: cargo --release (opt-level 3), panic=abort, no std"
+echo "C flags: ${cflags[*]}; Rust: cargo --release with opt-level $opt, panic=abort, no std"
 
 have_qemu=0
 if command -v qemu-system-arm >/dev/null && qemu-system-arm -machine help | grep -q mps2-an386; then
