@@ -199,14 +199,13 @@ unsafe fn init<S: Storage, C: Copy>(
     obj: *mut S,
     settings: *const C,
     make: impl FnOnce(&C) -> Option<S::Inner>,
-    use_mag: impl FnOnce(&C) -> bool,
 ) -> i32 {
     if obj.is_null() || settings.is_null() {
         return ATT_ERR_NULL;
     }
     let s = settings.read_unaligned();
     match make(&s) {
-        Some(f) => put(obj, f, use_mag(&s)),
+        Some(f) => put(obj, f),
         None => ATT_ERR_PARAM,
     }
 }
@@ -226,12 +225,9 @@ pub unsafe extern "C" fn att_robust_f32_init(
     filter: *mut AttRobustF32,
     settings: *const AttRobustSettingsF32,
 ) -> i32 {
-    init(
-        filter,
-        settings,
-        |s| robust_params(s).and_then(|p| Robust::new(p).ok()),
-        |s| s.common.use_mag,
-    )
+    init(filter, settings, |s| {
+        robust_params(s).and_then(|p| Robust::new(p).ok())
+    })
 }
 
 /// One sample: gyro (required), accelerometer and magnetometer (`NULL` = no sample) and the time
@@ -320,12 +316,9 @@ pub unsafe extern "C" fn att_robust_f64_init(
     filter: *mut AttRobustF64,
     settings: *const AttRobustSettingsF64,
 ) -> i32 {
-    init(
-        filter,
-        settings,
-        |s| robust_params(s).and_then(|p| Robust::new(p).ok()),
-        |s| s.common.use_mag,
-    )
+    init(filter, settings, |s| {
+        robust_params(s).and_then(|p| Robust::new(p).ok())
+    })
 }
 
 /// One sample: gyro (required), accelerometer and magnetometer (`NULL` = no sample) and the time
@@ -414,12 +407,9 @@ pub unsafe extern "C" fn att_mahony_f32_init(
     filter: *mut AttMahonyF32,
     settings: *const AttMahonySettingsF32,
 ) -> i32 {
-    init(
-        filter,
-        settings,
-        |s| mahony_params(s).and_then(|p| Mahony::new(p).ok()),
-        |s| s.common.use_mag,
-    )
+    init(filter, settings, |s| {
+        mahony_params(s).and_then(|p| Mahony::new(p).ok())
+    })
 }
 
 /// One sample: gyro (required), accelerometer and magnetometer (`NULL` = no sample) and the time
@@ -508,12 +498,9 @@ pub unsafe extern "C" fn att_mahony_f64_init(
     filter: *mut AttMahonyF64,
     settings: *const AttMahonySettingsF64,
 ) -> i32 {
-    init(
-        filter,
-        settings,
-        |s| mahony_params(s).and_then(|p| Mahony::new(p).ok()),
-        |s| s.common.use_mag,
-    )
+    init(filter, settings, |s| {
+        mahony_params(s).and_then(|p| Mahony::new(p).ok())
+    })
 }
 
 /// One sample: gyro (required), accelerometer and magnetometer (`NULL` = no sample) and the time
@@ -602,12 +589,9 @@ pub unsafe extern "C" fn att_madgwick_f32_init(
     filter: *mut AttMadgwickF32,
     settings: *const AttMadgwickSettingsF32,
 ) -> i32 {
-    init(
-        filter,
-        settings,
-        |s| madgwick_params(s).and_then(|p| Madgwick::new(p).ok()),
-        |s| s.common.use_mag,
-    )
+    init(filter, settings, |s| {
+        madgwick_params(s).and_then(|p| Madgwick::new(p).ok())
+    })
 }
 
 /// One sample: gyro (required), accelerometer and magnetometer (`NULL` = no sample) and the time
@@ -696,12 +680,9 @@ pub unsafe extern "C" fn att_madgwick_f64_init(
     filter: *mut AttMadgwickF64,
     settings: *const AttMadgwickSettingsF64,
 ) -> i32 {
-    init(
-        filter,
-        settings,
-        |s| madgwick_params(s).and_then(|p| Madgwick::new(p).ok()),
-        |s| s.common.use_mag,
-    )
+    init(filter, settings, |s| {
+        madgwick_params(s).and_then(|p| Madgwick::new(p).ok())
+    })
 }
 
 /// One sample: gyro (required), accelerometer and magnetometer (`NULL` = no sample) and the time
@@ -908,7 +889,7 @@ where
         Err(e) => return e,
     };
     match method(method_code, samples) {
-        Some(m) => put(obj, Integrator::new(m, q0), false),
+        Some(m) => put(obj, Integrator::new(m, q0)),
         None => ATT_ERR_PARAM,
     }
 }

@@ -23,9 +23,7 @@ const MAGIC: u32 = 0x4154_5431;
 #[repr(C)]
 pub(crate) struct Slot<F> {
     magic: u32,
-    kind: u16,
-    /// Bit 0: the settings said `use_mag = false`, so magnetometer samples are ignored.
-    flags: u16,
+    kind: u32,
     filter: F,
 }
 
@@ -41,7 +39,7 @@ impl<F> Slot<F> {
 /// A C object type and what it holds.
 pub(crate) trait Storage {
     /// Distinguishes the object types (a Mahony object passed to a Robust function is refused).
-    const KIND: u16;
+    const KIND: u32;
     /// The scalar type of the filter.
     type T: state::Scalar;
     /// What lives in the storage.
@@ -51,7 +49,7 @@ pub(crate) trait Storage {
 macro_rules! storage {
     ($obj:ty, $kind:expr, $t:ty, $inner:ty) => {
         impl Storage for $obj {
-            const KIND: u16 = $kind;
+            const KIND: u32 = $kind;
             type T = $t;
             type Inner = $inner;
         }
@@ -80,7 +78,7 @@ unsafe fn check<S: Storage>(obj: *const S) -> Result<*const Slot<S::Inner>, i32>
         return Err(ATT_ERR_ALIGNMENT);
     }
     let slot = obj as *const Slot<S::Inner>;
-    // Plain integer reads: any bit pattern the caller's memory holds is a valid u32/u16.
+    // Plain integer reads: any bit pattern the caller's memory holds is a valid u32.
     let (magic, kind) = (
         addr_of!((*slot).magic).read(),
         addr_of!((*slot).kind).read(),
@@ -100,7 +98,7 @@ pub(crate) unsafe fn get_mut<'a, S: Storage>(obj: *mut S) -> Result<&'a mut Slot
 }
 
 /// Writes a new object into `obj` (null and alignment checked; the old content is ignored).
-pub(crate) unsafe fn put<S: Storage>(obj: *mut S, inner: S::Inner, use_mag: bool) -> i32 {
+pub(crate) unsafe fn put<S: Storage>(obj: *mut S, inner: S::Inner) -> i32 {
     if obj.is_null() {
         return ATT_ERR_NULL;
     }
@@ -111,7 +109,6 @@ pub(crate) unsafe fn put<S: Storage>(obj: *mut S, inner: S::Inner, use_mag: bool
     slot.write(Slot {
         magic: MAGIC,
         kind: S::KIND,
-        flags: u16::from(!use_mag),
         filter: inner,
     });
     ATT_OK
@@ -208,11 +205,7 @@ where
         dt_s,
         gyr_rad_s: gyr,
         acc_m_s2: opt_vec(acc_m_s2),
-        mag: if slot.flags & 1 == 0 {
-            opt_vec(mag)
-        } else {
-            None
-        },
+        mag: opt_vec(mag),
     };
     i32::from(slot.filter.update(&sample).0)
 }

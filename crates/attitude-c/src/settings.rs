@@ -1,6 +1,6 @@
 //! The settings structs of the C API and their conversion into the core's parameters: one
 //! function per filter ([`robust_params`], [`mahony_params`], [`madgwick_params`]) plus one for the
-//! block every filter shares ([`apply_common`]), so a change of the core's parameter types is
+//! block every filter shares ([`common_params`], the core's `CommonParams`), so a change of the core's parameter types is
 //! adapted here and nowhere else. C has no `Option`: a value of 0 means "off"/"none" where the
 //! core takes `None` (documented per field).
 
@@ -8,7 +8,7 @@ use attitude::filter::common::Propagation;
 use attitude::filter::madgwick::MadgwickParams;
 use attitude::filter::mahony::MahonyParams;
 use attitude::filter::robust::RobustParams;
-use attitude::filter::SensorLimits;
+use attitude::filter::{CommonParams, SensorLimits};
 use attitude::Real;
 
 /// `AttCommonSettings.propagation`: first-order Runge-Kutta (the seed's update).
@@ -160,61 +160,39 @@ fn propagation_code(p: Propagation) -> u32 {
     }
 }
 
-fn limits<T: Real>(l: &AttSensorLimits<T>) -> SensorLimits<T> {
-    SensorLimits {
-        gyr_full_scale_rad_s: opt(l.gyr_full_scale_rad_s),
-        acc_full_scale_m_s2: opt(l.acc_full_scale_m_s2),
-        mag_full_scale: opt(l.mag_full_scale),
-    }
-}
-
 /// The common block with the core's defaults.
 pub(crate) fn default_common<T: Real>() -> AttCommonSettings<T> {
-    let l = SensorLimits::<T>::default();
-    let m = MahonyParams::<T>::default();
+    let c = CommonParams::<T>::default();
     AttCommonSettings {
-        use_mag: m.use_mag,
-        declination_rad: m.declination_rad,
-        gravity_m_s2: m.gravity_m_s2,
-        acc_rejection_m_s2: unopt(m.acc_rejection_m_s2),
-        init_period_s: m.init_period_s,
-        propagation: propagation_code(m.propagation),
+        use_mag: c.use_mag,
+        declination_rad: c.declination_rad,
+        gravity_m_s2: c.gravity_m_s2,
+        acc_rejection_m_s2: unopt(c.acc_rejection_m_s2),
+        init_period_s: c.init_period_s,
+        propagation: propagation_code(c.propagation),
         limits: AttSensorLimits {
-            gyr_full_scale_rad_s: unopt(l.gyr_full_scale_rad_s),
-            acc_full_scale_m_s2: unopt(l.acc_full_scale_m_s2),
-            mag_full_scale: unopt(l.mag_full_scale),
+            gyr_full_scale_rad_s: unopt(c.limits.gyr_full_scale_rad_s),
+            acc_full_scale_m_s2: unopt(c.limits.acc_full_scale_m_s2),
+            mag_full_scale: unopt(c.limits.mag_full_scale),
         },
     }
 }
 
-/// The common options in the core's form (`None` for an unknown propagation code).
-pub(crate) struct Common<T> {
-    pub use_mag: bool,
-    pub declination_rad: T,
-    pub gravity_m_s2: T,
-    pub acc_rejection_m_s2: Option<T>,
-    pub init_period_s: T,
-    pub propagation: Propagation,
-    /// Validated; passed on once the core's filter parameters carry `SensorLimits`.
-    #[allow(dead_code)]
-    pub limits: SensorLimits<T>,
-}
-
-/// Converts the common block; `None` when the propagation code is unknown or a limit is
-/// invalid (negative, not finite).
-pub(crate) fn apply_common<T: Real>(c: &AttCommonSettings<T>) -> Option<Common<T>> {
-    let l = limits(&c.limits);
-    if l.first_invalid().is_some() {
-        return None;
-    }
-    Some(Common {
+/// The core's common block (validated with the filter's parameters by its constructor), or
+/// `None` when the propagation code is unknown.
+pub(crate) fn common_params<T: Real>(c: &AttCommonSettings<T>) -> Option<CommonParams<T>> {
+    Some(CommonParams {
         use_mag: c.use_mag,
         declination_rad: c.declination_rad,
         gravity_m_s2: c.gravity_m_s2,
         acc_rejection_m_s2: opt(c.acc_rejection_m_s2),
         init_period_s: c.init_period_s,
         propagation: propagation(c.propagation)?,
-        limits: l,
+        limits: SensorLimits {
+            gyr_full_scale_rad_s: opt(c.limits.gyr_full_scale_rad_s),
+            acc_full_scale_m_s2: opt(c.limits.acc_full_scale_m_s2),
+            mag_full_scale: opt(c.limits.mag_full_scale),
+        },
     })
 }
 
@@ -237,21 +215,10 @@ pub(crate) fn default_robust<T: Real>() -> AttRobustSettings<T> {
 }
 
 /// The core's robust parameters (not yet validated; the constructor does), or `None` when the
-/// settings cannot be expressed. `use_mag` is applied by the C layer (it drops the magnetometer).
+/// propagation code is unknown. The parameters without a C setting keep their defaults.
 pub(crate) fn robust_params<T: Real>(s: &AttRobustSettings<T>) -> Option<RobustParams<T>> {
-    let c = apply_common(&s.common)?;
-    let d = default_common::<T>();
-    // The core's robust filter has no declination, gravity, rejection gate, init period or
-    // propagation option yet: anything but their defaults is refused rather than ignored.
-    let same = c.declination_rad == d.declination_rad
-        && c.gravity_m_s2 == d.gravity_m_s2
-        && c.acc_rejection_m_s2.is_none()
-        && c.init_period_s == d.init_period_s
-        && c.propagation == Propagation::Exp;
-    if !same {
-        return None;
-    }
     Some(RobustParams {
+        common: common_params(&s.common)?,
         tau_acc_s: s.tau_acc_s,
         tau_mag_s: s.tau_mag_s,
         mag_delay_s: s.mag_delay_s,
@@ -279,21 +246,15 @@ pub(crate) fn default_mahony<T: Real>() -> AttMahonySettings<T> {
     }
 }
 
-/// The core's Mahony parameters, or `None` when the common block is invalid.
+/// The core's Mahony parameters, or `None` when the propagation code is unknown.
 pub(crate) fn mahony_params<T: Real>(s: &AttMahonySettings<T>) -> Option<MahonyParams<T>> {
-    let c = apply_common(&s.common)?;
     Some(MahonyParams {
         kp: s.kp,
         ki: s.ki,
         mag_weight: s.mag_weight,
-        use_mag: c.use_mag,
-        declination_rad: c.declination_rad,
-        gravity_m_s2: c.gravity_m_s2,
-        acc_rejection_m_s2: c.acc_rejection_m_s2,
         bias_limit_rad_s: s.bias_limit_rad_s,
         init_kp: s.init_kp,
-        init_period_s: c.init_period_s,
-        propagation: c.propagation,
+        common: common_params(&s.common)?,
     })
 }
 
@@ -307,17 +268,11 @@ pub(crate) fn default_madgwick<T: Real>() -> AttMadgwickSettings<T> {
     }
 }
 
-/// The core's Madgwick parameters, or `None` when the common block is invalid.
+/// The core's Madgwick parameters, or `None` when the propagation code is unknown.
 pub(crate) fn madgwick_params<T: Real>(s: &AttMadgwickSettings<T>) -> Option<MadgwickParams<T>> {
-    let c = apply_common(&s.common)?;
     Some(MadgwickParams {
         beta_rad_s: s.beta_rad_s,
-        use_mag: c.use_mag,
-        declination_rad: c.declination_rad,
-        gravity_m_s2: c.gravity_m_s2,
-        acc_rejection_m_s2: c.acc_rejection_m_s2,
         init_beta_rad_s: s.init_beta_rad_s,
-        init_period_s: c.init_period_s,
-        propagation: c.propagation,
+        common: common_params(&s.common)?,
     })
 }

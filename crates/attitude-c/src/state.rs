@@ -9,7 +9,7 @@
 //! counting the bytes all walk that one list, and it destructures the state exhaustively, so a
 //! field added to a state type is a compile error here until it is saved too.
 
-use attitude::filter::madgwick::MadgwickState;
+use attitude::filter::complementary::ComplementaryState;
 use attitude::filter::mahony::MahonyState;
 use attitude::filter::robust::state::MagState;
 use attitude::filter::robust::RobustState;
@@ -83,35 +83,29 @@ fn mat3<T: Real>(v: &mut dyn Visit<T>, m: &mut Mat3<T>) {
     }
 }
 
-impl<T: Real> SavedState<T> for MahonyState<T> {
+impl<T: Real> SavedState<T> for ComplementaryState<T> {
     fn visit(&mut self, v: &mut dyn Visit<T>) {
-        let MahonyState {
+        let ComplementaryState {
             q_nav_body,
-            gyr_bias_rad_s,
             initialized,
             heading_initialized,
             time_since_init_s,
         } = self;
         v.quat(q_nav_body);
-        vec3(v, gyr_bias_rad_s);
         v.flag(initialized);
         v.flag(heading_initialized);
         v.real(time_since_init_s);
     }
 }
 
-impl<T: Real> SavedState<T> for MadgwickState<T> {
+impl<T: Real> SavedState<T> for MahonyState<T> {
     fn visit(&mut self, v: &mut dyn Visit<T>) {
-        let MadgwickState {
-            q_nav_body,
-            initialized,
-            heading_initialized,
-            time_since_init_s,
+        let MahonyState {
+            core,
+            gyr_bias_rad_s,
         } = self;
-        v.quat(q_nav_body);
-        v.flag(initialized);
-        v.flag(heading_initialized);
-        v.real(time_since_init_s);
+        core.visit(v);
+        vec3(v, gyr_bias_rad_s);
     }
 }
 
@@ -319,7 +313,7 @@ pub fn saved_size<T: Scalar, S: SavedState<T>>(s: &S) -> usize {
     c.0
 }
 
-fn header<T: Scalar>(kind: u16) -> [u8; HEADER] {
+fn header<T: Scalar>(kind: u32) -> [u8; HEADER] {
     let v = ATT_STATE_VERSION.to_le_bytes();
     [
         MAGIC[0],
@@ -334,7 +328,7 @@ fn header<T: Scalar>(kind: u16) -> [u8; HEADER] {
 }
 
 /// Writes `s` into `out`; the number of bytes written, or `ATT_ERR_BUFFER_TOO_SMALL`.
-pub fn save<T: Scalar, S: SavedState<T>>(s: &S, kind: u16, out: &mut [u8]) -> Result<usize, i32> {
+pub fn save<T: Scalar, S: SavedState<T>>(s: &S, kind: u32, out: &mut [u8]) -> Result<usize, i32> {
     let n = saved_size(s);
     if out.len() < n {
         return Err(ATT_ERR_BUFFER_TOO_SMALL);
@@ -355,7 +349,7 @@ pub fn save<T: Scalar, S: SavedState<T>>(s: &S, kind: u16, out: &mut [u8]) -> Re
 
 /// Fills `s` from `data` (exactly one saved state of this kind and precision), or
 /// `ATT_ERR_STATE` with `s` unchanged.
-pub fn restore<T: Scalar, S: SavedState<T>>(s: &mut S, kind: u16, data: &[u8]) -> Result<(), i32> {
+pub fn restore<T: Scalar, S: SavedState<T>>(s: &mut S, kind: u32, data: &[u8]) -> Result<(), i32> {
     if data.len() != saved_size(s) || data.get(..HEADER) != Some(&header::<T>(kind)[..]) {
         return Err(ATT_ERR_STATE);
     }
