@@ -888,9 +888,9 @@ where
         Ok(q) => q,
         Err(e) => return e,
     };
-    match method(method_code, samples) {
-        Some(m) => put(obj, Integrator::new(m, q0)),
-        None => ATT_ERR_PARAM,
+    match method(method_code, samples).map(|m| Integrator::new(m, q0)) {
+        Some(Ok(integrator)) => put(obj, integrator),
+        _ => ATT_ERR_PARAM,
     }
 }
 
