@@ -141,7 +141,12 @@ fn profile_dir() -> PathBuf {
 /// Compiles a C program against the static library; returns the executable.
 pub fn compile_c(sources: &[&Path], out: &Path) -> PathBuf {
     let crate_dir = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let lib = profile_dir().join("libattitude_c.a");
+    // `cargo build` puts the library in target/<profile>; `cargo test` alone leaves it in deps/.
+    let lib = [profile_dir(), profile_dir().join("deps")]
+        .into_iter()
+        .map(|d| d.join("libattitude_c.a"))
+        .find(|p| p.exists())
+        .unwrap_or_else(|| profile_dir().join("libattitude_c.a"));
     assert!(
         lib.exists(),
         "{} not built (cargo builds it with this test)",
