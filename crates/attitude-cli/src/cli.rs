@@ -32,6 +32,38 @@ pub enum Command {
     /// The main demo: a simulated quadcopter flight, every filter and method, an error table
     /// and a plot. Needs no input files.
     Demo(DemoArgs),
+    /// What a flight log (PX4 ULog, ArduPilot DataFlash, ROS 2 bag) holds: topics, instances,
+    /// counts, rates, duration, and which streams `run` would use.
+    Info(InfoArgs),
+    /// Estimate sensor calibration from a log (gyro bias at rest, magnetometer hard and soft
+    /// iron, accelerometer bias and matrix from rest orientations) and write it as TOML.
+    Calibrate(CalibrateArgs),
+}
+
+/// `attitude calibrate`.
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    /// A flight log, or a CSV log (FORMAT.md columns; mag in the file's unit).
+    pub input: PathBuf,
+    /// The calibration file to write (TOML).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Input format options (CSV).
+    #[command(flatten)]
+    pub input_opts: InputOptions,
+    /// Flight-log stream selection.
+    #[command(flatten)]
+    pub log_opts: crate::io::log::LogOptions,
+}
+
+/// `attitude info`.
+#[derive(Debug, Args)]
+pub struct InfoArgs {
+    /// The flight log (`.ulg`, `.bin`, `.mcap`, or a ROS 2 bag folder); format found by content.
+    pub input: PathBuf,
+    /// Stream selection.
+    #[command(flatten)]
+    pub log_opts: crate::io::log::LogOptions,
 }
 
 /// The navigation frame of output attitudes.
@@ -84,6 +116,12 @@ pub struct RunArgs {
     /// Input format options.
     #[command(flatten)]
     pub input_opts: InputOptions,
+    /// Flight-log stream selection.
+    #[command(flatten)]
+    pub log_opts: crate::io::log::LogOptions,
+    /// Apply a calibration file (from `attitude calibrate`) to every sample first.
+    #[arg(long, value_name = "CALIB.toml")]
+    pub calibration: Option<PathBuf>,
 }
 
 const RUN_HELP: &str = "\
@@ -112,6 +150,10 @@ pub struct PlotArgs {
     /// Title [default: the input file name].
     #[arg(long)]
     pub title: Option<String>,
+    /// Flight-log stream selection (INPUT a flight log: its reference is the truth; without
+    /// ESTIMATES the default filter is run on it).
+    #[command(flatten)]
+    pub log_opts: crate::io::log::LogOptions,
     /// Input format options (apply to INPUT).
     #[command(flatten)]
     pub input_opts: InputOptions,
@@ -264,15 +306,14 @@ pub enum EvalMode {
 #[derive(Debug, Args)]
 #[command(after_long_help = EVAL_HELP)]
 pub struct EvalArgs {
-    /// Estimate file (t,q_w,q_x,q_y,q_z,... as written by `attitude integrate`).
+    /// Estimate file (t,q_w,q_x,q_y,q_z,... as written by `attitude integrate`), or a flight
+    /// log (ULog, DataFlash, ROS 2 bag) without --truth: the default filter is run on it and
+    /// compared with the log's reference attitude.
     #[arg(required_unless_present = "est_dir")]
     pub est: Option<PathBuf>,
-    /// Ground-truth IMU log (q_* columns; movement column optional).
-    #[arg(
-        long,
-        required_unless_present = "truth_dir",
-        conflicts_with = "truth_dir"
-    )]
+    /// Ground-truth IMU log (q_* columns; movement column optional), or a flight log whose
+    /// reference attitude (simulator ground truth, else the onboard estimate) is the truth.
+    #[arg(long, conflicts_with = "truth_dir")]
     pub truth: Option<PathBuf>,
     /// Batch: directory of ground-truth logs (`*.csv`, `*.csv.gz`).
     #[arg(long, requires = "est_dir", conflicts_with = "est")]
@@ -309,6 +350,13 @@ pub struct EvalArgs {
     /// Input format options (apply to the truth file).
     #[command(flatten)]
     pub input_opts: InputOptions,
+    /// Flight-log stream selection.
+    #[command(flatten)]
+    pub log_opts: crate::io::log::LogOptions,
+    /// Flight logs, 9d: magnetic declination, degrees east, turning the estimate (magnetic
+    /// north) to the reference's true north [default: from the log's parameters; 0 = none].
+    #[arg(long, allow_hyphen_values = true)]
+    pub declination_deg: Option<f64>,
 }
 
 const EVAL_HELP: &str = "\

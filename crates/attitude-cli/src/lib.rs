@@ -23,5 +23,7 @@ pub fn run(cli: cli::Cli) -> anyhow::Result<()> {
         cli::Command::Plot(a) => cmd::plot::run(&a),
         cli::Command::Demo(a) => cmd::demo::run(&a),
         cli::Command::Bench(a) => cmd::bench::run(&a),
+        cli::Command::Info(a) => cmd::info::run(&a),
+        cli::Command::Calibrate(a) => cmd::calibrate::run(&a),
     }
 }

@@ -1,7 +1,9 @@
 //! Reading IMU logs row by row, and writing result CSVs: the one log reader of the project,
 //! shared by the `attitude` CLI, the benches and the language bindings.
 //!
-//! Formats: CSV in `FORMAT.md`'s layout (`.csv`, `.csv.gz`, gzip found by content).
+//! Formats: CSV in `FORMAT.md`'s layout (`.csv`, `.csv.gz`, gzip found by content), and flight
+//! logs ([`log`]: PX4 ULog, ArduPilot DataFlash, ROS 2 bags; each behind a cargo feature) read
+//! whole into a format-neutral [`log::FlightLog`].
 //!
 //! With the `clap` feature, [`InputOptions`] and the unit enums derive the command-line
 //! arguments of the CLI (`--col-gyr`, `--gyr-unit`, …); without it they are plain structs.
@@ -12,7 +14,10 @@
 //! is `None` in that [`Record`]. Malformed input (a cell that is not a number, a missing required
 //! column, time not strictly increasing) is an error naming the file and the line.
 
+#[cfg(feature = "calib")]
+pub mod calib;
 pub mod csv;
+pub mod log;
 
 pub use self::csv::{CsvWriter, Group, RecordReader};
 

@@ -243,6 +243,16 @@ fn options(a: &EvalArgs) -> EvalOptions {
 /// Runs `attitude eval`.
 pub fn run(a: &EvalArgs) -> Result<()> {
     let o = options(a);
+    // Flight logs: the log's reference attitude is the truth.
+    match (&a.est, &a.truth) {
+        (Some(log), None) if super::logs::is_flight_log(log) => {
+            return super::logs::eval(a, log, None)
+        }
+        (Some(est), Some(log)) if super::logs::is_flight_log(log) => {
+            return super::logs::eval(a, log, Some(est))
+        }
+        _ => {}
+    }
     match (&a.truth_dir, &a.est_dir, &a.est, &a.truth) {
         (Some(td), Some(ed), _, _) => batch(td, ed, &o, a),
         (_, _, Some(est), Some(truth)) => {

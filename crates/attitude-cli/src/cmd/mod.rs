@@ -1,9 +1,12 @@
 //! The subcommands.
 
 pub mod bench;
+pub mod calibrate;
 pub mod demo;
 pub mod eval;
+pub mod info;
 pub mod integrate;
+pub mod logs;
 pub mod plot;
 pub mod run;
 pub mod simulate;

@@ -55,6 +55,9 @@ pub fn track_name(path: &Path) -> String {
 
 /// Runs `attitude plot`.
 pub fn run(a: &PlotArgs) -> Result<()> {
+    if super::logs::is_flight_log(&a.input) {
+        return super::logs::plot(a);
+    }
     let first = read_track(&a.input, &a.input_opts)?;
     let mut estimates = vec![];
     for e in &a.estimates {

@@ -37,7 +37,8 @@ pub struct RunSummary {
 }
 
 impl RunSummary {
-    fn count(&mut self, s: Status) {
+    /// Counts one row with status `s`.
+    pub fn count(&mut self, s: Status) {
         self.rows += 1;
         for (bit, c) in self.flag_counts.iter_mut().enumerate() {
             if s.0 & (1 << bit) != 0 {
@@ -67,7 +68,7 @@ impl RunSummary {
 pub fn run(a: &RunArgs) -> Result<()> {
     // Validate the tuning once, before touching files.
     registry::build::<f64>(a.filter, &a.tuning)?;
-    if a.input.is_dir() {
+    if a.input.is_dir() && !super::logs::is_flight_log(&a.input) {
         return run_folder(a);
     }
     let output = a.output.clone();
@@ -162,16 +163,26 @@ pub fn run_file(
     out: &Path,
     bar: Option<&indicatif::ProgressBar>,
 ) -> Result<RunSummary> {
+    if super::logs::is_flight_log(input) {
+        return super::logs::run_log(a, input, out);
+    }
     if a.offline {
         return run_file_offline(a, input, out);
     }
+    let calib = match &a.calibration {
+        Some(p) => Some(crate::io::calib::Calibration::load(p)?),
+        None => None,
+    };
     let mut filter = registry::build::<f64>(a.filter, &a.tuning)?;
     let rows = SampleRows::open(input, &a.input_opts, false)?;
     let mut w = CsvWriter::create(out, &RUN_HEADER)?;
     let mut summary = RunSummary::default();
     let nav = a.nav.into();
     for row in rows {
-        let (t_s, sample) = row?;
+        let (t_s, mut sample) = row?;
+        if let Some(c) = &calib {
+            c.apply(&mut sample);
+        }
         let status = filter.update(&sample);
         summary.count(status);
         write_attitude(&mut w, t_s, filter.as_ref(), nav, status)?;

@@ -1,0 +1,111 @@
+//! `attitude info LOG`: what a flight log holds and what `run` would use.
+
+use crate::cli::InfoArgs;
+use crate::io::log::{FlightLog, ReferenceKind};
+use anyhow::Result;
+
+/// The report of `attitude info` for a read log.
+pub fn describe(log: &FlightLog) -> String {
+    let mut s = String::new();
+    use std::fmt::Write;
+    let _ = writeln!(s, "{}: {}", log.path.display(), log.format.as_str());
+    let _ = writeln!(
+        s,
+        "{:<36} {:>4} {:>8} {:>9} {:>10}  {}",
+        "topic / message", "inst", "count", "rate Hz", "duration s", "used as"
+    );
+    for st in &log.streams {
+        let name = if st.kind.is_empty() {
+            st.name.clone()
+        } else {
+            format!("{} ({})", st.name, st.kind)
+        };
+        let _ = writeln!(
+            s,
+            "{:<36} {:>4} {:>8} {:>9} {:>10}  {}",
+            name,
+            st.instance,
+            st.count,
+            st.rate_hz()
+                .map(|r| format!("{r:.1}"))
+                .unwrap_or("-".into()),
+            st.span_s
+                .map(|(a, b)| format!("{:.2}", b - a))
+                .unwrap_or("-".into()),
+            st.role.unwrap_or("")
+        );
+    }
+    let _ = writeln!(s, "run would use:");
+    let _ = writeln!(
+        s,
+        "  imu        {}: {} samples over {:.2} s (t = {:.3} … {:.3} s)",
+        log.imu_source,
+        log.imu.len(),
+        log.duration_s(),
+        log.imu.first().map_or(0.0, |r| r.t_s),
+        log.imu.last().map_or(0.0, |r| r.t_s),
+    );
+    match &log.mag_source {
+        Some(m) => {
+            let _ = writeln!(
+                s,
+                "  mag        {m}: {} samples at their own time stamps (separate updates)",
+                log.mag.len()
+            );
+        }
+        None => {
+            let _ = writeln!(s, "  mag        none (6D)");
+        }
+    }
+    match &log.reference {
+        Some(r) => {
+            let _ = writeln!(
+                s,
+                "  reference  {} ({}): {} attitudes{}",
+                r.source,
+                r.kind.as_str(),
+                r.rows.len(),
+                if r.kind == ReferenceKind::Onboard {
+                    ", heading against true north"
+                } else {
+                    ""
+                }
+            );
+        }
+        None => {
+            let _ = writeln!(s, "  reference  none");
+        }
+    }
+    match &log.declination {
+        Some((d, src)) => {
+            let _ = writeln!(s, "  declination {:.3}° ({src})", d.to_degrees());
+        }
+        None => {
+            let _ = writeln!(s, "  declination not in the log (give --declination-deg)");
+        }
+    }
+    if log.resets.is_empty() {
+        let _ = writeln!(s, "  resets     none found");
+    }
+    for r in &log.resets {
+        let _ = writeln!(
+            s,
+            "  reset      t = {:.3} s ({:.3} s into the log), {:.1}° ({})",
+            r.t_s,
+            r.t_s - log.imu.first().map_or(0.0, |i| i.t_s),
+            r.angle_rad.to_degrees(),
+            r.source
+        );
+    }
+    for n in &log.notes {
+        let _ = writeln!(s, "  note: {n}");
+    }
+    s
+}
+
+/// Runs `attitude info`.
+pub fn run(a: &InfoArgs) -> Result<()> {
+    let log = FlightLog::open(&a.input, &a.log_opts)?;
+    print!("{}", describe(&log));
+    Ok(())
+}

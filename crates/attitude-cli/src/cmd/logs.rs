@@ -1,0 +1,465 @@
+//! Flight logs (PX4 ULog, ArduPilot DataFlash, ROS 2 bags) in `run`, `eval` and `plot`: the
+//! filter fed with the magnetometer at its own time stamps, and the comparison with the log's
+//! reference attitude (ground truth or onboard estimate), declination and estimator resets
+//! handled.
+
+use super::eval::EvalResult;
+use super::run::{RunSummary, RUN_HEADER};
+use crate::cli::EvalMode;
+use crate::io::calib::Calibration;
+use crate::io::log::{magnetic_to_true, Event, FlightLog, Reference, ReferenceKind, ResetEvent};
+use crate::io::CsvWriter;
+use crate::registry::{self, FilterName, Tuning};
+use anyhow::{bail, Result};
+use attitude::filter::robust::Robust;
+use attitude::filter::{ImuSample, OrientationFilter, Status};
+use attitude::metrics::{
+    error_quat, errors_of_error_quat, remove_heading_offset, signed_heading, AttitudeErrorStats,
+    ErrorStats, HeadingOffset,
+};
+use attitude::rotation::frames::{convert_nav, NavFrame};
+use attitude::Quat;
+use std::path::Path;
+
+/// Whether `path` is a flight log (by content), not a CSV.
+pub fn is_flight_log(path: &Path) -> bool {
+    crate::io::log::detect(path).is_ok_and(|f| f != crate::io::log::LogFormat::Csv)
+}
+
+/// The filter's output over a flight log: one attitude per IMU sample.
+#[derive(Clone, Debug, Default)]
+pub struct LogEstimate {
+    /// IMU sample times, s.
+    pub t_s: Vec<f64>,
+    /// `q_enu_flu` after each IMU sample (magnetic north).
+    pub q_nav_body: Vec<Quat<f64>>,
+    /// Status of each row: the IMU sample's, with those of the magnetometer updates since the
+    /// previous row.
+    pub status: Vec<Status>,
+    /// Counts over the IMU rows.
+    pub imu: RunSummary,
+    /// Counts over the magnetometer updates (each one its own update).
+    pub mag: RunSummary,
+}
+
+/// Runs `filter` over a flight log, the magnetometer as separate updates at its own time
+/// stamps: for the robust filter through `update_mag(m, dt_mag)` with `dt_mag` the time since
+/// the previous magnetometer sample (its time constants then hold whatever the two rates);
+/// Madgwick and Mahony take one sample with all sensors, so there the magnetometer sample is
+/// given with the next IMU sample (at most one IMU interval late; a second magnetometer sample
+/// within one IMU interval replaces the first and is counted as `mag` in the summary all the
+/// same). `calib` is applied to every sample first.
+pub fn estimate(
+    log: &FlightLog,
+    filter: FilterName,
+    tuning: &Tuning,
+    calib: Option<&Calibration>,
+) -> Result<LogEstimate> {
+    let mut out = LogEstimate::default();
+    let imu_dt = |i: usize| -> f64 {
+        if i > 0 {
+            log.imu[i].t_s - log.imu[i - 1].t_s
+        } else if log.imu.len() > 1 {
+            log.imu[1].t_s - log.imu[0].t_s
+        } else {
+            f64::NAN
+        }
+    };
+    let mag_dt = |m: usize| -> f64 {
+        if m > 0 {
+            log.mag[m].t_s - log.mag[m - 1].t_s
+        } else if log.mag.len() > 1 {
+            log.mag[1].t_s - log.mag[0].t_s
+        } else {
+            f64::NAN
+        }
+    };
+    let cal_imu = |i: usize| {
+        let r = &log.imu[i];
+        match calib {
+            Some(c) => (c.gyr(&r.gyr_rad_s), c.acc(&r.acc_m_s2)),
+            None => (r.gyr_rad_s, r.acc_m_s2),
+        }
+    };
+    let cal_mag = |m: usize| {
+        let v = log.mag[m].mag_ut;
+        calib.map_or(v, |c| c.mag(&v))
+    };
+    let use_mag = !tuning.no_mag;
+    let events = log.events();
+    if filter.resolve() == FilterName::Robust {
+        let mut f = Robust::<f64>::new(registry::robust_params::<f64>(tuning)?)
+            .map_err(|e| anyhow::anyhow!("robust: {e}"))?;
+        let mut pending = Status::empty();
+        for ev in events {
+            match ev {
+                Event::Imu(i) => {
+                    let dt = imu_dt(i);
+                    let (g, a) = cal_imu(i);
+                    let mut st = f.update_gyr(&g, dt);
+                    if st != Status::DT_INVALID {
+                        st |= f.update_acc(&a, dt);
+                    }
+                    st |= pending;
+                    pending = Status::empty();
+                    out.imu.count(st);
+                    out.t_s.push(log.imu[i].t_s);
+                    out.q_nav_body.push(f.attitude());
+                    out.status.push(st);
+                }
+                Event::Mag(m) if use_mag => {
+                    let st = f.update_mag(&cal_mag(m), mag_dt(m));
+                    out.mag.count(st);
+                    pending |= st;
+                }
+                Event::Mag(_) => {}
+            }
+        }
+    } else {
+        let mut f = registry::build::<f64>(filter, tuning)?;
+        let mut mag = None;
+        for ev in events {
+            match ev {
+                Event::Imu(i) => {
+                    let (g, a) = cal_imu(i);
+                    let s = ImuSample {
+                        dt_s: imu_dt(i),
+                        gyr_rad_s: g,
+                        acc_m_s2: Some(a),
+                        mag: mag.take(),
+                    };
+                    let st = f.update(&s);
+                    out.imu.count(st);
+                    out.t_s.push(log.imu[i].t_s);
+                    out.q_nav_body.push(f.attitude());
+                    out.status.push(st);
+                }
+                Event::Mag(m) if use_mag => {
+                    mag = Some(cal_mag(m));
+                    out.mag.count(Status::MAG_USED);
+                }
+                Event::Mag(_) => {}
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// `attitude run LOG -o OUT`: writes one row per IMU sample (RUN_HEADER columns).
+pub fn run_log(a: &crate::cli::RunArgs, input: &Path, out: &Path) -> Result<RunSummary> {
+    if a.offline {
+        bail!(
+            "{}: --offline reads CSV logs; for a flight log run online (or convert it to CSV)",
+            input.display()
+        );
+    }
+    let log = FlightLog::open(input, &a.log_opts)?;
+    for n in &log.notes {
+        eprintln!("{}: {n}", input.display());
+    }
+    let calib = match &a.calibration {
+        Some(p) => Some(Calibration::load(p)?),
+        None => None,
+    };
+    let est = estimate(&log, a.filter, &a.tuning, calib.as_ref())?;
+    let mut w = CsvWriter::create(out, &RUN_HEADER)?;
+    let nav = a.nav.into();
+    for ((t, q), st) in est.t_s.iter().zip(&est.q_nav_body).zip(&est.status) {
+        let q = convert_nav(q, NavFrame::Enu, nav);
+        w.write_row_text(&super::quat_row(*t, &q), &st.to_string())?;
+    }
+    w.finish()?;
+    let mag = if a.tuning.no_mag {
+        "not used (--no-mag)".to_string()
+    } else {
+        let d = est.mag.describe();
+        format!(
+            "separate updates: {}",
+            d.split_once("; ").map_or("", |p| p.1)
+        )
+    };
+    eprintln!(
+        "{}: {} IMU samples ({}) → {} rows; {} magnetometer samples ({}) {mag}",
+        input.display(),
+        log.imu.len(),
+        log.imu_source,
+        est.t_s.len(),
+        log.mag.len(),
+        log.mag_source.as_deref().unwrap_or("none"),
+    );
+    Ok(est.imu)
+}
+
+/// The heading of one stretch between onboard-estimator resets.
+#[derive(Clone, Debug)]
+pub struct Segment {
+    /// Start and end, s.
+    pub t0_s: f64,
+    /// End, s.
+    pub t1_s: f64,
+    /// Heading error as is (9D), rad.
+    pub heading: ErrorStats<f64>,
+    /// This segment's constant heading offset (circular mean), rad.
+    pub offset_rad: f64,
+    /// Heading error with that offset removed, rad.
+    pub heading_offset_removed: ErrorStats<f64>,
+}
+
+/// An estimate compared with a log's reference.
+#[derive(Clone, Debug)]
+pub struct RefComparison {
+    /// The BROAD-style summary (the estimate file is the log for `eval LOG`).
+    pub result: EvalResult,
+    /// Ground truth or onboard estimate.
+    pub kind: ReferenceKind,
+    /// Its topic.
+    pub source: String,
+    /// Declination applied to the estimate, rad, and where it came from.
+    pub declination: Option<(f64, String)>,
+    /// The onboard estimator's resets.
+    pub resets: Vec<ResetEvent>,
+    /// Heading per segment between resets (one segment when there is none).
+    pub segments: Vec<Segment>,
+}
+
+/// Compares an estimate `(t_s, q_enu_body)` (magnetic north) with the log's reference: every
+/// reference attitude is matched with the estimate nearest in time within 1.5 median estimate
+/// intervals; in 9D the estimate is first turned to true north by the declination
+/// (`declination_deg` overrides the log's; 0 turns it off); in 6D one heading offset over the
+/// whole log is removed. The heading is also scored per segment between the onboard
+/// estimator's resets, each with its own offset removed, so that a reset (the onboard heading
+/// jumping to a new value) does not count as the estimate's error.
+pub fn compare(
+    log: &FlightLog,
+    est_t_s: &[f64],
+    est_q: &[Quat<f64>],
+    est_name: &Path,
+    mode: EvalMode,
+    declination_deg: Option<f64>,
+) -> Result<RefComparison> {
+    let Some(Reference { kind, source, rows }) = log.reference.clone() else {
+        bail!(
+            "{}: the log has no reference attitude (ground truth or onboard estimate); give --truth",
+            log.path.display()
+        );
+    };
+    let declination = match declination_deg {
+        Some(d) => Some((d.to_radians(), format!("--declination-deg {d}"))),
+        None => log.declination.clone(),
+    }
+    .filter(|_| mode == EvalMode::NineD);
+    let mut dts: Vec<f64> = est_t_s.windows(2).map(|w| w[1] - w[0]).collect();
+    dts.sort_by(f64::total_cmp);
+    let tol = 1.5 * dts.get(dts.len() / 2).copied().unwrap_or(f64::INFINITY);
+    // Matched error quaternions, with their times.
+    let mut errs: Vec<(f64, Quat<f64>)> = vec![];
+    let (mut no_est, mut est_invalid) = (0u64, 0u64);
+    let mut used = vec![false; est_t_s.len()];
+    for r in &rows {
+        let k = est_t_s.partition_point(|t| *t < r.t_s);
+        let best = [k.checked_sub(1), Some(k)]
+            .into_iter()
+            .flatten()
+            .filter(|&j| j < est_t_s.len())
+            .min_by(|&a, &b| {
+                (est_t_s[a] - r.t_s)
+                    .abs()
+                    .total_cmp(&(est_t_s[b] - r.t_s).abs())
+            });
+        let Some(j) = best.filter(|&j| (est_t_s[j] - r.t_s).abs() <= tol) else {
+            no_est += 1;
+            continue;
+        };
+        let q = est_q[j];
+        if !q.coords.iter().all(|v| v.is_finite()) {
+            est_invalid += 1;
+            continue;
+        }
+        used[j] = true;
+        let q = match &declination {
+            Some((d, _)) => magnetic_to_true(&q, *d),
+            None => q,
+        };
+        errs.push((r.t_s, error_quat(&q, &r.q_nav_body)));
+    }
+    let mut stats = AttitudeErrorStats::new();
+    let mut heading_offset_rad = None;
+    if mode == EvalMode::SixD {
+        let mut h = HeadingOffset::new();
+        for (_, e) in &errs {
+            h.push(e);
+        }
+        heading_offset_rad = Some(h.offset_rad());
+    }
+    for (_, e) in &errs {
+        let e = match heading_offset_rad {
+            Some(d) => remove_heading_offset(e, d),
+            None => *e,
+        };
+        stats.push(&errors_of_error_quat(&e));
+    }
+    // Segments between resets.
+    let mut bounds: Vec<f64> = log.resets.iter().map(|r| r.t_s).collect();
+    bounds.push(f64::INFINITY);
+    let mut segments = vec![];
+    let mut start = 0;
+    let mut t0 = errs.first().map_or(0.0, |e| e.0);
+    for b in bounds {
+        let end = start + errs[start..].partition_point(|e| e.0 < b);
+        let seg = &errs[start..end];
+        if !seg.is_empty() {
+            let mut h = HeadingOffset::new();
+            for (_, e) in seg {
+                h.push(e);
+            }
+            let off = h.offset_rad();
+            let (mut raw, mut rem) = (ErrorStats::new(), ErrorStats::new());
+            for (_, e) in seg {
+                raw.push(signed_heading(e).abs());
+                rem.push(signed_heading(&remove_heading_offset(e, off)).abs());
+            }
+            segments.push(Segment {
+                t0_s: t0,
+                t1_s: seg[seg.len() - 1].0,
+                heading: raw,
+                offset_rad: off,
+                heading_offset_removed: rem,
+            });
+        }
+        start = end;
+        t0 = b;
+    }
+    let result = EvalResult {
+        est: est_name.to_path_buf(),
+        truth: log.path.clone(),
+        mode,
+        mask_used: false,
+        truth_rows: rows.len() as u64,
+        excluded: 0,
+        no_truth: 0,
+        no_estimate: no_est,
+        estimate_invalid: est_invalid,
+        estimate_rows: est_t_s.len() as u64,
+        estimate_unmatched: used.iter().filter(|u| !**u).count() as u64,
+        heading_offset_rad,
+        stats,
+    };
+    Ok(RefComparison {
+        result,
+        kind,
+        source,
+        declination,
+        resets: log.resets.clone(),
+        segments,
+    })
+}
+
+/// The report of a comparison: `eval`'s table, then the reference, declination, resets and the
+/// heading per segment.
+pub fn report(c: &RefComparison, t_origin_s: f64) -> String {
+    let mut s = super::eval::table(&c.result);
+    s += &format!("reference: {} ({})\n", c.source, c.kind.as_str());
+    match &c.declination {
+        Some((d, src)) => {
+            s += &format!(
+                "declination: {:.3}° applied to the estimate ({src})\n",
+                d.to_degrees()
+            )
+        }
+        None => s += "declination: none applied\n",
+    }
+    if c.resets.is_empty() {
+        s += "onboard resets: none found\n";
+    }
+    for r in &c.resets {
+        s += &format!(
+            "onboard reset: t = {:.3} s ({:.3} s into the log), {:.1}° ({})\n",
+            r.t_s,
+            r.t_s - t_origin_s,
+            r.angle_rad.to_degrees(),
+            r.source
+        );
+    }
+    s += "heading per segment between resets (degrees):\n";
+    s += &format!(
+        "{:>9} {:>9} {:>8} {:>11} {:>9} {:>16}\n",
+        "from s", "to s", "samples", "RMSE as is", "offset", "RMSE offset-free"
+    );
+    for g in &c.segments {
+        s += &format!(
+            "{:>9.3} {:>9.3} {:>8} {:>11.3} {:>9.3} {:>16.3}\n",
+            g.t0_s.max(t_origin_s) - t_origin_s,
+            g.t1_s - t_origin_s,
+            g.heading.count(),
+            g.heading.rmse().unwrap_or(f64::NAN).to_degrees(),
+            g.offset_rad.to_degrees(),
+            g.heading_offset_removed
+                .rmse()
+                .unwrap_or(f64::NAN)
+                .to_degrees()
+        );
+    }
+    s
+}
+
+/// `attitude eval LOG` (the default filter run on the log) or `attitude eval EST --truth LOG`.
+pub fn eval(a: &crate::cli::EvalArgs, log_path: &Path, est: Option<&Path>) -> Result<()> {
+    let log = FlightLog::open(log_path, &a.log_opts)?;
+    let (t, q, name) = match est {
+        Some(p) => {
+            let tr = super::plot::read_track(p, &Default::default())?;
+            (tr.t_s, tr.q_nav_body, p.to_path_buf())
+        }
+        None => {
+            let e = estimate(&log, FilterName::Default, &Tuning::default(), None)?;
+            (e.t_s, e.q_nav_body, log_path.to_path_buf())
+        }
+    };
+    let c = compare(&log, &t, &q, &name, a.mode, a.declination_deg)?;
+    let origin = log.imu.first().map_or(0.0, |r| r.t_s);
+    print!("{}", report(&c, origin));
+    Ok(())
+}
+
+/// The reference of a log as a plot track.
+pub fn reference_track(log: &FlightLog) -> Result<crate::plot::Track> {
+    let Some(r) = &log.reference else {
+        bail!("{}: the log has no reference attitude", log.path.display());
+    };
+    Ok(crate::plot::Track {
+        name: format!("{} ({})", r.source, r.kind.as_str()),
+        t_s: r.rows.iter().map(|r| r.t_s).collect(),
+        q_nav_body: r.rows.iter().map(|r| r.q_nav_body).collect(),
+    })
+}
+
+/// `attitude plot LOG [EST…] -o OUT`: the log's reference as the truth; without estimates, the
+/// default filter's estimate on the log (declination applied, as `eval` does).
+pub fn plot(a: &crate::cli::PlotArgs) -> Result<()> {
+    let log = FlightLog::open(&a.input, &a.log_opts)?;
+    let truth = reference_track(&log)?;
+    let mut estimates = vec![];
+    for e in &a.estimates {
+        estimates.push(super::plot::read_track(e, &Default::default())?);
+    }
+    if estimates.is_empty() {
+        let e = estimate(&log, FilterName::Default, &Tuning::default(), None)?;
+        let d = log.declination.as_ref().map_or(0.0, |d| d.0);
+        estimates.push(crate::plot::Track {
+            name: "default filter".into(),
+            t_s: e.t_s,
+            q_nav_body: e
+                .q_nav_body
+                .iter()
+                .map(|q| magnetic_to_true(q, d))
+                .collect(),
+        });
+    }
+    let title = a
+        .title
+        .clone()
+        .unwrap_or_else(|| super::plot::track_name(&a.input));
+    crate::plot::plot_attitude(Some(&truth), &estimates, &a.output, &title)?;
+    eprintln!("wrote {}", a.output.display());
+    Ok(())
+}

@@ -1,0 +1,489 @@
+//! Flight logs of flight controllers and robots, read into one format-neutral [`FlightLog`]:
+//! PX4 ULog (feature `ulog`), ArduPilot DataFlash `.bin` (feature `dataflash`) and ROS 2 bags
+//! (MCAP storage, CDR messages; feature `ros2`).
+//!
+//! The format is found by content ([`detect`]): ULog files start with `ULog` `01 12 35`,
+//! DataFlash records with `A3 95`, MCAP files with `89 M C A P 30 0D 0A`; a folder is a ROS 2 bag
+//! when it holds `metadata.yaml`.
+//!
+//! Everything is converted at the boundary, so a [`FlightLog`] is in the project's conventions
+//! (the crate docs of `attitude`): body axes FLU (x forward, y left, z up; PX4 and ArduPilot log
+//! FRD, converted by `(x, y, z) → (x, −y, −z)`), navigation frame ENU (PX4 and ArduPilot log
+//! NED: `q_enu_flu = q_enu_ned ⊗ q_ned_frd ⊗ q_frd_flu`), rad/s, m/s², the magnetic field in µT
+//! (PX4 gauss × 100, ArduPilot milligauss × 0.1, ROS tesla × 10⁶), time in seconds on the log's
+//! own clock (PX4 and ArduPilot: since boot; ROS: the header stamps).
+//!
+//! The magnetometer keeps its own time stamps ([`FlightLog::mag`]): a filter takes it as
+//! separate updates at those times ([`FlightLog::events`]), not repeated or interpolated onto
+//! the IMU rows.
+
+#[cfg(feature = "dataflash")]
+pub mod dataflash;
+#[cfg(feature = "ros2")]
+pub mod ros2;
+#[cfg(feature = "ulog")]
+pub mod ulog;
+
+use anyhow::{bail, Context, Result};
+use attitude::rotation::quat_from_axis_angle;
+use attitude::{Quat, Vec3};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+/// The log formats the project reads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LogFormat {
+    /// CSV in `FORMAT.md`'s layout (plain or gzip): read by [`crate::RecordReader`].
+    Csv,
+    /// PX4 ULog (`.ulg`).
+    Ulog,
+    /// ArduPilot DataFlash (`.bin`).
+    DataFlash,
+    /// ROS 2 bag: a folder with `metadata.yaml`, or one `.mcap` file.
+    Ros2,
+}
+
+impl LogFormat {
+    /// A short name for messages.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            LogFormat::Csv => "CSV",
+            LogFormat::Ulog => "PX4 ULog",
+            LogFormat::DataFlash => "ArduPilot DataFlash",
+            LogFormat::Ros2 => "ROS 2 bag (MCAP)",
+        }
+    }
+}
+
+/// ULog file magic: `ULog` then `01 12 35` (the version byte follows).
+pub const ULOG_MAGIC: [u8; 7] = [b'U', b'L', b'o', b'g', 0x01, 0x12, 0x35];
+/// DataFlash record header.
+pub const DATAFLASH_MAGIC: [u8; 2] = [0xA3, 0x95];
+/// MCAP file magic.
+pub const MCAP_MAGIC: [u8; 8] = [0x89, b'M', b'C', b'A', b'P', 0x30, b'\r', b'\n'];
+
+/// Finds the format of `path` by its content (a folder: a ROS 2 bag when it holds
+/// `metadata.yaml`); anything else is CSV (which the CSV reader then validates).
+pub fn detect(path: &Path) -> Result<LogFormat> {
+    if path.is_dir() {
+        if path.join("metadata.yaml").is_file() {
+            return Ok(LogFormat::Ros2);
+        }
+        return Ok(LogFormat::Csv);
+    }
+    let mut head = [0u8; 8];
+    let mut f =
+        std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    let mut n = 0;
+    while n < head.len() {
+        let k = f
+            .read(&mut head[n..])
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        if k == 0 {
+            break;
+        }
+        n += k;
+    }
+    let head = &head[..n];
+    Ok(if head.starts_with(&ULOG_MAGIC) {
+        LogFormat::Ulog
+    } else if head.starts_with(&MCAP_MAGIC) {
+        LogFormat::Ros2
+    } else if head.starts_with(&DATAFLASH_MAGIC) {
+        LogFormat::DataFlash
+    } else {
+        LogFormat::Csv
+    })
+}
+
+/// Which streams of a log to use (each reader documents its default choice).
+#[derive(Clone, Debug, Default)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+pub struct LogOptions {
+    /// Flight logs: the sensor instance (PX4 multi-instance id, ArduPilot IMU/MAG number from 0)
+    /// [default: 0].
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "N", help_heading = "Flight logs")
+    )]
+    pub instance: Option<u32>,
+    /// Flight logs: the IMU topic or message (ROS 2 `/imu`, PX4 `sensor_combined` or
+    /// `vehicle_imu`, ArduPilot `IMU`) [default: the first that has data].
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "TOPIC", help_heading = "Flight logs")
+    )]
+    pub imu_topic: Option<String>,
+    /// Flight logs: the magnetometer topic or message (ROS 2 `/mag`, PX4 `vehicle_magnetometer`,
+    /// `sensor_mag` or `sensor_combined`, ArduPilot `MAG`), or `none` [default: the first that
+    /// has data].
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "TOPIC", help_heading = "Flight logs")
+    )]
+    pub mag_topic: Option<String>,
+}
+
+impl LogOptions {
+    /// The instance, default 0.
+    pub fn instance(&self) -> u32 {
+        self.instance.unwrap_or(0)
+    }
+}
+
+/// One IMU sample (body FLU).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImuRow {
+    /// Time, s.
+    pub t_s: f64,
+    /// Angular rate, rad/s.
+    pub gyr_rad_s: Vec3<f64>,
+    /// Specific force, m/s².
+    pub acc_m_s2: Vec3<f64>,
+}
+
+/// One magnetometer sample (body FLU) at its own time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MagRow {
+    /// Time, s.
+    pub t_s: f64,
+    /// Magnetic field, µT.
+    pub mag_ut: Vec3<f64>,
+}
+
+/// One reference attitude.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RefRow {
+    /// Time, s.
+    pub t_s: f64,
+    /// `q_enu_flu` (against true north for an onboard estimate with declination).
+    pub q_nav_body: Quat<f64>,
+}
+
+/// What the reference attitude is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum ReferenceKind {
+    /// The vehicle's own estimator (PX4 `vehicle_attitude`, ArduPilot `ATT`, a bag's
+    /// `Imu.orientation`): heading against true north, subject to the estimator's resets.
+    Onboard,
+    /// A simulator's exact attitude (PX4 `vehicle_attitude_groundtruth`): the better reference.
+    Groundtruth,
+}
+
+impl ReferenceKind {
+    /// A short name for messages.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ReferenceKind::Onboard => "onboard estimate",
+            ReferenceKind::Groundtruth => "simulator ground truth",
+        }
+    }
+}
+
+/// A reference attitude series of a log.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reference {
+    /// Ground truth or onboard estimate.
+    pub kind: ReferenceKind,
+    /// The topic or message it came from.
+    pub source: String,
+    /// The attitudes, time increasing.
+    pub rows: Vec<RefRow>,
+}
+
+/// A reset of the onboard estimator: its attitude jumped at `t_s`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResetEvent {
+    /// Time, s.
+    pub t_s: f64,
+    /// How it was found (`quat_reset_counter`, or a jump the gyro does not confirm).
+    pub source: String,
+    /// Size of the jump, rad.
+    pub angle_rad: f64,
+}
+
+/// One stream of a log, for `attitude info`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StreamInfo {
+    /// Topic or message name.
+    pub name: String,
+    /// Instance (PX4 multi id, ArduPilot instance; 0 otherwise).
+    pub instance: u32,
+    /// Message type (ROS 2) or empty.
+    pub kind: String,
+    /// Messages.
+    pub count: usize,
+    /// First and last time stamp, s (when the messages carry one).
+    pub span_s: Option<(f64, f64)>,
+    /// What `run` / `eval` use it for (`imu`, `mag`, `reference`), if anything.
+    pub role: Option<&'static str>,
+}
+
+impl StreamInfo {
+    /// Mean rate, Hz (`(count − 1) / span`).
+    pub fn rate_hz(&self) -> Option<f64> {
+        let (a, b) = self.span_s?;
+        (self.count > 1 && b > a).then(|| (self.count - 1) as f64 / (b - a))
+    }
+}
+
+/// A flight log in the project's frames and units (see the [module docs](self)).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FlightLog {
+    /// The file or bag folder.
+    pub path: PathBuf,
+    /// Its format.
+    pub format: LogFormat,
+    /// IMU samples, time strictly increasing.
+    pub imu: Vec<ImuRow>,
+    /// Where [`Self::imu`] came from.
+    pub imu_source: String,
+    /// Magnetometer samples at their own times, strictly increasing.
+    pub mag: Vec<MagRow>,
+    /// Where [`Self::mag`] came from (`None`: the log has no magnetometer, or `--mag-topic none`).
+    pub mag_source: Option<String>,
+    /// The best reference attitude of the log (ground truth over onboard estimate).
+    pub reference: Option<Reference>,
+    /// Magnetic declination (east positive), rad, and where it came from.
+    pub declination: Option<(f64, String)>,
+    /// Resets of the onboard estimator that the log records.
+    pub resets: Vec<ResetEvent>,
+    /// Every stream of the log (for `attitude info`).
+    pub streams: Vec<StreamInfo>,
+    /// What the reader did that a user should know (samples skipped and why).
+    pub notes: Vec<String>,
+}
+
+impl FlightLog {
+    /// Reads the flight log at `path` (format by [`detect`]). Errors for CSV (read those with
+    /// [`crate::RecordReader`]) and for a format whose cargo feature is off.
+    pub fn open(path: &Path, opts: &LogOptions) -> Result<Self> {
+        let format = detect(path)?;
+        let mut log = match format {
+            LogFormat::Csv => bail!(
+                "{}: not a flight log (ULog, DataFlash or ROS 2 bag)",
+                path.display()
+            ),
+            #[cfg(feature = "ulog")]
+            LogFormat::Ulog => ulog::read(path, opts)?,
+            #[cfg(feature = "dataflash")]
+            LogFormat::DataFlash => dataflash::read(path, opts)?,
+            #[cfg(feature = "ros2")]
+            LogFormat::Ros2 => ros2::read(path, opts)?,
+            #[allow(unreachable_patterns)]
+            other => bail!(
+                "{}: {} support is not compiled in (cargo feature of attitude-io)",
+                path.display(),
+                other.as_str()
+            ),
+        };
+        log.finish();
+        if log.imu.is_empty() {
+            bail!("{}: no IMU samples in {}", path.display(), log.imu_source);
+        }
+        Ok(log)
+    }
+
+    /// An empty log of `format` at `path` (for the readers).
+    pub fn empty(path: &Path, format: LogFormat) -> Self {
+        Self {
+            path: path.to_path_buf(),
+            format,
+            imu: vec![],
+            imu_source: String::new(),
+            mag: vec![],
+            mag_source: None,
+            reference: None,
+            declination: None,
+            resets: vec![],
+            streams: vec![],
+            notes: vec![],
+        }
+    }
+
+    /// Sorts by time and removes samples whose time does not increase, counting them in
+    /// [`Self::notes`]; adds the resets found from the gyro.
+    fn finish(&mut self) {
+        fn strictly_increasing<R>(rows: &mut Vec<R>, t: impl Fn(&R) -> f64) -> usize {
+            let n0 = rows.len();
+            rows.sort_by(|a, b| t(a).total_cmp(&t(b)));
+            let mut last = f64::NEG_INFINITY;
+            rows.retain(|r| {
+                let ok = t(r).is_finite() && t(r) > last;
+                if ok {
+                    last = t(r);
+                }
+                ok
+            });
+            n0 - rows.len()
+        }
+        let d = strictly_increasing(&mut self.imu, |r| r.t_s);
+        if d > 0 {
+            self.notes.push(format!(
+                "{d} IMU samples with a repeated or invalid time stamp skipped"
+            ));
+        }
+        let d = strictly_increasing(&mut self.mag, |r| r.t_s);
+        if d > 0 {
+            self.notes.push(format!(
+                "{d} magnetometer samples with a repeated or invalid time stamp skipped"
+            ));
+        }
+        if let Some(r) = &mut self.reference {
+            let d = strictly_increasing(&mut r.rows, |r| r.t_s);
+            if d > 0 {
+                self.notes.push(format!(
+                    "{d} reference attitudes with a repeated or invalid time stamp skipped"
+                ));
+            }
+        }
+        if self
+            .reference
+            .as_ref()
+            .is_some_and(|r| r.kind == ReferenceKind::Onboard)
+        {
+            let found = unconfirmed_jumps(&self.imu, &self.reference.as_ref().unwrap().rows);
+            for j in found {
+                // A reset the log records is not reported twice: the jump seen is added to it.
+                match self
+                    .resets
+                    .iter_mut()
+                    .find(|r| (r.t_s - j.t_s).abs() < RESET_MATCH_S)
+                {
+                    Some(r) => {
+                        r.source += &format!(
+                            "; attitude jump the gyro does not confirm: {:.1}°",
+                            j.angle_rad.to_degrees()
+                        )
+                    }
+                    None => self.resets.push(j),
+                }
+            }
+            self.resets.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
+        }
+    }
+
+    /// The samples in time order as filter events: every IMU row, and every magnetometer row
+    /// at its own time (an IMU row before a magnetometer row at the same time).
+    pub fn events(&self) -> Vec<Event> {
+        let mut ev = Vec::with_capacity(self.imu.len() + self.mag.len());
+        let (mut i, mut m) = (0, 0);
+        while i < self.imu.len() || m < self.mag.len() {
+            let take_imu = match (self.imu.get(i), self.mag.get(m)) {
+                (Some(a), Some(b)) => a.t_s <= b.t_s,
+                (Some(_), None) => true,
+                _ => false,
+            };
+            if take_imu {
+                ev.push(Event::Imu(i));
+                i += 1;
+            } else {
+                ev.push(Event::Mag(m));
+                m += 1;
+            }
+        }
+        ev
+    }
+
+    /// The time span of the IMU samples, s.
+    pub fn duration_s(&self) -> f64 {
+        match (self.imu.first(), self.imu.last()) {
+            (Some(a), Some(b)) => b.t_s - a.t_s,
+            _ => 0.0,
+        }
+    }
+}
+
+/// One filter input of a [`FlightLog`], by index.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Event {
+    /// `FlightLog::imu[i]`.
+    Imu(usize),
+    /// `FlightLog::mag[i]`.
+    Mag(usize),
+}
+
+/// Jumps of an onboard attitude that the gyro does not confirm: between consecutive reference
+/// attitudes `q_a`, `q_b` the body-frame rotation `q_a⁻¹ ⊗ q_b` is compared with the gyro's
+/// rotation over the same interval (the rates integrated sample by sample, `q ← q ⊗ exp(ω·dt)`);
+/// a difference above [`JUMP_MIN_RAD`] is a reset. A gyro bias of `b` rad/s adds only `b·Δt`
+/// over one interval (0.01 rad/s × 50 ms = 0.03°), so the threshold sits far above the gyro's
+/// error and far below a heading reset.
+pub fn unconfirmed_jumps(imu: &[ImuRow], reference: &[RefRow]) -> Vec<ResetEvent> {
+    let mut out = vec![];
+    if imu.len() < 2 {
+        return out;
+    }
+    let mut k = 0; // first IMU row with t > t_a
+    for w in reference.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        if b.t_s - a.t_s > MAX_JUMP_INTERVAL_S {
+            continue;
+        }
+        while k < imu.len() && imu[k].t_s <= a.t_s {
+            k += 1;
+        }
+        if k == 0 || k >= imu.len() {
+            continue;
+        }
+        // ∫ω over (t_a, t_b], each rate held over the interval that ends at its sample.
+        let mut q = Quat::identity();
+        let mut t = a.t_s;
+        let mut j = k;
+        while j < imu.len() && t < b.t_s {
+            let t1 = imu[j].t_s.min(b.t_s);
+            let dt = t1 - t;
+            let w = imu[j].gyr_rad_s;
+            if w.iter().all(|v| v.is_finite()) {
+                q *= attitude::rotation::quat_from_rotvec(&(w * dt));
+            }
+            t = t1;
+            j += 1;
+        }
+        let d_ref = a.q_nav_body.inverse() * b.q_nav_body;
+        let diff = attitude::rotation::error_angle(&d_ref, &q);
+        if diff > JUMP_MIN_RAD {
+            out.push(ResetEvent {
+                t_s: b.t_s,
+                source: "jump the gyro does not confirm".into(),
+                angle_rad: diff,
+            });
+        }
+    }
+    out
+}
+
+/// The smallest unconfirmed jump reported as a reset, rad (5°).
+pub const JUMP_MIN_RAD: f64 = 5.0 * std::f64::consts::PI / 180.0;
+/// A jump within this time of a logged reset is that reset, s.
+const RESET_MATCH_S: f64 = 0.5;
+/// Reference intervals longer than this are not checked for jumps, s.
+const MAX_JUMP_INTERVAL_S: f64 = 0.5;
+
+/// Body FRD → FLU (a rotation by π about x): `(x, y, z) → (x, −y, −z)`.
+pub fn frd_to_flu(v: [f64; 3]) -> Vec3<f64> {
+    Vec3::new(v[0], -v[1], -v[2])
+}
+
+/// A PX4 / ArduPilot attitude `q_ned_frd` (w, x, y, z) as `q_enu_flu`; `None` when it is not a
+/// finite, non-zero quaternion.
+pub fn ned_frd_wxyz_to_enu_flu(wxyz: [f64; 4]) -> Option<Quat<f64>> {
+    let q = attitude::rotation::try_quat_from_wxyz(wxyz)?;
+    Some(attitude::rotation::frames::ned_frd_to_enu_flu(&q))
+}
+
+/// Rotates an attitude against magnetic north into one against true north:
+/// `q_true = R_z(−D) ⊗ q_mag` in ENU for a declination `D` (east positive): a body facing
+/// magnetic north has the true heading `D`, clockwise from true north, a rotation by `−D` about
+/// up.
+pub fn magnetic_to_true(q_enu_body: &Quat<f64>, declination_rad: f64) -> Quat<f64> {
+    quat_from_axis_angle(&Vec3::z(), -declination_rad) * q_enu_body
+}
+
+/// First and last of a series of times.
+pub(crate) fn span(t: impl IntoIterator<Item = f64>) -> Option<(f64, f64)> {
+    let mut it = t.into_iter().filter(|v| v.is_finite());
+    let first = it.next()?;
+    let last = it.last().unwrap_or(first);
+    Some((first, last))
+}
