@@ -28,7 +28,7 @@ fn testdata(rel: &str) -> Option<PathBuf> {
     }
 }
 
-fn open(p: &PathBuf) -> FlightLog {
+fn open(p: &std::path::Path) -> FlightLog {
     FlightLog::open(p, &LogOptions::default()).unwrap()
 }
 
@@ -247,4 +247,72 @@ fn ros2_bag_same_samples_and_estimates_as_its_ulog() {
     let rmse = ms.sqrt().to_degrees();
     println!("bag vs ULog estimates: RMSE {rmse:.2e}°");
     assert!(rmse <= 0.05, "{rmse}°");
+}
+
+#[test]
+fn cli_info_calibrate_and_run_with_calibration() {
+    let Some(p) = testdata("px4/sample.ulg") else {
+        return;
+    };
+    let bin = env!("CARGO_BIN_EXE_attitude");
+    let o = std::process::Command::new(bin)
+        .arg("info")
+        .arg(&p)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let info = String::from_utf8_lossy(&o.stdout);
+    for s in [
+        "sensor_combined",
+        "17070",
+        "imu+mag",
+        "vehicle_attitude",
+        "reference",
+        "ATT_MAG_DECL",
+    ] {
+        assert!(info.contains(s), "{s} missing in\n{info}");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let cal = dir.path().join("calib.toml");
+    let o = std::process::Command::new(bin)
+        .arg("calibrate")
+        .arg(&p)
+        .arg("-o")
+        .arg(&cal)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    // This flight rotates mostly about the vertical: the magnetometer fit is refused, with why.
+    assert!(
+        err.contains("[mag] fit refused: orientation coverage"),
+        "{err}"
+    );
+    let c = attitude_cli::io::calib::Calibration::load(&cal).unwrap();
+    assert!(c.gyr.is_some() && c.mag.is_none() && c.acc.is_none());
+    let est = dir.path().join("est.csv");
+    let o = std::process::Command::new(bin)
+        .arg("run")
+        .arg(&p)
+        .arg("--calibration")
+        .arg(&cal)
+        .arg("-o")
+        .arg(&est)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows = std::fs::read_to_string(&est).unwrap().lines().count();
+    assert_eq!(rows, 17070 + 1, "one row per IMU sample and the header");
+    let o = std::process::Command::new(bin)
+        .arg("eval")
+        .arg(&est)
+        .arg("--truth")
+        .arg(&p)
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && out.contains("vehicle_attitude (onboard estimate)"),
+        "{out}"
+    );
 }

@@ -52,6 +52,10 @@ pub const REST_ACC_STD_M_S2: f64 = 0.2;
 pub const REST_MIN_S: f64 = 1.0;
 /// Smallest orientation coverage a fit accepts.
 pub const MIN_COVERAGE: f64 = 0.15;
+/// Largest relative RMS residual a fit accepts (a calibrated Earth field is constant to ~1–3 %
+/// in practice; a larger spread means the points are not on one ellipsoid: noise around a
+/// resting sensor, or a field that changed during the log).
+pub const MAX_RESIDUAL_REL: f64 = 0.05;
 /// Largest ratio of the fitted ellipsoid's longest to shortest axis.
 pub const MAX_AXIS_RATIO: f64 = 2.0;
 /// Rest orientations closer than this are one orientation (accelerometer fit), rad (20°).
@@ -117,13 +121,13 @@ impl Calibration {
         let ok = c
             .gyr
             .as_ref()
-            .is_none_or(|g| g.bias.iter().all(|v| v.is_finite()))
-            && c.mag.as_ref().is_none_or(|m| {
+            .map_or(true, |g| g.bias.iter().all(|v| v.is_finite()))
+            && c.mag.as_ref().map_or(true, |m| {
                 m.offset.iter().all(|v| v.is_finite()) && finite_matrix(&m.soft_iron)
             })
-            && c.acc
-                .as_ref()
-                .is_none_or(|a| a.bias.iter().all(|v| v.is_finite()) && finite_matrix(&a.matrix));
+            && c.acc.as_ref().map_or(true, |a| {
+                a.bias.iter().all(|v| v.is_finite()) && finite_matrix(&a.matrix)
+            });
         if !ok {
             bail!("{}: a calibration value is not finite", path.display());
         }
@@ -328,7 +332,7 @@ pub fn fit_ellipsoid(points: &[Vec3<f64>], model: EllipsoidModel) -> Result<Elli
     // Centre and scale the points first (conditioning); undone below.
     let c0 = pts.iter().fold(Vec3::zeros(), |a, b| a + b) / pts.len() as f64;
     let s0 = (pts.iter().map(|p| (p - c0).norm_squared()).sum::<f64>() / pts.len() as f64).sqrt();
-    if !(s0 > 0.0) {
+    if s0.is_nan() || s0 <= 0.0 {
         bail!("all points are equal");
     }
     let mut ata = SMatrix::<f64, 9, 9>::zeros();
@@ -377,7 +381,7 @@ pub fn fit_ellipsoid(points: &[Vec3<f64>], model: EllipsoidModel) -> Result<Elli
     let k = 1.0 + o.dot(&(q * o));
     let m = q / k;
     let eig = m.symmetric_eigen();
-    if !(eig.eigenvalues.iter().all(|l| *l > 0.0)) {
+    if !eig.eigenvalues.iter().all(|l| *l > 0.0) {
         bail!("the fitted quadric is not an ellipsoid (the points do not surround a centre)");
     }
     let lmin = eig.eigenvalues.min();
@@ -419,6 +423,14 @@ pub fn fit_ellipsoid(points: &[Vec3<f64>], model: EllipsoidModel) -> Result<Elli
             "orientation coverage {coverage:.3} < {MIN_COVERAGE} (the log rotates about too few \
              axes; rotate the sensor through all orientations); residual {:.2} %",
             residual_rel * 100.0
+        );
+    }
+    if residual_rel > MAX_RESIDUAL_REL {
+        bail!(
+            "residual {:.2} % RMS > {} % (the points are not on one ellipsoid: too little \
+             rotation for the noise, or a field that changed); coverage {coverage:.3}",
+            residual_rel * 100.0,
+            MAX_RESIDUAL_REL * 100.0
         );
     }
     if axis_ratio > MAX_AXIS_RATIO {
@@ -481,6 +493,20 @@ pub fn calibrate(input: &CalibInput) -> (Calibration, CalibReport) {
     if input.mag_ut.is_empty() {
         rep.mag.push("the log has no magnetometer".into());
     } else {
+        let norms: Vec<f64> = input
+            .mag_ut
+            .iter()
+            .map(|m| m.norm())
+            .filter(|n| n.is_finite())
+            .collect();
+        let mean = norms.iter().sum::<f64>() / norms.len().max(1) as f64;
+        let sd = (norms.iter().map(|n| (n - mean).powi(2)).sum::<f64>()
+            / norms.len().max(1) as f64)
+            .sqrt();
+        rep.mag.push(format!(
+            "before calibration: |m| = {mean:.3} µT mean, {:.2} % relative spread (RMS)",
+            100.0 * sd / mean
+        ));
         match fit_ellipsoid(input.mag_ut, EllipsoidModel::Full) {
             Ok(f) => {
                 rep.mag.push(fit_line(&f, "µT"));

@@ -11,8 +11,8 @@ pub fn describe(log: &FlightLog) -> String {
     let _ = writeln!(s, "{}: {}", log.path.display(), log.format.as_str());
     let _ = writeln!(
         s,
-        "{:<36} {:>4} {:>8} {:>9} {:>10}  {}",
-        "topic / message", "inst", "count", "rate Hz", "duration s", "used as"
+        "{:<36} {:>4} {:>8} {:>9} {:>10}  used as",
+        "topic / message", "inst", "count", "rate Hz", "duration s"
     );
     for st in &log.streams {
         let name = if st.kind.is_empty() {

@@ -264,18 +264,9 @@ impl FlightLog {
                 "{}: not a flight log (ULog, DataFlash or ROS 2 bag)",
                 path.display()
             ),
-            #[cfg(feature = "ulog")]
-            LogFormat::Ulog => ulog::read(path, opts)?,
-            #[cfg(feature = "dataflash")]
-            LogFormat::DataFlash => dataflash::read(path, opts)?,
-            #[cfg(feature = "ros2")]
-            LogFormat::Ros2 => ros2::read(path, opts)?,
-            #[allow(unreachable_patterns)]
-            other => bail!(
-                "{}: {} support is not compiled in (cargo feature of attitude-io)",
-                path.display(),
-                other.as_str()
-            ),
+            LogFormat::Ulog => read_ulog(path, opts)?,
+            LogFormat::DataFlash => read_dataflash(path, opts)?,
+            LogFormat::Ros2 => read_ros2(path, opts)?,
         };
         log.finish();
         if log.imu.is_empty() {
@@ -394,6 +385,32 @@ impl FlightLog {
     }
 }
 
+macro_rules! reader {
+    ($fn:ident, $feature:literal, $module:ident, $name:literal) => {
+        #[cfg(feature = $feature)]
+        fn $fn(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
+            $module::read(path, opts)
+        }
+        #[cfg(not(feature = $feature))]
+        fn $fn(path: &Path, _opts: &LogOptions) -> Result<FlightLog> {
+            bail!(
+                "{}: {} support is not compiled in (cargo feature `{}` of attitude-io)",
+                path.display(),
+                $name,
+                $feature
+            )
+        }
+    };
+}
+reader!(read_ulog, "ulog", ulog, "PX4 ULog");
+reader!(
+    read_dataflash,
+    "dataflash",
+    dataflash,
+    "ArduPilot DataFlash"
+);
+reader!(read_ros2, "ros2", ros2, "ROS 2 bag");
+
 /// One filter input of a [`FlightLog`], by index.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Event {
@@ -481,6 +498,10 @@ pub fn magnetic_to_true(q_enu_body: &Quat<f64>, declination_rad: f64) -> Quat<f6
 }
 
 /// First and last of a series of times.
+#[cfg_attr(
+    not(any(feature = "ulog", feature = "dataflash", feature = "ros2")),
+    allow(dead_code)
+)]
 pub(crate) fn span(t: impl IntoIterator<Item = f64>) -> Option<(f64, f64)> {
     let mut it = t.into_iter().filter(|v| v.is_finite());
     let first = it.next()?;

@@ -14,7 +14,7 @@ use super::{
     StreamInfo,
 };
 use anyhow::{anyhow, bail, Context, Result};
-use attitude::{Quat, Vec3};
+use attitude::Vec3;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -239,7 +239,6 @@ pub fn read(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
         }
         log.mag_source = Some(t.clone());
     }
-    let _ = Quat::<f64>::identity;
     log.streams = topics
         .into_iter()
         .map(|(name, t)| {
