@@ -38,6 +38,21 @@ pub enum Command {
     /// Estimate sensor calibration from a log (gyro bias at rest, magnetometer hard and soft
     /// iron, accelerometer bias and matrix from rest orientations) and write it as TOML.
     Calibrate(CalibrateArgs),
+    /// A flight log's IMU and magnetometer samples (converted to FLU, SI, µT) as a FORMAT.md CSV.
+    Export(ExportArgs),
+}
+
+/// `attitude export`.
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// The flight log.
+    pub input: PathBuf,
+    /// The CSV to write (`.gz` → gzip, `-` → stdout).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Flight-log stream selection.
+    #[command(flatten)]
+    pub log_opts: crate::io::log::LogOptions,
 }
 
 /// `attitude calibrate`.

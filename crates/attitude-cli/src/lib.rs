@@ -25,5 +25,6 @@ pub fn run(cli: cli::Cli) -> anyhow::Result<()> {
         cli::Command::Bench(a) => cmd::bench::run(&a),
         cli::Command::Info(a) => cmd::info::run(&a),
         cli::Command::Calibrate(a) => cmd::calibrate::run(&a),
+        cli::Command::Export(a) => cmd::export::run(&a),
     }
 }

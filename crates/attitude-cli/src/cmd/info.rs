@@ -106,6 +106,9 @@ pub fn describe(log: &FlightLog) -> String {
 /// Runs `attitude info`.
 pub fn run(a: &InfoArgs) -> Result<()> {
     let log = FlightLog::open(&a.input, &a.log_opts)?;
-    print!("{}", describe(&log));
+    use std::io::Write;
+    std::io::stdout()
+        .lock()
+        .write_all(describe(&log).as_bytes())?;
     Ok(())
 }

@@ -44,7 +44,9 @@ pub struct LogEstimate {
 
 /// Runs `filter` over a flight log, the magnetometer as separate updates at its own time
 /// stamps: for the robust filter through `update_mag(m, dt_mag)` with `dt_mag` the time since
-/// the previous magnetometer sample (its time constants then hold whatever the two rates);
+/// the previous magnetometer sample (its time constants then hold whatever the two rates; a
+/// sample before the first accelerometer update, when there is no inclination to reference the
+/// heading to yet, is applied right after that update);
 /// Madgwick and Mahony take one sample with all sensors, so there the magnetometer sample is
 /// given with the next IMU sample (at most one IMU interval late; a second magnetometer sample
 /// within one IMU interval replaces the first and is counted as `mag` in the summary all the
@@ -91,6 +93,11 @@ pub fn estimate(
         let mut f = Robust::<f64>::new(registry::robust_params::<f64>(tuning)?)
             .map_err(|e| anyhow::anyhow!("robust: {e}"))?;
         let mut pending = Status::empty();
+        // The heading needs an inclination: a magnetometer sample before the first
+        // accelerometer update is held and applied right after it (the latest one; an earlier
+        // held one is counted with an empty status).
+        let mut acc_seen = false;
+        let mut held: Option<usize> = None;
         for ev in events {
             match ev {
                 Event::Imu(i) => {
@@ -100,12 +107,25 @@ pub fn estimate(
                     if st != Status::DT_INVALID {
                         st |= f.update_acc(&a, dt);
                     }
+                    acc_seen |= st.contains(Status::ACC_USED);
+                    if acc_seen {
+                        if let Some(m) = held.take() {
+                            let sm = f.update_mag(&cal_mag(m), mag_dt(m));
+                            out.mag.count(sm);
+                            st |= sm;
+                        }
+                    }
                     st |= pending;
                     pending = Status::empty();
                     out.imu.count(st);
                     out.t_s.push(log.imu[i].t_s);
                     out.q_nav_body.push(f.attitude());
                     out.status.push(st);
+                }
+                Event::Mag(m) if use_mag && !acc_seen => {
+                    if held.replace(m).is_some() {
+                        out.mag.count(Status::empty());
+                    }
                 }
                 Event::Mag(m) if use_mag => {
                     let st = f.update_mag(&cal_mag(m), mag_dt(m));
@@ -114,6 +134,9 @@ pub fn estimate(
                 }
                 Event::Mag(_) => {}
             }
+        }
+        if held.is_some() {
+            out.mag.count(Status::empty());
         }
     } else {
         let mut f = registry::build::<f64>(filter, tuning)?;
@@ -417,7 +440,10 @@ pub fn eval(a: &crate::cli::EvalArgs, log_path: &Path, est: Option<&Path>) -> Re
     };
     let c = compare(&log, &t, &q, &name, a.mode, a.declination_deg)?;
     let origin = log.imu.first().map_or(0.0, |r| r.t_s);
-    print!("{}", report(&c, origin));
+    use std::io::Write;
+    std::io::stdout()
+        .lock()
+        .write_all(report(&c, origin).as_bytes())?;
     Ok(())
 }
 

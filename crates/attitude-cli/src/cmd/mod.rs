@@ -4,6 +4,7 @@ pub mod bench;
 pub mod calibrate;
 pub mod demo;
 pub mod eval;
+pub mod export;
 pub mod info;
 pub mod integrate;
 pub mod logs;
