@@ -36,11 +36,13 @@ pub fn run(a: &ExportArgs) -> Result<()> {
             }
             Event::Imu(i) => {
                 let r = &log.imu[i];
-                let m = mag.take().map(|m| {
-                    written += 1;
-                    m
-                });
-                let m = m.unwrap_or(attitude::Vec3::repeat(f64::NAN));
+                let m = match mag.take() {
+                    Some(m) => {
+                        written += 1;
+                        m
+                    }
+                    None => attitude::Vec3::repeat(f64::NAN),
+                };
                 w.write_row(&[
                     r.t_s,
                     r.gyr_rad_s.x,
