@@ -54,26 +54,32 @@ def run_vqf(gyr, acc, mag, ts):
     return out
 
 
-def run_fusion(gyr, acc, mag, ts):
+def fusion_setup(rate):
+    """Fusion's AHRS and gyroscope-bias estimator with the settings its README recommends."""
     import imufusion
 
+    ahrs = imufusion.Ahrs()
+    s = imufusion.AhrsSettings()
+    s.convention = imufusion.CONVENTION_ENU
+    s.gain = 0.5
+    s.gyroscope_range = 2000.0
+    s.acceleration_rejection = 10.0
+    s.magnetic_rejection = 10.0
+    s.rejection_timeout = int(5 * rate)
+    s.sample_rate = rate
+    ahrs.set_settings(s)
+    bias = imufusion.Bias()
+    bs = imufusion.BiasSettings()
+    bs.sample_rate = rate
+    bias.set_settings(bs)
+    return ahrs, bias
+
+
+def run_fusion(gyr, acc, mag, ts):
     rate = 1.0 / ts
     out = {}
     for mode in ("9d", "6d"):
-        ahrs = imufusion.Ahrs()
-        s = imufusion.AhrsSettings()
-        s.convention = imufusion.CONVENTION_ENU
-        s.gain = 0.5
-        s.gyroscope_range = 2000.0
-        s.acceleration_rejection = 10.0
-        s.magnetic_rejection = 10.0
-        s.rejection_timeout = int(5 * rate)
-        s.sample_rate = rate
-        ahrs.set_settings(s)
-        bias = imufusion.Bias()
-        bs = imufusion.BiasSettings()
-        bs.sample_rate = rate
-        bias.set_settings(bs)
+        ahrs, bias = fusion_setup(rate)
         g_dps = np.degrees(gyr)
         a_g = acc / 9.81
         q = np.empty((len(gyr), 4))

@@ -44,7 +44,8 @@ def main():
     write("vqf_9d", r["quat9D"])
     write("vqf_6d", r["quat6D"])
 
-    import imufusion
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    from broad_peers import fusion_setup
 
     held = mag.copy()
     last = np.array([np.nan] * 3)
@@ -52,22 +53,8 @@ def main():
         if np.all(np.isfinite(held[k])):
             last = held[k]
         held[k] = last
-    rate = 1.0 / ts
     for mode in ("9d", "6d"):
-        ahrs = imufusion.Ahrs()
-        s = imufusion.AhrsSettings()
-        s.convention = imufusion.CONVENTION_ENU
-        s.gain = 0.5
-        s.gyroscope_range = 2000.0
-        s.acceleration_rejection = 10.0
-        s.magnetic_rejection = 10.0
-        s.rejection_timeout = int(5 * rate)
-        s.sample_rate = rate
-        ahrs.set_settings(s)
-        bias = imufusion.Bias()
-        bs = imufusion.BiasSettings()
-        bs.sample_rate = rate
-        bias.set_settings(bs)
+        ahrs, bias = fusion_setup(1.0 / ts)
         q = np.empty((len(t), 4))
         for k in range(len(t)):
             gk = bias.update(np.degrees(gyr[k]))

@@ -58,24 +58,8 @@ pub fn estimate(
     calib: Option<&Calibration>,
 ) -> Result<LogEstimate> {
     let mut out = LogEstimate::default();
-    let imu_dt = |i: usize| -> f64 {
-        if i > 0 {
-            log.imu[i].t_s - log.imu[i - 1].t_s
-        } else if log.imu.len() > 1 {
-            log.imu[1].t_s - log.imu[0].t_s
-        } else {
-            f64::NAN
-        }
-    };
-    let mag_dt = |m: usize| -> f64 {
-        if m > 0 {
-            log.mag[m].t_s - log.mag[m - 1].t_s
-        } else if log.mag.len() > 1 {
-            log.mag[1].t_s - log.mag[0].t_s
-        } else {
-            f64::NAN
-        }
-    };
+    let imu_dt = |i: usize| interval_s(|k| log.imu[k].t_s, log.imu.len(), i);
+    let mag_dt = |m: usize| interval_s(|k| log.mag[k].t_s, log.mag.len(), m);
     let cal_imu = |i: usize| {
         let r = &log.imu[i];
         match calib {
@@ -166,6 +150,18 @@ pub fn estimate(
         }
     }
     Ok(out)
+}
+
+/// The interval ending at sample `i` of a series of `n` times (sample 0: the first interval;
+/// NaN for a single sample).
+fn interval_s(t: impl Fn(usize) -> f64, n: usize, i: usize) -> f64 {
+    if i > 0 {
+        t(i) - t(i - 1)
+    } else if n > 1 {
+        t(1) - t(0)
+    } else {
+        f64::NAN
+    }
 }
 
 /// `attitude run LOG -o OUT`: writes one row per IMU sample (RUN_HEADER columns).
