@@ -315,4 +315,38 @@ fn cli_info_calibrate_and_run_with_calibration() {
         o.status.success() && out.contains("vehicle_attitude (onboard estimate)"),
         "{out}"
     );
+    let o = std::process::Command::new(bin)
+        .args(["eval", "--csv"])
+        .arg(&p)
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && out.starts_with("trial,est,truth,mode"),
+        "{out}"
+    );
+    assert_eq!(out.lines().count(), 2);
+}
+
+#[test]
+fn cli_runs_a_bag_folder_as_one_log() {
+    let Some(bag) = testdata("ros2/sample_imu_mag") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let est = dir.path().join("bag.csv");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_attitude"))
+        .arg("run")
+        .arg(&bag)
+        .arg("-o")
+        .arg(&est)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("6759 magnetometer samples (/mag)"), "{err}");
+    assert_eq!(
+        std::fs::read_to_string(&est).unwrap().lines().count(),
+        17070 + 1
+    );
 }

@@ -508,7 +508,7 @@ fn quote(s: &str) -> String {
     }
 }
 
-fn csv_row(name: &str, r: &EvalResult) -> String {
+pub(crate) fn csv_row(name: &str, r: &EvalResult) -> String {
     let mut c = vec![
         quote(name),
         quote(&r.est.display().to_string()),

@@ -437,9 +437,17 @@ pub fn eval(a: &crate::cli::EvalArgs, log_path: &Path, est: Option<&Path>) -> Re
     let c = compare(&log, &t, &q, &name, a.mode, a.declination_deg)?;
     let origin = log.imu.first().map_or(0.0, |r| r.t_s);
     use std::io::Write;
-    std::io::stdout()
-        .lock()
-        .write_all(report(&c, origin).as_bytes())?;
+    let text = if a.csv {
+        // The same columns as `eval --csv`; the reset segments are in the table form only.
+        format!(
+            "{}\n{}\n",
+            super::eval::CSV_HEADER.join(","),
+            super::eval::csv_row(&super::eval::trial_name(&name), &c.result)
+        )
+    } else {
+        report(&c, origin)
+    };
+    std::io::stdout().lock().write_all(text.as_bytes())?;
     Ok(())
 }
 
