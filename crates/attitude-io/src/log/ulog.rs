@@ -65,7 +65,9 @@ impl Table {
 
 fn value(format: &FlattenedFormat, i: usize, data: &[u8]) -> f64 {
     let f = &format.fields[i];
-    let b = &data[f.offset as usize..];
+    let Some(b) = data.get(f.offset as usize..) else {
+        return f64::NAN;
+    };
     macro_rules! le {
         ($t:ty) => {{
             const N: usize = std::mem::size_of::<$t>();
@@ -331,14 +333,13 @@ pub fn read(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
         }
         if kind == ReferenceKind::Onboard {
             if let Some(c) = tab.col("quat_reset_counter") {
-                let dq = tab.cols3("delta_q_reset");
-                let dq0 = tab.col("delta_q_reset[0]");
+                // delta_q_reset = (w, x, y, z): the rotation the reset applied.
+                let dq = [0, 1, 2, 3].map(|i| tab.col(&format!("delta_q_reset[{i}]")));
                 for k in 1..c.len() {
                     if c[k] != c[k - 1] {
-                        let angle = match (dq0, dq) {
-                            (Some(w), Some(v)) => {
-                                let n =
-                                    (v[0][k].powi(2) + v[1][k].powi(2) + v[2][k].powi(2)).sqrt();
+                        let angle = match dq {
+                            [Some(w), Some(x), Some(y), Some(z)] => {
+                                let n = (x[k].powi(2) + y[k].powi(2) + z[k].powi(2)).sqrt();
                                 2.0 * n.atan2(w[k].abs())
                             }
                             _ => f64::NAN,
