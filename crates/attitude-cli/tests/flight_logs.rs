@@ -140,7 +140,11 @@ fn px4_small_yaw_reset_is_reported_and_scored_per_segment() {
     );
     assert!(r.source.contains("quat_reset_counter"));
     // delta_q_reset and the jump seen against the gyro agree: ≈ 120° (the testdata README).
-    assert!((r.angle_rad.to_degrees() - 120.0).abs() < 3.0, "{}", r.angle_rad.to_degrees());
+    assert!(
+        (r.angle_rad.to_degrees() - 120.0).abs() < 3.0,
+        "{}",
+        r.angle_rad.to_degrees()
+    );
     assert!(r.source.contains("gyro does not confirm"));
     // 6D: the heading from the gyro alone, so the reference's jump is the only heading change
     // the estimate does not share.
