@@ -206,8 +206,9 @@ impl Calibration {
                     s += &b;
                 }
                 None => {
+                    s += &format!("# [{sec}] not written:\n");
                     for l in lines {
-                        s += &format!("# [{sec}] not written: {l}\n");
+                        s += &format!("#   {l}\n");
                     }
                 }
             }
