@@ -39,10 +39,10 @@ fn run_and_compare(log: &FlightLog, mode: EvalMode, no_mag: bool) -> RefComparis
     };
     let e = estimate(log, FilterName::Default, &tuning, None).unwrap();
     assert_eq!(e.t_s.len(), log.imu.len(), "one output row per IMU sample");
-    assert_eq!(e.imu.rows as usize, log.imu.len());
+    assert_eq!(e.imu.rows_in as usize, log.imu.len());
     if !no_mag {
         assert_eq!(
-            e.mag.rows as usize,
+            e.mag.rows_in as usize,
             log.mag.len(),
             "every magnetometer sample an update"
         );

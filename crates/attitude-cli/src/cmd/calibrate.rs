@@ -17,13 +17,26 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
             log.mag.iter().map(|r| r.mag_ut).collect::<Vec<_>>(),
         )
     } else {
-        let (t, s) = super::run::read_samples(&a.input, &a.input_opts, false)?;
+        let (rows, problems) = crate::io::SampleRows::read_all(&a.input, &a.input_opts, false)?;
+        if !problems.is_empty() {
+            eprintln!(
+                "{}: {}; rows without a valid time are not used",
+                a.input.display(),
+                problems.describe()
+            );
+        }
+        let rows: Vec<_> = rows
+            .into_iter()
+            .filter(|r| r.row == crate::io::RowStatus::Ok)
+            .collect();
         let nan = attitude::Vec3::repeat(f64::NAN);
         (
-            t,
-            s.iter().map(|s| s.gyr_rad_s).collect(),
-            s.iter().map(|s| s.acc_m_s2.unwrap_or(nan)).collect(),
-            s.iter().filter_map(|s| s.mag).collect(),
+            rows.iter().map(|r| r.t_s).collect(),
+            rows.iter().map(|r| r.sample.gyr_rad_s).collect(),
+            rows.iter()
+                .map(|r| r.sample.acc_m_s2.unwrap_or(nan))
+                .collect(),
+            rows.iter().filter_map(|r| r.sample.mag).collect(),
         )
     };
     let (cal, rep) = calibrate(&CalibInput {

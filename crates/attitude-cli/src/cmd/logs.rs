@@ -95,32 +95,32 @@ pub fn estimate(
                     if acc_seen {
                         if let Some(m) = held.take() {
                             let sm = f.update_mag(&cal_mag(m), mag_dt(m));
-                            out.mag.count(sm);
+                            tally(&mut out.mag, sm);
                             st |= sm;
                         }
                     }
                     st |= pending;
                     pending = Status::empty();
-                    out.imu.count(st);
+                    tally(&mut out.imu, st);
                     out.t_s.push(log.imu[i].t_s);
                     out.q_nav_body.push(f.attitude());
                     out.status.push(st);
                 }
                 Event::Mag(m) if use_mag && !acc_seen => {
                     if held.replace(m).is_some() {
-                        out.mag.count(Status::empty());
+                        tally(&mut out.mag, Status::empty());
                     }
                 }
                 Event::Mag(m) if use_mag => {
                     let st = f.update_mag(&cal_mag(m), mag_dt(m));
-                    out.mag.count(st);
+                    tally(&mut out.mag, st);
                     pending |= st;
                 }
                 Event::Mag(_) => {}
             }
         }
         if held.is_some() {
-            out.mag.count(Status::empty());
+            tally(&mut out.mag, Status::empty());
         }
     } else {
         let mut f = registry::build::<f64>(filter, tuning)?;
@@ -136,20 +136,27 @@ pub fn estimate(
                         mag: mag.take(),
                     };
                     let st = f.update(&s);
-                    out.imu.count(st);
+                    tally(&mut out.imu, st);
                     out.t_s.push(log.imu[i].t_s);
                     out.q_nav_body.push(f.attitude());
                     out.status.push(st);
                 }
                 Event::Mag(m) if use_mag => {
                     mag = Some(cal_mag(m));
-                    out.mag.count(Status::MAG_USED);
+                    tally(&mut out.mag, Status::MAG_USED);
                 }
                 Event::Mag(_) => {}
             }
         }
     }
     Ok(out)
+}
+
+/// Counts one row (or magnetometer update) in and out with its status flags.
+fn tally(s: &mut RunSummary, st: Status) {
+    s.rows_in += 1;
+    s.rows_out += 1;
+    s.count(st);
 }
 
 /// The interval ending at sample `i` of a series of `n` times (sample 0: the first interval;
@@ -360,6 +367,10 @@ pub fn compare(
         estimate_invalid: est_invalid,
         estimate_rows: est_t_s.len() as u64,
         estimate_unmatched: used.iter().filter(|u| !**u).count() as u64,
+        truth_rejected: 0,
+        estimate_rejected: 0,
+        truth_problems: Default::default(),
+        estimate_problems: Default::default(),
         heading_offset_rad,
         stats,
     };
@@ -442,7 +453,7 @@ pub fn eval(a: &crate::cli::EvalArgs, log_path: &Path, est: Option<&Path>) -> Re
         format!(
             "{}\n{}\n",
             super::eval::CSV_HEADER.join(","),
-            super::eval::csv_row(&super::eval::trial_name(&name), &c.result)
+            super::eval::csv_row(&crate::io::trial_name(&name), &c.result)
         )
     } else {
         report(&c, origin)
@@ -488,7 +499,7 @@ pub fn plot(a: &crate::cli::PlotArgs) -> Result<()> {
     let title = a
         .title
         .clone()
-        .unwrap_or_else(|| super::plot::track_name(&a.input));
+        .unwrap_or_else(|| crate::io::trial_name(&a.input));
     crate::plot::plot_attitude(Some(&truth), &estimates, &a.output, &title)?;
     eprintln!("wrote {}", a.output.display());
     Ok(())
