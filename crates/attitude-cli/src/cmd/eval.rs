@@ -264,6 +264,16 @@ fn options(a: &EvalArgs) -> EvalOptions {
 /// Runs `attitude eval`.
 pub fn run(a: &EvalArgs) -> Result<()> {
     let o = options(a);
+    // Flight logs: the log's reference attitude is the truth.
+    match (&a.est, &a.truth) {
+        (Some(log), None) if super::logs::is_flight_log(log) => {
+            return super::logs::eval(a, log, None)
+        }
+        (Some(est), Some(log)) if super::logs::is_flight_log(log) => {
+            return super::logs::eval(a, log, Some(est))
+        }
+        _ => {}
+    }
     match (&a.truth_dir, &a.est_dir, &a.est, &a.truth) {
         (Some(td), Some(ed), _, _) => batch(td, ed, &o, a),
         (_, _, Some(est), Some(truth)) => {
@@ -514,7 +524,7 @@ fn quote(s: &str) -> String {
     }
 }
 
-fn csv_row(name: &str, r: &EvalResult) -> String {
+pub(crate) fn csv_row(name: &str, r: &EvalResult) -> String {
     let mut c = vec![
         quote(name),
         quote(&r.est.display().to_string()),
