@@ -141,3 +141,26 @@ fn a_jump_the_gyro_does_not_confirm_is_found_and_a_turn_it_confirms_is_not() {
     assert!((j[0].t_s - 1.5).abs() < 1e-9);
     assert!((j[0].angle_rad.to_degrees() - 30.0).abs() < 0.5);
 }
+
+/// A DataFlash file whose FMT record declares a message length below the 3-byte header: the
+/// decoder crate computes `length − 3` on it. Reading it is an error (or an empty log), never a
+/// panic that reaches the caller.
+#[test]
+fn a_crafted_dataflash_fmt_record_is_an_error_not_a_panic() {
+    let dir = std::env::temp_dir().join(format!("attitude-fmt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut bytes = vec![0xA3, 0x95, 0x80];
+    // FMT body: type, length, name[4], format[16], columns[64].
+    bytes.extend_from_slice(&[0x81, 0x01]);
+    bytes.extend_from_slice(b"IMU\0");
+    bytes.extend_from_slice(&[b'f'; 16]);
+    bytes.extend_from_slice(&[b'a'; 64]);
+    // A message of the crafted type.
+    bytes.extend_from_slice(&[0xA3, 0x95, 0x81, 0, 0, 0, 0]);
+    let p = dir.join("crafted.bin");
+    std::fs::write(&p, &bytes).unwrap();
+    let r = std::panic::catch_unwind(|| FlightLog::open(&p, &Default::default()));
+    assert!(r.is_ok(), "the reader panicked");
+    assert!(r.unwrap().is_err(), "a log without IMU samples is an error");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -60,37 +60,16 @@ pub fn read(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
         std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
     let reader = ardupilot_binlog::Reader::new(std::io::BufReader::new(file));
     let mut log = FlightLog::empty(path, LogFormat::DataFlash);
-    let mut by_key: BTreeMap<(String, u32), Vec<Entry>> = BTreeMap::new();
-    let mut counts: BTreeMap<(String, u32), (usize, Vec<f64>)> = BTreeMap::new();
-    let mut params: BTreeMap<String, f64> = BTreeMap::new();
-    let mut errors = 0usize;
-    for e in reader {
-        let e = match e {
-            Ok(e) => e,
-            Err(_) => {
-                errors += 1;
-                continue;
-            }
-        };
-        if e.name == "FMT" || e.name == "FMTU" || e.name == "UNIT" || e.name == "MULT" {
-            continue;
-        }
-        if e.name == "PARM" {
-            if let (Some(n), Some(v)) = (e.get_str("Name"), e.get_f64("Value")) {
-                params.insert(n.to_string(), v);
-            }
-        }
-        let k = key(&e);
-        let c = counts.entry(k.clone()).or_default();
-        c.0 += 1;
-        if let Some(t) = e.timestamp_usec {
-            c.1.push(t as f64 * 1e-6);
-        }
-        let base = e.name.trim_end_matches(|c: char| c.is_ascii_digit());
-        if matches!(base, "IMU" | "MAG" | "ATT") {
-            by_key.entry(k).or_default().push(e);
-        }
-    }
+    // The decoder crate can panic on a crafted FMT record (a length below its header size): a
+    // malformed file must be an error, never a crash, so its loop runs under catch_unwind.
+    let decoded = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| decode_all(reader)))
+        .map_err(|_| {
+            anyhow!(
+                "{}: the DataFlash decoder failed on a malformed record (FMT)",
+                path.display()
+            )
+        })?;
+    let (by_key, counts, params, errors) = decoded;
     if errors > 0 {
         log.notes.push(format!(
             "{errors} records could not be decoded (a cut-off or corrupt tail) and were skipped"
@@ -207,4 +186,49 @@ pub fn read(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
         })
         .collect();
     Ok(log)
+}
+
+/// Records of the log grouped by (name, instance), their counts and time stamps, the
+/// parameters, and the count of records that
+/// could not be decoded.
+type Decoded = (
+    BTreeMap<(String, u32), Vec<Entry>>,
+    BTreeMap<(String, u32), (usize, Vec<f64>)>,
+    BTreeMap<String, f64>,
+    usize,
+);
+
+fn decode_all<R: std::io::Read>(reader: ardupilot_binlog::Reader<R>) -> Decoded {
+    let mut by_key: BTreeMap<(String, u32), Vec<Entry>> = BTreeMap::new();
+    let mut counts: BTreeMap<(String, u32), (usize, Vec<f64>)> = BTreeMap::new();
+    let mut params: BTreeMap<String, f64> = BTreeMap::new();
+    let mut errors = 0usize;
+    for e in reader {
+        let e = match e {
+            Ok(e) => e,
+            Err(_) => {
+                errors += 1;
+                continue;
+            }
+        };
+        if e.name == "FMT" || e.name == "FMTU" || e.name == "UNIT" || e.name == "MULT" {
+            continue;
+        }
+        if e.name == "PARM" {
+            if let (Some(n), Some(v)) = (e.get_str("Name"), e.get_f64("Value")) {
+                params.insert(n.to_string(), v);
+            }
+        }
+        let k = key(&e);
+        let c = counts.entry(k.clone()).or_default();
+        c.0 += 1;
+        if let Some(t) = e.timestamp_usec {
+            c.1.push(t as f64 * 1e-6);
+        }
+        let base = e.name.trim_end_matches(|c: char| c.is_ascii_digit());
+        if matches!(base, "IMU" | "MAG" | "ATT") {
+            by_key.entry(k).or_default().push(e);
+        }
+    }
+    (by_key, counts, params, errors)
 }
