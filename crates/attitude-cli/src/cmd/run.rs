@@ -38,7 +38,8 @@ pub struct RunSummary {
 }
 
 impl RunSummary {
-    fn count(&mut self, s: Status) {
+    /// Counts the flags of one status (the row counts are the caller's).
+    pub fn count(&mut self, s: Status) {
         for (bit, c) in self.flag_counts.iter_mut().enumerate() {
             if s.0 & (1 << bit) != 0 {
                 *c += 1;
@@ -81,7 +82,7 @@ impl RunSummary {
 pub fn run(a: &RunArgs) -> Result<()> {
     // Validate the tuning once, before touching files.
     registry::build::<f64>(a.filter, &a.tuning)?;
-    if a.input.is_dir() {
+    if a.input.is_dir() && !super::logs::is_flight_log(&a.input) {
         return run_folder(a);
     }
     let output = a.output.clone();
@@ -172,9 +173,16 @@ pub fn run_file(
     out: &Path,
     bar: Option<&indicatif::ProgressBar>,
 ) -> Result<RunSummary> {
+    if super::logs::is_flight_log(input) {
+        return super::logs::run_log(a, input, out);
+    }
     if a.offline {
         return run_file_offline(a, input, out);
     }
+    let calib = match &a.calibration {
+        Some(p) => Some(crate::io::calib::Calibration::load(p)?),
+        None => None,
+    };
     let mut filter = registry::build::<f64>(a.filter, &a.tuning)?;
     let mut rows = SampleRows::open(input, &a.input_opts, false)?;
     let mut w = CsvWriter::create(out, &RUN_HEADER)?;
@@ -186,7 +194,11 @@ pub fn run_file(
         // A row the reader rejected is not given to the filter: the attitude is held.
         let status = match row.row {
             RowStatus::Ok => {
-                let s = filter.update(&row.sample);
+                let mut sample = row.sample;
+                if let Some(c) = &calib {
+                    c.apply(&mut sample);
+                }
+                let s = filter.update(&sample);
                 summary.count(s);
                 s.to_string()
             }

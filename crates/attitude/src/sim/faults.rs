@@ -339,7 +339,9 @@ impl Scenario {
             rate_hz,
             k: 0,
             n,
-            rng: SplitMix(super::SplitMix64(0x5eed_0008 ^ (rate_hz.to_bits()))),
+            rng: SplitMix(super::rng::SplitMix64::new(
+                0x5eed_0008 ^ (rate_hz.to_bits()),
+            )),
             _t: core::marker::PhantomData,
         }
     }
@@ -375,9 +377,10 @@ pub struct FaultRows<T> {
     _t: core::marker::PhantomData<T>,
 }
 
-/// The scenarios' noise generator ([`super::SplitMix64`]) with uniform and normal draws.
+/// The scenarios' noise: the project's generator ([`super::rng::SplitMix64`]) with draws in the
+/// scalar type `T`.
 #[derive(Clone, Debug)]
-struct SplitMix(super::SplitMix64);
+struct SplitMix(super::rng::SplitMix64);
 
 impl SplitMix {
     fn next_u64(&mut self) -> u64 {
