@@ -111,22 +111,22 @@
 #define ATT_STATE_VERSION 1
 
 // Size of `AttRobustF32`, bytes.
-#define ATT_ROBUST_F32_SIZE 640
+#define ATT_ROBUST_F32_SIZE 896
 
 // Size of `AttRobustF64`, bytes.
-#define ATT_ROBUST_F64_SIZE 1280
+#define ATT_ROBUST_F64_SIZE 1792
 
 // Size of `AttMahonyF32`, bytes.
-#define ATT_MAHONY_F32_SIZE 160
+#define ATT_MAHONY_F32_SIZE 192
 
 // Size of `AttMahonyF64`, bytes.
-#define ATT_MAHONY_F64_SIZE 288
+#define ATT_MAHONY_F64_SIZE 352
 
 // Size of `AttMadgwickF32`, bytes.
-#define ATT_MADGWICK_F32_SIZE 128
+#define ATT_MADGWICK_F32_SIZE 160
 
 // Size of `AttMadgwickF64`, bytes.
-#define ATT_MADGWICK_F64_SIZE 224
+#define ATT_MADGWICK_F64_SIZE 288
 
 // Size of `AttIntegratorF32`, bytes.
 #define ATT_INTEGRATOR_F32_SIZE 256
@@ -135,22 +135,22 @@
 #define ATT_INTEGRATOR_F64_SIZE 256
 
 // Bytes of a saved `AttRobustF32` state.
-#define ATT_ROBUST_F32_STATE_SIZE 302
+#define ATT_ROBUST_F32_STATE_SIZE 384
 
 // Bytes of a saved `AttRobustF64` state.
-#define ATT_ROBUST_F64_STATE_SIZE 566
+#define ATT_ROBUST_F64_STATE_SIZE 724
 
 // Bytes of a saved `AttMahonyF32` state.
-#define ATT_MAHONY_F32_STATE_SIZE 42
+#define ATT_MAHONY_F32_STATE_SIZE 58
 
 // Bytes of a saved `AttMahonyF64` state.
-#define ATT_MAHONY_F64_STATE_SIZE 74
+#define ATT_MAHONY_F64_STATE_SIZE 106
 
 // Bytes of a saved `AttMadgwickF32` state.
-#define ATT_MADGWICK_F32_STATE_SIZE 30
+#define ATT_MADGWICK_F32_STATE_SIZE 46
 
 // Bytes of a saved `AttMadgwickF64` state.
-#define ATT_MADGWICK_F64_STATE_SIZE 50
+#define ATT_MADGWICK_F64_STATE_SIZE 82
 
 // `att_integrator_*_init` method: first-order Runge-Kutta, not normalized (the seed's update).
 #define ATT_METHOD_RK1 0
@@ -257,7 +257,7 @@ typedef struct AttRobustSettings_f32 AttRobustSettingsF32;
 // The robust filter, single precision (caller-allocated; initialize with `att_robust_f32_init`).
 typedef struct AttRobustF32 {
   // Opaque storage.
-  uint64_t opaque[80];
+  uint64_t opaque[112];
 } AttRobustF32;
 
 // Full-scale ranges of the sensors, per axis; a reading at or beyond 0.999 × full scale counts
@@ -325,7 +325,7 @@ typedef struct AttRobustSettings_f64 AttRobustSettingsF64;
 // The robust filter, double precision.
 typedef struct AttRobustF64 {
   // Opaque storage.
-  uint64_t opaque[160];
+  uint64_t opaque[224];
 } AttRobustF64;
 
 // Settings of Mahony's PI complementary filter (the seed's).
@@ -350,7 +350,7 @@ typedef struct AttMahonySettings_f32 AttMahonySettingsF32;
 // Mahony's filter, single precision.
 typedef struct AttMahonyF32 {
   // Opaque storage.
-  uint64_t opaque[20];
+  uint64_t opaque[24];
 } AttMahonyF32;
 
 // Settings of Mahony's PI complementary filter (the seed's).
@@ -375,7 +375,7 @@ typedef struct AttMahonySettings_f64 AttMahonySettingsF64;
 // Mahony's filter, double precision.
 typedef struct AttMahonyF64 {
   // Opaque storage.
-  uint64_t opaque[36];
+  uint64_t opaque[44];
 } AttMahonyF64;
 
 // Settings of Madgwick's gradient-descent filter.
@@ -394,7 +394,7 @@ typedef struct AttMadgwickSettings_f32 AttMadgwickSettingsF32;
 // Madgwick's filter, single precision.
 typedef struct AttMadgwickF32 {
   // Opaque storage.
-  uint64_t opaque[16];
+  uint64_t opaque[20];
 } AttMadgwickF32;
 
 // Settings of Madgwick's gradient-descent filter.
@@ -413,7 +413,7 @@ typedef struct AttMadgwickSettings_f64 AttMadgwickSettingsF64;
 // Madgwick's filter, double precision.
 typedef struct AttMadgwickF64 {
   // Opaque storage.
-  uint64_t opaque[28];
+  uint64_t opaque[36];
 } AttMadgwickF64;
 
 // A gyro-only attitude integrator (one of the attitude-update methods), single precision.

@@ -94,70 +94,70 @@ pub const ATT_OBJECT_ALIGN: usize = 8;
 pub const ATT_STATE_VERSION: u16 = 1;
 
 /// Size of `AttRobustF32`, bytes.
-pub const ATT_ROBUST_F32_SIZE: usize = 640;
+pub const ATT_ROBUST_F32_SIZE: usize = 896;
 /// Size of `AttRobustF64`, bytes.
-pub const ATT_ROBUST_F64_SIZE: usize = 1280;
+pub const ATT_ROBUST_F64_SIZE: usize = 1792;
 /// Size of `AttMahonyF32`, bytes.
-pub const ATT_MAHONY_F32_SIZE: usize = 160;
+pub const ATT_MAHONY_F32_SIZE: usize = 192;
 /// Size of `AttMahonyF64`, bytes.
-pub const ATT_MAHONY_F64_SIZE: usize = 288;
+pub const ATT_MAHONY_F64_SIZE: usize = 352;
 /// Size of `AttMadgwickF32`, bytes.
-pub const ATT_MADGWICK_F32_SIZE: usize = 128;
+pub const ATT_MADGWICK_F32_SIZE: usize = 160;
 /// Size of `AttMadgwickF64`, bytes.
-pub const ATT_MADGWICK_F64_SIZE: usize = 224;
+pub const ATT_MADGWICK_F64_SIZE: usize = 288;
 /// Size of `AttIntegratorF32`, bytes.
 pub const ATT_INTEGRATOR_F32_SIZE: usize = 256;
 /// Size of `AttIntegratorF64`, bytes.
 pub const ATT_INTEGRATOR_F64_SIZE: usize = 256;
 
 /// Bytes of a saved `AttRobustF32` state.
-pub const ATT_ROBUST_F32_STATE_SIZE: usize = 302;
+pub const ATT_ROBUST_F32_STATE_SIZE: usize = 384;
 /// Bytes of a saved `AttRobustF64` state.
-pub const ATT_ROBUST_F64_STATE_SIZE: usize = 566;
+pub const ATT_ROBUST_F64_STATE_SIZE: usize = 724;
 /// Bytes of a saved `AttMahonyF32` state.
-pub const ATT_MAHONY_F32_STATE_SIZE: usize = 42;
+pub const ATT_MAHONY_F32_STATE_SIZE: usize = 58;
 /// Bytes of a saved `AttMahonyF64` state.
-pub const ATT_MAHONY_F64_STATE_SIZE: usize = 74;
+pub const ATT_MAHONY_F64_STATE_SIZE: usize = 106;
 /// Bytes of a saved `AttMadgwickF32` state.
-pub const ATT_MADGWICK_F32_STATE_SIZE: usize = 30;
+pub const ATT_MADGWICK_F32_STATE_SIZE: usize = 46;
 /// Bytes of a saved `AttMadgwickF64` state.
-pub const ATT_MADGWICK_F64_STATE_SIZE: usize = 50;
+pub const ATT_MADGWICK_F64_STATE_SIZE: usize = 82;
 
 /// The robust filter, single precision (caller-allocated; initialize with `att_robust_f32_init`).
 #[repr(C)]
 pub struct AttRobustF32 {
     /// Opaque storage.
-    pub opaque: [u64; 80],
+    pub opaque: [u64; 112],
 }
 /// The robust filter, double precision.
 #[repr(C)]
 pub struct AttRobustF64 {
     /// Opaque storage.
-    pub opaque: [u64; 160],
+    pub opaque: [u64; 224],
 }
 /// Mahony's filter, single precision.
 #[repr(C)]
 pub struct AttMahonyF32 {
     /// Opaque storage.
-    pub opaque: [u64; 20],
+    pub opaque: [u64; 24],
 }
 /// Mahony's filter, double precision.
 #[repr(C)]
 pub struct AttMahonyF64 {
     /// Opaque storage.
-    pub opaque: [u64; 36],
+    pub opaque: [u64; 44],
 }
 /// Madgwick's filter, single precision.
 #[repr(C)]
 pub struct AttMadgwickF32 {
     /// Opaque storage.
-    pub opaque: [u64; 16],
+    pub opaque: [u64; 20],
 }
 /// Madgwick's filter, double precision.
 #[repr(C)]
 pub struct AttMadgwickF64 {
     /// Opaque storage.
-    pub opaque: [u64; 28],
+    pub opaque: [u64; 36],
 }
 /// A gyro-only attitude integrator (one of the attitude-update methods), single precision.
 #[repr(C)]

@@ -193,6 +193,8 @@ pub(crate) fn common_params<T: Real>(c: &AttCommonSettings<T>) -> Option<CommonP
             acc_full_scale_m_s2: opt(c.limits.acc_full_scale_m_s2),
             mag_full_scale: opt(c.limits.mag_full_scale),
         },
+        // Not in the C settings (yet): the core's default.
+        recovery_time_s: CommonParams::<T>::default().recovery_time_s,
     })
 }
 

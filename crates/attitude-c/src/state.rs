@@ -90,11 +90,15 @@ impl<T: Real> SavedState<T> for ComplementaryState<T> {
             initialized,
             heading_initialized,
             time_since_init_s,
+            recovery_s,
+            last_gyr_rad_s,
         } = self;
         v.quat(q_nav_body);
         v.flag(initialized);
         v.flag(heading_initialized);
         v.real(time_since_init_s);
+        v.real(recovery_s);
+        vec3(v, last_gyr_rad_s);
     }
 }
 
@@ -133,6 +137,20 @@ impl<T: Real> SavedState<T> for RobustState<T> {
             rest,
             last_w_rad_s,
             last_rate_rad_s,
+            has_rate,
+            dt_nominal_s,
+            recovery_s,
+            recovery_elapsed_s,
+            acc_gate_lp_i,
+            acc_gate_n,
+            acc_gated_s,
+            acc_gated_rot_rad,
+            acc_disagree_s,
+            acc_gate_w_lp,
+            acc_gate_rot_m_s2,
+            acc_gate_armed,
+            acc_ref_i,
+            acc_ref_rate_i,
             mag,
         } = self;
         v.quat(q_i_b);
@@ -156,6 +174,20 @@ impl<T: Real> SavedState<T> for RobustState<T> {
         v.flag(rest);
         vec3(v, last_w_rad_s);
         v.real(last_rate_rad_s);
+        v.flag(has_rate);
+        v.real(dt_nominal_s);
+        v.real(recovery_s);
+        v.real(recovery_elapsed_s);
+        vec3(v, acc_gate_lp_i);
+        v.count(acc_gate_n);
+        v.real(acc_gated_s);
+        v.real(acc_gated_rot_rad);
+        v.real(acc_disagree_s);
+        vec3(v, acc_gate_w_lp);
+        v.real(acc_gate_rot_m_s2);
+        v.flag(acc_gate_armed);
+        vec3(v, acc_ref_i);
+        vec3(v, acc_ref_rate_i);
         let MagState {
             heading_initialized,
             cur_n,
