@@ -101,7 +101,8 @@ fn run_accounts_for_bad_rows() {
     assert!(l[11].ends_with(",gyr_invalid"), "{}", l[11]);
     assert!(l[21].contains("acc_invalid"), "{}", l[21]);
     assert!(l[31].contains("acc_zero"), "{}", l[31]);
-    assert!(l[41].contains("acc_rejected"), "{}", l[41]);
+    // 1e300 m/s² is beyond the accelerometer's full scale (16 g): saturated, not used.
+    assert!(l[41].contains("acc_saturated"), "{}", l[41]);
     for row in &l[1..] {
         let q: Vec<f64> = row.split(',').take(5).map(|c| c.parse().unwrap()).collect();
         let n = (q[1] * q[1] + q[2] * q[2] + q[3] * q[3] + q[4] * q[4]).sqrt();
