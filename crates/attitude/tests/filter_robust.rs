@@ -1,5 +1,6 @@
 //! Tests of the `Robust` filter: bias convergence, tilt, magnetic disturbance, state round trip,
-//! multi-rate updates, NaN robustness, and a BROAD regression.
+//! multi-rate updates, NaN robustness of the per-sensor updates, and a BROAD regression (the
+//! checks every filter shares are in `conformance.rs`).
 
 use attitude::filter::robust::{Robust, RobustParams};
 use attitude::filter::{ImuSample, OrientationFilter, Status};
@@ -260,6 +261,9 @@ fn synthetic_log(n: usize) -> Vec<ImuSample<f64>> {
         .collect()
 }
 
+/// The conformance suite (`conformance.rs`) checks split-and-restore, reset and invalid `dt` for
+/// every filter; this is the same split check on a log that reaches the states its input does
+/// not: rest and a sustained magnetic disturbance.
 #[test]
 fn split_and_restore_equals_unsplit_bit_exactly() {
     let log = synthetic_log(4000);
@@ -288,32 +292,6 @@ fn split_and_restore_equals_unsplit_bit_exactly() {
             );
         }
         assert_eq!(b.state(), whole.state());
-    }
-}
-
-#[test]
-fn reset_returns_to_initial_state() {
-    let log = synthetic_log(500);
-    let mut f = new_f64();
-    for s in &log {
-        f.update(s);
-    }
-    f.reset();
-    assert_eq!(f.state(), new_f64().state());
-}
-
-#[test]
-fn invalid_dt_is_rejected_and_state_unchanged() {
-    let log = synthetic_log(300);
-    let mut f = new_f64();
-    for s in &log {
-        f.update(s);
-    }
-    let before = f.state();
-    for dt in [f64::NAN, 0.0, -0.01, f64::INFINITY, 1e9, 1e-12] {
-        let st = f.update(&ImuSample { dt_s: dt, ..log[0] });
-        assert_eq!(st, Status::DT_INVALID);
-        assert_eq!(f.state(), before);
     }
 }
 
@@ -350,18 +328,6 @@ fn finite_unit<T: Real>(q: &Quat<T>) -> bool {
     [q.w, q.i, q.j, q.k].iter().all(|c| c.is_finite_val()) && (n - 1.0).abs() < 1e-3
 }
 
-fn arb_vec64() -> impl Strategy<Value = Vec3<f64>> {
-    let c = prop_oneof![
-        any::<f64>(),
-        -20.0..20.0f64,
-        Just(0.0),
-        Just(f64::NAN),
-        Just(f64::INFINITY),
-        Just(f64::MAX)
-    ];
-    (c.clone(), c.clone(), c).prop_map(|(x, y, z)| Vec3::new(x, y, z))
-}
-
 fn arb_vec32() -> impl Strategy<Value = Vec3<f32>> {
     let c = prop_oneof![
         any::<f32>(),
@@ -377,23 +343,10 @@ fn arb_vec32() -> impl Strategy<Value = Vec3<f32>> {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
+    /// The per-sensor updates (`update_gyr`, `update_acc`, `update_mag`, each with its own
+    /// `dt`); `update` itself is in the conformance suite.
     #[test]
-    fn arbitrary_input_never_makes_nan_f64(
-        steps in prop::collection::vec(
-            (arb_vec64(), prop::option::of(arb_vec64()), prop::option::of(arb_vec64()),
-             prop_oneof![any::<f64>(), 0.001..0.1f64]),
-            1..200)
-    ) {
-        let mut f = new_f64();
-        for (g, a, m, dt) in steps {
-            f.update(&ImuSample { dt_s: dt, gyr_rad_s: g, acc_m_s2: a, mag: m });
-            prop_assert!(f.state().is_finite());
-            prop_assert!(finite_unit(&f.attitude()));
-        }
-    }
-
-    #[test]
-    fn arbitrary_input_never_makes_nan_f32(
+    fn arbitrary_per_sensor_input_never_makes_nan_f32(
         steps in prop::collection::vec(
             (arb_vec32(), prop::option::of(arb_vec32()), prop::option::of(arb_vec32()),
              prop_oneof![any::<f32>(), 0.001..0.1f32]),

@@ -122,6 +122,25 @@ pub fn try_unit_quat<T: Real>(q: &Quaternion<T>) -> Option<Quat<T>> {
     try_unit_quat_scaled(q)
 }
 
+/// [`try_unit_quat`] for a state being restored: a quaternion that is already unit to rounding
+/// (`|‖q‖² − 1| ≤ 16ε`, as every attitude a filter produces is) is kept bit for bit, so that
+/// `set_state(state())` is exact; anything else is normalized as by [`try_unit_quat`].
+///
+/// ```
+/// use attitude::{Quat, nalgebra::Quaternion, filter::common::restored_unit_quat};
+/// let q = Quat::new_normalize(Quaternion::new(0.3_f64, -0.2, 0.9, 0.1));
+/// assert_eq!(restored_unit_quat(q.as_ref()).unwrap().coords, q.coords);
+/// assert!(restored_unit_quat(&Quaternion::new(f64::NAN, 0.0, 0.0, 0.0)).is_none());
+/// ```
+#[inline]
+pub fn restored_unit_quat<T: Real>(q: &Quaternion<T>) -> Option<Quat<T>> {
+    let n2 = q.w * q.w + q.i * q.i + q.j * q.j + q.k * q.k;
+    if (n2 - T::one()).abs() <= T::lit(16.0) * T::eps() {
+        return Some(Quat::new_unchecked(*q));
+    }
+    try_unit_quat(q)
+}
+
 /// [`try_unit_quat`] by scaling with the largest component first.
 #[cold]
 fn try_unit_quat_scaled<T: Real>(q: &Quaternion<T>) -> Option<Quat<T>> {

@@ -286,7 +286,7 @@ impl<T: Real> Madgwick<T> {
     /// Restores a state; a non-finite or zero attitude becomes identity and uninitialized.
     pub fn set_state(&mut self, state: MadgwickState<T>) {
         let mut s = state;
-        match common::try_unit_quat(s.q_nav_body.as_ref()) {
+        match common::restored_unit_quat(s.q_nav_body.as_ref()) {
             Some(q) => s.q_nav_body = q,
             None => {
                 s.q_nav_body = Quat::identity();

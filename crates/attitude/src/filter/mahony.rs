@@ -283,7 +283,7 @@ impl<T: Real> Mahony<T> {
     /// the bias is clamped to the anti-windup box.
     pub fn set_state(&mut self, state: MahonyState<T>) {
         let mut s = state;
-        match common::try_unit_quat(s.q_nav_body.as_ref()) {
+        match common::restored_unit_quat(s.q_nav_body.as_ref()) {
             Some(q) => s.q_nav_body = q,
             None => {
                 s.q_nav_body = Quat::identity();

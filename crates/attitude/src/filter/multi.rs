@@ -175,14 +175,65 @@ impl<T: Real, const N: usize> MahonyBank<T, N> {
     /// Processes one sample per filter and writes each filter's [`Status`]; the same as
     /// [`Mahony::update`] on every lane, bit for bit. Never allocates or panics.
     pub fn update(&mut self, samples: &BankSamples<T, N>, status: &mut [Status; N]) {
+        let k = Consts::new(self.scalar.params(), self.scalar.north_nav());
+        self.step(&k, samples, status);
+    }
+
+    /// Processes a stretch of samples (`samples[j]` one sample per filter) and writes every
+    /// filter's attitude `q_nav_body` and [`Status`] after each of them to `out_q[j]` and
+    /// `out_status[j]`; the same as [`Self::update`] per sample, bit for bit (the kernel
+    /// constants are derived from the parameters once per call instead of once per sample).
+    /// Processes `n = min` of the three lengths and returns `n`; never allocates or panics.
+    ///
+    /// ```
+    /// use attitude::filter::{Status, MahonyParams, multi::{MahonyBank, BankSamples}};
+    /// use attitude::Quat;
+    /// let mut bank = MahonyBank::<f32, 4>::new(MahonyParams::default()).unwrap();
+    /// let s = BankSamples {
+    ///     dt_s: [0.01; 4],
+    ///     gyr_rad_s: [[0.0; 4]; 3],
+    ///     acc_m_s2: [[0.0; 4], [0.0; 4], [9.81; 4]],
+    ///     mag: None,
+    /// };
+    /// let (mut q, mut st) = ([[Quat::identity(); 4]; 3], [[Status::empty(); 4]; 3]);
+    /// assert_eq!(bank.update_batch(&[s; 3], &mut q, &mut st), 3);
+    /// assert!(st[0][1].contains(Status::INITIALIZED) && st[2][1].contains(Status::ACC_USED));
+    /// ```
+    pub fn update_batch(
+        &mut self,
+        samples: &[BankSamples<T, N>],
+        out_q: &mut [[Quat<T>; N]],
+        out_status: &mut [[Status; N]],
+    ) -> usize {
+        let k = Consts::new(self.scalar.params(), self.scalar.north_nav());
+        let mut n = 0;
+        for ((s, q), st) in samples
+            .iter()
+            .zip(out_q.iter_mut())
+            .zip(out_status.iter_mut())
+        {
+            self.step(&k, s, st);
+            for (i, qi) in q.iter_mut().enumerate() {
+                if let Some(a) = self.attitude(i) {
+                    *qi = a;
+                }
+            }
+            n += 1;
+        }
+        n
+    }
+
+    /// One sample per filter with the kernel constants `k` of the current parameters.
+    #[inline(always)]
+    fn step(&mut self, k: &Consts<T>, samples: &BankSamples<T, N>, status: &mut [Status; N]) {
         let p = *self.scalar.params();
         let mut scalar = [p.propagation != Propagation::Exp; N];
         if p.propagation == Propagation::Exp {
             match (&samples.mag, p.use_mag) {
-                (Some(m), true) => self.kernel::<true>(samples, m, status, &mut scalar),
+                (Some(m), true) => self.kernel::<true>(k, samples, m, status, &mut scalar),
                 _ => {
                     let m = &samples.acc_m_s2; // unused by the 6D kernel
-                    self.kernel::<false>(samples, m, status, &mut scalar)
+                    self.kernel::<false>(k, samples, m, status, &mut scalar)
                 }
             }
         }
@@ -203,14 +254,12 @@ impl<T: Real, const N: usize> MahonyBank<T, N> {
     #[inline(always)]
     fn kernel<const MAG: bool>(
         &mut self,
+        k: &Consts<T>,
         s: &BankSamples<T, N>,
         mag: &[[T; N]; 3],
         status: &mut [Status; N],
         scalar: &mut [bool; N],
     ) {
-        let p = self.scalar.params();
-        let north = *self.scalar.north_nav();
-        let k = Consts::new(p, &north);
         // One lane per iteration, written so that the loop vectorizer runs several lanes per
         // instruction (`lane` is branch-free; `i < N`, the arrays' length, so no bounds checks).
         for i in 0..N {
@@ -218,7 +267,7 @@ impl<T: Real, const N: usize> MahonyBank<T, N> {
             let b = [self.bias[0][i], self.bias[1][i], self.bias[2][i]];
             let tsi = self.time_since_init_s[i];
             let r = lane::<T, MAG>(
-                &k,
+                k,
                 q,
                 b,
                 tsi,

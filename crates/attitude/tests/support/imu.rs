@@ -70,3 +70,53 @@ pub fn faulty<T: Real>() -> Vec<ImuSample<T>> {
         })
         .collect()
 }
+
+/// [`faulty`] with extremes inserted at sample 100: an infinite rate with a 1e30 accelerometer,
+/// ±1e30 rates with a 1e-30 accelerometer, an infinite accelerometer, and 1e3 rad/s with no
+/// accelerometer (each also as the magnetometer); preceded by [`REST`] samples at rest (the
+/// start attitude, the gyro bias only), long enough for rest detection.
+#[allow(dead_code)]
+pub fn faulty_extreme<T: Real>() -> Vec<ImuSample<T>> {
+    let mut v = faulty::<T>();
+    let first = v[0];
+    let q0 = Coning {
+        half_angle_rad: 25f64.to_radians(),
+        freq_hz: 0.7,
+    }
+    .attitude(0.0);
+    let rest = ImuSample {
+        gyr_rad_s: Vec3::new(0.02, -0.01, 0.015).map(T::lit),
+        acc_m_s2: Some((up_in_body(&q0) * 9.81).map(T::lit)),
+        mag: Some(
+            q0.inverse_transform_vector(&Vec3::new(0.0, 20.0, -40.0))
+                .map(T::lit),
+        ),
+        ..first
+    };
+    let big = T::lit(1e30);
+    let inf = T::lit(f64::INFINITY);
+    let tiny = T::lit(1e-30);
+    let extremes = [
+        (
+            Vec3::new(inf, T::zero(), T::zero()),
+            Some(Vec3::new(big, big, big)),
+        ),
+        (Vec3::new(big, -big, big), Some(Vec3::new(tiny, tiny, tiny))),
+        (Vec3::zeros(), Some(Vec3::new(T::zero(), T::zero(), inf))),
+        (Vec3::new(T::lit(1e3), T::zero(), T::zero()), None),
+    ];
+    for (k, (g, a)) in extremes.into_iter().enumerate() {
+        let mut s = v[100 + k];
+        s.gyr_rad_s = g;
+        s.acc_m_s2 = a;
+        s.mag = a;
+        v.insert(100 + k, s);
+    }
+    let mut out = vec![rest; REST];
+    out.extend(v);
+    out
+}
+
+/// Samples at rest before [`faulty_extreme`]'s faulty part (2.5 s).
+#[allow(dead_code)]
+pub const REST: usize = 500;

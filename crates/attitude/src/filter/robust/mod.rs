@@ -616,8 +616,13 @@ impl<T: Real> OrientationFilter<T> for Robust<T> {
 
     /// Sets `q_E_B`; keeps the bias and the magnetic reference. The accelerometer low-pass is
     /// re-aligned so that the inclination is then corrected gradually (time constant `τ_acc`),
-    /// not reset at the next sample; the heading is marked initialized.
+    /// not reset at the next sample; the heading is marked initialized. A non-finite or zero
+    /// quaternion is ignored; any other is normalized first.
     fn set_attitude(&mut self, q_nav_body: &Quat<T>) {
+        let Some(q) = super::common::try_unit_quat(q_nav_body.as_ref()) else {
+            return;
+        };
+        let q_nav_body = &q;
         let s = &mut self.state;
         s.delta_rad = T::zero();
         s.q_e1_i = q_nav_body * s.q_i_b.inverse();
