@@ -1,12 +1,14 @@
-//! Optimization guard: the filters' outputs on a fixed, fault-laden input equal those recorded
-//! in `tests/data/filter_golden.txt` to rounding (f64: 1e-10 rad, f32: 2e-5 rad), and every
-//! sample's status is identical.
+//! Optimization guard: the filters' outputs (Mahony, Madgwick, Robust) on a fixed, fault-laden
+//! input equal those recorded in `tests/data/filter_golden.txt` to rounding (f64: 1e-10 rad,
+//! f32: 2e-5 rad), and every sample's status is identical.
 //!
-//! The fixture was written by the implementation before the speed work (issue 5); rewrite it
-//! only for an intended change of results: `ATTITUDE_BLESS=1 cargo test -p attitude --test filter_golden`.
+//! The fixture was written by the implementation before the speed work (issue 5); the robust
+//! rows (at the end) were added with issue 8's conformance suite. Rewrite it only for an
+//! intended change of results: `ATTITUDE_BLESS=1 cargo test -p attitude --test filter_golden`.
 
+use attitude::filter::robust::{Robust, RobustParams};
 use attitude::filter::{
-    Madgwick, MadgwickParams, Mahony, MahonyParams, OrientationFilter, Propagation,
+    ImuSample, Madgwick, MadgwickParams, Mahony, MahonyParams, OrientationFilter, Propagation,
 };
 use attitude::rotation::error_angle;
 use attitude::{nalgebra, Quat, Real};
@@ -44,7 +46,40 @@ fn madgwick<T: Real + 'static>(nine: bool, prop: Propagation) -> Box<dyn Orienta
     )
 }
 
+/// `Robust` with its defaults; 6D is the same input without the magnetometer (it has no
+/// propagation choice).
+fn robust<T: Real + 'static>() -> Box<dyn OrientationFilter<T>> {
+    Box::new(Robust::new(RobustParams::default()).unwrap())
+}
+
 /// One line per recorded sample: `name k status w x y z`, plus a final status checksum line.
+fn record_one<T: Real>(
+    name: &str,
+    f: &mut dyn OrientationFilter<T>,
+    data: &[ImuSample<T>],
+    out: &mut String,
+) {
+    let mut sum = 0u64;
+    for (k, s) in data.iter().enumerate() {
+        let st = f.update(s);
+        sum = sum.wrapping_mul(31).wrapping_add(st.0 as u64);
+        if k % EVERY == EVERY - 1 {
+            let q = f.attitude();
+            writeln!(
+                out,
+                "{name} {k} {} {:e} {:e} {:e} {:e}",
+                st.0,
+                q.w.to_f64(),
+                q.i.to_f64(),
+                q.j.to_f64(),
+                q.k.to_f64()
+            )
+            .unwrap();
+        }
+    }
+    writeln!(out, "{name} status_checksum {sum}").unwrap();
+}
+
 fn record<T: Real + 'static>(prec: &str, out: &mut String) {
     let data = imu::faulty::<T>();
     let filters: [(&str, Make<T>); 2] = [("mahony", mahony::<T>), ("madgwick", madgwick::<T>)];
@@ -52,29 +87,23 @@ fn record<T: Real + 'static>(prec: &str, out: &mut String) {
         for nine in [false, true] {
             for (pname, prop) in [("exp", Propagation::Exp), ("rk2", Propagation::Rk2)] {
                 let name = format!("{fname}-{prec}-{}-{pname}", if nine { "9d" } else { "6d" });
-                let mut f = make(nine, prop);
-                let mut sum = 0u64;
-                for (k, s) in data.iter().enumerate() {
-                    let st = f.update(s);
-                    sum = sum.wrapping_mul(31).wrapping_add(st.0 as u64);
-                    if k % EVERY == EVERY - 1 {
-                        let q = f.attitude();
-                        writeln!(
-                            out,
-                            "{name} {k} {} {:e} {:e} {:e} {:e}",
-                            st.0,
-                            q.w.to_f64(),
-                            q.i.to_f64(),
-                            q.j.to_f64(),
-                            q.k.to_f64()
-                        )
-                        .unwrap();
-                    }
-                }
-                writeln!(out, "{name} status_checksum {sum}").unwrap();
+                record_one(&name, &mut *make(nine, prop), &data, out);
             }
         }
     }
+}
+
+/// The robust filter's rows (recorded after the others, which they leave unchanged).
+fn record_robust<T: Real + 'static>(prec: &str, out: &mut String) {
+    let nine = imu::faulty::<T>();
+    let six: Vec<ImuSample<T>> = nine.iter().map(|s| ImuSample { mag: None, ..*s }).collect();
+    record_one(&format!("robust-{prec}-6d"), &mut *robust::<T>(), &six, out);
+    record_one(
+        &format!("robust-{prec}-9d"),
+        &mut *robust::<T>(),
+        &nine,
+        out,
+    );
 }
 
 #[test]
@@ -82,6 +111,8 @@ fn filters_match_the_recorded_outputs() {
     let mut now = String::new();
     record::<f64>("f64", &mut now);
     record::<f32>("f32", &mut now);
+    record_robust::<f64>("f64", &mut now);
+    record_robust::<f32>("f32", &mut now);
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/filter_golden.txt");
     if std::env::var_os("ATTITUDE_BLESS").is_some() {
         std::fs::write(path, &now).unwrap();
