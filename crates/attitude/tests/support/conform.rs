@@ -358,7 +358,7 @@ pub fn check_stream<T: Real, F: Subject<T>>(f: &mut F, input: &[ImuSample<T>]) {
         assert_invariants(f, s);
         // NaN, ≤ 0, infinite or ≥ 1e9 s: every filter must reject it.
         let must_reject =
-            !(s.dt_s > T::zero()) || !s.dt_s.is_finite_val() || s.dt_s.to_f64() >= 1e9;
+            !s.dt_s.is_finite_val() || s.dt_s.to_f64() <= 0.0 || s.dt_s.to_f64() >= 1e9;
         assert!(
             !must_reject || st.contains(Status::DT_INVALID),
             "{st} for {s:?}"
