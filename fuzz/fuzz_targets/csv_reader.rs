@@ -147,7 +147,10 @@ fuzz_target!(|data: &[u8]| {
             }
             Err(e) => {
                 let msg = format!("{e:#}");
-                assert!(msg.contains(&name), "an error that does not name the file: {msg}");
+                assert!(
+                    msg.contains(&name),
+                    "an error that does not name the file: {msg}"
+                );
                 errs += 1;
             }
         }

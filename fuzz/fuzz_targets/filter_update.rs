@@ -107,8 +107,8 @@ fn check<T: Real>(filter: u8, c: u8, q: [T; 4], input: &[ImuSample<T>]) {
     }
     match filter % 4 {
         0 => all(&|| mahony::<T>(c % 12), q, input),
-        1 => all(&|| madgwick::<T>(c % 8), q, input),
-        2 => all(&|| robust::<T>(c % 3), q, input),
+        1 => all(&|| madgwick::<T>(c % 12), q, input),
+        2 => all(&|| robust::<T>(c % 9), q, input),
         _ => all(&|| bank::<T>(c % 4), q, input),
     }
 }

@@ -155,11 +155,20 @@ macro_rules! conformance {
                 }
             }
 
+            /// Every configuration through the invariants and the batch; the first four (which
+            /// differ in propagation or estimators) also through split, reset and allocation
+            /// (the proptests take every configuration through every check).
             #[test]
             fn fault_laden_input_every_configuration() {
                 let input = imu::faulty_extreme::<$t>();
                 for c in 0..$configs {
-                    check_all(&|| $make::<$t>(c), &input);
+                    let make = || $make::<$t>(c);
+                    if c < 4 {
+                        check_all(&make, &input);
+                    } else {
+                        check_stream(&mut make(), &input);
+                        check_batch(&make, &input);
+                    }
                 }
             }
         }
@@ -168,10 +177,10 @@ macro_rules! conformance {
 
 conformance!(mahony_f64, f64, any_f64, mahony, 12u8);
 conformance!(mahony_f32, f32, any_f32, mahony, 12u8);
-conformance!(madgwick_f64, f64, any_f64, madgwick, 8u8);
-conformance!(madgwick_f32, f32, any_f32, madgwick, 8u8);
-conformance!(robust_f64, f64, any_f64, robust, 3u8);
-conformance!(robust_f32, f32, any_f32, robust, 3u8);
+conformance!(madgwick_f64, f64, any_f64, madgwick, 12u8);
+conformance!(madgwick_f32, f32, any_f32, madgwick, 12u8);
+conformance!(robust_f64, f64, any_f64, robust, 9u8);
+conformance!(robust_f32, f32, any_f32, robust, 9u8);
 conformance!(bank_f64, f64, any_f64, bank, 4u8);
 conformance!(bank_f32, f32, any_f32, bank, 4u8);
 
@@ -226,9 +235,9 @@ fn mahony_set_state_garbage_is_sanitized() {
     proptest!(|(q in prop::array::uniform4(any_f64()), b in vec3(any_f64()), t in any_f64())| {
         let mut f = mahony::<f64>(0);
         let mut s = f.state();
-        s.q_nav_body = Quat::new_unchecked(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]));
+        s.core.q_nav_body = Quat::new_unchecked(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]));
         s.gyr_bias_rad_s = b;
-        s.time_since_init_s = t;
+        s.core.time_since_init_s = t;
         f.set_state(s);
         assert_invariants(&f, &s);
     });

@@ -7,6 +7,7 @@
 //! intended change of results: `ATTITUDE_BLESS=1 cargo test -p attitude --test filter_golden`.
 
 use attitude::filter::robust::{Robust, RobustParams};
+use attitude::filter::CommonParams;
 use attitude::filter::{
     ImuSample, Madgwick, MadgwickParams, Mahony, MahonyParams, OrientationFilter, Propagation,
 };
@@ -24,10 +25,13 @@ type Make<T> = fn(bool, Propagation) -> Box<dyn OrientationFilter<T>>;
 fn mahony<T: Real + 'static>(nine: bool, prop: Propagation) -> Box<dyn OrientationFilter<T>> {
     Box::new(
         Mahony::new(MahonyParams {
-            use_mag: nine,
-            propagation: prop,
             ki: T::lit(0.5),
-            init_period_s: T::lit(0.5),
+            common: CommonParams {
+                use_mag: nine,
+                propagation: prop,
+                init_period_s: T::lit(0.5),
+                ..Default::default()
+            },
             ..Default::default()
         })
         .unwrap(),
@@ -37,9 +41,12 @@ fn mahony<T: Real + 'static>(nine: bool, prop: Propagation) -> Box<dyn Orientati
 fn madgwick<T: Real + 'static>(nine: bool, prop: Propagation) -> Box<dyn OrientationFilter<T>> {
     Box::new(
         Madgwick::new(MadgwickParams {
-            use_mag: nine,
-            propagation: prop,
-            init_period_s: T::lit(0.5),
+            common: CommonParams {
+                use_mag: nine,
+                propagation: prop,
+                init_period_s: T::lit(0.5),
+                ..Default::default()
+            },
             ..Default::default()
         })
         .unwrap(),

@@ -8,8 +8,8 @@ use super::alloc_count::allocations;
 use attitude::filter::multi::{BankSamples, MahonyBank};
 use attitude::filter::robust::{Robust, RobustParams, RobustState};
 use attitude::filter::{
-    ImuSample, Madgwick, MadgwickParams, MadgwickState, Mahony, MahonyParams, MahonyState,
-    OrientationFilter, Propagation, Status,
+    CommonParams, ImuSample, Madgwick, MadgwickParams, MadgwickState, Mahony, MahonyParams,
+    MahonyState, OrientationFilter, Propagation, Status,
 };
 use attitude::{nalgebra, Quat, Real, Vec3};
 use std::fmt::Debug;
@@ -39,7 +39,7 @@ pub fn bias_in_box<T: Real>(s: &MahonyState<T>, limit: T) -> Result<(), String> 
         .gyr_bias_rad_s
         .iter()
         .all(|b| b.is_finite_val() && b.abs() <= limit)
-        && s.time_since_init_s.is_finite_val();
+        && s.core.time_since_init_s.is_finite_val();
     ok.then_some(())
         .ok_or_else(|| format!("bias or time outside its range: {s:?}"))
 }
@@ -226,58 +226,64 @@ pub const PROPAGATIONS: [Propagation; 4] = [
     Propagation::Rk4,
 ];
 
-pub fn mahony<T: Real>(c: u8) -> Mahony<T> {
-    let base = MahonyParams {
+/// The options every filter shares, by configuration number: the propagation `c mod 4`; then
+/// 9D with an acceleration gate and a fast-convergence phase, 6D without a gate, or the defaults.
+pub fn common<T: Real>(c: u8) -> CommonParams<T> {
+    let d = CommonParams {
         propagation: PROPAGATIONS[c as usize % 4],
         ..Default::default()
     };
-    let p = match c / 4 % 3 {
-        // a large integral gain, to exercise the anti-windup box
-        0 => MahonyParams {
-            ki: T::lit(5.0),
+    match c / 4 % 3 {
+        0 => CommonParams {
+            acc_rejection_m_s2: Some(T::lit(2.0)),
             init_period_s: T::lit(0.05),
-            ..base
+            ..d
         },
-        // 6D, no rejection gate
-        1 => MahonyParams {
+        1 => CommonParams {
             use_mag: false,
-            acc_rejection_m_s2: None,
             init_period_s: T::lit(0.05),
-            ..base
+            ..d
         },
-        _ => base,
-    };
-    Mahony::new(p).unwrap()
+        _ => d,
+    }
+}
+
+pub fn mahony<T: Real>(c: u8) -> Mahony<T> {
+    Mahony::new(MahonyParams {
+        common: common(c),
+        ki: if c % 3 == 0 {
+            T::lit(5.0) // a large integral gain, to exercise the anti-windup box
+        } else {
+            MahonyParams::<T>::default().ki
+        },
+        ..Default::default()
+    })
+    .unwrap()
 }
 
 pub fn madgwick<T: Real>(c: u8) -> Madgwick<T> {
-    let base = MadgwickParams {
-        propagation: PROPAGATIONS[c as usize % 4],
-        init_period_s: T::lit(0.05),
+    Madgwick::new(MadgwickParams {
+        common: common(c),
         ..Default::default()
-    };
-    let p = match c / 4 % 2 {
-        0 => base,
-        _ => MadgwickParams {
-            use_mag: false,
-            acc_rejection_m_s2: None,
-            ..base
-        },
-    };
-    Madgwick::new(p).unwrap()
+    })
+    .unwrap()
 }
 
+/// The robust filter: `c mod 3` picks the optional estimators (defaults, all on with a
+/// magnetometer latency, all off); `c / 3` the shared options of [`common`] (the robust filter
+/// ignores the propagation).
 pub fn robust<T: Real>(c: u8) -> Robust<T> {
-    let d = RobustParams::<T>::default();
+    let d = RobustParams::<T> {
+        common: common(c / 3 * 4),
+        ..Default::default()
+    };
     let p = match c % 3 {
         0 => d,
-        // every optional estimator on, with a magnetometer latency
         1 => RobustParams {
             mag_bias_estimation: true,
             mag_delay_s: T::lit(0.02),
             ..d
         },
-        // every optional estimator off
         _ => RobustParams {
             motion_bias_estimation: false,
             rest_bias_estimation: false,
@@ -291,10 +297,14 @@ pub fn robust<T: Real>(c: u8) -> Robust<T> {
 pub fn bank<T: Real>(c: u8) -> Bank<T> {
     // Exp runs the vector kernel; any other propagation every lane's scalar filter.
     let p = MahonyParams {
-        propagation: [Propagation::Exp, Propagation::Rk4][c as usize % 2],
-        use_mag: c / 2 % 2 == 0,
+        common: CommonParams {
+            propagation: [Propagation::Exp, Propagation::Rk4][c as usize % 2],
+            use_mag: (c / 2).is_multiple_of(2),
+            acc_rejection_m_s2: Some(T::lit(2.0)),
+            init_period_s: T::lit(0.05),
+            ..Default::default()
+        },
         ki: T::lit(0.5),
-        init_period_s: T::lit(0.05),
         ..Default::default()
     };
     BankLanes(MahonyBank::new(p).unwrap())
