@@ -1,30 +1,34 @@
-//! Fuzz target: the log reader (`attitude_io::RecordReader`), on arbitrary file contents (plain
-//! or gzip, found by content) with one of a few input-option sets (first byte). The contract:
+//! Fuzz target: the log reader (`attitude_io`), on arbitrary file contents (plain or gzip, found
+//! by content) with one of a few input-option sets (first byte), through both of its layers:
+//! `RecordReader` (rows as records) and `SampleRows` (rows as filter samples, as `attitude run`
+//! reads them), the samples fed to the robust filter. The contract (the crate's row rules):
 //!
-//! - it never panics, and every data row is either a sample (an `Ok(Record)`) or accounted for
-//!   by a reported error: without an error the reader yields exactly one record per data row
-//!   (counted independently with the `csv` crate over the same bytes); with errors, it yields no
-//!   more items than rows, every error names the file, and a file that the `csv` crate cannot
-//!   read at all is never accepted silently;
-//! - every record is sane: consecutive `index`, non-decreasing line numbers, finite and strictly
-//!   increasing time, finite sensor vectors, a unit quaternion;
-//! - the records, turned into samples as `attitude run` does, keep the default filter's attitude
-//!   a finite unit quaternion.
-//!
-//! When the row rules change (bad cells as missing values, short rows as `row_invalid`), the
-//! counting assertion stays: a skipped row must be reported, not dropped.
+//! - it never panics, and every data row is either a sample or a reported skip: without an error
+//!   each layer yields exactly one item per data row (counted independently with the `csv` crate
+//!   over the same bytes, which also skips blank lines); the reader's problem counts agree with
+//!   the problems of its records; an error (a broken file, or the first problem with `strict`)
+//!   ends the stream, names the file, and comes after no more items than there are rows; a file
+//!   the `csv` crate cannot read is never accepted without an error;
+//! - every record is sane: consecutive `index`, non-decreasing line numbers, finite sensor
+//!   vectors, a unit quaternion; the rows without `row_invalid`/`dt_invalid` have finite,
+//!   strictly increasing times; with `strict` no record has a problem;
+//! - a sample of a skipped row has a NaN `dt` (so every filter leaves its state unchanged), a
+//!   valid row's `dt` is positive (or NaN for a lone first valid row), and the robust filter's
+//!   attitude stays a finite unit quaternion.
 #![no_main]
 
 use attitude::filter::robust::{Robust, RobustParams};
-use attitude::filter::{ImuSample, OrientationFilter};
-use attitude_io::{AccUnit, GyrUnit, InputOptions, RecordReader, TimeUnit};
+use attitude::filter::{ImuSample, OrientationFilter, Status};
+use attitude_io::{
+    AccUnit, GyrUnit, InputOptions, ProblemCounts, RecordReader, RowStatus, SampleRows, TimeUnit,
+};
 use libfuzzer_sys::fuzz_target;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
 fn options(k: u8) -> InputOptions {
     let d = InputOptions::default();
-    match k % 6 {
+    match k % 7 {
         0 => d,
         1 => InputOptions {
             no_header: true,
@@ -47,13 +51,14 @@ fn options(k: u8) -> InputOptions {
             col_mag: Some("7,8,9".into()),
             ..d
         },
-        _ => InputOptions {
+        5 => InputOptions {
             no_header: true,
             col_mag: Some("7,8,9".into()),
             col_q: Some("10,11,12,13".into()),
             rate_hz: Some(200.0),
             ..d
         },
+        _ => InputOptions { strict: true, ..d },
     }
 }
 
@@ -86,6 +91,114 @@ fn temp_path() -> PathBuf {
     dir.join(format!("attitude-fuzz-csv-{}.csv", std::process::id()))
 }
 
+/// An error that ends a stream must name the file.
+fn check_error(e: &anyhow::Error, name: &str) {
+    let msg = format!("{e:#}");
+    assert!(
+        msg.contains(name),
+        "an error that does not name the file: {msg}"
+    );
+}
+
+/// The records: counted, sane, problems as the counts say. Returns (items, ended by an error).
+fn check_records(
+    path: &Path,
+    opts: &InputOptions,
+    rows: Option<usize>,
+    name: &str,
+) -> (usize, bool) {
+    let Ok(mut reader) = RecordReader::open(path, opts) else {
+        return (0, true); // the whole file refused, with a reason (header, options)
+    };
+    let (mut n, mut err) = (0usize, false);
+    let mut prev_line = 0;
+    let mut prev_t: Option<f64> = None;
+    let mut counts = ProblemCounts::default();
+    for item in reader.by_ref() {
+        let r = match item {
+            Ok(r) => r,
+            Err(e) => {
+                check_error(&e, name);
+                err = true;
+                break;
+            }
+        };
+        if let Some(rows) = rows {
+            assert!(n < rows, "more records than the {rows} data rows");
+        }
+        assert_eq!(r.index as usize, n, "index");
+        // Not strictly: the `csv` crate counts lines by `\n`, so with `\r`-only line ends every
+        // row is on line 1 (found by this target; see fuzz/README.md).
+        assert!(r.line >= prev_line, "line {} after {prev_line}", r.line);
+        prev_line = r.line;
+        if opts.strict {
+            assert!(
+                r.problems.is_empty(),
+                "strict, yet a record with problems: {r:?}"
+            );
+        }
+        if r.row_status() == RowStatus::Ok {
+            assert!(r.t_s.is_finite(), "time {}", r.t_s);
+            if let Some(t) = prev_t {
+                assert!(r.t_s > t, "time {} after {t}", r.t_s);
+            }
+            prev_t = Some(r.t_s);
+        }
+        for v in [r.gyr_rad_s, r.acc_m_s2, r.mag, r.dth_rad].iter().flatten() {
+            assert!(v.iter().all(|c| c.is_finite()), "{v:?}");
+        }
+        if let Some(q) = r.q {
+            assert!((q.coords.norm() - 1.0).abs() < 1e-9, "{q:?}");
+        }
+        counts.add(&r);
+        n += 1;
+    }
+    if !err {
+        assert_eq!(reader.problems(), &counts, "problem counts");
+    }
+    (n, err)
+}
+
+/// The samples, as `attitude run` reads them, through the robust filter.
+fn check_samples(path: &Path, opts: &InputOptions, name: &str) -> (usize, bool) {
+    let Ok(rows) = SampleRows::open(path, opts, false) else {
+        return (0, true);
+    };
+    let mut filter = Robust::<f64>::new(RobustParams::default()).unwrap();
+    let (mut n, mut valid) = (0usize, 0usize);
+    for item in rows {
+        let r = match item {
+            Ok(r) => r,
+            Err(e) => {
+                check_error(&e, name);
+                return (n, true);
+            }
+        };
+        let st = filter.update(&r.sample);
+        if r.row == RowStatus::Ok {
+            let dt = r.sample.dt_s;
+            assert!(
+                dt > 0.0 || (valid == 0 && dt.is_nan()),
+                "dt {dt} at line {}",
+                r.line
+            );
+            valid += 1;
+        } else {
+            assert!(
+                r.sample.dt_s.is_nan(),
+                "a skipped row with dt {}",
+                r.sample.dt_s
+            );
+            assert_eq!(st, Status::DT_INVALID);
+        }
+        let q = filter.attitude();
+        assert!(q.coords.iter().all(|c| c.is_finite()), "{q:?}");
+        assert!((q.coords.norm() - 1.0).abs() < 1e-12, "{q:?}");
+        n += 1;
+    }
+    (n, false)
+}
+
 fuzz_target!(|data: &[u8]| {
     let Some((&k, file)) = data.split_first() else {
         return;
@@ -95,69 +208,14 @@ fuzz_target!(|data: &[u8]| {
     std::fs::write(&path, file).unwrap();
     let rows = count_rows(&path, opts.no_header);
     let name = path.display().to_string();
-    let reader = match RecordReader::open(&path, &opts) {
-        Ok(r) => r,
-        Err(e) => {
-            let msg = format!("{e:#}");
-            assert!(!msg.is_empty());
-            return; // the whole file refused, with a reason
+    for (n, err) in [
+        check_records(&path, &opts, rows, &name),
+        check_samples(&path, &opts, &name),
+    ] {
+        match rows {
+            Some(rows) if !err => assert_eq!(n, rows, "rows dropped without an error"),
+            None => assert!(err, "an unreadable file accepted without an error"),
+            Some(_) => {}
         }
-    };
-    let mut filter = Robust::<f64>::new(RobustParams::default()).unwrap();
-    let (mut oks, mut errs) = (0usize, 0usize);
-    let mut prev: Option<(f64, u64)> = None;
-    for item in reader {
-        if let Some(n) = rows {
-            assert!(oks + errs <= n, "more items than the {n} data rows");
-        }
-        match item {
-            Ok(r) => {
-                assert_eq!(r.index as usize, oks, "index");
-                assert!(r.t_s.is_finite(), "time {}", r.t_s);
-                let dt = match prev {
-                    Some((t, line)) => {
-                        assert!(r.t_s > t, "time {} after {t}", r.t_s);
-                        // Not strictly: the `csv` crate counts lines by `\n`, so with `\r`-only
-                        // line ends every row is on line 1 (found by this target; see
-                        // fuzz/README.md).
-                        assert!(r.line >= line, "line {} after {line}", r.line);
-                        r.t_s - t
-                    }
-                    None => 0.01,
-                };
-                prev = Some((r.t_s, r.line));
-                for v in [r.gyr_rad_s, r.acc_m_s2, r.mag, r.dth_rad].iter().flatten() {
-                    assert!(v.iter().all(|c| c.is_finite()), "{v:?}");
-                }
-                if let Some(q) = r.q {
-                    assert!((q.coords.norm() - 1.0).abs() < 1e-9, "{q:?}");
-                }
-                let nan = attitude::Vec3::repeat(f64::NAN);
-                let s = ImuSample {
-                    dt_s: dt,
-                    gyr_rad_s: r.gyr_rad_s.unwrap_or(nan),
-                    acc_m_s2: r.acc_m_s2,
-                    mag: r.mag,
-                };
-                filter.update(&s);
-                let q = filter.attitude();
-                assert!(q.coords.iter().all(|c| c.is_finite()), "{q:?}");
-                assert!((q.coords.norm() - 1.0).abs() < 1e-12, "{q:?}");
-                oks += 1;
-            }
-            Err(e) => {
-                let msg = format!("{e:#}");
-                assert!(
-                    msg.contains(&name),
-                    "an error that does not name the file: {msg}"
-                );
-                errs += 1;
-            }
-        }
-    }
-    match rows {
-        Some(n) if errs == 0 => assert_eq!(oks, n, "rows dropped without an error"),
-        None => assert!(errs > 0, "an unreadable file accepted without an error"),
-        Some(_) => {}
     }
 });
