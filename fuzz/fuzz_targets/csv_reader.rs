@@ -18,7 +18,7 @@
 #![no_main]
 
 use attitude::filter::robust::{Robust, RobustParams};
-use attitude::filter::{ImuSample, OrientationFilter, Status};
+use attitude::filter::{OrientationFilter, Status};
 use attitude_io::{
     AccUnit, GyrUnit, InputOptions, ProblemCounts, RecordReader, RowStatus, SampleRows, TimeUnit,
 };

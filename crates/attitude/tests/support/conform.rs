@@ -299,7 +299,7 @@ pub fn bank<T: Real>(c: u8) -> Bank<T> {
     let p = MahonyParams {
         common: CommonParams {
             propagation: [Propagation::Exp, Propagation::Rk4][c as usize % 2],
-            use_mag: (c / 2).is_multiple_of(2),
+            use_mag: c / 2 % 2 == 0,
             acc_rejection_m_s2: Some(T::lit(2.0)),
             init_period_s: T::lit(0.05),
             ..Default::default()
