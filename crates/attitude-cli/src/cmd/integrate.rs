@@ -68,10 +68,6 @@ pub fn parse_method(a: &IntegrateArgs) -> Result<Method> {
     Ok(m)
 }
 
-fn is_increment_method(m: &Method) -> bool {
-    matches!(m, Method::Exp | Method::RotVec { .. })
-}
-
 /// Runs `attitude integrate`.
 pub fn run(a: &IntegrateArgs) -> Result<()> {
     let s = integrate(a)?;
@@ -112,13 +108,13 @@ pub fn integrate(a: &IntegrateArgs) -> Result<Summary> {
     let method = parse_method(a)?;
     let mut rows = RecordReader::open(&a.input, &a.input_opts)?;
     let path = a.input.display().to_string();
-    let use_dth = is_increment_method(&method) && rows.has_dth() && !a.ignore_dth;
+    let use_dth = method.uses_increment() && rows.has_dth() && !a.ignore_dth;
     let has_gyr = rows.has_gyr();
     if !has_gyr && !use_dth {
         bail!(
             "{path}: no gyro columns gyr_x,gyr_y,gyr_z (or --col-gyr){}; the header has: {}",
             if rows.has_dth() {
-                " (dth_* columns are used by the increment methods exp and rotvec only)"
+                " (dth_* columns are used by the increment methods exp, dcm and rotvec only)"
             } else {
                 ""
             },
@@ -169,7 +165,8 @@ pub fn integrate(a: &IntegrateArgs) -> Result<Summary> {
     }
     let q0 = initial.or(first.q).unwrap_or_else(Quat::identity);
 
-    let mut integ = Integrator::<f64>::new(method, q0);
+    let mut integ =
+        Integrator::<f64>::new(method, q0).map_err(|e| anyhow::anyhow!("{method}: {e}"))?;
     let per_update = integ.intervals_per_update();
     s.intervals_per_update = per_update as u64;
     let mut out = CsvWriter::create(&a.output, &ATTITUDE_HEADER)?;
