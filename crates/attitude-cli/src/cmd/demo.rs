@@ -128,13 +128,9 @@ pub fn evaluate(samples: &[FlightSample], cfg_bias: [f64; 3]) -> Result<Vec<Demo
     for nine_d in [true, false] {
         let input = imu_samples(samples, nine_d);
         let mut params = registry::robust_params::<f64>(&Tuning::default())?;
-        if nine_d {
-            // As `run --offline`: the magnetometer latency measured from the log.
-            params.mag_delay_s = attitude::filter::robust::offline::estimate_mag_delay_s(
-                &input,
-                super::run::MAX_MAG_DELAY_S,
-            )
-            .unwrap_or(0.0);
+        // As `run --offline`: the magnetometer latency measured from the log (9D only).
+        if let Some(d) = attitude::filter::robust::offline::log_mag_delay_s(&input) {
+            params.mag_delay_s = d;
         }
         let est = attitude::filter::robust::offline::estimate_offline(params, &input)
             .map_err(|e| anyhow::anyhow!("robust: {e}"))?;

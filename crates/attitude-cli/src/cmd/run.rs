@@ -11,9 +11,6 @@ use rayon::prelude::*;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
-/// The largest magnetometer latency `--offline` looks for, s.
-pub const MAX_MAG_DELAY_S: f64 = 0.05;
-
 /// The columns of `attitude run`'s output.
 pub const RUN_HEADER: [&str; 9] = [
     "t",
@@ -271,10 +268,8 @@ fn run_file_offline(a: &RunArgs, input: &Path, out: &Path) -> Result<RunSummary>
     let (t, samples) = read_samples(input, &a.input_opts, a.tuning.no_mag)?;
     // Offline, the magnetometer's latency behind the gyro is measured from the log itself
     // (no ground truth needed) unless --mag-delay-s gives it.
-    if a.tuning.mag_delay_s.is_none() && samples.iter().any(|s| s.mag.is_some()) {
-        if let Some(d) =
-            attitude::filter::robust::offline::estimate_mag_delay_s(&samples, MAX_MAG_DELAY_S)
-        {
+    if a.tuning.mag_delay_s.is_none() {
+        if let Some(d) = attitude::filter::robust::offline::log_mag_delay_s(&samples) {
             eprintln!(
                 "{}: magnetometer latency estimated from the log: {:.1} ms",
                 input.display(),

@@ -360,6 +360,8 @@ pub fn attitude_from_acc_mag<T: Real>(
 /// here uses, it is the exact solution, at about the cost of `Rk2`, and it keeps unit norm by
 /// construction (the others drift off the unit sphere by their local error before normalizing).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
 pub enum Propagation {
     /// First-order Runge-Kutta (the seed's method, as a simultaneous update).
     Rk1,

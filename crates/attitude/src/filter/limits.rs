@@ -15,6 +15,11 @@ use crate::Real;
 /// Full-scale ranges of the sensors, per axis (a reading with any component whose magnitude is
 /// `≥ 0.999 ×` full scale counts as saturated).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(default, bound(deserialize = "T: Real + serde::Deserialize<'de>"))
+)]
 pub struct SensorLimits<T> {
     /// Gyro full scale, rad/s per axis. Default 2000 °/s (34.9 rad/s); `None`: never saturated.
     pub gyr_full_scale_rad_s: Option<T>,

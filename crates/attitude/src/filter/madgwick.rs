@@ -70,6 +70,11 @@ use nalgebra::Quaternion;
 
 /// Tuning of [`Madgwick`]. Check with [`MadgwickParams::validate`] (the constructor does).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(default, bound(deserialize = "T: Real + serde::Deserialize<'de>"))
+)]
 pub struct MadgwickParams<T> {
     /// β, rad/s: the rate at which the gradient step moves the quaternion (`‖q̇_ε‖`), i.e. half
     /// the body-rate correction. Larger: faster convergence, more noise. Default 0.1 (a common
@@ -148,6 +153,7 @@ impl<T: Real> MadgwickParams<T> {
 
 /// Everything of [`Madgwick`] that changes per sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct MadgwickState<T: Real> {
     /// Attitude `q_nav_body` (ENU).
     pub q_nav_body: Quat<T>,

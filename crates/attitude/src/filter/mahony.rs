@@ -64,6 +64,11 @@ use crate::{ParamError, Quat, Real, Vec3};
 /// Tuning of [`Mahony`] (independent of the sample rate). All fields are public; check them with
 /// [`MahonyParams::validate`] (the constructor does).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(default, bound(deserialize = "T: Real + serde::Deserialize<'de>"))
+)]
 pub struct MahonyParams<T> {
     /// Proportional gain `Kp`, s⁻¹ (rad/s of correction per unit vector error `‖e‖ = sin(angle)`).
     /// Larger: faster convergence to the accelerometer, more noise and acceleration leak-through.
@@ -182,6 +187,7 @@ impl<T: Real> MahonyParams<T> {
 /// Everything of [`Mahony`] that changes per sample; [`Mahony::state`] / [`Mahony::set_state`]
 /// round-trip it.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct MahonyState<T: Real> {
     /// Attitude `q_nav_body` (ENU).
     pub q_nav_body: Quat<T>,

@@ -156,6 +156,22 @@ pub fn estimate_offline<T: Real>(
     })
 }
 
+/// The largest magnetometer latency [`log_mag_delay_s`] looks for, s (MEMS magnetometers'
+/// internal filtering and output-data-rate delays are a few to tens of milliseconds).
+pub const MAX_MAG_DELAY_S: f64 = 0.05;
+
+/// The magnetometer latency the offline smoother uses for a log when none is given (what
+/// `attitude run --offline` and the Python package's `robust_offline` do): `None` when no sample
+/// carries a magnetometer, otherwise [`estimate_mag_delay_s`] with [`MAX_MAG_DELAY_S`] (`None`
+/// without a clear minimum; the caller then keeps [`RobustParams::mag_delay_s`]).
+pub fn log_mag_delay_s<T: Real>(samples: &[ImuSample<T>]) -> Option<T> {
+    if samples.iter().any(|s| s.mag.is_some()) {
+        estimate_mag_delay_s(samples, T::lit(MAX_MAG_DELAY_S))
+    } else {
+        None
+    }
+}
+
 /// Estimates the latency of the magnetometer relative to the gyro from a log alone (no ground
 /// truth), for [`RobustParams::mag_delay_s`].
 ///

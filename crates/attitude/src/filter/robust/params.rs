@@ -11,6 +11,11 @@ use crate::Real;
 /// reasoning of Laidig & Seel (VQF, Information Fusion 2023, arXiv:2203.17024, Sec. 3–4); see
 /// `docs/robust_filter.md` for the table with the rationale of every value.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(default, bound(deserialize = "T: Real + serde::Deserialize<'de>"))
+)]
 pub struct RobustParams<T> {
     /// Time constant of the accelerometer low-pass filter in the almost-inertial frame, s.
     /// Larger: less sensitive to linear acceleration, slower removal of gyro-induced tilt.

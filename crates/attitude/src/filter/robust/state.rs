@@ -7,6 +7,7 @@ use crate::{Mat3, Quat, Real, Vec3};
 /// integration, `E'` the earth frame up to heading, `E` the earth (navigation, ENU) frame.
 /// The attitude is `q_E_B = Rz(δ) ⊗ q_E'_I ⊗ q_I_B`.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RobustState<T: Real> {
     /// `q_I_B`: strapdown integration of the bias-corrected gyro.
     pub q_i_b: Quat<T>,
@@ -57,6 +58,7 @@ pub struct RobustState<T: Real> {
 
 /// The magnetometer part of [`RobustState`]: heading initialization and disturbance detection.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct MagState<T> {
     /// The heading has been set from a first magnetometer sample.
     pub heading_initialized: bool,
