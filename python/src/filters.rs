@@ -1,0 +1,453 @@
+//! `attitude.Mahony`, `attitude.Madgwick`, `attitude.Robust`: the Rust filters behind one
+//! Python shape (keyword parameters, per-sample and batch updates, picklable state).
+//!
+//! Keyword arguments → Rust parameters happens in one place for all filters, [`params_from`]:
+//! the parameter struct's serde form (its Rust field names) is the set of accepted keywords,
+//! missing ones keep the Rust default, and the Rust `validate` has the last word.
+
+use crate::arrays::{imu_samples, quats_out, vec3_of, Dt, Float, In};
+use attitude::filter::madgwick::{Madgwick, MadgwickParams, MadgwickState};
+use attitude::filter::mahony::{Mahony, MahonyParams, MahonyState};
+use attitude::filter::robust::{Robust, RobustParams, RobustState};
+use attitude::filter::{ImuSample, OrientationFilter, Status};
+use attitude::rotation::quat_to_wxyz;
+use attitude::Quat;
+use numpy::ndarray::Array1;
+use numpy::IntoPyArray;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+use serde::{de::DeserializeOwned, Serialize};
+
+/// What the Python classes need of a Rust filter.
+pub trait Kind<T: Float>: OrientationFilter<T> + Clone + Send + Sync {
+    /// The parameter struct (serde field names = keyword names).
+    type Params: Serialize + DeserializeOwned + Default + Copy + Send;
+    /// The state struct ([`Kind::get_state`] / [`Kind::put_state`]).
+    type State: Serialize + DeserializeOwned + Send;
+    /// The class name, for messages.
+    const NAME: &'static str;
+    /// The filter for validated parameters.
+    fn build(p: Self::Params) -> Result<Self, String>;
+    /// Its parameters.
+    fn params_of(&self) -> Self::Params;
+    /// Its state.
+    fn get_state(&self) -> Self::State;
+    /// Restores a state (`Err` when the filter would refuse it).
+    fn put_state(&mut self, s: Self::State) -> Result<(), String>;
+}
+
+impl<T: Float> Kind<T> for Mahony<T> {
+    type Params = MahonyParams<T>;
+    type State = MahonyState<T>;
+    const NAME: &'static str = "Mahony";
+    fn build(p: Self::Params) -> Result<Self, String> {
+        Mahony::new(p).map_err(|e| e.to_string())
+    }
+    fn params_of(&self) -> Self::Params {
+        *self.params()
+    }
+    fn get_state(&self) -> Self::State {
+        self.state()
+    }
+    fn put_state(&mut self, s: Self::State) -> Result<(), String> {
+        self.set_state(s);
+        Ok(())
+    }
+}
+
+impl<T: Float> Kind<T> for Madgwick<T> {
+    type Params = MadgwickParams<T>;
+    type State = MadgwickState<T>;
+    const NAME: &'static str = "Madgwick";
+    fn build(p: Self::Params) -> Result<Self, String> {
+        Madgwick::new(p).map_err(|e| e.to_string())
+    }
+    fn params_of(&self) -> Self::Params {
+        *self.params()
+    }
+    fn get_state(&self) -> Self::State {
+        self.state()
+    }
+    fn put_state(&mut self, s: Self::State) -> Result<(), String> {
+        self.set_state(s);
+        Ok(())
+    }
+}
+
+impl<T: Float> Kind<T> for Robust<T> {
+    type Params = RobustParams<T>;
+    type State = RobustState<T>;
+    const NAME: &'static str = "Robust";
+    fn build(p: Self::Params) -> Result<Self, String> {
+        Robust::new(p).map_err(|e| e.to_string())
+    }
+    fn params_of(&self) -> Self::Params {
+        *self.params()
+    }
+    fn get_state(&self) -> Self::State {
+        self.state()
+    }
+    fn put_state(&mut self, s: Self::State) -> Result<(), String> {
+        if !s.is_finite() {
+            return Err("the state has non-finite values".into());
+        }
+        self.set_state(&s);
+        Ok(())
+    }
+}
+
+/// Rust parameters from Python keyword arguments (see the module docs): unknown names and
+/// wrong types are a `ValueError` naming the parameter; so is a value `validate` refuses.
+pub fn params_from<P: Serialize + DeserializeOwned + Default>(
+    py: Python<'_>,
+    class: &str,
+    kwargs: Option<&Bound<'_, PyDict>>,
+) -> PyResult<P> {
+    let defaults = pythonize::pythonize(py, &P::default())?;
+    let defaults = defaults.downcast_into::<PyDict>()?;
+    if let Some(kw) = kwargs {
+        for (k, v) in kw.iter() {
+            if !defaults.contains(&k)? {
+                let names: Vec<String> = defaults.keys().iter().map(|k| k.to_string()).collect();
+                return Err(PyValueError::new_err(format!(
+                    "{class}: unknown parameter {}; the parameters are: {}",
+                    k.repr()?,
+                    names.join(", ")
+                )));
+            }
+            defaults.set_item(k, v)?;
+        }
+    }
+    pythonize::depythonize(defaults.as_any())
+        .map_err(|e| PyValueError::new_err(format!("{class}: {e}")))
+}
+
+/// A filter in `f32` or `f64`.
+#[derive(Clone)]
+pub enum Dual<A, B> {
+    /// Single precision.
+    F32(A),
+    /// Double precision.
+    F64(B),
+}
+
+/// `"float32"` or `"float64"` from anything `numpy.dtype` accepts.
+pub fn dtype_name(py: Python<'_>, dtype: Option<&Bound<'_, PyAny>>) -> PyResult<&'static str> {
+    let Some(d) = dtype else { return Ok("float64") };
+    let name: String = py
+        .import("numpy")?
+        .getattr("dtype")?
+        .call1((d,))?
+        .getattr("name")?
+        .extract()?;
+    match name.as_str() {
+        "float64" => Ok("float64"),
+        "float32" => Ok("float32"),
+        other => Err(PyValueError::new_err(format!(
+            "dtype must be float64 or float32, got {other}"
+        ))),
+    }
+}
+
+fn build<T: Float, F: Kind<T>>(py: Python<'_>, kw: Option<&Bound<'_, PyDict>>) -> PyResult<F> {
+    let p = params_from::<F::Params>(py, F::NAME, kw)?;
+    F::build(p).map_err(|e| PyValueError::new_err(format!("{}: {e}", F::NAME)))
+}
+
+fn update_one<T: Float, F: Kind<T>>(
+    f: &mut F,
+    gyr: &Bound<'_, PyAny>,
+    acc: Option<&Bound<'_, PyAny>>,
+    mag: Option<&Bound<'_, PyAny>>,
+    dt: f64,
+) -> PyResult<u16> {
+    let s = ImuSample {
+        dt_s: T::lit(dt),
+        gyr_rad_s: vec3_of("gyr", gyr)?,
+        acc_m_s2: acc.map(|a| vec3_of("acc", a)).transpose()?,
+        mag: mag.map(|m| vec3_of("mag", m)).transpose()?,
+    };
+    Ok(f.update(&s).0)
+}
+
+fn batch<'py, T: Float, F: Kind<T>>(
+    py: Python<'py>,
+    f: &mut F,
+    gyr: &Bound<'py, PyAny>,
+    acc: Option<&Bound<'py, PyAny>>,
+    mag: Option<&Bound<'py, PyAny>>,
+    dt: &Bound<'py, PyAny>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)>
+where
+    Vec<T>: FromPyObject<'py>,
+{
+    let gyr: In<'py, T> = gyr.extract()?;
+    let acc: Option<In<'py, T>> = acc.map(|a| a.extract()).transpose()?;
+    let mag: Option<In<'py, T>> = mag.map(|a| a.extract()).transpose()?;
+    let dt: Dt<'py, T> = dt.extract()?;
+    let samples = imu_samples(&gyr, acc.as_ref(), mag.as_ref(), &dt)?;
+    let (q, st) = py.detach(|| run_batch(f, &samples));
+    let status: Vec<u16> = st.iter().map(|s| s.0).collect();
+    Ok((
+        quats_out(py, &q, false),
+        Array1::from_vec(status).into_pyarray(py).into_any(),
+    ))
+}
+
+/// The Rust batch update over `samples` (the same as per-sample updates, bit for bit).
+pub fn run_batch<T: Float, F: OrientationFilter<T> + ?Sized>(
+    f: &mut F,
+    samples: &[ImuSample<T>],
+) -> (Vec<Quat<T>>, Vec<Status>) {
+    let mut q = vec![Quat::identity(); samples.len()];
+    let mut st = vec![Status::empty(); samples.len()];
+    f.update_batch(samples, &mut q, &mut st);
+    (q, st)
+}
+
+fn state_of<'py, T: Float, F: Kind<T>>(py: Python<'py>, f: &F) -> PyResult<Bound<'py, PyAny>> {
+    Ok(pythonize::pythonize(py, &f.get_state())?)
+}
+
+fn set_state_of<T: Float, F: Kind<T>>(f: &mut F, state: &Bound<'_, PyAny>) -> PyResult<()> {
+    let s: F::State = pythonize::depythonize(state).map_err(|e| {
+        PyValueError::new_err(format!("{}.set_state: not a {} state: {e}", F::NAME, F::NAME))
+    })?;
+    f.put_state(s)
+        .map_err(|e| PyValueError::new_err(format!("{}.set_state: {e}", F::NAME)))
+}
+
+fn params_dict<'py, T: Float, F: Kind<T>>(py: Python<'py>, f: &F) -> PyResult<Bound<'py, PyAny>> {
+    Ok(pythonize::pythonize(py, &f.params_of())?)
+}
+
+fn quat_of<'py, T: Float, F: Kind<T>>(py: Python<'py>, f: &F) -> Bound<'py, PyAny> {
+    Array1::from_vec(quat_to_wxyz(&f.attitude()).to_vec())
+        .into_pyarray(py)
+        .into_any()
+}
+
+/// Dispatches `$body` on the precision of `$inner`, binding the filter to `$f`.
+macro_rules! on {
+    ($inner:expr, $f:ident => $body:expr) => {
+        match $inner {
+            Dual::F32($f) => $body,
+            Dual::F64($f) => $body,
+        }
+    };
+}
+
+macro_rules! filter_class {
+    ($py_name:ident, $py_name_str:literal, $rust:ident, $doc:expr, { $($extra:tt)* }) => {
+        #[doc = $doc]
+        #[pyclass(module = "attitude", name = $py_name_str)]
+        #[derive(Clone)]
+        pub struct $py_name {
+            inner: Dual<$rust<f32>, $rust<f64>>,
+        }
+
+        #[pymethods]
+        impl $py_name {
+            #[new]
+            #[pyo3(signature = (*, dtype = None, **params), text_signature = "(*, dtype='float64', **params)")]
+            fn new(
+                py: Python<'_>,
+                dtype: Option<&Bound<'_, PyAny>>,
+                params: Option<&Bound<'_, PyDict>>,
+            ) -> PyResult<Self> {
+                let inner = match dtype_name(py, dtype)? {
+                    "float32" => Dual::F32(build::<f32, $rust<f32>>(py, params)?),
+                    _ => Dual::F64(build::<f64, $rust<f64>>(py, params)?),
+                };
+                Ok(Self { inner })
+            }
+
+            /// Processes one sample; returns its status (an int with the bits of `attitude.Status`).
+            ///
+            /// gyr: angular rate, body frame, rad/s (3 floats); acc: specific force, body frame,
+            /// m/s² (3 floats, or None); mag: magnetic field, body frame, any unit (3 floats, or
+            /// None for 6D); dt: time since the previous sample, s.
+            #[pyo3(signature = (gyr, acc, mag = None, *, dt))]
+            fn update(
+                &mut self,
+                gyr: &Bound<'_, PyAny>,
+                acc: Option<&Bound<'_, PyAny>>,
+                mag: Option<&Bound<'_, PyAny>>,
+                dt: f64,
+            ) -> PyResult<u16> {
+                on!(&mut self.inner, f => update_one(f, gyr, acc, mag, dt))
+            }
+
+            /// Processes N samples in one call (the GIL is released meanwhile); bit for bit the
+            /// same as N calls of `update`. Returns `(quat, status)`: `quat` (N, 4) `q_nav_body`
+            /// as w, x, y, z after each sample (ENU navigation frame), `status` (N,) uint16.
+            ///
+            /// gyr: (N, 3) rad/s, body frame; acc: (N, 3) m/s² or None; mag: (N, 3) or None for
+            /// 6D (NaN rows where there is no magnetometer sample: skipped and flagged
+            /// `mag_invalid`); dt: s, a float or (N,) (`dt[k] = t[k] − t[k−1]`).
+            #[pyo3(signature = (gyr, acc, mag = None, *, dt))]
+            fn update_batch<'py>(
+                &mut self,
+                py: Python<'py>,
+                gyr: &Bound<'py, PyAny>,
+                acc: Option<&Bound<'py, PyAny>>,
+                mag: Option<&Bound<'py, PyAny>>,
+                dt: &Bound<'py, PyAny>,
+            ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+                on!(&mut self.inner, f => batch(py, f, gyr, acc, mag, dt))
+            }
+
+            /// The attitude `q_nav_body` as w, x, y, z (ENU navigation frame), shape (4,).
+            #[getter]
+            fn quat<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+                on!(&self.inner, f => quat_of(py, f))
+            }
+
+            /// Sets the attitude `q_nav_body` (w, x, y, z, normalized); keeps the rest of the state.
+            fn set_quat(&mut self, q: [f64; 4]) -> PyResult<()> {
+                on!(&mut self.inner, f => {
+                    let q = attitude::rotation::try_quat_from_wxyz(q.map(|x| attitude::Real::lit(x)))
+                        .ok_or_else(|| PyValueError::new_err("not a quaternion (non-finite or zero)"))?;
+                    f.set_attitude(&q);
+                    Ok(())
+                })
+            }
+
+            /// Back to the state right after construction (uninitialized).
+            fn reset(&mut self) {
+                on!(&mut self.inner, f => f.reset())
+            }
+
+            /// The whole filter state as a dict of plain Python values (picklable; quaternions
+            /// are stored as nalgebra does, x, y, z, w). `set_state` restores it bit-exactly.
+            fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+                on!(&self.inner, f => state_of(py, f))
+            }
+
+            /// Restores a state from `state()` (ValueError when it is not one).
+            fn set_state(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
+                on!(&mut self.inner, f => set_state_of(f, state))
+            }
+
+            /// The parameters as a dict (Rust names and units).
+            #[getter]
+            fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+                on!(&self.inner, f => params_dict(py, f))
+            }
+
+            /// "float64" or "float32".
+            #[getter]
+            fn dtype(&self) -> &'static str {
+                match self.inner {
+                    Dual::F32(_) => "float32",
+                    Dual::F64(_) => "float64",
+                }
+            }
+
+            fn __copy__(&self) -> Self {
+                self.clone()
+            }
+
+            fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+                self.clone()
+            }
+
+            fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+                let py = slf.py();
+                let me = slf.borrow();
+                let kw = me.params(py)?;
+                let state = me.state(py)?;
+                let args = PyTuple::new(py, [me.dtype().into_pyobject(py)?.into_any(), kw, state])?;
+                let restore = py.import("attitude")?.getattr("_restore_filter")?;
+                PyTuple::new(
+                    py,
+                    [
+                        restore,
+                        PyTuple::new(py, [slf.get_type().into_any(), args.into_any()])?.into_any(),
+                    ],
+                )
+            }
+
+            fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+                let p = self.params(py)?;
+                Ok(format!("attitude.{}(dtype={:?}, **{})", $py_name_str, self.dtype(), p.repr()?))
+            }
+
+            $($extra)*
+        }
+    };
+}
+
+filter_class!(
+    PyMahony,
+    "Mahony",
+    Mahony,
+    concat!(
+        "Mahony's PI complementary filter (Mahony, Hamel & Pflimlin, IEEE TAC 53(5), 2008), the\n",
+        "seed's: attitude q_nav_body (ENU) from gyro, accelerometer and optional magnetometer.\n\n",
+        "Parameters (keywords, the Rust names and units of attitude::filter::MahonyParams):\n",
+        "kp (1/s, default 2.0), ki (1/s², 0.1), mag_weight (1.0), use_mag (True),\n",
+        "declination_rad (0.0), gravity_m_s2 (9.81), acc_rejection_m_s2 (None: off),\n",
+        "bias_limit_rad_s (0.1745), init_kp (1/s, 10.0), init_period_s (0.0),\n",
+        "propagation (\"rk1\" | \"rk2\" | \"rk4\" | \"exp\", default \"exp\").\n",
+        "`attitude.Mahony().params` lists every parameter with its value.\n",
+        "dtype: float64 (default) or float32: the precision of the state and the outputs."
+    ),
+    {}
+);
+filter_class!(
+    PyMadgwick,
+    "Madgwick",
+    Madgwick,
+    concat!(
+        "Madgwick's gradient-descent filter (Madgwick, Harrison & Vaidyanathan, ICORR 2011),\n",
+        "heading-only magnetometer gradient: attitude q_nav_body (ENU).\n\n",
+        "Parameters (keywords, the Rust names and units of attitude::filter::MadgwickParams):\n",
+        "beta_rad_s (rad/s, default 0.1), use_mag (True), declination_rad (0.0),\n",
+        "gravity_m_s2 (9.81), acc_rejection_m_s2 (None: off), init_beta_rad_s, init_period_s (0.0),\n",
+        "propagation (\"rk1\" | \"rk2\" | \"rk4\" | \"exp\", default \"exp\").\n",
+        "`attitude.Madgwick().params` lists every parameter with its value.\n",
+        "dtype: float64 (default) or float32: the precision of the state and the outputs."
+    ),
+    {}
+);
+filter_class!(
+    PyRobust,
+    "Robust",
+    Robust,
+    concat!(
+        "The project's filter (the CLI's default): gyro-bias Kalman filter with rest detection,\n",
+        "accelerometer low-pass in an almost-inertial frame, heading-only magnetometer correction\n",
+        "with disturbance rejection (docs/robust_filter.md). Attitude q_nav_body (ENU).\n\n",
+        "Parameters (keywords, the Rust names and units of attitude::filter::robust::RobustParams),\n",
+        "e.g. tau_acc_s (s, default 3.0), tau_mag_s (s, 9.0), mag_delay_s (s, 0.0),\n",
+        "bias_sigma_init_rad_s, rest_th_gyr_rad_s, mag_dist_rejection (True), max_dt_s (s, 1.0).\n",
+        "`attitude.Robust().params` lists every parameter with its value.\n",
+        "dtype: float64 (default) or float32: the precision of the state and the outputs."
+    ),
+    {
+    /// The gyro bias estimate, rad/s, body frame, shape (3,).
+    #[getter]
+    fn bias<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        on!(&self.inner, f => Array1::from_vec(f.bias_rad_s().iter().copied().collect()).into_pyarray(py).into_any())
+    }
+
+    /// The standard deviation of each bias component, rad/s, shape (3,) (square roots of the
+    /// covariance's diagonal).
+    #[getter]
+    fn bias_std<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        on!(&self.inner, f => Array1::from_vec(f.bias_std_rad_s().iter().copied().collect()).into_pyarray(py).into_any())
+    }
+
+    /// The covariance of the bias estimate, (rad/s)², shape (3, 3).
+    #[getter]
+    fn bias_covariance<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        on!(&self.inner, f => {
+            let p = f.bias_covariance();
+            let flat: Vec<_> = (0..3).flat_map(|r| (0..3).map(move |c| p[(r, c)])).collect();
+            crate::arrays::out_rows(py, flat, 3, false)
+        })
+    }
+    }
+);

@@ -1,0 +1,107 @@
+//! `attitude.broad_errors`: BROAD's metric over aligned arrays, as `attitude eval`.
+
+use crate::arrays::{quat_rows, In};
+use attitude::metrics::{
+    error_quat, errors_of_error_quat, remove_heading_offset, AttitudeErrorStats, HeadingOffset,
+};
+use attitude::Quat;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// broad_errors(quat, quat_true, mask=None, mode="9d")
+/// --
+///
+/// BROAD's error metric (Laidig, Caruso, Cereatti & Seel, Data 2021), as `attitude eval`:
+/// returns a dict with `total_rmse_deg`, `heading_rmse_deg`, `inclination_rmse_deg` (degrees,
+/// None when no sample was evaluated), `evaluated` (samples), and for 6D
+/// `heading_offset_deg`.
+///
+/// quat, quat_true: (N, 4) `q_nav_body` w, x, y, z of the estimate and the truth, row k at the
+/// same time (rows are normalized; a NaN or zero row is skipped). mask: (N,) bool, the
+/// samples to evaluate (BROAD's `movement` column); None: every row. mode: "9d" compares as is;
+/// "6d" removes one constant heading offset (the circular mean of the heading errors) first.
+#[pyfunction]
+#[pyo3(signature = (quat, quat_true, mask = None, mode = "9d"))]
+fn broad_errors<'py>(
+    py: Python<'py>,
+    quat: In<'py, f64>,
+    quat_true: In<'py, f64>,
+    mask: Option<numpy::PyArrayLike1<'py, bool, numpy::AllowTypeChange>>,
+    mode: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let six_d = match mode {
+        "9d" => false,
+        "6d" => true,
+        _ => {
+            return Err(PyValueError::new_err(format!(
+                "mode must be \"9d\" or \"6d\", got {mode:?}"
+            )))
+        }
+    };
+    let (est, _) = quat_rows("quat", &quat)?;
+    let (truth, _) = quat_rows("quat_true", &quat_true)?;
+    if est.len() != truth.len() {
+        return Err(PyValueError::new_err(format!(
+            "quat has {} rows but quat_true has {}",
+            est.len(),
+            truth.len()
+        )));
+    }
+    let mask: Option<Vec<bool>> = match &mask {
+        None => None,
+        Some(m) => {
+            let v = m.as_array();
+            if v.len() != est.len() {
+                return Err(PyValueError::new_err(format!(
+                    "mask must have shape ({},), got ({},)",
+                    est.len(),
+                    v.len()
+                )));
+            }
+            Some(v.iter().copied().collect())
+        }
+    };
+    let (stats, offset) = py.detach(|| {
+        let mut stats = AttitudeErrorStats::<f64>::new();
+        let mut errs: Vec<Quat<f64>> = Vec::new();
+        let mut off = HeadingOffset::new();
+        for (k, (e, t)) in est.iter().zip(&truth).enumerate() {
+            if mask.as_ref().is_some_and(|m| !m[k]) {
+                continue;
+            }
+            let (Some(e), Some(t)) = (e, t) else { continue };
+            let eq = error_quat(e, t);
+            if six_d {
+                off.push(&eq);
+                errs.push(eq);
+            } else {
+                stats.push(&errors_of_error_quat(&eq));
+            }
+        }
+        let offset = six_d.then(|| off.offset_rad());
+        if let Some(d) = offset {
+            for e in &errs {
+                stats.push(&errors_of_error_quat(&remove_heading_offset(e, d)));
+            }
+        }
+        (stats, offset)
+    });
+    let d = PyDict::new(py);
+    d.set_item("total_rmse_deg", stats.total.rmse().map(f64::to_degrees))?;
+    d.set_item("heading_rmse_deg", stats.heading.rmse().map(f64::to_degrees))?;
+    d.set_item(
+        "inclination_rmse_deg",
+        stats.inclination.rmse().map(f64::to_degrees),
+    )?;
+    d.set_item("evaluated", stats.total.count())?;
+    if let Some(o) = offset {
+        d.set_item("heading_offset_deg", o.to_degrees())?;
+    }
+    Ok(d)
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(broad_errors, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,79 @@
+//! `attitude.robust_offline` and `attitude.estimate_mag_delay_s`: the CLI's `run --offline`.
+
+use crate::arrays::{imu_samples, quats_out, Dt, In};
+use crate::filters::params_from;
+use attitude::filter::robust::offline::{estimate_offline, log_mag_delay_s};
+use attitude::filter::robust::RobustParams;
+use numpy::ndarray::Array1;
+use numpy::IntoPyArray;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// robust_offline(gyr, acc, mag=None, *, dt, **params)
+/// --
+///
+/// The robust filter's offline (forward-backward) smoother over a whole log, as
+/// `attitude run --offline`: returns `(quat, status)`, `quat` (N, 4) `q_nav_body` w, x, y, z
+/// (ENU), `status` (N,) uint16 (the final forward pass's flags).
+///
+/// gyr (N, 3) rad/s, acc (N, 3) m/s² or None, mag (N, 3) or None (NaN rows: no sample), dt in
+/// s, a float or (N,). params: the keywords of `attitude.Robust`. Unless `mag_delay_s` is given,
+/// the magnetometer latency is estimated from the log exactly as the CLI does
+/// (`attitude::filter::robust::offline::log_mag_delay_s`; `estimate_mag_delay_s` returns it).
+/// The GIL is released while it runs.
+#[pyfunction]
+#[pyo3(signature = (gyr, acc, mag = None, *, dt, **params))]
+fn robust_offline<'py>(
+    py: Python<'py>,
+    gyr: In<'py, f64>,
+    acc: Option<In<'py, f64>>,
+    mag: Option<In<'py, f64>>,
+    dt: Dt<'py, f64>,
+    params: Option<&Bound<'py, PyDict>>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let given_delay = match params {
+        Some(p) => p.contains("mag_delay_s")?,
+        None => false,
+    };
+    let mut p: RobustParams<f64> = params_from(py, "robust_offline", params)?;
+    let samples = imu_samples(&gyr, acc.as_ref(), mag.as_ref(), &dt)?;
+    let est = py.detach(|| {
+        if !given_delay {
+            if let Some(d) = log_mag_delay_s(&samples) {
+                p.mag_delay_s = d;
+            }
+        }
+        estimate_offline(p, &samples)
+    });
+    let est = est.map_err(|e| PyValueError::new_err(format!("robust_offline: {e}")))?;
+    let status: Vec<u16> = est.status.iter().map(|s| s.0).collect();
+    Ok((
+        quats_out(py, &est.attitude, false),
+        Array1::from_vec(status).into_pyarray(py).into_any(),
+    ))
+}
+
+/// estimate_mag_delay_s(gyr, mag, *, dt)
+/// --
+///
+/// The magnetometer latency behind the gyro, s, estimated from the log alone (no truth) as
+/// `robust_offline` and `attitude run --offline` do; None when the log shows no clear minimum
+/// (too short, no rotation) or has no magnetometer. gyr (N, 3) rad/s, mag (N, 3), dt s.
+#[pyfunction]
+#[pyo3(signature = (gyr, mag, *, dt))]
+fn estimate_mag_delay_s<'py>(
+    py: Python<'py>,
+    gyr: In<'py, f64>,
+    mag: Option<In<'py, f64>>,
+    dt: Dt<'py, f64>,
+) -> PyResult<Option<f64>> {
+    let samples = imu_samples(&gyr, None, mag.as_ref(), &dt)?;
+    Ok(py.detach(|| log_mag_delay_s(&samples)))
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(robust_offline, m)?)?;
+    m.add_function(wrap_pyfunction!(estimate_mag_delay_s, m)?)?;
+    Ok(())
+}
