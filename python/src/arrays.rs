@@ -207,3 +207,28 @@ pub fn valid_quat_rows<T: Float>(name: &str, a: &In<'_, T>) -> PyResult<(Vec<Qua
     }
     Ok((out, single))
 }
+
+/// Like [`quat_rows`], but a row whose squared norm is 1 to within 8 ulp is taken as it is
+/// (normalizing a unit quaternion again can change its last bit).
+pub fn quat_rows_unit_kept<T: Float>(
+    name: &str,
+    a: &In<'_, T>,
+) -> PyResult<(Vec<Option<Quat<T>>>, bool)> {
+    let r = rows(name, &a.as_array(), 4, true)?;
+    let tol = T::lit(8.0) * T::eps();
+    let q = r
+        .data
+        .chunks_exact(4)
+        .map(|c| {
+            let n2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2] + c[3] * c[3];
+            if (n2 - T::one()).abs() <= tol {
+                Some(Quat::new_unchecked(attitude::nalgebra::Quaternion::new(
+                    c[0], c[1], c[2], c[3],
+                )))
+            } else {
+                try_quat_from_wxyz([c[0], c[1], c[2], c[3]])
+            }
+        })
+        .collect();
+    Ok((q, r.single))
+}

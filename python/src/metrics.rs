@@ -1,6 +1,6 @@
 //! `attitude.broad_errors`: BROAD's metric over aligned arrays, as `attitude eval`.
 
-use crate::arrays::{quat_rows, In};
+use crate::arrays::{quat_rows, quat_rows_unit_kept, In};
 use attitude::metrics::{
     error_quat, errors_of_error_quat, remove_heading_offset, AttitudeErrorStats, HeadingOffset,
 };
@@ -18,7 +18,9 @@ use pyo3::types::PyDict;
 /// `heading_offset_deg`.
 ///
 /// quat, quat_true: (N, 4) `q_nav_body` w, x, y, z of the estimate and the truth, row k at the
-/// same time (rows are normalized; a NaN or zero row is skipped). mask: (N,) bool, the
+/// same time (a NaN or zero row is skipped). `quat` rows are normalized as `attitude eval`
+/// normalizes the estimate file's; `quat_true` rows are normalized unless already unit to
+/// rounding (as `read_log` returns them: normalized once by the CLI's reader). mask: (N,) bool, the
 /// samples to evaluate (BROAD's `movement` column); None: every row. mode: "9d" compares as is;
 /// "6d" removes one constant heading offset (the circular mean of the heading errors) first.
 #[pyfunction]
@@ -40,7 +42,9 @@ fn broad_errors<'py>(
         }
     };
     let (est, _) = quat_rows("quat", &quat)?;
-    let (truth, _) = quat_rows("quat_true", &quat_true)?;
+    // The truth as `read_log` returns it is already normalized by the CLI's reader; normalizing
+    // it again could move it by an ulp, so unit rows are taken as they are.
+    let (truth, _) = quat_rows_unit_kept("quat_true", &quat_true)?;
     if est.len() != truth.len() {
         return Err(PyValueError::new_err(format!(
             "quat has {} rows but quat_true has {}",

@@ -1,0 +1,119 @@
+"""Bit-exact equality with the Rust CLI on BROAD trials: `attitude run` (each filter, 9D and
+6D, and --offline), `attitude eval` (BROAD's errors), `attitude integrate`, and the status
+column. Skips (with the reason printed) when the BROAD data or the CLI binary is absent."""
+
+import os
+
+import numpy as np
+import pytest
+
+import attitude
+from conftest import quat_of, read_cli_csv, run_cli
+
+# A slow and a fast rotation, and one with magnetic disturbances: enough to exercise rest,
+# motion and rejection, within a few seconds each.
+TRIALS = ["02_undisturbed_slow_rotation_B", "07_undisturbed_fast_rotation_B", "32_disturbed_attached_magnet_1cm"]
+
+
+def trial(broad, name):
+    for p in broad:
+        if os.path.basename(p).startswith(name):
+            return p
+    pytest.skip(f"BROAD trial {name} not present")
+
+
+def status_codes(text_col):
+    """The status column's text back to bits, through the Rust names."""
+    bit = {text: b for (_, text, b) in attitude._BITS}
+    out = np.zeros(len(text_col), dtype=np.uint16)
+    for i, t in enumerate(text_col):
+        if t != "none":
+            for name in t.split("|"):
+                out[i] |= bit[name]
+    return out
+
+
+def ours(d, filt, no_mag=False, offline=False):
+    mag = None if no_mag else d["mag"]
+    if offline:
+        return attitude.robust_offline(d["gyr"], d["acc"], mag, dt=d["dt"])
+    cls = {"default": attitude.Robust, "robust": attitude.Robust, "mahony": attitude.Mahony, "madgwick": attitude.Madgwick}[filt]
+    return cls().update_batch(d["gyr"], d["acc"], mag, dt=d["dt"])
+
+
+CASES = [
+    ("default", False, False),
+    ("mahony", False, False),
+    ("madgwick", False, False),
+    ("robust", True, False),
+    ("default", False, True),
+]
+
+
+@pytest.mark.parametrize("name", TRIALS)
+@pytest.mark.parametrize("filt,no_mag,offline", CASES)
+def test_run_and_eval_equal_cli(broad, cli, tmp_path, name, filt, no_mag, offline):
+    path = trial(broad, name)
+    est = tmp_path / "est.csv"
+    args = ["run", path, "-o", est, "--filter", filt]
+    if no_mag:
+        args.append("--no-mag")
+    if offline:
+        args.append("--offline")
+    run_cli(cli, *args)
+    c = read_cli_csv(est)
+    d = attitude.read_log(path)
+    q, st = ours(d, filt, no_mag, offline)
+    assert np.array_equal(c["t"], d["t"])
+    assert np.array_equal(quat_of(c), q), "quaternions differ from attitude run"
+    assert np.array_equal(status_codes(c["status"]), st)
+    assert list(attitude.Status.text(st)) == list(c["status"])
+
+    mode = "6d" if no_mag else "9d"
+    ev = run_cli(cli, "eval", est, "--truth", path, "--csv", "--mode", mode).stdout.splitlines()
+    head, row = ev[0].split(","), ev[1].split(",")
+    want = dict(zip(head, row))
+    got = attitude.broad_errors(q, d["quat"], d["movement"], mode=mode)
+    assert got["evaluated"] == int(want["evaluated"])
+    for k in ("total_rmse_deg", "heading_rmse_deg", "inclination_rmse_deg"):
+        assert got[k] == float(want[k]), k
+    if mode == "6d":
+        assert got["heading_offset_deg"] == float(want["heading_offset_deg"])
+
+
+@pytest.mark.parametrize("method,samples", [("rk1", 1), ("rk4", 1), ("exp", 1), ("euler-angles", 1), ("dcm", 1), ("rotvec", 3), ("rotvec:4:poly", 1)])
+def test_integrate_equal_cli(broad, cli, tmp_path, method, samples):
+    path = trial(broad, TRIALS[0])
+    out = tmp_path / "int.csv"
+    args = ["integrate", path, "-o", out, "--method", method.split(":")[0]]
+    if method.startswith("rotvec"):
+        parts = method.split(":")
+        n = parts[1] if len(parts) > 1 else str(samples)
+        args += ["--samples", n]
+        if len(parts) > 2:
+            args += ["--family", {"poly": "polynomial", "optimal": "optimal"}[parts[2]]]
+    run_cli(cli, *args)
+    c = read_cli_csv(out)
+    d = attitude.read_log(path)
+    first = int(np.argmax(np.all(np.isfinite(d["quat"]), axis=1)))  # the CLI starts at the first truth
+    q = attitude.integrate(method, d["gyr"][first:], dt=d["dt"][first:], q0=d["quat"][first], samples=samples)
+    assert q.shape == (len(c["t"]), 4)
+    assert np.array_equal(quat_of(c), q)
+
+
+def test_read_log_values(broad):
+    """The reader gives the file's numbers (a plain parse of the same file) and the CLI's dt."""
+    import gzip
+
+    path = trial(broad, TRIALS[0])
+    d = attitude.read_log(path)
+    with gzip.open(path, "rt") as f:
+        head = f.readline().strip().split(",")
+        raw = np.genfromtxt(f, delimiter=",", filling_values=np.nan)
+    col = {h: raw[:, i] for i, h in enumerate(head)}
+    assert np.array_equal(d["t"], col["t"])
+    for g in ("gyr", "acc", "mag"):
+        assert np.array_equal(d[g], np.stack([col[f"{g}_{a}"] for a in "xyz"], axis=1))
+    assert np.array_equal(d["movement"], col["movement"] == 1)
+    assert np.array_equal(np.isnan(d["quat"][:, 0]), np.isnan(col["q_w"]))
+    assert np.array_equal(d["dt"][1:], np.diff(d["t"])) and d["dt"][0] == d["t"][1] - d["t"][0]

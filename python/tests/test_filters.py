@@ -1,0 +1,178 @@
+"""The filter classes: batch = per sample (bit for bit), shapes and errors, NaN rows, status
+bits, state round trip and pickling, float32, parameters."""
+
+import copy
+import pickle
+
+import numpy as np
+import pytest
+
+import attitude
+from conftest import synthetic
+
+CLASSES = [attitude.Mahony, attitude.Madgwick, attitude.Robust]
+
+
+@pytest.mark.parametrize("cls", CLASSES)
+@pytest.mark.parametrize("nine_d", [True, False])
+def test_batch_equals_per_sample(cls, nine_d):
+    gyr, acc, mag, dt = synthetic(mag=nine_d)
+    q, st = cls().update_batch(gyr, acc, mag, dt=dt)
+    assert q.shape == (len(gyr), 4) and q.dtype == np.float64
+    assert st.shape == (len(gyr),) and st.dtype == np.uint16
+    f = cls()
+    for k in range(len(gyr)):
+        s = f.update(gyr[k], acc[k], None if mag is None else mag[k], dt=dt)
+        assert s == st[k]
+        assert np.array_equal(f.quat, q[k])
+
+
+@pytest.mark.parametrize("cls", CLASSES)
+def test_per_sample_dt_array_and_scalar_agree(cls):
+    gyr, acc, mag, dt = synthetic(n=500)
+    a = cls().update_batch(gyr, acc, mag, dt=dt)
+    b = cls().update_batch(gyr, acc, mag, dt=np.full(len(gyr), dt))
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+
+
+@pytest.mark.parametrize("cls", CLASSES)
+def test_outputs_unit_and_finite_on_garbage(cls):
+    rng = np.random.default_rng(3)
+    n = 3000
+    gyr = rng.standard_normal((n, 3)) * 10
+    acc = rng.standard_normal((n, 3)) * 20
+    mag = rng.standard_normal((n, 3)) * 50
+    for a in (gyr, acc, mag):
+        a[rng.random((n, 3)) < 0.05] = np.nan
+        a[rng.random((n, 3)) < 0.01] = np.inf
+    acc[::97] = 0.0
+    dt = np.abs(rng.standard_normal(n)) * 0.01
+    dt[::53] = np.nan
+    dt[::71] = -0.01
+    q, st = cls().update_batch(gyr, acc, mag, dt=dt)
+    assert np.all(np.isfinite(q))
+    assert np.allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-12)
+    S = attitude.Status
+    assert np.all((st[np.isnan(dt) | (dt < 0)] & S.DT_INVALID) != 0)
+    bad_acc = ~np.all(np.isfinite(acc), axis=1) & np.isfinite(dt) & (dt > 0)
+    assert np.all((st[bad_acc] & (S.ACC_INVALID | S.DT_INVALID)) != 0)
+
+
+@pytest.mark.parametrize("cls", CLASSES)
+def test_nan_mag_rows_are_skipped_and_flagged(cls):
+    gyr, acc, mag, dt = synthetic(n=1000)
+    mag = mag.copy()
+    mag[1::2] = np.nan  # a magnetometer at half the rate
+    q, st = cls().update_batch(gyr, acc, mag, dt=dt)
+    S = attitude.Status
+    assert np.all((st[1::2] & S.MAG_INVALID) != 0)
+    assert np.all((st[1::2] & S.MAG_USED) == 0)
+    assert np.count_nonzero(st[0::2] & S.MAG_USED) > 0
+    assert np.all(np.isfinite(q))
+
+
+@pytest.mark.parametrize("cls", CLASSES)
+def test_shape_errors(cls):
+    gyr, acc, mag, dt = synthetic(n=10)
+    f = cls()
+    with pytest.raises(ValueError, match=r"gyr must have shape \(N, 3\)"):
+        f.update_batch(gyr[:, :2], acc, dt=dt)
+    with pytest.raises(ValueError, match="acc has 9 rows but gyr has 10"):
+        f.update_batch(gyr, acc[:9], dt=dt)
+    with pytest.raises(ValueError, match="mag"):
+        f.update_batch(gyr, acc, mag[:, :2], dt=dt)
+    with pytest.raises(ValueError, match=r"dt must be a float or an array of shape \(10,\)"):
+        f.update_batch(gyr, acc, dt=np.ones(9))
+    with pytest.raises(ValueError, match="gyr must be a sequence of 3 floats"):
+        f.update([1.0, 2.0], acc[0], dt=0.01)
+    with pytest.raises(ValueError, match="gyr must have shape"):
+        f.update_batch(np.zeros((2, 3, 1)), None, dt=0.01)
+    # Nothing was processed by the refused calls.
+    assert np.array_equal(f.quat, cls().quat)
+
+
+def test_parameters():
+    assert attitude.Mahony(kp=1).params["kp"] == 1.0
+    assert attitude.Madgwick(beta_rad_s=0.2, propagation="rk4").params["propagation"] == "rk4"
+    assert attitude.Robust(tau_acc_s=5.0).params["tau_acc_s"] == 5.0
+    with pytest.raises(ValueError, match="unknown parameter 'beta'"):
+        attitude.Mahony(beta=1.0)
+    with pytest.raises(ValueError, match="kp"):
+        attitude.Mahony(kp=-1.0)
+    with pytest.raises(ValueError, match="tau_acc_s"):
+        attitude.Robust(tau_acc_s=0.0)
+    with pytest.raises(ValueError):
+        attitude.Mahony(propagation="rk3")
+    with pytest.raises(ValueError, match="dtype"):
+        attitude.Mahony(dtype=np.int32)
+    # Parameters change the result (they reach the Rust filter).
+    gyr, acc, mag, dt = synthetic(n=300)
+    a = attitude.Mahony().update_batch(gyr, acc, mag, dt=dt)[0]
+    b = attitude.Mahony(kp=0.5).update_batch(gyr, acc, mag, dt=dt)[0]
+    assert not np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("cls", CLASSES)
+def test_state_round_trip_and_pickle(cls):
+    gyr, acc, mag, dt = synthetic(n=1200)
+    f = cls()
+    f.update_batch(gyr[:600], acc[:600], mag[:600], dt=dt)
+    saved = pickle.loads(pickle.dumps(f.state()))
+    clone = pickle.loads(pickle.dumps(f))
+    deep = copy.deepcopy(f)
+    rest = f.update_batch(gyr[600:], acc[600:], mag[600:], dt=dt)
+    g = cls()
+    g.set_state(saved)
+    for other in (g, clone, deep):
+        r = other.update_batch(gyr[600:], acc[600:], mag[600:], dt=dt)
+        assert np.array_equal(r[0], rest[0]) and np.array_equal(r[1], rest[1])
+    with pytest.raises(ValueError, match="set_state"):
+        g.set_state({"nonsense": 1})
+
+
+@pytest.mark.parametrize("cls", CLASSES)
+def test_reset(cls):
+    gyr, acc, mag, dt = synthetic(n=300)
+    f = cls()
+    a = f.update_batch(gyr, acc, mag, dt=dt)
+    f.reset()
+    b = f.update_batch(gyr, acc, mag, dt=dt)
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+
+
+@pytest.mark.parametrize("cls", CLASSES)
+def test_float32(cls):
+    gyr, acc, mag, dt = synthetic(n=1000)
+    q32, st32 = cls(dtype="float32").update_batch(gyr, acc, mag, dt=dt)
+    q64, _ = cls().update_batch(gyr, acc, mag, dt=dt)
+    assert q32.dtype == np.float32
+    assert cls(dtype=np.float32).dtype == "float32"
+    # Same filter, other precision: float32 rounding (6e-8 per step) accumulates over 1000
+    # updates to hundredths of a degree, far below a filter's error (degrees), far above 0.
+    dot = np.abs(np.sum(q32.astype(np.float64) * q64, axis=1))
+    err_deg = 2 * np.degrees(np.arccos(np.clip(dot, 0, 1)))
+    assert np.max(err_deg) < 0.5
+    assert np.max(err_deg) > 0  # it really ran in float32
+
+
+def test_robust_bias_and_std():
+    gyr, acc, mag, dt = synthetic(n=6000)
+    f = attitude.Robust()
+    s0 = f.bias_std.copy()
+    f.update_batch(gyr, acc, mag, dt=dt)
+    assert f.bias.shape == (3,) and f.bias_std.shape == (3,)
+    assert np.all(f.bias_std < s0)  # the bias became known better than its prior
+    assert np.allclose(f.bias_std, np.sqrt(np.diag(f.bias_covariance)))
+
+
+def test_status_names():
+    S = attitude.Status
+    assert S.GYR_USED == 1 and S.RECOVERING == 1 << 15
+    assert S.GYR_SATURATED == 1 << 13 and S.ACC_SATURATED == 1 << 14
+    assert S.text(0) == "none"
+    assert S.text(int(S.GYR_USED | S.ACC_USED | S.MAG_REJECTED)) == "gyr|acc|mag_rejected"
+    assert S.names(int(S.INITIALIZED | S.REST)) == ["init", "rest"]
+    arr = np.array([1, 3, 0], dtype=np.uint16)
+    assert list(S.text(arr)) == ["gyr", "gyr|acc", "none"]
+    c = S.counts(arr)
+    assert c["gyr"] == 2 and c["acc"] == 1 and c["mag"] == 0 and len(c) == 16

@@ -1,0 +1,168 @@
+"""integrate, broad_errors, conversions, robust_offline, read_log: against closed-form truth and
+invariants (the CLI equality is in test_cli_equal.py)."""
+
+import gzip
+import os
+
+import numpy as np
+import pytest
+
+import attitude
+from conftest import synthetic
+
+
+def angle_deg(q1, q2):
+    """Distance of attitudes, degrees: 2·min(|q1 − q2|, |q1 + q2|) (the rotation angle to first
+    order, and accurate near 0 where 2·acos(|q1·q2|) is not)."""
+    q1, q2 = np.atleast_2d(q1), np.atleast_2d(q2)
+    d = np.minimum(np.linalg.norm(q1 - q2, axis=1), np.linalg.norm(q1 + q2, axis=1))
+    return np.degrees(2 * d)
+
+
+def rot_z(a):
+    return np.stack([np.cos(a / 2), 0 * a, 0 * a, np.sin(a / 2)], axis=-1)
+
+
+METHODS = ["rk1", "rk1-normalized", "rk2", "rk4", "exp", "euler-angles", "dcm", "rotvec", "rotvec:3:poly", "rotvec:4:optimal"]
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_integrate_constant_rate(method):
+    # Constant rate about z: the exact attitude is a rotation by w·t.
+    n, dt, w = 401, 0.01, 0.5
+    gyr = np.tile([0.0, 0.0, w], (n, 1))
+    q = attitude.integrate(method, gyr, dt=dt)
+    per = {"rk4": 2, "rotvec": 1, "rotvec:3:poly": 3, "rotvec:4:optimal": 4}.get(method, 1)
+    assert q.shape == (1 + (n - 1) // per, 4)
+    t = np.arange(q.shape[0]) * per * dt
+    # exp and the rotation vector are exact for a constant rate (rounding only); RK4 and the
+    # Euler-angle equation nearly so at w·dt = 0.005; RK2, normalized RK1 and the DCM equation
+    # have their truncation error (1e-4°..1e-3° here); plain RK1 also leaves the unit sphere.
+    exact = method == "exp" or method.startswith("rotvec")
+    tol = {"rk1": 1e-2, "rk1-normalized": 2e-3, "rk2": 2e-3, "dcm": 2e-3}.get(method, 1e-8 if exact else 1e-5)
+    assert np.max(angle_deg(q, rot_z(w * t))) < tol
+
+
+def test_integrate_increments_and_errors():
+    n, dt = 101, 0.01
+    dth = np.tile([0.0, 0.0, 0.005], (n, 1))
+    q = attitude.integrate("exp", dth=dth, dt=dt, q0=[1, 0, 0, 0])
+    assert np.max(angle_deg(q, rot_z(0.005 * np.arange(n)))) < 1e-9
+    with pytest.raises(ValueError, match="unknown method"):
+        attitude.integrate("rk5", np.zeros((3, 3)), dt=0.01)
+    with pytest.raises(ValueError, match="increment methods"):
+        attitude.integrate("rk4", dth=dth, dt=dt)
+    with pytest.raises(ValueError, match="samples"):
+        attitude.integrate("rk4", np.zeros((3, 3)), dt=0.01, samples=3)
+    with pytest.raises(ValueError, match="samples must be 1..=4"):
+        attitude.integrate("rotvec", np.zeros((3, 3)), dt=0.01, samples=5)
+    with pytest.raises(ValueError, match=r"gyr must have shape \(N, 3\)"):
+        attitude.integrate("rk4", np.zeros(3), dt=0.01)
+    # A NaN gyro row holds the attitude over its update (as the CLI does).
+    gyr = np.tile([0.0, 0.0, 1.0], (5, 1))
+    gyr[2] = np.nan
+    q = attitude.integrate("exp", gyr, dt=0.1)
+    assert np.array_equal(q[1], q[2]) and np.array_equal(q[2], q[3])
+    # Pitch 90°: the Euler-angle equation is singular.
+    with pytest.raises(ValueError, match="update ending at row"):
+        attitude.integrate("euler-angles", np.tile([0.0, 1.0, 0.0], (400, 1)), dt=0.01)
+
+
+def test_broad_errors_closed_form():
+    n = 100
+    q_true = rot_z(np.linspace(0, 3, n))
+    # A constant heading error of 10°: 9D sees 10° heading, 0 inclination; 6D removes it.
+    q_est = attitude.quat_from_euler(attitude.euler_from_quat(q_true) + [0, 0, np.radians(10)])
+    e9 = attitude.broad_errors(q_est, q_true)
+    assert e9["evaluated"] == n
+    assert abs(e9["total_rmse_deg"] - 10) < 1e-9 and abs(e9["heading_rmse_deg"] - 10) < 1e-9
+    assert e9["inclination_rmse_deg"] < 1e-9
+    e6 = attitude.broad_errors(q_est, q_true, mode="6d")
+    assert e6["total_rmse_deg"] < 1e-9 and abs(e6["heading_offset_deg"] - 10) < 1e-9
+    # A 5° tilt about x: pure inclination error.
+    tilt = np.array([np.cos(np.radians(2.5)), np.sin(np.radians(2.5)), 0, 0])
+    q_tilt = np.array([attitude.quat_from_dcm(attitude.dcm_from_quat(q) @ attitude.dcm_from_quat(tilt)) for q in q_true])
+    e = attitude.broad_errors(q_tilt, q_true)
+    assert abs(e["inclination_rmse_deg"] - 5) < 1e-9 and e["heading_rmse_deg"] < 1e-9
+    # Mask and NaN rows are left out; the counts say so.
+    mask = np.arange(n) % 2 == 0
+    bad = q_est.copy()
+    bad[::4] = np.nan
+    e = attitude.broad_errors(bad, q_true, mask)
+    assert e["evaluated"] == n // 2 - n // 4
+    assert attitude.broad_errors(q_est, q_true, np.zeros(n, bool))["total_rmse_deg"] is None
+    with pytest.raises(ValueError, match="mode"):
+        attitude.broad_errors(q_est, q_true, mode="3d")
+    with pytest.raises(ValueError, match="rows"):
+        attitude.broad_errors(q_est[:5], q_true)
+    with pytest.raises(ValueError, match="mask"):
+        attitude.broad_errors(q_est, q_true, mask[:5])
+
+
+def test_conversions_round_trip():
+    rng = np.random.default_rng(5)
+    q = rng.standard_normal((200, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    q[q[:, 0] < 0] *= -1
+    c = attitude.dcm_from_quat(q)
+    assert c.shape == (200, 3, 3)
+    assert np.allclose(c @ np.transpose(c, (0, 2, 1)), np.eye(3), atol=1e-12)
+    assert np.max(angle_deg(attitude.quat_from_dcm(c), q)) < 1e-6
+    assert np.max(angle_deg(attitude.quat_from_rotvec(attitude.rotvec_from_quat(q)), q)) < 1e-6
+    e = attitude.euler_from_quat(q)
+    assert np.max(angle_deg(attitude.quat_from_euler(e), q)) < 1e-6
+    # v_nav = C v_body: the body x axis of a yaw of 90° points north (ENU y).
+    qz = rot_z(np.pi / 2)
+    assert np.allclose(attitude.dcm_from_quat(qz) @ [1, 0, 0], [0, 1, 0])
+    assert np.allclose(attitude.euler_from_quat(qz), [0, 0, np.pi / 2])
+    # ENU -> NED: facing north is yaw 0 in NED; vectors (x, y, z) -> (y, x, -z).
+    assert np.allclose(attitude.euler_from_quat(attitude.enu_flu_to_ned_frd(qz)), 0, atol=1e-12)
+    assert np.allclose(attitude.convert_nav_vec([1, 2, 3]), [2, 1, -3])
+    back = attitude.convert_nav(attitude.convert_nav(q), "ned", "enu")
+    assert np.max(angle_deg(back, q)) < 1e-6
+    assert np.max(angle_deg(attitude.ned_frd_to_enu_flu(attitude.enu_flu_to_ned_frd(q)), q)) < 1e-6
+    with pytest.raises(ValueError, match=r"q must have shape \(4,\) or \(N, 4\)"):
+        attitude.dcm_from_quat(np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="not a quaternion"):
+        attitude.dcm_from_quat([0, 0, 0, 0])
+    with pytest.raises(ValueError, match="enu"):
+        attitude.convert_nav(q, "ecef", "ned")
+
+
+def test_robust_offline_and_latency():
+    gyr, acc, mag, dt = synthetic(n=3000)
+    q, st = attitude.robust_offline(gyr, acc, mag, dt=dt)
+    assert q.shape == (3000, 4) and st.shape == (3000,) and st.dtype == np.uint16
+    assert np.allclose(np.linalg.norm(q, axis=1), 1)
+    # Given a latency, it is used (the result changes); the estimate is what is used otherwise.
+    d = attitude.estimate_mag_delay_s(gyr, mag, dt=dt)
+    q_given, _ = attitude.robust_offline(gyr, acc, mag, dt=dt, mag_delay_s=0.0 if d is None else d)
+    assert np.array_equal(q_given, q)
+    assert attitude.estimate_mag_delay_s(gyr, None, dt=dt) is None
+    with pytest.raises(ValueError, match="unknown parameter"):
+        attitude.robust_offline(gyr, acc, mag, dt=dt, kp=1.0)
+    # 6D works (heading from the gyro only).
+    q6, _ = attitude.robust_offline(gyr, acc, None, dt=dt)
+    assert np.all(np.isfinite(q6))
+
+
+def test_read_log_options_and_errors(tmp_path):
+    p = tmp_path / "log.csv"
+    p.write_text("time_ms,gx,gy,gz,ax,ay,az\n0,0,0,90,0,0,1\n10,0,0,90,0,0,1\n20,,0,90,0,0,1\n")
+    d = attitude.read_log(p, col_t="time_ms", time_unit="ms", col_gyr=["gx", "gy", "gz"], col_acc="ax,ay,az", gyr_unit="deg/s", acc_unit="g")
+    assert np.allclose(d["t"], [0, 0.01, 0.02])
+    assert np.allclose(d["gyr"][0], [0, 0, np.pi / 2]) and np.all(np.isnan(d["gyr"][2]))
+    assert np.allclose(d["acc"][0], [0, 0, 9.80665])
+    assert d["mag"] is None and "quat" not in d and "movement" not in d
+    g = tmp_path / "log.csv.gz"
+    with gzip.open(g, "wt") as f:
+        f.write(p.read_text())
+    assert np.array_equal(attitude.read_log(g, col_t="time_ms", time_unit="ms", col_gyr="gx,gy,gz", col_acc="ax,ay,az")["t"], d["t"])
+    with pytest.raises(FileNotFoundError):
+        attitude.read_log(tmp_path / "missing.csv")
+    with pytest.raises(ValueError, match="unknown option"):
+        attitude.read_log(p, colt="x")
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,gyr_x,gyr_y,gyr_z\n0,0,0,0\n1,x,0,0\n")
+    with pytest.raises(ValueError, match="bad.csv:3"):
+        attitude.read_log(bad)
