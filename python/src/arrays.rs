@@ -152,24 +152,33 @@ pub fn imu_samples<T: Float>(
 
 /// Three floats from any sequence (one sample's vector).
 pub fn vec3_of<T: Float>(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec3<T>> {
-    let a: [f64; 3] = v.extract().map_err(|_| {
-        PyValueError::new_err(format!("{name} must be a sequence of 3 floats"))
-    })?;
+    // Fast path: a float64 NumPy row (what a loop over an (N, 3) array yields), read in place.
+    if let Ok(a) = v.downcast::<numpy::PyArray1<f64>>() {
+        if let Ok(r) = numpy::PyArrayMethods::try_readonly(a) {
+            if let Ok(&[x, y, z]) = r.as_slice() {
+                return Ok(Vec3::new(T::lit(x), T::lit(y), T::lit(z)));
+            }
+        }
+    }
+    let a: [f64; 3] = v
+        .extract()
+        .map_err(|_| PyValueError::new_err(format!("{name} must be a sequence of 3 floats")))?;
     Ok(Vec3::new(T::lit(a[0]), T::lit(a[1]), T::lit(a[2])))
 }
 
 /// Quaternions as an `(N, 4)` (or `(4,)` when `single`) array, `w, x, y, z`.
-pub fn quats_out<'py, T: Float>(
-    py: Python<'py>,
-    q: &[Quat<T>],
-    single: bool,
-) -> Bound<'py, PyAny> {
+pub fn quats_out<'py, T: Float>(py: Python<'py>, q: &[Quat<T>], single: bool) -> Bound<'py, PyAny> {
     let flat: Vec<T> = q.iter().flat_map(quat_to_wxyz).collect();
     out_rows(py, flat, 4, single)
 }
 
 /// Rows of `width` values as an `(N, width)` (or `(width,)` when `single`) array.
-pub fn out_rows<T: Float>(py: Python<'_>, flat: Vec<T>, width: usize, single: bool) -> Bound<'_, PyAny> {
+pub fn out_rows<T: Float>(
+    py: Python<'_>,
+    flat: Vec<T>,
+    width: usize,
+    single: bool,
+) -> Bound<'_, PyAny> {
     if single {
         Array1::from_vec(flat).into_pyarray(py).into_any()
     } else {

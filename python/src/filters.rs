@@ -212,7 +212,11 @@ fn state_of<'py, T: Float, F: Kind<T>>(py: Python<'py>, f: &F) -> PyResult<Bound
 
 fn set_state_of<T: Float, F: Kind<T>>(f: &mut F, state: &Bound<'_, PyAny>) -> PyResult<()> {
     let s: F::State = pythonize::depythonize(state).map_err(|e| {
-        PyValueError::new_err(format!("{}.set_state: not a {} state: {e}", F::NAME, F::NAME))
+        PyValueError::new_err(format!(
+            "{}.set_state: not a {} state: {e}",
+            F::NAME,
+            F::NAME
+        ))
     })?;
     f.put_state(s)
         .map_err(|e| PyValueError::new_err(format!("{}.set_state: {e}", F::NAME)))
@@ -451,3 +455,54 @@ filter_class!(
     }
     }
 );
+
+/// Samples already converted to Rust, with output buffers (for the speed benchmark only: it
+/// times the Rust `update_batch` alone, in the same process as the Python calls).
+#[pyclass(module = "attitude._attitude", name = "_Samples")]
+pub struct PySamples {
+    samples: Vec<ImuSample<f64>>,
+    q: Vec<Quat<f64>>,
+    st: Vec<Status>,
+}
+
+/// `_prepare_samples(gyr, acc, mag, dt)`: the inputs of `update_batch`, converted once.
+#[pyfunction]
+#[pyo3(signature = (gyr, acc, mag, dt))]
+pub fn _prepare_samples<'py>(
+    gyr: In<'py, f64>,
+    acc: Option<In<'py, f64>>,
+    mag: Option<In<'py, f64>>,
+    dt: Dt<'py, f64>,
+) -> PyResult<PySamples> {
+    let samples = imu_samples(&gyr, acc.as_ref(), mag.as_ref(), &dt)?;
+    let n = samples.len();
+    Ok(PySamples {
+        samples,
+        q: vec![Quat::identity(); n],
+        st: vec![Status::empty(); n],
+    })
+}
+
+/// `_rust_update_batch(name, samples)`: a default-parameter filter ("robust", "mahony",
+/// "madgwick") over prepared samples: only the Rust `update_batch`, nothing converted.
+#[pyfunction]
+pub fn _rust_update_batch(py: Python<'_>, name: &str, s: &mut PySamples) -> PyResult<()> {
+    let mut f: Box<dyn OrientationFilter<f64> + Send> = match name {
+        "robust" => Box::new(
+            Robust::<f64>::new(RobustParams::default())
+                .map_err(|e| PyValueError::new_err(e.to_string()))?,
+        ),
+        "mahony" => Box::new(
+            Mahony::<f64>::new(MahonyParams::default())
+                .map_err(|e| PyValueError::new_err(e.to_string()))?,
+        ),
+        "madgwick" => Box::new(
+            Madgwick::<f64>::new(MadgwickParams::default())
+                .map_err(|e| PyValueError::new_err(e.to_string()))?,
+        ),
+        _ => return Err(PyValueError::new_err(format!("unknown filter {name:?}"))),
+    };
+    let PySamples { samples, q, st } = s;
+    py.detach(|| std::hint::black_box(f.update_batch(samples, q, st)));
+    Ok(())
+}

@@ -131,7 +131,11 @@ fn integrate<'py>(
                 Some(iv) => buf.push(iv),
                 None => {
                     held = true;
-                    buf.push(GyroInterval::from_rates(dt[k], Vec3::zeros(), Vec3::zeros()));
+                    buf.push(GyroInterval::from_rates(
+                        dt[k],
+                        Vec3::zeros(),
+                        Vec3::zeros(),
+                    ));
                 }
             }
             if buf.len() == per {

@@ -55,6 +55,9 @@ fn _attitude(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<filters::PyMahony>()?;
     m.add_class::<filters::PyMadgwick>()?;
     m.add_class::<filters::PyRobust>()?;
+    m.add_class::<filters::PySamples>()?;
+    m.add_function(wrap_pyfunction!(filters::_prepare_samples, m)?)?;
+    m.add_function(wrap_pyfunction!(filters::_rust_update_batch, m)?)?;
     m.add_function(wrap_pyfunction!(status_bits, m)?)?;
     m.add_function(wrap_pyfunction!(status_text, m)?)?;
     offline::register(m)?;

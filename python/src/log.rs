@@ -19,7 +19,10 @@ fn cols(name: &str, v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<String>> {
     if let Ok(s) = v.downcast::<PyString>() {
         return Ok(Some(s.extract::<String>()?));
     }
-    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() || v.is_instance_of::<pyo3::types::PyInt>() {
+    if v.is_instance_of::<PyList>()
+        || v.is_instance_of::<PyTuple>()
+        || v.is_instance_of::<pyo3::types::PyInt>()
+    {
         let items: Vec<String> = if let Ok(i) = v.extract::<usize>() {
             vec![i.to_string()]
         } else {
@@ -54,14 +57,22 @@ fn input_options(kw: Option<&Bound<'_, PyDict>>) -> PyResult<InputOptions> {
                 o.gyr_unit = match v.extract::<String>()?.as_str() {
                     "rad/s" => GyrUnit::RadS,
                     "deg/s" => GyrUnit::DegS,
-                    u => return Err(PyValueError::new_err(format!("gyr_unit must be \"rad/s\" or \"deg/s\", got {u:?}"))),
+                    u => {
+                        return Err(PyValueError::new_err(format!(
+                            "gyr_unit must be \"rad/s\" or \"deg/s\", got {u:?}"
+                        )))
+                    }
                 }
             }
             "acc_unit" => {
                 o.acc_unit = match v.extract::<String>()?.as_str() {
                     "m/s2" => AccUnit::MS2,
                     "g" => AccUnit::G,
-                    u => return Err(PyValueError::new_err(format!("acc_unit must be \"m/s2\" or \"g\", got {u:?}"))),
+                    u => {
+                        return Err(PyValueError::new_err(format!(
+                            "acc_unit must be \"m/s2\" or \"g\", got {u:?}"
+                        )))
+                    }
                 }
             }
             "time_unit" => {
@@ -69,7 +80,11 @@ fn input_options(kw: Option<&Bound<'_, PyDict>>) -> PyResult<InputOptions> {
                     "s" => TimeUnit::S,
                     "ms" => TimeUnit::Ms,
                     "us" => TimeUnit::Us,
-                    u => return Err(PyValueError::new_err(format!("time_unit must be \"s\", \"ms\" or \"us\", got {u:?}"))),
+                    u => {
+                        return Err(PyValueError::new_err(format!(
+                            "time_unit must be \"s\", \"ms\" or \"us\", got {u:?}"
+                        )))
+                    }
                 }
             }
             "rate_hz" => o.rate_hz = v.extract()?,
@@ -101,7 +116,14 @@ struct Columns {
 fn read(path: &std::path::Path, o: &InputOptions) -> anyhow::Result<Columns> {
     let rows = RecordReader::open(path, o)?;
     let mut c = Columns {
-        has: [rows.has_gyr(), rows.has_acc(), rows.has_mag(), rows.has_q(), rows.has_dth(), rows.has_movement()],
+        has: [
+            rows.has_gyr(),
+            rows.has_acc(),
+            rows.has_mag(),
+            rows.has_q(),
+            rows.has_dth(),
+            rows.has_movement(),
+        ],
         ..Columns::default()
     };
     let nan3 = [f64::NAN; 3];
@@ -148,7 +170,10 @@ fn read_log<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let o = input_options(column_options)?;
     if !path.exists() {
-        return Err(PyFileNotFoundError::new_err(format!("{}: no such file", path.display())));
+        return Err(PyFileNotFoundError::new_err(format!(
+            "{}: no such file",
+            path.display()
+        )));
     }
     let c = py
         .detach(|| read(&path, &o))

@@ -93,7 +93,10 @@ fn broad_errors<'py>(
     });
     let d = PyDict::new(py);
     d.set_item("total_rmse_deg", stats.total.rmse().map(f64::to_degrees))?;
-    d.set_item("heading_rmse_deg", stats.heading.rmse().map(f64::to_degrees))?;
+    d.set_item(
+        "heading_rmse_deg",
+        stats.heading.rmse().map(f64::to_degrees),
+    )?;
     d.set_item(
         "inclination_rmse_deg",
         stats.inclination.rmse().map(f64::to_degrees),

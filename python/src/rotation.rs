@@ -32,7 +32,11 @@ fn map_items<'py>(
     if !(single || (s.len() == tail_in.len() + 1 && &s[1..] == tail_in)) {
         let t: Vec<String> = tail_in.iter().map(|d| d.to_string()).collect();
         let t = t.join(", ");
-        let one = if tail_in.len() == 1 { format!("({t},)") } else { format!("({t})") };
+        let one = if tail_in.len() == 1 {
+            format!("({t},)")
+        } else {
+            format!("({t})")
+        };
         return Err(PyValueError::new_err(format!(
             "{name} must have shape {one} or (N, {t}), got {:?}",
             s
@@ -51,12 +55,14 @@ fn map_items<'py>(
     let out = out.map_err(PyValueError::new_err)?;
     let mut shape = if single { vec![] } else { vec![n] };
     shape.extend_from_slice(tail_out);
-    let arr = ArrayD::from_shape_vec(shape, out).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let arr =
+        ArrayD::from_shape_vec(shape, out).map_err(|e| PyValueError::new_err(e.to_string()))?;
     Ok(arr.into_pyarray(py).into_any())
 }
 
 fn quat(c: &[f64]) -> Result<Quat<f64>, String> {
-    try_quat_from_wxyz([c[0], c[1], c[2], c[3]]).ok_or_else(|| "not a quaternion (non-finite or zero)".into())
+    try_quat_from_wxyz([c[0], c[1], c[2], c[3]])
+        .ok_or_else(|| "not a quaternion (non-finite or zero)".into())
 }
 
 fn push_q(q: &Quat<f64>, out: &mut Vec<f64>) {
@@ -178,7 +184,10 @@ fn convert_nav<'py>(
     from_frame: &str,
     to_frame: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let (a, b) = (frame("from_frame", from_frame)?, frame("to_frame", to_frame)?);
+    let (a, b) = (
+        frame("from_frame", from_frame)?,
+        frame("to_frame", to_frame)?,
+    );
     map_items(py, "q", &q, &[4], &[4], move |c, out| {
         push_q(&frames::convert_nav(&quat(c)?, a, b), out);
         Ok(())
@@ -198,7 +207,10 @@ fn convert_nav_vec<'py>(
     from_frame: &str,
     to_frame: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let (a, b) = (frame("from_frame", from_frame)?, frame("to_frame", to_frame)?);
+    let (a, b) = (
+        frame("from_frame", from_frame)?,
+        frame("to_frame", to_frame)?,
+    );
     map_items(py, "v", &v, &[3], &[3], move |c, out| {
         out.extend(frames::convert_nav_vec(&Vec3::new(c[0], c[1], c[2]), a, b).iter());
         Ok(())

@@ -1,0 +1,128 @@
+"""Type stubs of the package `attitude` (the native module `attitude._attitude` and its helpers).
+
+Units and frames: gyro rad/s, accelerometer m/s², magnetometer any unit, time steps s
+(``dt[k] = t[k] - t[k-1]``); quaternions ``w, x, y, z``, ``q_nav_body``, ENU navigation frame.
+"""
+
+import enum
+from os import PathLike
+from typing import Any, Dict, List, Literal, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+ArrayLike = npt.ArrayLike
+FloatArray = npt.NDArray[np.floating[Any]]
+Dt = Union[float, ArrayLike]
+DType = Union[str, type, np.dtype[Any], None]
+
+class _Filter:
+    def __init__(self, *, dtype: DType = ..., **params: Any) -> None: ...
+    def update(
+        self, gyr: ArrayLike, acc: Optional[ArrayLike], mag: Optional[ArrayLike] = None, *, dt: float
+    ) -> int:
+        """One sample; returns its status (bits of `Status`)."""
+    def update_batch(
+        self, gyr: ArrayLike, acc: Optional[ArrayLike], mag: Optional[ArrayLike] = None, *, dt: Dt
+    ) -> Tuple[FloatArray, npt.NDArray[np.uint16]]:
+        """N samples ((N, 3) each); returns (quat (N, 4) w,x,y,z, status (N,) uint16)."""
+    @property
+    def quat(self) -> FloatArray:
+        """q_nav_body, w, x, y, z, shape (4,)."""
+    def set_quat(self, q: Sequence[float]) -> None: ...
+    def reset(self) -> None: ...
+    def state(self) -> Dict[str, Any]:
+        """The whole state, plain Python values (picklable)."""
+    def set_state(self, state: Dict[str, Any]) -> None: ...
+    @property
+    def params(self) -> Dict[str, Any]: ...
+    @property
+    def dtype(self) -> Literal["float64", "float32"]: ...
+
+class Mahony(_Filter):
+    """Mahony's PI complementary filter (keywords: kp, ki, mag_weight, use_mag, declination_rad,
+    gravity_m_s2, acc_rejection_m_s2, bias_limit_rad_s, init_kp, init_period_s, propagation)."""
+
+class Madgwick(_Filter):
+    """Madgwick's gradient-descent filter (keywords: beta_rad_s, use_mag, declination_rad,
+    gravity_m_s2, acc_rejection_m_s2, init_beta_rad_s, init_period_s, propagation)."""
+
+class Robust(_Filter):
+    """The project's filter, the CLI's default (keywords: the fields of RobustParams)."""
+    @property
+    def bias(self) -> FloatArray:
+        """Gyro bias estimate, rad/s, body frame, (3,)."""
+    @property
+    def bias_std(self) -> FloatArray:
+        """Standard deviation of each bias component, rad/s, (3,)."""
+    @property
+    def bias_covariance(self) -> FloatArray:
+        """Bias covariance, (rad/s)², (3, 3)."""
+
+class Status(enum.IntFlag):
+    GYR_USED = 1 << 0
+    ACC_USED = 1 << 1
+    MAG_USED = 1 << 2
+    GYR_INVALID = 1 << 3
+    ACC_INVALID = 1 << 4
+    ACC_ZERO = 1 << 5
+    ACC_REJECTED = 1 << 6
+    MAG_INVALID = 1 << 7
+    MAG_ZERO = 1 << 8
+    MAG_REJECTED = 1 << 9
+    DT_INVALID = 1 << 10
+    INITIALIZED = 1 << 11
+    REST = 1 << 12
+    GYR_SATURATED = 1 << 13
+    ACC_SATURATED = 1 << 14
+    RECOVERING = 1 << 15
+    @staticmethod
+    def text(status: Union[int, ArrayLike]) -> Any:
+        """The CLI's status text ("gyr|acc|mag") of a value (str) or an array (object array)."""
+    @staticmethod
+    def names(status: int) -> List[str]: ...
+    @staticmethod
+    def counts(status: ArrayLike) -> Dict[str, int]: ...
+
+def robust_offline(
+    gyr: ArrayLike, acc: Optional[ArrayLike], mag: Optional[ArrayLike] = None, *, dt: Dt, **params: Any
+) -> Tuple[FloatArray, npt.NDArray[np.uint16]]:
+    """The offline smoother (`attitude run --offline`); latency estimated unless mag_delay_s given."""
+
+def estimate_mag_delay_s(gyr: ArrayLike, mag: Optional[ArrayLike], *, dt: Dt) -> Optional[float]:
+    """The magnetometer latency behind the gyro, s, from the log alone (None: no clear minimum)."""
+
+def integrate(
+    method: str,
+    gyr: Optional[ArrayLike] = None,
+    dth: Optional[ArrayLike] = None,
+    *,
+    dt: Dt,
+    q0: Optional[ArrayLike] = None,
+    samples: int = 1,
+) -> FloatArray:
+    """Gyro-only propagation with an attitude-update method; (M, 4) attitudes w, x, y, z."""
+
+def broad_errors(
+    quat: ArrayLike,
+    quat_true: ArrayLike,
+    mask: Optional[ArrayLike] = None,
+    mode: Literal["9d", "6d"] = "9d",
+) -> Dict[str, Any]:
+    """BROAD's metric: total_rmse_deg, heading_rmse_deg, inclination_rmse_deg, evaluated
+    (and heading_offset_deg in 6D)."""
+
+def read_log(path: Union[str, PathLike[str]], **column_options: Any) -> Dict[str, Optional[FloatArray]]:
+    """A log as arrays: t, dt, gyr, acc, mag (None when absent); quat, movement, dth if present."""
+
+def dcm_from_quat(q: ArrayLike) -> FloatArray: ...
+def quat_from_dcm(c: ArrayLike) -> FloatArray: ...
+def rotvec_from_quat(q: ArrayLike) -> FloatArray: ...
+def quat_from_rotvec(phi: ArrayLike) -> FloatArray: ...
+def euler_from_quat(q: ArrayLike) -> FloatArray:
+    """ZYX Euler angles [roll, pitch, yaw], rad."""
+def quat_from_euler(euler: ArrayLike) -> FloatArray: ...
+def convert_nav(q: ArrayLike, from_frame: str = "enu", to_frame: str = "ned") -> FloatArray: ...
+def convert_nav_vec(v: ArrayLike, from_frame: str = "enu", to_frame: str = "ned") -> FloatArray: ...
+def enu_flu_to_ned_frd(q: ArrayLike) -> FloatArray: ...
+def ned_frd_to_enu_flu(q: ArrayLike) -> FloatArray: ...
