@@ -390,11 +390,13 @@ filter_class!(
     concat!(
         "Mahony's PI complementary filter (Mahony, Hamel & Pflimlin, IEEE TAC 53(5), 2008), the\n",
         "seed's: attitude q_nav_body (ENU) from gyro, accelerometer and optional magnetometer.\n\n",
-        "Parameters (keywords, the Rust names and units of attitude::filter::MahonyParams):\n",
-        "kp (1/s, default 2.0), ki (1/s², 0.1), mag_weight (1.0), use_mag (True),\n",
+        "Keywords (the Rust names and units of attitude::filter::MahonyParams): kp (1/s, default\n",
+        "2.0), ki (1/s², 0.1), mag_weight (1.0), bias_limit_rad_s (0.1745), init_kp (1/s, 10.0).\n",
+        "Common keywords (attitude::filter::CommonParams, shared by every filter): use_mag (True),\n",
         "declination_rad (0.0), gravity_m_s2 (9.81), acc_rejection_m_s2 (None: off),\n",
-        "bias_limit_rad_s (0.1745), init_kp (1/s, 10.0), init_period_s (0.0),\n",
-        "propagation (\"rk1\" | \"rk2\" | \"rk4\" | \"exp\", default \"exp\").\n",
+        "init_period_s (s, 0.0), propagation (\"rk1\" | \"rk2\" | \"rk4\" | \"exp\", default \"exp\"),\n",
+        "gyr_full_scale_rad_s (34.9 = 2000 °/s), acc_full_scale_m_s2 (156.9 = 16 g), mag_full_scale (None).\n",
+
         "`attitude.Mahony().params` lists every parameter with its value.\n",
         "dtype: float64 (default) or float32: the precision of the state and the outputs."
     ),
@@ -407,10 +409,13 @@ filter_class!(
     concat!(
         "Madgwick's gradient-descent filter (Madgwick, Harrison & Vaidyanathan, ICORR 2011),\n",
         "heading-only magnetometer gradient: attitude q_nav_body (ENU).\n\n",
-        "Parameters (keywords, the Rust names and units of attitude::filter::MadgwickParams):\n",
-        "beta_rad_s (rad/s, default 0.1), use_mag (True), declination_rad (0.0),\n",
-        "gravity_m_s2 (9.81), acc_rejection_m_s2 (None: off), init_beta_rad_s, init_period_s (0.0),\n",
-        "propagation (\"rk1\" | \"rk2\" | \"rk4\" | \"exp\", default \"exp\").\n",
+        "Keywords (the Rust names and units of attitude::filter::MadgwickParams): beta_rad_s\n",
+        "(rad/s, default 0.1), init_beta_rad_s (rad/s, 2.5).\n",
+        "Common keywords (attitude::filter::CommonParams, shared by every filter): use_mag (True),\n",
+        "declination_rad (0.0), gravity_m_s2 (9.81), acc_rejection_m_s2 (None: off),\n",
+        "init_period_s (s, 0.0), propagation (\"rk1\" | \"rk2\" | \"rk4\" | \"exp\", default \"exp\"),\n",
+        "gyr_full_scale_rad_s (34.9 = 2000 °/s), acc_full_scale_m_s2 (156.9 = 16 g), mag_full_scale (None).\n",
+
         "`attitude.Madgwick().params` lists every parameter with its value.\n",
         "dtype: float64 (default) or float32: the precision of the state and the outputs."
     ),
@@ -424,9 +429,14 @@ filter_class!(
         "The project's filter (the CLI's default): gyro-bias Kalman filter with rest detection,\n",
         "accelerometer low-pass in an almost-inertial frame, heading-only magnetometer correction\n",
         "with disturbance rejection (docs/robust_filter.md). Attitude q_nav_body (ENU).\n\n",
-        "Parameters (keywords, the Rust names and units of attitude::filter::robust::RobustParams),\n",
-        "e.g. tau_acc_s (s, default 3.0), tau_mag_s (s, 9.0), mag_delay_s (s, 0.0),\n",
+        "Keywords (the Rust names and units of attitude::filter::robust::RobustParams), e.g.\n",
+        "tau_acc_s (s, default 3.0), tau_mag_s (s, 9.0), mag_delay_s (s, 0.0),\n",
         "bias_sigma_init_rad_s, rest_th_gyr_rad_s, mag_dist_rejection (True), max_dt_s (s, 1.0).\n",
+        "Common keywords (attitude::filter::CommonParams, shared by every filter): use_mag (True),\n",
+        "declination_rad (0.0), gravity_m_s2 (9.81), acc_rejection_m_s2 (None: off),\n",
+        "init_period_s (s, 0.0), propagation (\"rk1\" | \"rk2\" | \"rk4\" | \"exp\", default \"exp\"),\n",
+        "gyr_full_scale_rad_s (34.9 = 2000 °/s), acc_full_scale_m_s2 (156.9 = 16 g), mag_full_scale (None).\n",
+
         "`attitude.Robust().params` lists every parameter with its value.\n",
         "dtype: float64 (default) or float32: the precision of the state and the outputs."
     ),

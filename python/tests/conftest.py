@@ -2,7 +2,8 @@
 
 Data: ``$ATTITUDE_DATA`` or ``../shared/data/broad`` beside the repository (tests that need it
 skip with a printed reason when it is absent). CLI: ``$ATTITUDE_CLI`` or
-``target/release/attitude`` (then ``target/debug/attitude``) of the repository.
+``target/release/attitude`` (then ``target/debug/attitude``) of the repository. With
+``ATTITUDE_PY_STRICT=1`` (CI) a missing one fails instead of skipping.
 """
 
 import csv
@@ -35,14 +36,21 @@ def cli_path():
     return None
 
 
+def _absent(reason):
+    """Skip, or fail under ATTITUDE_PY_STRICT=1 (CI), where the data and the CLI must be there."""
+    if os.environ.get("ATTITUDE_PY_STRICT"):
+        pytest.fail(reason + " (ATTITUDE_PY_STRICT is set)")
+    pytest.skip(reason)
+
+
 @pytest.fixture(scope="session")
 def broad():
     d = broad_dir()
     if not os.path.isdir(d):
-        pytest.skip(f"BROAD data not found at {d} (set ATTITUDE_DATA)")
+        _absent(f"BROAD data not found at {d} (set ATTITUDE_DATA)")
     files = sorted(f for f in os.listdir(d) if f.endswith(".csv.gz"))
     if not files:
-        pytest.skip(f"no BROAD trials in {d}")
+        _absent(f"no BROAD trials in {d}")
     return [os.path.join(d, f) for f in files]
 
 
@@ -50,7 +58,7 @@ def broad():
 def cli():
     c = cli_path()
     if c is None:
-        pytest.skip("attitude CLI not built (cargo build --release -p attitude-cli, or set ATTITUDE_CLI)")
+        _absent("attitude CLI not built (cargo build --release -p attitude-cli, or set ATTITUDE_CLI)")
     return c
 
 

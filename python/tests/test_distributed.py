@@ -9,7 +9,12 @@ import pytest
 import attitude
 from conftest import read_cli_csv, run_cli
 
-distributed = pytest.importorskip("distributed", reason="dask[distributed] not installed (pip install ./python[dask])")
+try:
+    import distributed
+except ImportError:  # pragma: no cover
+    if os.environ.get("ATTITUDE_PY_STRICT"):
+        raise
+    pytest.skip("dask[distributed] not installed (pip install ./python[dask])", allow_module_level=True)
 
 
 def test_package_imports_without_dask():
