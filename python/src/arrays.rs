@@ -7,6 +7,7 @@ use numpy::ndarray::{Array1, Array2, ArrayViewD};
 use numpy::{AllowTypeChange, Element, IntoPyArray, PyArrayLikeDyn};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use std::borrow::Cow;
 
 /// A float the package computes in (`f32` or `f64`).
 pub trait Float:
@@ -56,7 +57,10 @@ pub fn rows<T: Float>(
             shape_str(s)
         )));
     }
-    let data: Vec<T> = a.iter().copied().collect();
+    let data: Vec<T> = match a.as_slice() {
+        Some(sl) => sl.to_vec(),
+        None => a.iter().copied().collect(),
+    };
     Ok(Rows { data, single })
 }
 
@@ -121,10 +125,58 @@ impl<T: Float> Dt<'_, T> {
                         shape_str(v.shape())
                     )));
                 }
-                Ok(v.iter().copied().collect())
+                Ok(match v.as_slice() {
+                    Some(sl) => sl.to_vec(),
+                    None => v.iter().copied().collect(),
+                })
             }
         }
     }
+
+    /// The time steps for `n` samples without copying a contiguous array: `(scalar, None)` or
+    /// `(_, Some(per-sample slice))`.
+    pub fn view(&self, n: usize) -> PyResult<(T, Option<Cow<'_, [T]>>)> {
+        match self {
+            Dt::Scalar(x) => Ok((T::lit(*x), None)),
+            Dt::Array(a) => {
+                if a.as_array().shape() == [n] {
+                    if let Ok(sl) = a.as_slice() {
+                        return Ok((T::zero(), Some(Cow::Borrowed(sl))));
+                    }
+                }
+                Ok((T::zero(), Some(Cow::Owned(self.per_sample(n)?))))
+            }
+        }
+    }
+}
+
+/// The values of an `(N, 3)` array, row-major, without a copy when it is contiguous; `n`: the
+/// rows it must have.
+pub fn flat3<'a, T: Float>(
+    name: &str,
+    a: &'a In<'_, T>,
+    n: Option<usize>,
+) -> PyResult<Cow<'a, [T]>> {
+    let v = a.as_array();
+    let s = v.shape();
+    if !(s.len() == 2 && s[1] == 3) {
+        return Err(PyValueError::new_err(format!(
+            "{name} must have shape (N, 3), got {}",
+            shape_str(s)
+        )));
+    }
+    if let Some(n) = n {
+        if s[0] != n {
+            return Err(PyValueError::new_err(format!(
+                "{name} has {} rows but gyr has {n}",
+                s[0]
+            )));
+        }
+    }
+    Ok(match a.as_slice() {
+        Ok(sl) => Cow::Borrowed(sl),
+        Err(_) => Cow::Owned(v.iter().copied().collect()),
+    })
 }
 
 /// Filter samples from `gyr` `(N, 3)` rad/s, `acc` `(N, 3)` m/s² (optional), `mag` `(N, 3)`

@@ -5,13 +5,14 @@
 //! the parameter struct's serde form (its Rust field names) is the set of accepted keywords,
 //! missing ones keep the Rust default, and the Rust `validate` has the last word.
 
-use crate::arrays::{imu_samples, quats_out, vec3_of, Dt, Float, In};
+use crate::arrays::{flat3, imu_samples, vec3_of, Dt, Float, In};
 use attitude::filter::madgwick::{Madgwick, MadgwickParams, MadgwickState};
 use attitude::filter::mahony::{Mahony, MahonyParams, MahonyState};
 use attitude::filter::robust::{Robust, RobustParams, RobustState};
 use attitude::filter::{ImuSample, OrientationFilter, Status};
 use attitude::rotation::quat_to_wxyz;
 use attitude::Quat;
+use attitude::Vec3;
 use numpy::ndarray::Array1;
 use numpy::IntoPyArray;
 use pyo3::exceptions::PyValueError;
@@ -37,43 +38,33 @@ pub trait Kind<T: Float>: OrientationFilter<T> + Clone + Send + Sync {
     fn put_state(&mut self, s: Self::State) -> Result<(), String>;
 }
 
-impl<T: Float> Kind<T> for Mahony<T> {
-    type Params = MahonyParams<T>;
-    type State = MahonyState<T>;
-    const NAME: &'static str = "Mahony";
-    fn build(p: Self::Params) -> Result<Self, String> {
-        Mahony::new(p).map_err(|e| e.to_string())
-    }
-    fn params_of(&self) -> Self::Params {
-        *self.params()
-    }
-    fn get_state(&self) -> Self::State {
-        self.state()
-    }
-    fn put_state(&mut self, s: Self::State) -> Result<(), String> {
-        self.set_state(s);
-        Ok(())
-    }
+/// `Kind` for a filter whose `set_state` takes the state by value and accepts any (it repairs
+/// non-finite parts itself): Mahony and Madgwick.
+macro_rules! complementary_kind {
+    ($f:ident, $p:ident, $s:ident, $name:literal) => {
+        impl<T: Float> Kind<T> for $f<T> {
+            type Params = $p<T>;
+            type State = $s<T>;
+            const NAME: &'static str = $name;
+            fn build(p: Self::Params) -> Result<Self, String> {
+                $f::new(p).map_err(|e| e.to_string())
+            }
+            fn params_of(&self) -> Self::Params {
+                *self.params()
+            }
+            fn get_state(&self) -> Self::State {
+                self.state()
+            }
+            fn put_state(&mut self, s: Self::State) -> Result<(), String> {
+                self.set_state(s);
+                Ok(())
+            }
+        }
+    };
 }
 
-impl<T: Float> Kind<T> for Madgwick<T> {
-    type Params = MadgwickParams<T>;
-    type State = MadgwickState<T>;
-    const NAME: &'static str = "Madgwick";
-    fn build(p: Self::Params) -> Result<Self, String> {
-        Madgwick::new(p).map_err(|e| e.to_string())
-    }
-    fn params_of(&self) -> Self::Params {
-        *self.params()
-    }
-    fn get_state(&self) -> Self::State {
-        self.state()
-    }
-    fn put_state(&mut self, s: Self::State) -> Result<(), String> {
-        self.set_state(s);
-        Ok(())
-    }
-}
+complementary_kind!(Mahony, MahonyParams, MahonyState, "Mahony");
+complementary_kind!(Madgwick, MadgwickParams, MadgwickState, "Madgwick");
 
 impl<T: Float> Kind<T> for Robust<T> {
     type Params = RobustParams<T>;
@@ -186,24 +177,49 @@ where
     let acc: Option<In<'py, T>> = acc.map(|a| a.extract()).transpose()?;
     let mag: Option<In<'py, T>> = mag.map(|a| a.extract()).transpose()?;
     let dt: Dt<'py, T> = dt.extract()?;
-    let samples = imu_samples(&gyr, acc.as_ref(), mag.as_ref(), &dt)?;
-    let (q, st) = py.detach(|| run_batch(f, &samples));
-    let status: Vec<u16> = st.iter().map(|s| s.0).collect();
+    let g = flat3("gyr", &gyr, None)?;
+    let n = g.len() / 3;
+    let a = acc.as_ref().map(|a| flat3("acc", a, Some(n))).transpose()?;
+    let m = mag.as_ref().map(|m| flat3("mag", m, Some(n))).transpose()?;
+    let (dt0, dts) = dt.view(n)?;
+    let (g, a, m, dts) = (&*g, a.as_deref(), m.as_deref(), dts.as_deref());
+    let mut out_q = vec![T::zero(); 4 * n];
+    let mut out_s = vec![0u16; n];
+    py.detach(|| {
+        // In chunks through small buffers that stay in cache: no N-sized copy of the input.
+        const CHUNK: usize = 256;
+        let v3 = |x: &[T], k: usize| Vec3::new(x[3 * k], x[3 * k + 1], x[3 * k + 2]);
+        let blank = ImuSample {
+            dt_s: T::zero(),
+            gyr_rad_s: Vec3::zeros(),
+            acc_m_s2: None,
+            mag: None,
+        };
+        let mut buf = [blank; CHUNK];
+        let mut qb = [Quat::identity(); CHUNK];
+        let mut sb = [Status::empty(); CHUNK];
+        for start in (0..n).step_by(CHUNK) {
+            let len = CHUNK.min(n - start);
+            for (i, s) in buf[..len].iter_mut().enumerate() {
+                let k = start + i;
+                *s = ImuSample {
+                    dt_s: dts.map_or(dt0, |d| d[k]),
+                    gyr_rad_s: v3(g, k),
+                    acc_m_s2: a.map(|a| v3(a, k)),
+                    mag: m.map(|m| v3(m, k)),
+                };
+            }
+            f.update_batch(&buf[..len], &mut qb[..len], &mut sb[..len]);
+            for i in 0..len {
+                out_q[4 * (start + i)..4 * (start + i) + 4].copy_from_slice(&quat_to_wxyz(&qb[i]));
+                out_s[start + i] = sb[i].0;
+            }
+        }
+    });
     Ok((
-        quats_out(py, &q, false),
-        Array1::from_vec(status).into_pyarray(py).into_any(),
+        crate::arrays::out_rows(py, out_q, 4, false),
+        Array1::from_vec(out_s).into_pyarray(py).into_any(),
     ))
-}
-
-/// The Rust batch update over `samples` (the same as per-sample updates, bit for bit).
-pub fn run_batch<T: Float, F: OrientationFilter<T> + ?Sized>(
-    f: &mut F,
-    samples: &[ImuSample<T>],
-) -> (Vec<Quat<T>>, Vec<Status>) {
-    let mut q = vec![Quat::identity(); samples.len()];
-    let mut st = vec![Status::empty(); samples.len()];
-    f.update_batch(samples, &mut q, &mut st);
-    (q, st)
 }
 
 fn state_of<'py, T: Float, F: Kind<T>>(py: Python<'py>, f: &F) -> PyResult<Bound<'py, PyAny>> {
