@@ -2,7 +2,7 @@
 //! reader), so a log gives the same numbers here as in `attitude run`.
 
 use attitude::rotation::quat_to_wxyz;
-use attitude_io::{AccUnit, GyrUnit, InputOptions, RecordReader, TimeUnit};
+use attitude_io::{AccUnit, Group, GyrUnit, InputOptions, RecordReader, SampleRows, TimeUnit};
 use numpy::ndarray::Array1;
 use numpy::IntoPyArray;
 use pyo3::exceptions::{PyFileNotFoundError, PyValueError};
@@ -89,10 +89,11 @@ fn input_options(kw: Option<&Bound<'_, PyDict>>) -> PyResult<InputOptions> {
             }
             "rate_hz" => o.rate_hz = v.extract()?,
             "no_header" => o.no_header = v.extract()?,
+            "strict" => o.strict = v.extract()?,
             other => {
                 return Err(PyValueError::new_err(format!(
                     "read_log: unknown option {other:?} (col_t, col_gyr, col_acc, col_mag, col_q, \
-                     col_dth, col_movement, gyr_unit, acc_unit, time_unit, rate_hz, no_header)"
+                     col_dth, col_movement, gyr_unit, acc_unit, time_unit, rate_hz, no_header, strict)"
                 )))
             }
         }
@@ -104,6 +105,8 @@ fn input_options(kw: Option<&Bound<'_, PyDict>>) -> PyResult<InputOptions> {
 #[derive(Default)]
 struct Columns {
     t: Vec<f64>,
+    dt: Vec<f64>,
+    row: Vec<&'static str>,
     gyr: Vec<f64>,
     acc: Vec<f64>,
     mag: Vec<f64>,
@@ -113,30 +116,59 @@ struct Columns {
     has: [bool; 6],
 }
 
+fn v3(v: Option<&attitude::Vec3<f64>>) -> [f64; 3] {
+    v.map_or([f64::NAN; 3], |v| [v.x, v.y, v.z])
+}
+
+/// The log as the CLI's filters see it (`attitude_io::SampleRows`: times, `dt`, sensors, the
+/// row verdicts), and the truth / increments / movement columns from a second pass of the
+/// record reader when the file has them.
 fn read(path: &std::path::Path, o: &InputOptions) -> anyhow::Result<Columns> {
-    let rows = RecordReader::open(path, o)?;
+    let mut rec = RecordReader::open(path, o)?;
     let mut c = Columns {
         has: [
-            rows.has_gyr(),
-            rows.has_acc(),
-            rows.has_mag(),
-            rows.has_q(),
-            rows.has_dth(),
-            rows.has_movement(),
+            rec.has_gyr(),
+            rec.has_acc(),
+            rec.has_mag(),
+            rec.has_q(),
+            rec.has_dth(),
+            rec.has_movement(),
         ],
         ..Columns::default()
     };
-    let nan3 = [f64::NAN; 3];
-    for r in rows {
-        let r = r?;
-        c.t.push(r.t_s);
-        let v3 = |v: Option<attitude::Vec3<f64>>| v.map_or(nan3, |v| [v.x, v.y, v.z]);
-        c.gyr.extend(v3(r.gyr_rad_s));
-        c.acc.extend(v3(r.acc_m_s2));
-        c.mag.extend(v3(r.mag));
-        c.dth.extend(v3(r.dth_rad));
-        c.q.extend(r.q.map_or([f64::NAN; 4], |q| quat_to_wxyz(&q)));
-        c.movement.push(r.movement == Some(true));
+    if c.has[0] {
+        for r in SampleRows::open(path, o, false)? {
+            let r = r?;
+            c.t.push(r.t_s);
+            c.dt.push(r.sample.dt_s);
+            c.row.push(r.row.as_str().unwrap_or("ok"));
+            c.gyr.extend(v3(Some(&r.sample.gyr_rad_s)));
+            c.acc.extend(v3(r.sample.acc_m_s2.as_ref()));
+            c.mag.extend(v3(r.sample.mag.as_ref()));
+        }
+    }
+    let [_, _, _, has_q, has_dth, has_mov] = c.has;
+    if !c.has[0] || has_q || has_dth || has_mov {
+        for g in [Group::Gyr, Group::Acc, Group::Mag] {
+            rec.ignore(g);
+        }
+        let mut k = 0;
+        for r in rec {
+            let r = r?;
+            if !c.has[0] {
+                c.t.push(r.t_s);
+            }
+            c.q.extend(r.q.map_or([f64::NAN; 4], |q| quat_to_wxyz(&q)));
+            c.dth.extend(v3(r.dth_rad.as_ref()));
+            c.movement.push(r.movement == Some(true));
+            k += 1;
+        }
+        if c.has[0] && k != c.t.len() {
+            anyhow::bail!(
+                "internal error: {} rows, then {k} on the second pass",
+                c.t.len()
+            );
+        }
     }
     Ok(c)
 }
@@ -147,8 +179,12 @@ fn read(path: &std::path::Path, o: &InputOptions) -> anyhow::Result<Columns> {
 /// Reads an IMU log with the CLI's reader (`.csv` or `.csv.gz` in FORMAT.md's columns, or any
 /// CSV through the column options; what `attitude run` reads). Returns a dict of NumPy arrays:
 ///
-/// - `t` (N,) s; `dt` (N,) s, the time steps the CLI's `run` gives the filters
-///   (`t[k] − t[k−1]`, row 0 the first interval);
+/// - `t` (N,) s (NaN where a row has no valid time); `dt` (N,) s, the time steps the CLI's
+///   `run` gives the filters (`attitude_io::SampleRows`: the time since the previous valid
+///   row, the first valid row takes the first interval, NaN for a row the reader rejects);
+///   `row` (N,) the reader's verdict per row, "ok", "dt_invalid" (time missing or not
+///   increasing) or "row_invalid" (wrong number of cells; its values are NaN). `dt` and `row`
+///   come with the gyro columns;
 /// - `gyr` (N, 3) rad/s, `acc` (N, 3) m/s², `mag` (N, 3) (file unit, µT in FORMAT.md): None
 ///   when the log has no such columns; rows with an empty or NaN cell are NaN;
 /// - `quat` (N, 4) the ground truth `q_nav_body` w, x, y, z (normalized; NaN rows where
@@ -158,8 +194,11 @@ fn read(path: &std::path::Path, o: &InputOptions) -> anyhow::Result<Columns> {
 /// column_options (the CLI's input options, `-` as `_`): col_t, col_gyr, col_acc, col_mag,
 /// col_q (w,x,y,z order), col_dth, col_movement (names or 0-based positions, "a,b,c" or a
 /// list), gyr_unit ("rad/s" | "deg/s"), acc_unit ("m/s2" | "g"), time_unit ("s" | "ms" | "us"),
-/// rate_hz (ignore the time column: t = k / rate_hz), no_header (bool).
-/// Errors: FileNotFoundError; ValueError for malformed logs (the CLI's message, with the line).
+/// rate_hz (ignore the time column: t = k / rate_hz), no_header (bool), strict (bool: the
+/// first bad row is an error, as `--strict`).
+/// Errors: FileNotFoundError; ValueError for an unreadable log (the CLI's message, with the
+/// line). Without `strict`, bad rows are kept and marked as the CLI keeps them: every row of the
+/// file is one row of the arrays.
 /// The GIL is released while reading.
 #[pyfunction]
 #[pyo3(signature = (path, **column_options))]
@@ -178,19 +217,14 @@ fn read_log<'py>(
     let c = py
         .detach(|| read(&path, &o))
         .map_err(|e| PyValueError::new_err(format!("{e:#}")))?;
-    let n = c.t.len();
-    let dt: Vec<f64> = (0..n)
-        .map(|k| match k {
-            0 if n > 1 => c.t[1] - c.t[0],
-            0 => f64::NAN,
-            _ => c.t[k] - c.t[k - 1],
-        })
-        .collect();
     let d = PyDict::new(py);
     let rows = |v: Vec<f64>, w: usize| crate::arrays::out_rows(py, v, w, false);
     let [has_gyr, has_acc, has_mag, has_q, has_dth, has_mov] = c.has;
     d.set_item("t", Array1::from_vec(c.t).into_pyarray(py))?;
-    d.set_item("dt", Array1::from_vec(dt).into_pyarray(py))?;
+    if has_gyr {
+        d.set_item("dt", Array1::from_vec(c.dt).into_pyarray(py))?;
+        d.set_item("row", c.row)?;
+    }
     d.set_item("gyr", has_gyr.then(|| rows(c.gyr, 3)))?;
     d.set_item("acc", has_acc.then(|| rows(c.acc, 3)))?;
     d.set_item("mag", has_mag.then(|| rows(c.mag, 3)))?;

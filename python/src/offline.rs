@@ -2,8 +2,10 @@
 
 use crate::arrays::{imu_samples, quats_out, Dt, In};
 use crate::filters::params_from;
-use attitude::filter::robust::offline::{estimate_offline, log_mag_delay_s};
+use attitude::filter::robust::offline::{log_mag_delay_s, smooth_log};
 use attitude::filter::robust::RobustParams;
+use attitude::filter::Status;
+use attitude::Quat;
 use numpy::ndarray::Array1;
 use numpy::IntoPyArray;
 use pyo3::exceptions::PyValueError;
@@ -20,7 +22,9 @@ use pyo3::types::PyDict;
 /// gyr (N, 3) rad/s, acc (N, 3) m/s² or None, mag (N, 3) or None (NaN rows: no sample), dt in
 /// s, a float or (N,). params: the keywords of `attitude.Robust`. Unless `mag_delay_s` is given,
 /// the magnetometer latency is estimated from the log exactly as the CLI does
-/// (`attitude::filter::robust::offline::log_mag_delay_s`; `estimate_mag_delay_s` returns it).
+/// (`attitude::filter::robust::offline::smooth_log`; `estimate_mag_delay_s` returns it). Rows
+/// with a NaN `dt` (rows `read_log` marks invalid) are left out of the smoothing and hold the
+/// previous row's attitude with status `dt_invalid`, as the CLI does.
 /// The GIL is released while it runs.
 #[pyfunction]
 #[pyo3(signature = (gyr, acc, mag = None, *, dt, **params))]
@@ -36,20 +40,41 @@ fn robust_offline<'py>(
         Some(p) => p.contains("mag_delay_s")?,
         None => false,
     };
-    let mut p: RobustParams<f64> = params_from(py, "robust_offline", params)?;
+    let p: RobustParams<f64> = params_from(py, "robust_offline", params)?;
     let samples = imu_samples(&gyr, acc.as_ref(), mag.as_ref(), &dt)?;
-    let est = py.detach(|| {
-        if !given_delay {
-            if let Some(d) = log_mag_delay_s(&samples) {
-                p.mag_delay_s = d;
+    // As `run --offline`: the smoother sees the rows with a time (a NaN `dt` is a row the
+    // reader rejected); such a row holds the attitude of the row before it (identity before
+    // the first) and has the status `dt_invalid`.
+    let kept: Vec<_> = samples
+        .iter()
+        .filter(|s| !s.dt_s.is_nan())
+        .copied()
+        .collect();
+    let est = py.detach(|| smooth_log(p, &kept, !given_delay));
+    let est = est
+        .map_err(|e| PyValueError::new_err(format!("robust_offline: {e}")))?
+        .estimate;
+    let mut smoothed = est.attitude.iter().zip(&est.status);
+    let mut q = Quat::identity();
+    let mut quat = Vec::with_capacity(samples.len());
+    let mut status = Vec::with_capacity(samples.len());
+    for s in &samples {
+        let st = if s.dt_s.is_nan() {
+            Status::DT_INVALID
+        } else {
+            match smoothed.next() {
+                Some((q_k, st)) => {
+                    q = *q_k;
+                    *st
+                }
+                None => return Err(PyValueError::new_err("internal error: estimate too short")),
             }
-        }
-        estimate_offline(p, &samples)
-    });
-    let est = est.map_err(|e| PyValueError::new_err(format!("robust_offline: {e}")))?;
-    let status: Vec<u16> = est.status.iter().map(|s| s.0).collect();
+        };
+        quat.push(q);
+        status.push(st.0);
+    }
     Ok((
-        quats_out(py, &est.attitude, false),
+        quats_out(py, &quat, false),
         Array1::from_vec(status).into_pyarray(py).into_any(),
     ))
 }

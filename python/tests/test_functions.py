@@ -163,6 +163,12 @@ def test_read_log_options_and_errors(tmp_path):
     with pytest.raises(ValueError, match="unknown option"):
         attitude.read_log(p, colt="x")
     bad = tmp_path / "bad.csv"
-    bad.write_text("t,gyr_x,gyr_y,gyr_z\n0,0,0,0\n1,x,0,0\n")
+    bad.write_text("t,gyr_x,gyr_y,gyr_z\n0,0,0,0\n1,x,0,0\n0.5,0,0,0\n2,0,0\n3,0,0,1\n")
+    # As the CLI: every row kept; a bad cell is NaN, a time that goes back or a short row marks
+    # the row, and dt skips it (to the previous valid row).
+    d = attitude.read_log(bad)
+    assert len(d["t"]) == 5 and list(d["row"]) == ["ok", "ok", "dt_invalid", "row_invalid", "ok"]
+    assert np.isnan(d["gyr"][1, 0]) and d["gyr"][1, 1] == 0
+    assert np.isnan(d["dt"][2]) and np.isnan(d["dt"][3]) and d["dt"][4] == 2.0
     with pytest.raises(ValueError, match="bad.csv:3"):
-        attitude.read_log(bad)
+        attitude.read_log(bad, strict=True)

@@ -157,22 +157,6 @@ pub fn estimate_offline<T: Real>(
     })
 }
 
-/// The largest magnetometer latency [`log_mag_delay_s`] looks for, s (MEMS magnetometers'
-/// internal filtering and output-data-rate delays are a few to tens of milliseconds).
-pub const MAX_MAG_DELAY_S: f64 = 0.05;
-
-/// The magnetometer latency the offline smoother uses for a log when none is given (what
-/// `attitude run --offline` and the Python package's `robust_offline` do): `None` when no sample
-/// carries a magnetometer, otherwise [`estimate_mag_delay_s`] with [`MAX_MAG_DELAY_S`] (`None`
-/// without a clear minimum; the caller then keeps [`RobustParams::mag_delay_s`]).
-pub fn log_mag_delay_s<T: Real>(samples: &[ImuSample<T>]) -> Option<T> {
-    if samples.iter().any(|s| s.mag.is_some()) {
-        estimate_mag_delay_s(samples, T::lit(MAX_MAG_DELAY_S))
-    } else {
-        None
-    }
-}
-
 /// Estimates the latency of the magnetometer relative to the gyro from a log alone (no ground
 /// truth), for [`RobustParams::mag_delay_s`].
 ///
@@ -286,4 +270,63 @@ fn fuse_bias<T: Real>(bf: &Vec3<T>, pf: &Mat3<T>, bb: &Vec3<T>, pb: &Mat3<T>) ->
         },
         _ => (bf + bb) * T::lit(0.5),
     }
+}
+
+/// The largest magnetometer latency [`smooth_log`] looks for, s.
+pub const MAX_MAG_DELAY_S: f64 = 0.05;
+
+/// The magnetometer latency [`smooth_log`] measures from a log (also for the Python package's
+/// `estimate_mag_delay_s`): `None` when no sample carries a magnetometer or there is no clear
+/// estimate, otherwise [`estimate_mag_delay_s`] up to [`MAX_MAG_DELAY_S`] over the samples whose
+/// `dt_s` is finite (a rejected row has no time).
+pub fn log_mag_delay_s<T: Real>(samples: &[ImuSample<T>]) -> Option<T> {
+    if !samples.iter().any(|s| s.mag.is_some()) {
+        return None;
+    }
+    let max = T::lit(MAX_MAG_DELAY_S);
+    if samples.iter().all(|s| s.dt_s.is_finite_val()) {
+        estimate_mag_delay_s(samples, max)
+    } else {
+        let timed: Vec<ImuSample<T>> = samples
+            .iter()
+            .filter(|s| s.dt_s.is_finite_val())
+            .copied()
+            .collect();
+        estimate_mag_delay_s(&timed, max)
+    }
+}
+
+/// What [`smooth_log`] returns.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SmoothedLog<T: Real> {
+    /// The smoothed estimates, one per input sample.
+    pub estimate: OfflineEstimate<T>,
+    /// The magnetometer latency measured from the log and used, s (`None`: not measured, or
+    /// no clear estimate; then `params.mag_delay_s` was used).
+    pub mag_delay_s: Option<T>,
+}
+
+/// The offline pipeline of a whole log, the one used by `attitude run --offline` and `attitude
+/// demo`: when `measure_mag_delay` and the log has magnetometer samples, the magnetometer's
+/// latency is measured from the log itself ([`estimate_mag_delay_s`] up to
+/// [`MAX_MAG_DELAY_S`], over the samples whose `dt_s` is finite, since a rejected row has no
+/// time) and replaces `params.mag_delay_s` when found; then the log is smoothed
+/// ([`estimate_offline`]).
+pub fn smooth_log<T: Real>(
+    params: RobustParams<T>,
+    samples: &[ImuSample<T>],
+    measure_mag_delay: bool,
+) -> Result<SmoothedLog<T>, ParamError> {
+    let mut params = params;
+    let mut mag_delay_s = None;
+    if measure_mag_delay {
+        if let Some(d) = log_mag_delay_s(samples) {
+            params.mag_delay_s = d;
+            mag_delay_s = Some(d);
+        }
+    }
+    Ok(SmoothedLog {
+        estimate: estimate_offline(params, samples)?,
+        mag_delay_s,
+    })
 }
