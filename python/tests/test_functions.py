@@ -168,7 +168,7 @@ def test_read_log_options_and_errors(tmp_path):
     # the row, and dt skips it (to the previous valid row).
     d = attitude.read_log(bad)
     assert len(d["t"]) == 5 and list(d["row"]) == ["ok", "ok", "dt_invalid", "row_invalid", "ok"]
-    assert np.isnan(d["gyr"][1, 0]) and d["gyr"][1, 1] == 0
+    assert np.all(np.isnan(d["gyr"][1]))  # a group with a bad cell is missing as a whole
     assert np.isnan(d["dt"][2]) and np.isnan(d["dt"][3]) and d["dt"][4] == 2.0
     with pytest.raises(ValueError, match="bad.csv:3"):
         attitude.read_log(bad, strict=True)
