@@ -32,6 +32,53 @@ pub enum Command {
     /// The main demo: a simulated quadcopter flight, every filter and method, an error table
     /// and a plot. Needs no input files.
     Demo(DemoArgs),
+    /// What a flight log (PX4 ULog, ArduPilot DataFlash, ROS 2 bag) holds: topics, instances,
+    /// counts, rates, duration, and which streams `run` would use.
+    Info(InfoArgs),
+    /// Estimate sensor calibration from a log (gyro bias at rest, magnetometer hard and soft
+    /// iron, accelerometer bias and matrix from rest orientations) and write it as TOML.
+    Calibrate(CalibrateArgs),
+    /// A flight log's IMU and magnetometer samples (converted to FLU, SI, µT) as a FORMAT.md CSV.
+    Export(ExportArgs),
+}
+
+/// `attitude export`.
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// The flight log.
+    pub input: PathBuf,
+    /// The CSV to write (`.gz` → gzip, `-` → stdout).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Flight-log stream selection.
+    #[command(flatten)]
+    pub log_opts: crate::io::log::LogOptions,
+}
+
+/// `attitude calibrate`.
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    /// A flight log, or a CSV log (FORMAT.md columns; mag in the file's unit).
+    pub input: PathBuf,
+    /// The calibration file to write (TOML).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Input format options (CSV).
+    #[command(flatten)]
+    pub input_opts: InputOptions,
+    /// Flight-log stream selection.
+    #[command(flatten)]
+    pub log_opts: crate::io::log::LogOptions,
+}
+
+/// `attitude info`.
+#[derive(Debug, Args)]
+pub struct InfoArgs {
+    /// The flight log (`.ulg`, `.bin`, `.mcap`, or a ROS 2 bag folder); format found by content.
+    pub input: PathBuf,
+    /// Stream selection.
+    #[command(flatten)]
+    pub log_opts: crate::io::log::LogOptions,
 }
 
 /// The navigation frame of output attitudes.
@@ -84,6 +131,12 @@ pub struct RunArgs {
     /// Input format options.
     #[command(flatten)]
     pub input_opts: InputOptions,
+    /// Flight-log stream selection.
+    #[command(flatten)]
+    pub log_opts: crate::io::log::LogOptions,
+    /// Apply a calibration file (from `attitude calibrate`) to every sample first.
+    #[arg(long, value_name = "CALIB.toml")]
+    pub calibration: Option<PathBuf>,
 }
 
 const RUN_HELP: &str = "\
@@ -119,6 +172,10 @@ pub struct PlotArgs {
     /// Title [default: the input file name].
     #[arg(long)]
     pub title: Option<String>,
+    /// Flight-log stream selection (INPUT a flight log: its reference is the truth; without
+    /// ESTIMATES the default filter is run on it).
+    #[command(flatten)]
+    pub log_opts: crate::io::log::LogOptions,
     /// Input format options (apply to INPUT).
     #[command(flatten)]
     pub input_opts: InputOptions,
@@ -246,9 +303,9 @@ pub struct IntegrateArgs {
 const INTEGRATE_HELP: &str = "\
 How the gyro data are used:
   Rows k and k+1 bound the interval [t_k, t_(k+1)], dt = t_(k+1) − t_k from the data.
-  Rate methods (rk1, rk1-normalized, rk2, euler-angles, dcm) step from row k to row k+1 with
+  Rate methods (rk1, rk1-normalized, rk2, euler-angles) step from row k to row k+1 with
   the rates of both rows; rk4 steps from row k to row k+2 with row k+1 as the mid-step.
-  Increment methods (exp, rotvec) use the dth_x,dth_y,dth_z columns when the file has them
+  Increment methods (exp, dcm, rotvec) use the dth_x,dth_y,dth_z columns when the file has them
   (dth on row k+1 = ∫ω dt over (t_k, t_(k+1)]; the dth of the first row is not used),
   otherwise the trapezoid rule (ω_k + ω_(k+1))/2·dt. rotvec consumes --samples intervals per
   update. One output row per update; the first is the initial attitude at t0.
@@ -273,15 +330,14 @@ pub enum EvalMode {
 #[derive(Debug, Args)]
 #[command(after_long_help = EVAL_HELP)]
 pub struct EvalArgs {
-    /// Estimate file (t,q_w,q_x,q_y,q_z,... as written by `attitude integrate`).
+    /// Estimate file (t,q_w,q_x,q_y,q_z,... as written by `attitude integrate`), or a flight
+    /// log (ULog, DataFlash, ROS 2 bag) without --truth: the default filter is run on it and
+    /// compared with the log's reference attitude.
     #[arg(required_unless_present = "est_dir")]
     pub est: Option<PathBuf>,
-    /// Ground-truth IMU log (q_* columns; movement column optional).
-    #[arg(
-        long,
-        required_unless_present = "truth_dir",
-        conflicts_with = "truth_dir"
-    )]
+    /// Ground-truth IMU log (q_* columns; movement column optional), or a flight log whose
+    /// reference attitude (simulator ground truth, else the onboard estimate) is the truth.
+    #[arg(long, conflicts_with = "truth_dir")]
     pub truth: Option<PathBuf>,
     /// Batch: directory of ground-truth logs (`*.csv`, `*.csv.gz`).
     #[arg(long, requires = "est_dir", conflicts_with = "est")]
@@ -318,6 +374,13 @@ pub struct EvalArgs {
     /// Input format options (apply to the truth file).
     #[command(flatten)]
     pub input_opts: InputOptions,
+    /// Flight-log stream selection.
+    #[command(flatten)]
+    pub log_opts: crate::io::log::LogOptions,
+    /// Flight logs, 9d: magnetic declination, degrees east, turning the estimate (magnetic
+    /// north) to the reference's true north [default: from the log's parameters; 0 = none].
+    #[arg(long, allow_hyphen_values = true)]
+    pub declination_deg: Option<f64>,
 }
 
 const EVAL_HELP: &str = "\

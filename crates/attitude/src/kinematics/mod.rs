@@ -350,6 +350,20 @@ impl Method {
             family: ConingFamily::PolynomialFit,
         },
     ];
+
+    /// `true` for the methods whose update is a function of the angle increments `Δθ` alone
+    /// ([`GyroInterval::increment`]): `exp`, `dcm` and `rotvec`. They use a delivered `Δθ`
+    /// (the `dth_*` columns) when there is one; the Runge-Kutta and Euler-angle methods use the
+    /// rates at the interval ends.
+    ///
+    /// ```
+    /// use attitude::kinematics::Method;
+    /// assert!(Method::Dcm.uses_increment() && Method::Exp.uses_increment());
+    /// assert!(!Method::Rk2.uses_increment());
+    /// ```
+    pub fn uses_increment(&self) -> bool {
+        matches!(self, Method::Exp | Method::Dcm | Method::RotVec { .. })
+    }
 }
 
 /// A method name that [`Method::from_str`](core::str::FromStr::from_str) does not know.
@@ -436,10 +450,17 @@ pub enum Integrator<T: Real> {
 }
 
 impl<T: Real> Integrator<T> {
-    /// The integrator for `method` starting at `q0`. A `RotVec` sample count outside 1..=4 is
-    /// clamped into that range.
-    pub fn new(method: Method, q0: Quat<T>) -> Self {
-        match method {
+    /// The integrator for `method` starting at `q0`; [`UnknownMethod`] for a `RotVec` whose
+    /// sample count is outside 1..=4 (the only `Method` values without an integrator).
+    ///
+    /// ```
+    /// use attitude::{Quat, kinematics::{ConingFamily, Integrator, Method}};
+    /// assert!(Integrator::<f64>::new(Method::Dcm, Quat::identity()).is_ok());
+    /// let bad = Method::RotVec { samples: 5, family: ConingFamily::ConingOptimal };
+    /// assert!(Integrator::<f64>::new(bad, Quat::identity()).is_err());
+    /// ```
+    pub fn new(method: Method, q0: Quat<T>) -> Result<Self, UnknownMethod> {
+        Ok(match method {
             Method::Rk1 => Self::Rk1(Rk1::new(q0, false)),
             Method::Rk1Normalized => Self::Rk1(Rk1::new(q0, true)),
             Method::Rk2 => Self::Rk2(Rk2::new(q0)),
@@ -448,13 +469,9 @@ impl<T: Real> Integrator<T> {
             Method::EulerAngles => Self::EulerAngles(EulerOde::new(q0)),
             Method::Dcm => Self::Dcm(DcmOde::new(q0)),
             Method::RotVec { samples, family } => {
-                let n = samples.clamp(1, 4);
-                match RotVec::new(q0, n, family) {
-                    Some(r) => Self::RotVec(r),
-                    None => Self::Exp(ExpMap::new(q0)),
-                }
+                Self::RotVec(RotVec::new(q0, samples, family).ok_or(UnknownMethod)?)
             }
-        }
+        })
     }
 
     fn inner(&self) -> &dyn AttitudeUpdate<T> {
