@@ -106,8 +106,9 @@ fn integrate<'py>(
             }
         }
     };
-    let out = py.detach(|| -> Result<Vec<Quat<f64>>, (usize, UpdateError)> {
-        let mut integ = Integrator::<f64>::new(m, q0);
+    let mut integ = Integrator::<f64>::new(m, q0)
+        .map_err(|e| PyValueError::new_err(format!("method {method:?}: {e}")))?;
+    let out = py.detach(move || -> Result<Vec<Quat<f64>>, (usize, UpdateError)> {
         let per = integ.intervals_per_update();
         let mut out = Vec::with_capacity(1 + n.saturating_sub(1) / per);
         out.push(integ.attitude());
