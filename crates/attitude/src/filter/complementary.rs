@@ -28,6 +28,7 @@ use crate::{ParamError, Quat, Real, Vec3};
 /// the time since initialization. [`MadgwickState`](super::MadgwickState) is this type;
 /// [`MahonyState`](super::MahonyState) adds the gyro bias.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ComplementaryState<T: Real> {
     /// Attitude `q_nav_body` (ENU).
     pub q_nav_body: Quat<T>,

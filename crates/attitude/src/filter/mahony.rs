@@ -72,6 +72,11 @@ use crate::{ParamError, Real, Vec3};
 /// Tuning of [`Mahony`] (independent of the sample rate). All fields are public; check them with
 /// [`MahonyParams::validate`] (the constructor does).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(default, bound(deserialize = "T: Real + serde::Deserialize<'de>"))
+)]
 pub struct MahonyParams<T> {
     /// Proportional gain `Kp`, s⁻¹ (rad/s of correction per unit vector error `‖e‖ = sin(angle)`).
     /// Larger: faster convergence to the accelerometer, more noise and acceleration leak-through.
@@ -91,6 +96,7 @@ pub struct MahonyParams<T> {
     pub init_kp: T,
     /// The options every filter has (magnetometer use, declination, gravity, acceleration
     /// gate, fast-convergence period, propagation, sensor limits).
+    #[cfg_attr(feature = "serde", serde(flatten))]
     pub common: CommonParams<T>,
 }
 
@@ -158,6 +164,7 @@ impl<T: Real> Default for MahonyParams<T> {
 /// Everything of [`Mahony`] that changes per sample; [`Mahony::state`] / [`Mahony::set_state`]
 /// round-trip it.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct MahonyState<T: Real> {
     /// The skeleton's state: attitude, initialization flags, time since initialization.
     pub core: ComplementaryState<T>,

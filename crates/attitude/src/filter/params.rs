@@ -40,6 +40,11 @@ use crate::{ParamError, Real};
 /// assert_eq!(bad.validate().unwrap_err().name, "gravity_m_s2");
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(default, bound(deserialize = "T: Real + serde::Deserialize<'de>"))
+)]
 pub struct CommonParams<T> {
     /// Use the magnetometer when a sample carries one (9D). `false` forces 6D. Default `true`.
     pub use_mag: bool,
@@ -58,6 +63,7 @@ pub struct CommonParams<T> {
     /// How the attitude is propagated with the body rate. Default [`Propagation::Exp`].
     pub propagation: Propagation,
     /// The sensors' full-scale ranges (each `> 0` or `None`). Default [`SensorLimits::default`].
+    #[cfg_attr(feature = "serde", serde(flatten))]
     pub limits: SensorLimits<T>,
 }
 

@@ -13,6 +13,11 @@ use crate::{ParamError, Real};
 /// reasoning of Laidig & Seel (VQF, Information Fusion 2023, arXiv:2203.17024, Sec. 3–4); see
 /// `docs/robust_filter.md` for the table with the rationale of every value.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(default, bound(deserialize = "T: Real + serde::Deserialize<'de>"))
+)]
 pub struct RobustParams<T> {
     /// Time constant of the accelerometer low-pass filter in the almost-inertial frame, s.
     /// Larger: less sensitive to linear acceleration, slower removal of gyro-induced tilt.
@@ -117,6 +122,7 @@ pub struct RobustParams<T> {
     /// linear acceleration), `init_period_s` (the start-up running mean of the accelerometer,
     /// the fastest-converging unbiased average, lasts `max(τ_acc, init_period_s)`),
     /// `propagation` (the strapdown integration of `q_I_B`), `limits` (validated, carried).
+    #[cfg_attr(feature = "serde", serde(flatten))]
     pub common: CommonParams<T>,
 }
 
