@@ -31,6 +31,7 @@ use crate::{ParamError, Quat, Real, Vec3};
 /// the time since initialization. [`MadgwickState`](super::MadgwickState) is this type;
 /// [`MahonyState`](super::MahonyState) adds the gyro bias.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ComplementaryState<T: Real> {
     /// Attitude `q_nav_body` (ENU).
     pub q_nav_body: Quat<T>,
@@ -61,10 +62,11 @@ impl<T: Real> Default for ComplementaryState<T> {
 
 impl<T: Real> ComplementaryState<T> {
     /// The state with its invariants restored: a non-finite or zero attitude becomes identity
-    /// and uninitialized (tilt and heading), a non-finite or negative time becomes 0.
+    /// and uninitialized (tilt and heading), a non-finite or negative time becomes 0. An
+    /// attitude that is unit to rounding is kept bit for bit, so restoring a saved state is exact.
     pub fn sanitized(self) -> Self {
         let mut s = self;
-        match common::try_unit_quat(s.q_nav_body.as_ref()) {
+        match common::restored_unit_quat(s.q_nav_body.as_ref()) {
             Some(q) => s.q_nav_body = q,
             None => {
                 s.q_nav_body = Quat::identity();

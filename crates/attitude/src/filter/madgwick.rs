@@ -71,6 +71,11 @@ use nalgebra::Quaternion;
 
 /// Tuning of [`Madgwick`]. Check with [`MadgwickParams::validate`] (the constructor does).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(default, bound(deserialize = "T: Real + serde::Deserialize<'de>"))
+)]
 pub struct MadgwickParams<T> {
     /// β, rad/s: the rate at which the gradient step moves the quaternion (`‖q̇_ε‖`), i.e. half
     /// the body-rate correction. Larger: faster convergence, more noise. Default 0.1 (a common
@@ -82,6 +87,7 @@ pub struct MadgwickParams<T> {
     pub init_beta_rad_s: T,
     /// The options every filter has (magnetometer use, declination, gravity, acceleration
     /// gate, fast-convergence period, propagation, sensor limits).
+    #[cfg_attr(feature = "serde", serde(flatten))]
     pub common: CommonParams<T>,
 }
 

@@ -41,6 +41,11 @@ use crate::{ParamError, Real};
 /// assert_eq!(bad.validate().unwrap_err().name, "gravity_m_s2");
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(default, bound(deserialize = "T: Real + serde::Deserialize<'de>"))
+)]
 pub struct CommonParams<T> {
     /// Use the magnetometer when a sample carries one (9D). `false` forces 6D. Default `true`.
     pub use_mag: bool,
@@ -59,6 +64,7 @@ pub struct CommonParams<T> {
     /// How the attitude is propagated with the body rate. Default [`Propagation::Exp`].
     pub propagation: Propagation,
     /// The sensors' full-scale ranges (each `> 0` or `None`). Default [`SensorLimits::default`].
+    #[cfg_attr(feature = "serde", serde(flatten))]
     pub limits: SensorLimits<T>,
     /// Recovery after a saturated gyro sample, s: the attitude is off by an unknown amount, so
     /// the filter converges with its fast-convergence gains for this long (Mahony `init_kp`,

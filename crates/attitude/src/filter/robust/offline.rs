@@ -286,6 +286,27 @@ fn precision_weighted_bias_mean<T: Real>(
 /// The largest magnetometer latency [`smooth_log`] looks for, s.
 pub const MAX_MAG_DELAY_S: f64 = 0.05;
 
+/// The magnetometer latency [`smooth_log`] measures from a log (also for the Python package's
+/// `estimate_mag_delay_s`): `None` when no sample carries a magnetometer or there is no clear
+/// estimate, otherwise [`estimate_mag_delay_s`] up to [`MAX_MAG_DELAY_S`] over the samples whose
+/// `dt_s` is finite (a rejected row has no time).
+pub fn log_mag_delay_s<T: Real>(samples: &[ImuSample<T>]) -> Option<T> {
+    if !samples.iter().any(|s| s.mag.is_some()) {
+        return None;
+    }
+    let max = T::lit(MAX_MAG_DELAY_S);
+    if samples.iter().all(|s| s.dt_s.is_finite_val()) {
+        estimate_mag_delay_s(samples, max)
+    } else {
+        let timed: Vec<ImuSample<T>> = samples
+            .iter()
+            .filter(|s| s.dt_s.is_finite_val())
+            .copied()
+            .collect();
+        estimate_mag_delay_s(&timed, max)
+    }
+}
+
 /// What [`smooth_log`] returns.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SmoothedLog<T: Real> {
@@ -309,19 +330,8 @@ pub fn smooth_log<T: Real>(
 ) -> Result<SmoothedLog<T>, ParamError> {
     let mut params = params;
     let mut mag_delay_s = None;
-    if measure_mag_delay && samples.iter().any(|s| s.mag.is_some()) {
-        let max = T::lit(MAX_MAG_DELAY_S);
-        let d = if samples.iter().all(|s| s.dt_s.is_finite_val()) {
-            estimate_mag_delay_s(samples, max)
-        } else {
-            let timed: Vec<ImuSample<T>> = samples
-                .iter()
-                .filter(|s| s.dt_s.is_finite_val())
-                .copied()
-                .collect();
-            estimate_mag_delay_s(&timed, max)
-        };
-        if let Some(d) = d {
+    if measure_mag_delay {
+        if let Some(d) = log_mag_delay_s(samples) {
             params.mag_delay_s = d;
             mag_delay_s = Some(d);
         }
