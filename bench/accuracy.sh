@@ -4,6 +4,7 @@
 #
 #   bash bench/accuracy.sh            # ours + Rust peers + Python peers (needs bench/peers/setup.sh)
 #   SKIP_PY=1 bash bench/accuracy.sh  # without the Python peers
+#   DECIMATE=3 bash bench/accuracy.sh # the same on BROAD decimated to every third row (≈ 95 Hz)
 #
 # Data: ../shared/data/broad (or $ATTITUDE_DATA/broad). Outputs: out/accuracy/.
 set -euo pipefail
@@ -12,6 +13,13 @@ DATA="${ATTITUDE_DATA:-../shared/data}"
 BROAD="$DATA/broad"
 if [ ! -d "$BROAD" ]; then echo "BROAD data not found at $BROAD (set ATTITUDE_DATA); nothing to do"; exit 0; fi
 OUT=out/accuracy
+TAG=""
+if [ -n "${DECIMATE:-}" ]; then
+  # Every DECIMATE-th row of each trial (header kept; t, movement and truth stay aligned).
+  DEC="out/broad_dec$DECIMATE"
+  python3 bench/decimate.py --every "$DECIMATE" --src "$BROAD" --dst "$DEC/broad"
+  DATA="$DEC"; BROAD="$DEC/broad"; OUT="out/accuracy_dec$DECIMATE"; TAG=" DEC$DECIMATE"
+fi
 mkdir -p "$OUT"
 cargo build --release -q -p attitude-cli -p attitude-bench
 A=target/release/attitude
@@ -36,7 +44,7 @@ target/release/attitude-bench broad-peers --out "$OUT/est" 2>/dev/null
 target/release/attitude-bench broad-peers --ki 0.001 --out "$OUT/est_ki" 2>/dev/null
 for m in 9d 6d; do rm -rf "$OUT/est/ahrs_mahony_ki0.001_$m"; mv "$OUT/est_ki/ahrs_mahony_$m" "$OUT/est/ahrs_mahony_ki0.001_$m"; done
 rm -rf "$OUT/est_ki"
-if [ -z "${SKIP_PY:-}" ]; then python3 bench/peers/broad_peers.py --out "$OUT/est" 2>/dev/null; fi
+if [ -z "${SKIP_PY:-}" ]; then python3 bench/peers/broad_peers.py --data "$DATA" --out "$OUT/est" 2>/dev/null; fi
 
 # Evaluate everything with the same command.
 for d in "$OUT"/est/*/; do
@@ -45,4 +53,6 @@ for d in "$OUT"/est/*/; do
   $A eval --truth-dir "$BROAD" --est-dir "$d" --mode "$mode" --csv > "$OUT/$name.csv"
 done
 echo "per-trial CSVs in $OUT/"
-python3 bench/accuracy_tables.py
+python3 bench/accuracy_tables.py --dir "$OUT" --data "$DATA" --tag "$TAG"
+# Calibration of the reported 1σ (robust online and offline) against the truth.
+python3 bench/calibration.py --est "$OUT/est" --truth "$BROAD" --tag "$TAG" --svg "docs/img/sigma_calibration${DECIMATE:+_dec$DECIMATE}.svg"

@@ -51,6 +51,7 @@ def main():
     p.add_argument("--doc", default=os.path.join(root, "docs", "accuracy.md"))
     p.add_argument("--data", default=os.environ.get("ATTITUDE_DATA", os.path.join(root, "..", "shared", "data")))
     p.add_argument("--stdout", action="store_true")
+    p.add_argument("--tag", default="", help="marker suffix: <!-- BEGIN TABLES<tag> --> (e.g. ' DEC3')")
     a = p.parse_args()
     res = {}
     for key, _ in ROWS:
@@ -99,7 +100,7 @@ def main():
         return 0
     with open(a.doc) as f:
         doc = f.read()
-    b, e = "<!-- BEGIN TABLES -->", "<!-- END TABLES -->"
+    b, e = f"<!-- BEGIN TABLES{a.tag} -->", f"<!-- END TABLES{a.tag} -->"
     i, j = doc.index(b) + len(b), doc.index(e)
     with open(a.doc, "w") as f:
         f.write(doc[:i] + "\n" + text + doc[j:])

@@ -66,16 +66,18 @@ pub struct RunArgs {
     /// Navigation frame of the output attitude.
     #[arg(long, value_enum, default_value = "enu")]
     pub nav: NavArg,
-    /// Offline (whole-log) estimation with the robust filter: forward-backward smoothing of
-    /// the bias and the corrections, and the magnetometer latency estimated from the log
-    /// (printed; `--mag-delay-s` overrides it). Reads
-    /// the whole file into memory (about 150 bytes per row).
+    /// Offline (whole-log) estimation: a Rauch–Tung–Striebel smoother over attitude, gyro bias
+    /// and velocity (docs/offline.md), with the robust filter's rest and magnetic-disturbance
+    /// flags and the magnetometer latency estimated from the log (printed; `--mag-delay-s`
+    /// overrides it). Keeps the whole log in memory (about 1.6 kB per row).
     #[arg(long)]
     pub offline: bool,
     /// Input IMU log (`.csv`, `.csv.gz`), or a folder of logs (processed in parallel).
     pub input: PathBuf,
     /// Output file (`.gz` → gzip, `-` → stdout), or a folder when the input is a folder.
-    /// Columns: t,q_w,q_x,q_y,q_z,roll_deg,pitch_deg,yaw_deg,status.
+    /// Columns: t,q_w,q_x,q_y,q_z,roll_deg,pitch_deg,yaw_deg,sigma_tilt_deg,sigma_heading_deg,status
+    /// (the 1σ of inclination and heading, degrees, from the robust filter and `--offline`; NaN
+    /// for filters without an uncertainty model).
     #[arg(short, long)]
     pub output: PathBuf,
     /// Folder input: worker threads (default: all cores).

@@ -77,7 +77,7 @@ fn run_writes_one_row_per_input_row_and_tracks_the_truth() {
             args.extend_from_slice(extra);
             run_ok(&args);
             let l = lines(&out);
-            assert_eq!(l[0], "t,q_w,q_x,q_y,q_z,roll_deg,pitch_deg,yaw_deg,status");
+            assert_eq!(l[0], "t,q_w,q_x,q_y,q_z,roll_deg,pitch_deg,yaw_deg,sigma_tilt_deg,sigma_heading_deg,status");
             assert_eq!(
                 l.len(),
                 lines(&input).len(),

@@ -147,6 +147,7 @@ fn run_online_f32(tr: &Trial, use_mag: bool) -> Vec<Quat<f64>> {
 fn run_online(tr: &Trial, p: RobustParams<f64>, use_mag: bool) -> Vec<Quat<f64>> {
     let mut f = Robust::new(p).expect("params");
     let mut out = Vec::with_capacity(tr.t.len());
+    let mut sig = Vec::with_capacity(tr.t.len());
     for i in 0..tr.t.len() {
         let dt = if i == 0 {
             tr.t[1] - tr.t[0]
@@ -161,6 +162,36 @@ fn run_online(tr: &Trial, p: RobustParams<f64>, use_mag: bool) -> Vec<Quat<f64>>
         };
         f.update(&s);
         out.push(f.attitude());
+        let (st, sh) = f.sigma_tilt_heading_rad();
+        let u = f.state().unc;
+        sig.push((st, sh, u.tilt_var_rad2.sqrt(), u.tilt_bias_var_rad2.sqrt()));
+    }
+    let (mut inc, mut hd, mut cnt) = (0usize, 0usize, 0usize);
+    for i in 0..tr.t.len() {
+        if let (true, Some(gt)) = (tr.movement[i], tr.gt[i]) {
+            let er = out[i] * gt.inverse();
+            let incl = 2.0 * (er.w * er.w + er.k * er.k).sqrt().clamp(0.0, 1.0).acos();
+            let head = 2.0 * (er.k / er.w).atan().abs();
+            cnt += 1;
+            inc += (incl <= 2.0 * sig[i].0) as usize;
+            if use_mag && std::env::var_os("SIGDBG").is_some() && i % 2000 == 0 {
+                eprintln!(
+                    "{} incl {:.3} sig {:.3} tv {:.3} tb {:.3}",
+                    tr.name,
+                    incl.to_degrees(),
+                    sig[i].0.to_degrees(),
+                    sig[i].2.to_degrees(),
+                    sig[i].3.to_degrees()
+                );
+            }
+            hd += (head <= 2.0 * sig[i].1) as usize;
+        }
+    }
+    if use_mag {
+        COVER_ON.with(|c| {
+            c.borrow_mut()
+                .push([inc as f64 / cnt as f64, hd as f64 / cnt as f64])
+        });
     }
     out
 }
@@ -243,6 +274,11 @@ fn main() {
                 i += 1;
             }
             "--no-offline" => offline = false,
+            "--smoother" => SMOOTHER.with(|c| c.set(true)),
+            "--sset" => {
+                SPARAMS.with(|c| set_sparam(&mut c.borrow_mut(), &args[i + 1]));
+                i += 1;
+            }
             "--f32" => use_f32 = true,
             "--out-dir" => {
                 out_dir = Some(PathBuf::from(&args[i + 1]));
@@ -361,7 +397,68 @@ fn main() {
             );
         }
     });
+    TIMING.with(|c| {
+        let c = c.borrow();
+        if c.1 > 0 {
+            println!(
+                "smoother: {:.3} µs per sample (incl. the online pass and the latency estimate)",
+                c.0 / c.1 as f64 * 1e6
+            );
+        }
+    });
+    COVER_ON.with(|c| {
+        let v = c.borrow();
+        if !v.is_empty() {
+            let n = v.len() as f64;
+            println!(
+                "online 9D: share within 2σ, mean over trials: inclination {:.3}, heading {:.3}",
+                v.iter().map(|x| x[0]).sum::<f64>() / n,
+                v.iter().map(|x| x[1]).sum::<f64>() / n
+            );
+        }
+    });
+    COVER.with(|c| {
+        let v = c.borrow();
+        if !v.is_empty() {
+            let n = v.len() as f64;
+            println!(
+                "smoother 9D: share within 2σ, mean over trials: inclination {:.3}, heading {:.3}",
+                v.iter().map(|x| x[0]).sum::<f64>() / n,
+                v.iter().map(|x| x[1]).sum::<f64>() / n
+            );
+        }
+    });
     println!("(6D columns: total after removing one constant heading offset; head = heading error without that removal)");
+}
+
+thread_local! {
+    static SMOOTHER: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+    static SPARAMS: std::cell::RefCell<attitude::filter::smoother::SmootherParams> =
+        std::cell::RefCell::new(Default::default());
+    static TIMING: std::cell::RefCell<(f64, usize)> = const { std::cell::RefCell::new((0.0, 0)) };
+    static COVER_ON: std::cell::RefCell<Vec<[f64; 2]>> = const { std::cell::RefCell::new(Vec::new()) };
+    static COVER: std::cell::RefCell<Vec<[f64; 2]>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+fn set_sparam(p: &mut attitude::filter::smoother::SmootherParams, kv: &str) {
+    let (k, v) = kv.split_once('=').expect("--sset NAME=VALUE");
+    let x: f64 = v.parse().expect("number");
+    let deg = x.to_radians();
+    match k {
+        "gyr_noise_dps_sqrt_hz" => p.gyr_noise_rad_s_sqrt_hz = deg,
+        "gyr_scale_sigma" => p.gyr_scale_sigma = x,
+        "gyr_scale_tau_s" => p.gyr_scale_tau_s = x,
+        "bias_rw_dps_sqrt_s" => p.bias_rw_rad_s_sqrt_s = deg,
+        "acc_noise" => p.acc_noise_m_s2_sqrt_hz = x,
+        "vel_sigma" => p.vel_sigma_m_s = x,
+        "vel_tau_s" => p.vel_tau_s = x,
+        "rest_vel_sigma" => p.rest_vel_sigma_m_s = x,
+        "mag_sigma_deg" => p.mag_sigma_rad = deg,
+        "mag_tau_s" => p.mag_tau_s = x,
+        "huber_k" => p.huber_k = x,
+        "estimate_mag_delay" => p.estimate_mag_delay = x != 0.0,
+        _ => panic!("unknown smoother parameter {k}"),
+    }
 }
 
 thread_local! {
@@ -392,7 +489,41 @@ fn run_offline(tr: &Trial, p: RobustParams<f64>, out_dir: Option<&Path>) -> Vec<
             MAG_DELAYS.with(|v| v.borrow_mut().push(d));
             p.mag_delay_s = d;
         }
-        let est = estimate_offline(p, &samples).expect("params");
+        let est = if SMOOTHER.with(|c| c.get()) {
+            let sp = SPARAMS.with(|c| *c.borrow());
+            let t0 = std::time::Instant::now();
+            let e = attitude::filter::smoother::smooth(&sp, p, &samples).expect("params");
+            TIMING.with(|c| {
+                let mut c = c.borrow_mut();
+                c.0 += t0.elapsed().as_secs_f64();
+                c.1 += samples.len();
+            });
+            // Calibration: share of movement samples whose error is within 2σ.
+            let (mut inc, mut hd, mut cnt) = (0usize, 0usize, 0usize);
+            for i in 0..tr.t.len() {
+                if let (true, Some(gt)) = (tr.movement[i], tr.gt[i]) {
+                    let er = e.attitude[i] * gt.inverse();
+                    let incl = 2.0 * (er.w * er.w + er.k * er.k).sqrt().clamp(0.0, 1.0).acos();
+                    let head = 2.0 * (er.k / er.w).atan().abs();
+                    cnt += 1;
+                    inc += (incl <= 2.0 * e.sigma_tilt_rad[i]) as usize;
+                    hd += (head <= 2.0 * e.sigma_heading_rad[i]) as usize;
+                }
+            }
+            if use_mag {
+                COVER.with(|c| {
+                    c.borrow_mut()
+                        .push([inc as f64 / cnt as f64, hd as f64 / cnt as f64])
+                });
+            }
+            attitude::filter::robust::offline::OfflineEstimate {
+                attitude: e.attitude,
+                bias_rad_s: e.bias_rad_s,
+                status: e.status,
+            }
+        } else {
+            estimate_offline(p, &samples).expect("params")
+        };
         let m = metric(tr, &est.attitude);
         if let (Some(d), true) = (out_dir, use_mag) {
             write_est(

@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 pub const MAX_MAG_DELAY_S: f64 = 0.05;
 
 /// The columns of `attitude run`'s output.
-pub const RUN_HEADER: [&str; 9] = [
+pub const RUN_HEADER: [&str; 11] = [
     "t",
     "q_w",
     "q_x",
@@ -24,8 +24,29 @@ pub const RUN_HEADER: [&str; 9] = [
     "roll_deg",
     "pitch_deg",
     "yaw_deg",
+    "sigma_tilt_deg",
+    "sigma_heading_deg",
     "status",
 ];
+
+/// A row of `RUN_HEADER` without the status: the attitude and its 1σ (NaN when the filter
+/// does not model it).
+fn run_row(t_s: f64, q: &attitude::Quat<f64>, sigma_rad: Option<(f64, f64)>) -> [f64; 10] {
+    let a = super::quat_row(t_s, q);
+    let (st, sh) = sigma_rad.unwrap_or((f64::NAN, f64::NAN));
+    [
+        a[0],
+        a[1],
+        a[2],
+        a[3],
+        a[4],
+        a[5],
+        a[6],
+        a[7],
+        st.to_degrees(),
+        sh.to_degrees(),
+    ]
+}
 
 /// What one run did, for the summary line.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
@@ -283,7 +304,12 @@ fn run_file_offline(a: &RunArgs, input: &Path, out: &Path) -> Result<RunSummary>
             params.mag_delay_s = d;
         }
     }
-    let est = attitude::filter::robust::offline::estimate_offline(params, &samples)
+    // The whole-log smoother (docs/offline.md); the latency was handled above.
+    let sp = attitude::filter::smoother::SmootherParams {
+        estimate_mag_delay: false,
+        ..Default::default()
+    };
+    let est = attitude::filter::smoother::smooth(&sp, params, &samples)
         .map_err(|e| anyhow::anyhow!("robust: {e}"))?;
     let mut w = CsvWriter::create(out, &RUN_HEADER)?;
     let mut summary = RunSummary::default();
@@ -295,10 +321,11 @@ fn run_file_offline(a: &RunArgs, input: &Path, out: &Path) -> Result<RunSummary>
             t.len()
         );
     }
-    for ((t_s, q), status) in t.iter().zip(&est.attitude).zip(&est.status) {
-        let q = convert_nav(q, NavFrame::Enu, nav);
-        summary.count(*status);
-        w.write_row_text(&super::quat_row(*t_s, &q), &status.to_string())?;
+    for (k, t_s) in t.iter().enumerate() {
+        let q = convert_nav(&est.attitude[k], NavFrame::Enu, nav);
+        let sigma = (est.sigma_tilt_rad[k], est.sigma_heading_rad[k]);
+        summary.count(est.status[k]);
+        w.write_row_text(&run_row(*t_s, &q, Some(sigma)), &est.status[k].to_string())?;
     }
     w.finish()?;
     Ok(summary)
@@ -312,7 +339,7 @@ fn write_attitude(
     status: Status,
 ) -> Result<()> {
     let q = convert_nav(&f.attitude(), NavFrame::Enu, nav);
-    let row = super::quat_row(t_s, &q);
+    let row = run_row(t_s, &q, f.sigma_tilt_heading_rad());
     w.write_row_text(&row, &status.to_string())
 }
 

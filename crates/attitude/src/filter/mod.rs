@@ -28,6 +28,8 @@ pub use mahony::{Mahony, MahonyParams, MahonyState};
 use crate::{Quat, Real, Vec3};
 
 pub mod robust;
+#[cfg(feature = "alloc")]
+pub mod smoother;
 
 /// One IMU sample, body frame, SI units. Missing sensors are `None`; NaN values are allowed here
 /// (the filter skips them and says so in [`Status`]).
@@ -160,6 +162,11 @@ pub trait OrientationFilter<T: Real> {
     fn set_attitude(&mut self, q_nav_body: &Quat<T>);
     /// Back to the state right after construction (uninitialized).
     fn reset(&mut self);
+    /// The 1σ uncertainty of the current inclination and heading, rad, for filters that model
+    /// it (the default returns `None`).
+    fn sigma_tilt_heading_rad(&self) -> Option<(T, T)> {
+        None
+    }
 
     /// Processes `samples` in order, writing the attitude after each sample to `out_q` and its
     /// status to `out_status`; exactly the same as calling [`Self::update`] per sample (bit for

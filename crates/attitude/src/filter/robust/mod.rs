@@ -71,6 +71,7 @@ pub mod coeffs;
 pub mod offline;
 pub mod params;
 pub mod state;
+pub mod uncertainty;
 
 pub use coeffs::Coefficients;
 pub use params::{ParamError, RobustParams};
@@ -217,6 +218,15 @@ impl<T: Real> Robust<T> {
         self.state.mag.disturbed
     }
 
+    /// 1σ of the inclination error (RMS of the horizontal attitude error) and of the heading
+    /// error, rad, from the error-variance model of [`uncertainty`].
+    pub fn sigma_tilt_heading_rad(&self) -> (T, T) {
+        (
+            self.state.unc.sigma_tilt_rad(),
+            self.state.unc.sigma_heading_rad(),
+        )
+    }
+
     /// The attitude without the magnetometer's heading correction, `q_E'_B` (6D estimate).
     pub fn attitude_6d(&self) -> Quat<T> {
         self.state.q_e1_i * self.state.q_i_b
@@ -278,6 +288,8 @@ impl<T: Real> Robust<T> {
         s.last_rate_rad_s = w.norm();
         s.last_w_rad_s = w;
         s.q_i_b *= quat_from_rotvec(&(w * dt_s));
+        let up_b = (s.q_e1_i * s.q_i_b).inverse() * Vec3::z();
+        s.unc.predict(s.last_rate_rad_s, dt_s, &s.bias_p, &up_b);
         status
     }
 
@@ -353,6 +365,15 @@ impl<T: Real> Robust<T> {
         };
         s.q_e1_i = quat_from_rotvec(&corr) * s.q_e1_i;
         status |= Status::ACC_USED;
+        let tau = if s.rest {
+            p.tau_acc_rest_s
+        } else {
+            p.tau_acc_s
+        };
+        let k = ramp(dt_s / tau, s.acc_n);
+        let resid = (acc_i - s.acc_lp_i).norm();
+        let bias_p_e1 = c_e1_b * s.bias_p * c_e1_b.transpose();
+        s.unc.correct_tilt(k, resid, dt_s, &bias_p_e1, p.tau_acc_s);
 
         if !s.acc_initialized {
             s.acc_initialized = true;
@@ -440,6 +461,7 @@ impl<T: Real> Robust<T> {
             ms.cand_norm = ms.cur_norm;
             ms.cand_dip_rad = ms.cur_dip_rad;
             ms.cand_n = 1;
+            s.unc.init_heading();
             return Status::MAG_USED | Status::INITIALIZED;
         }
 
@@ -511,6 +533,7 @@ impl<T: Real> Robust<T> {
 
         let step = psi * gain;
         s.delta_rad = wrap_pi(s.delta_rad + step);
+        s.unc.correct_heading(gain, dt_s);
         status |= Status::MAG_USED;
 
         if p.mag_bias_estimation && !s.rest {
@@ -628,6 +651,10 @@ impl<T: Real> OrientationFilter<T> for Robust<T> {
         s.c_lp_rate = Mat3::zeros();
         s.acc_initialized = true;
         s.mag.heading_initialized = true;
+    }
+
+    fn sigma_tilt_heading_rad(&self) -> Option<(T, T)> {
+        Some(Robust::sigma_tilt_heading_rad(self))
     }
 
     fn reset(&mut self) {

@@ -53,6 +53,8 @@ pub struct RobustState<T: Real> {
     pub last_rate_rad_s: T,
     /// Magnetometer part.
     pub mag: MagState<T>,
+    /// Error variances of inclination and heading (the reported 1σ).
+    pub unc: super::uncertainty::Uncertainty<T>,
 }
 
 /// The magnetometer part of [`RobustState`]: heading initialization and disturbance detection.
@@ -142,6 +144,7 @@ impl<T: Real> RobustState<T> {
             last_w_rad_s: z,
             last_rate_rad_s: T::zero(),
             mag: MagState::default(),
+            unc: super::uncertainty::Uncertainty::initial(),
         }
     }
 
@@ -163,6 +166,7 @@ impl<T: Real> RobustState<T> {
             && v(&self.rest_acc_lp)
             && self.rest_time_s.is_finite_val()
             && v(&self.last_w_rad_s)
+            && self.unc.is_finite()
             && [
                 m.cur_norm,
                 m.cur_dip_rad,

@@ -1,0 +1,132 @@
+//! The 1σ uncertainty of [`Robust`](super::Robust)'s inclination and heading, per sample.
+//!
+//! The filter is a fixed-gain complementary filter, so its error variance follows from its
+//! error dynamics: for a scalar error `e` corrected with gain `k` towards a measurement with
+//! noise variance `r`, and driven by process noise `q`,
+//!
+//! ```text
+//! e ← e + w,  w ~ N(0, q)          ⇒  P ← P + q
+//! e ← (1 − k)·e + k·n,  n ~ N(0, r) ⇒  P ← (1 − k)²·P + k²·r
+//! ```
+//!
+//! (the variance of any linear estimator with the given gain, e.g. Gelb, *Applied Optimal
+//! Estimation*, 1974, Sec. 4.2; it needs no optimal gain). Per horizontal axis of the inclination:
+//! `q = (σ_ω² + (s_ω·|ω|)²·τ_s)·dt` from the gyro's white noise and its rate-proportional error
+//! (scale factor, misalignment), `k = dt/τ_acc` (the low-pass's DC delay; `τ_acc_rest` at rest) and
+//! `r = (|f_I − LP(f_I)|/g)²·2τ_c/dt`, the linear acceleration left in the specific force, seen as a
+//! disturbance of correlation time `τ_c` (white-equivalent density `2σ²τ_c`, so `r·dt` does not
+//! depend on the rate). A residual gyro bias `e_b` tilts the estimate by `τ_acc·e_b` in steady
+//! state, so the reported variance adds `τ_acc²·(P_b,x + P_b,y)` (the horizontal bias variance in
+//! `E'`) and a floor for the accelerometer's own misalignment.
+//!
+//! Heading: the same random walk (`q`), and the vertical bias error, which turns the heading at
+//! `e_b,z` (its 1σ effect grows linearly in time, `σ_h,b += σ_b,z·dt`, so without a magnetometer the
+//! heading σ grows without bound); an accepted magnetometer sample corrects both with the
+//! heading gain `k = 1 − exp(−dt/τ_mag)` against the noise `r = σ_ψ²·2τ_ψ/dt`.
+//!
+//! The constants below are properties of the sensors and of the motion, one set for every log;
+//! their calibration on BROAD is in `docs/accuracy.md`.
+
+use crate::{Mat3, Real, Vec3};
+
+/// Gyro white noise used by the uncertainty model, rad/s/√Hz (0.05 °/s/√Hz: MEMS noise plus the
+/// timing error between samples).
+pub const GYR_NOISE_RAD_S_SQRT_HZ: f64 = 0.05 * core::f64::consts::PI / 180.0;
+/// Relative rate error (scale factor and misalignment), 1σ.
+pub const GYR_SCALE_SIGMA: f64 = 0.0015;
+/// Correlation time of the relative rate error, s.
+pub const GYR_SCALE_TAU_S: f64 = 1.0;
+/// Correlation time of the linear acceleration left in the specific force, s.
+pub const ACC_DISTURBANCE_TAU_S: f64 = 0.004;
+/// Inclination floor (accelerometer misalignment and calibration), rad (0.1°).
+pub const TILT_FLOOR_RAD: f64 = 0.1 * core::f64::consts::PI / 180.0;
+/// Magnetometer heading noise, 1σ, rad (6°: indoor fields).
+pub const MAG_HEADING_SIGMA_RAD: f64 = 6.0 * core::f64::consts::PI / 180.0;
+/// Correlation time of the magnetometer heading error, s.
+pub const MAG_HEADING_TAU_S: f64 = 1.0;
+/// Gravity for the angle of the linear acceleration, m/s².
+const G_M_S2: f64 = 9.81;
+
+/// Error variances of the inclination and heading (see the [module documentation](self)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Uncertainty<T> {
+    /// Variance of the inclination error from noise, sum of both horizontal axes, rad².
+    pub tilt_var_rad2: T,
+    /// Variance of the heading error from noise, rad².
+    pub heading_var_rad2: T,
+    /// 1σ of the heading error from the vertical bias error, rad.
+    pub heading_bias_rad: T,
+    /// Horizontal bias variance in `E'` times `τ_acc²`, rad² (updated with the accelerometer).
+    pub tilt_bias_var_rad2: T,
+}
+
+impl<T: Real> Uncertainty<T> {
+    /// Before any sample: the inclination from the first accelerometer sample is uncertain by
+    /// ±90°-ish; the heading is unknown.
+    pub fn initial() -> Self {
+        Self {
+            tilt_var_rad2: T::lit(1.0),
+            heading_var_rad2: T::lit(1.0),
+            heading_bias_rad: T::zero(),
+            tilt_bias_var_rad2: T::zero(),
+        }
+    }
+
+    /// Gyro step: random walk of both, and the heading drift of the vertical bias error
+    /// (`bias_p` the bias covariance, `up_b` the vertical in the body frame).
+    pub fn predict(&mut self, rate_rad_s: T, dt_s: T, bias_p: &Mat3<T>, up_b: &Vec3<T>) {
+        let sr = T::lit(GYR_SCALE_SIGMA) * rate_rad_s;
+        let s2 = T::lit(GYR_NOISE_RAD_S_SQRT_HZ * GYR_NOISE_RAD_S_SQRT_HZ);
+        let q = (s2 + sr * sr * T::lit(GYR_SCALE_TAU_S)) * dt_s;
+        self.tilt_var_rad2 = (self.tilt_var_rad2 + q + q).min(T::lit(10.0));
+        self.heading_var_rad2 = (self.heading_var_rad2 + q).min(T::lit(100.0));
+        let bz = up_b.dot(&(bias_p * up_b)).max(T::zero()).sqrt();
+        self.heading_bias_rad = (self.heading_bias_rad + bz * dt_s).min(T::lit(100.0));
+    }
+
+    /// Accelerometer step with gain `k = dt/τ`, the linear-acceleration residual `resid_m_s2`
+    /// (`|f_I − LP(f_I)|`), the bias covariance in `E'` (`c_e1_b·P·c_e1_bᵀ`) and `τ_acc`.
+    pub fn correct_tilt(&mut self, k: T, resid_m_s2: T, dt_s: T, bias_p_e1: &Mat3<T>, tau_s: T) {
+        let a = resid_m_s2 / T::lit(G_M_S2);
+        let r = a * a * T::lit(2.0 * ACC_DISTURBANCE_TAU_S) / dt_s;
+        let k = k.min(T::one());
+        let one_k = T::one() - k;
+        self.tilt_var_rad2 = one_k * one_k * self.tilt_var_rad2 + k * k * r;
+        self.tilt_bias_var_rad2 = (bias_p_e1[(0, 0)] + bias_p_e1[(1, 1)]) * tau_s * tau_s;
+    }
+
+    /// Magnetometer step with the heading gain `k`.
+    pub fn correct_heading(&mut self, k: T, dt_s: T) {
+        let r =
+            T::lit(MAG_HEADING_SIGMA_RAD * MAG_HEADING_SIGMA_RAD * 2.0 * MAG_HEADING_TAU_S) / dt_s;
+        let k = k.min(T::one());
+        let one_k = T::one() - k;
+        self.heading_var_rad2 = one_k * one_k * self.heading_var_rad2 + k * k * r;
+        self.heading_bias_rad *= one_k;
+    }
+
+    /// The heading was set from the magnetometer (start-up): its error is the magnetometer's.
+    pub fn init_heading(&mut self) {
+        self.heading_var_rad2 = T::lit(MAG_HEADING_SIGMA_RAD * MAG_HEADING_SIGMA_RAD);
+        self.heading_bias_rad = T::zero();
+    }
+
+    /// 1σ of the inclination error (RMS of the horizontal error), rad.
+    pub fn sigma_tilt_rad(&self) -> T {
+        (self.tilt_var_rad2 + self.tilt_bias_var_rad2 + T::lit(TILT_FLOOR_RAD * TILT_FLOOR_RAD))
+            .sqrt()
+    }
+
+    /// 1σ of the heading error, rad.
+    pub fn sigma_heading_rad(&self) -> T {
+        (self.heading_var_rad2 + self.heading_bias_rad * self.heading_bias_rad).sqrt()
+    }
+
+    /// All values finite.
+    pub fn is_finite(&self) -> bool {
+        self.tilt_var_rad2.is_finite_val()
+            && self.heading_var_rad2.is_finite_val()
+            && self.heading_bias_rad.is_finite_val()
+            && self.tilt_bias_var_rad2.is_finite_val()
+    }
+}
