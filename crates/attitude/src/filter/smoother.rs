@@ -182,6 +182,26 @@ fn propagate_cov(p: &M9, a: &nalgebra::Matrix3<f64>, b: &nalgebra::Matrix3<f64>)
     out
 }
 
+/// [`scalar_update`] for `h = e_i` (a state measured directly): `P·h` is a column of `P`.
+fn unit_update(dx: &mut V9, p: &mut M9, i: usize, z: f64, r: f64, huber_k: f64) {
+    let ph = p.column(i).into_owned();
+    let s0 = ph[i];
+    let s = s0 + r;
+    if !(s > 0.0 && s.is_finite()) {
+        return;
+    }
+    let innov = z - dx[i];
+    let nrm = innov.abs() / s.sqrt();
+    let s = if nrm > huber_k {
+        s0 + r * nrm / huber_k
+    } else {
+        s
+    };
+    let k = ph / s;
+    *dx += k * innov;
+    p.ger(-1.0, &k, &ph, 1.0);
+}
+
 /// One Huber-weighted scalar Kalman update `z = h·δx + n`, `n ~ N(0, r)`, of `(dx, p)`.
 fn scalar_update(dx: &mut V9, p: &mut M9, h: &V9, z: f64, r: f64, huber_k: f64) {
     let ph = *p * h;
@@ -200,7 +220,7 @@ fn scalar_update(dx: &mut V9, p: &mut M9, h: &V9, z: f64, r: f64, huber_k: f64) 
     };
     let k = ph / s;
     *dx += k * innov;
-    *p -= k * ph.transpose();
+    p.ger(-1.0, &k, &ph, 1.0);
 }
 
 /// Smooths a whole log. `samples[k].dt_s` is the time from sample `k − 1` to `k`. Samples with
@@ -310,17 +330,13 @@ pub fn smooth(
         };
         let rv = sv * sv * p.vel_tau_s / dtm;
         for i in 0..3 {
-            let mut h = V9::zeros();
-            h[6 + i] = 1.0;
-            scalar_update(&mut dx, &mut pm, &h, -x.v[i], rv, huber);
+            unit_update(&mut dx, &mut pm, 6 + i, -x.v[i], rv, huber);
         }
         if rest && vec_ok(&s.gyr_rad_s) {
             let rg = p.gyr_noise_rad_s_sqrt_hz.powi(2) / dtm;
             let e = s.gyr_rad_s - x.b;
             for i in 0..3 {
-                let mut h = V9::zeros();
-                h[3 + i] = 1.0;
-                scalar_update(&mut dx, &mut pm, &h, e[i], rg, f64::INFINITY);
+                unit_update(&mut dx, &mut pm, 3 + i, e[i], rg, f64::INFINITY);
             }
         }
         let mag_ok =
@@ -375,12 +391,8 @@ pub fn smooth(
     }
     let mut xs = xf[n - 1];
     let mut ps = pf[n - 1];
-    let out = |k: usize, xs: &Nominal, ps: &M9, a: &mut [Quat<f64>], b: &mut [Vec3<f64>]| {
-        a[k] = xs.q;
-        b[k] = xs.b;
-        let _ = ps;
-    };
-    out(n - 1, &xs, &ps, &mut attitude, &mut bias);
+    attitude[n - 1] = xs.q;
+    bias[n - 1] = xs.b;
     vel[n - 1] = xs.v;
     s_tilt[n - 1] = (ps[(0, 0)] + ps[(1, 1)]).max(0.0).sqrt();
     s_head[n - 1] = ps[(2, 2)].max(0.0).sqrt();
@@ -414,7 +426,7 @@ pub fn smooth(
                     let gt = ch.solve(&fp);
                     let g = gt.transpose();
                     let dxs = g * d;
-                    let pn = pk + g * (ps - pp[k + 1]) * gt;
+                    let pn = pk + g * ((ps - pp[k + 1]) * gt);
                     (dxs, (pn + pn.transpose()) * 0.5)
                 }
                 None => (V9::zeros(), *pk),
@@ -435,7 +447,8 @@ pub fn smooth(
             v: xk.v + dxs.fixed_rows::<3>(6),
         };
         ps = p_new;
-        out(k, &xs, &ps, &mut attitude, &mut bias);
+        attitude[k] = xs.q;
+        bias[k] = xs.b;
         vel[k] = xs.v;
         s_tilt[k] = (ps[(0, 0)] + ps[(1, 1)]).max(0.0).sqrt();
         s_head[k] = ps[(2, 2)].max(0.0).sqrt();

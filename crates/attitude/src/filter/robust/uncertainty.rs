@@ -61,12 +61,13 @@ pub struct Uncertainty<T> {
 }
 
 impl<T: Real> Uncertainty<T> {
-    /// Before any sample: the inclination from the first accelerometer sample is uncertain by
-    /// ±90°-ish; the heading is unknown.
+    /// Before any sample: the inclination is unknown (1 rad², replaced by the first
+    /// accelerometer sample's); the heading is measured from the start heading until a
+    /// magnetometer sample sets it ([`Self::init_heading`]), so its variance starts at zero.
     pub fn initial() -> Self {
         Self {
             tilt_var_rad2: T::lit(1.0),
-            heading_var_rad2: T::lit(1.0),
+            heading_var_rad2: T::zero(),
             heading_bias_rad: T::zero(),
             tilt_bias_var_rad2: T::zero(),
         }

@@ -1,0 +1,74 @@
+//! Cost per sample of the whole-log smoother (`filter::smoother::smooth`) beside the previous
+//! offline estimator (`robust::offline::estimate_offline`, three online passes) in the same run,
+//! on a seeded 60 s log at 200 Hz (5 s rest, then coning with a gyro bias).
+//!
+//! `cargo bench -p attitude --bench smoother` (criterion reports time per log; `Throughput`
+//! gives samples/s, i.e. 1/(µs per sample)).
+use attitude::filter::robust::offline::estimate_offline;
+use attitude::filter::robust::RobustParams;
+use attitude::filter::smoother::{smooth, SmootherParams};
+use attitude::filter::ImuSample;
+use attitude::rotation::up_in_body;
+use attitude::sim::{Coning, Motion};
+use attitude::{Quat, Vec3};
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use std::hint::black_box;
+
+const N: usize = 12_000;
+
+fn log(nine_d: bool) -> Vec<ImuSample<f64>> {
+    let m = Coning {
+        half_angle_rad: 20f64.to_radians(),
+        freq_hz: 0.5,
+    };
+    let dt = 1.0 / 200.0;
+    let bias = Vec3::new(0.01, -0.02, 0.005);
+    let mag_nav = Vec3::new(0.0, 20.0, -40.0);
+    // Deterministic broadband "noise" (incommensurate sines), enough to exercise every branch.
+    let noise = |k: usize, s: f64| {
+        let x = k as f64;
+        Vec3::new((x * 1.7).sin(), (x * 2.3).sin(), (x * 3.1).sin()) * s
+    };
+    (0..N)
+        .map(|k| {
+            let t = (k as f64 * dt - 5.0).max(0.0);
+            let (q, w) = if k as f64 * dt < 5.0 {
+                (m.attitude(0.0), Vec3::zeros())
+            } else {
+                (m.attitude(t), m.rate_body(t))
+            };
+            let q: Quat<f64> = q;
+            ImuSample {
+                dt_s: dt,
+                gyr_rad_s: w + bias + noise(k, 0.005),
+                acc_m_s2: Some(up_in_body(&q) * 9.81 + noise(k + 7, 0.05)),
+                mag: nine_d.then(|| q.inverse_transform_vector(&mag_nav) + noise(k + 13, 0.3)),
+            }
+        })
+        .collect()
+}
+
+fn offline(c: &mut Criterion) {
+    let mut g = c.benchmark_group("offline");
+    g.throughput(Throughput::Elements(N as u64));
+    g.sample_size(10);
+    for (mode, nine) in [("6d", false), ("9d", true)] {
+        let data = log(nine);
+        g.bench_function(format!("smoother/{mode}"), |b| {
+            b.iter(|| {
+                black_box(smooth(
+                    &SmootherParams::default(),
+                    RobustParams::default(),
+                    black_box(&data),
+                ))
+            })
+        });
+        g.bench_function(format!("forward_backward/{mode}"), |b| {
+            b.iter(|| black_box(estimate_offline(RobustParams::default(), black_box(&data))))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, offline);
+criterion_main!(benches);

@@ -1,0 +1,180 @@
+//! The whole-log smoother (`filter::smoother`) and the reported uncertainty of `Robust`, against
+//! closed-form truth: a coning motion with a known gyro bias, and a translation whose linear
+//! acceleration is known exactly.
+use attitude::filter::robust::{Robust, RobustParams};
+use attitude::filter::smoother::{smooth, SmootherParams};
+use attitude::filter::{ImuSample, OrientationFilter};
+use attitude::sim::{Coning, Motion};
+use attitude::{Quat, Vec3};
+
+const DT: f64 = 0.005;
+
+/// Inclination and heading of the global error `e = q_est ⊗ q_true⁻¹` (BROAD's definitions), rad.
+fn incl_head(est: &Quat<f64>, truth: &Quat<f64>) -> (f64, f64) {
+    let e = est * truth.inverse();
+    let incl = 2.0 * (e.w * e.w + e.k * e.k).sqrt().clamp(0.0, 1.0).acos();
+    let head = 2.0 * (e.k / e.w).atan().abs();
+    (incl, head)
+}
+
+/// 5 s rest, then coning; the body also moves along x with `v(t) = −A·ω·sin(ω t)`, `ω = 2π·0.7 Hz`
+/// (linear acceleration `−A·ω²·cos(ω t)`, which a gravity-only accelerometer model would read as tilt).
+/// Seeded noise; gyro bias `bias`.
+fn log(
+    n: usize,
+    bias: Vec3<f64>,
+    nine_d: bool,
+    amp_m: f64,
+) -> (Vec<ImuSample<f64>>, Vec<Quat<f64>>) {
+    let m = Coning {
+        half_angle_rad: 15f64.to_radians(),
+        freq_hz: 0.3,
+    };
+    let mut seed = 0x2545_F491_4F6C_DD1Du64;
+    let mut rnd = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let mag_nav = Vec3::new(0.0, 20.0, -40.0);
+    let (mut s, mut truth) = (vec![], vec![]);
+    for k in 0..n {
+        let t = k as f64 * DT;
+        let tm = (t - 5.0).max(0.0);
+        let (q, w) = if t < 5.0 {
+            (m.attitude(0.0), Vec3::zeros())
+        } else {
+            (m.attitude(tm), m.rate_body(tm))
+        };
+        let om = 2.0 * std::f64::consts::PI * 0.7;
+        let a_nav =
+            Vec3::new(-amp_m * om * om * (om * tm).cos(), 0.0, 0.0) * (t >= 5.0) as u8 as f64;
+        let f_body = q.inverse_transform_vector(&(a_nav + Vec3::new(0.0, 0.0, 9.81)));
+        let noise = |r: &mut dyn FnMut() -> f64, sd: f64| Vec3::new(r(), r(), r()) * sd;
+        s.push(ImuSample {
+            dt_s: DT,
+            gyr_rad_s: w + bias + noise(&mut rnd, 0.004),
+            acc_m_s2: Some(f_body + noise(&mut rnd, 0.04)),
+            mag: nine_d.then(|| q.inverse_transform_vector(&mag_nav) + noise(&mut rnd, 0.2)),
+        });
+        truth.push(q);
+    }
+    (s, truth)
+}
+
+fn rms(x: &[f64]) -> f64 {
+    (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt()
+}
+
+#[test]
+fn smoother_tracks_coning_with_linear_acceleration_and_learns_the_bias() {
+    let bias = Vec3::new(0.3, -0.2, 0.1).map(f64::to_radians);
+    let (s, truth) = log(10_000, bias, true, 0.3);
+    let e = smooth(&SmootherParams::default(), RobustParams::default(), &s).unwrap();
+    assert_eq!(e.attitude.len(), s.len());
+    assert_eq!(e.sigma_tilt_rad.len(), s.len());
+    let (incl, head): (Vec<f64>, Vec<f64>) = e
+        .attitude
+        .iter()
+        .zip(&truth)
+        .map(|(a, b)| incl_head(a, b))
+        .unzip();
+    let (ri, rh) = (rms(&incl).to_degrees(), rms(&head).to_degrees());
+    // The online filter on the same log, for comparison (same inputs, same metric).
+    let mut f = Robust::new(RobustParams::default()).unwrap();
+    let on: Vec<f64> = s
+        .iter()
+        .zip(&truth)
+        .map(|(x, q)| {
+            f.update(x);
+            incl_head(&f.attitude(), q).0
+        })
+        .collect();
+    let ro = rms(&on).to_degrees();
+    assert!(
+        ri < 0.5 && rh < 1.0,
+        "smoother inclination {ri:.3}°, heading {rh:.3}°"
+    );
+    assert!(ri < ro, "smoother {ri:.3}° not better than online {ro:.3}°");
+    // Bias: within 0.05 °/s of the truth over the last half.
+    let b_err = (e.bias_rad_s[s.len() / 2] - bias).norm().to_degrees();
+    assert!(b_err < 0.05, "bias error {b_err:.4} °/s");
+    // The velocity estimate follows the true sinusoid (amplitude 0.3·2π·0.7 = 1.3 m/s).
+    let om = 2.0 * std::f64::consts::PI * 0.7;
+    let verr: Vec<f64> = (2_000..s.len())
+        .map(|k| {
+            let tm = (k as f64 * DT - 5.0).max(0.0);
+            (e.vel_m_s[k].x - (-0.3 * om * (om * tm).sin())).abs()
+        })
+        .collect();
+    assert!(rms(&verr) < 0.3, "velocity RMS error {:.3} m/s", rms(&verr));
+    assert!(e.vel_m_s.iter().all(|v| v.iter().all(|c| c.is_finite())));
+}
+
+#[test]
+fn reported_sigma_covers_the_error_and_6d_heading_sigma_grows() {
+    let bias = Vec3::new(0.2, 0.1, -0.3).map(f64::to_radians);
+    let (s, truth) = log(10_000, bias, true, 0.2);
+    let e = smooth(&SmootherParams::default(), RobustParams::default(), &s).unwrap();
+    let inside = e
+        .attitude
+        .iter()
+        .zip(&truth)
+        .zip(&e.sigma_tilt_rad)
+        .filter(|((a, b), sg)| incl_head(a, b).0 <= 2.0 * **sg)
+        .count() as f64
+        / s.len() as f64;
+    assert!(inside > 0.9, "only {inside:.3} of the samples within 2σ");
+    assert!(e.sigma_tilt_rad.iter().all(|x| x.is_finite() && *x > 0.0));
+
+    // 6D: the online filter's and the smoother's heading σ grow with time.
+    let (s6, _) = log(10_000, bias, false, 0.2);
+    let mut f = Robust::new(RobustParams::default()).unwrap();
+    let mut sig = vec![];
+    for x in &s6 {
+        f.update(x);
+        sig.push(f.sigma_tilt_heading_rad().1);
+    }
+    assert!(
+        sig[9_500] > 1.5 * sig[2_000],
+        "online 6D heading σ {} → {}",
+        sig[2_000],
+        sig[9_500]
+    );
+    let e6 = smooth(&SmootherParams::default(), RobustParams::default(), &s6).unwrap();
+    let h = &e6.sigma_heading_rad;
+    assert!(
+        h[9_500] > h[2_000],
+        "smoothed 6D heading σ {} → {}",
+        h[2_000],
+        h[9_500]
+    );
+}
+
+#[test]
+fn invalid_samples_are_carried_and_never_nan() {
+    let (mut s, _) = log(4_000, Vec3::zeros(), true, 0.0);
+    for k in (100..4_000).step_by(97) {
+        s[k].gyr_rad_s = Vec3::repeat(f64::NAN);
+    }
+    for k in (150..4_000).step_by(89) {
+        s[k].acc_m_s2 = Some(Vec3::new(f64::INFINITY, 0.0, 0.0));
+        s[k].mag = Some(Vec3::repeat(f64::NAN));
+    }
+    s[500].dt_s = f64::NAN;
+    s[501].dt_s = -1.0;
+    let e = smooth(&SmootherParams::default(), RobustParams::default(), &s).unwrap();
+    assert_eq!(e.attitude.len(), s.len());
+    assert!(e
+        .attitude
+        .iter()
+        .all(|q| [q.w, q.i, q.j, q.k].iter().all(|c| c.is_finite())));
+    assert!(e
+        .sigma_tilt_rad
+        .iter()
+        .chain(&e.sigma_heading_rad)
+        .all(|x| x.is_finite()));
+    let empty = smooth(&SmootherParams::default(), RobustParams::default(), &[]).unwrap();
+    assert!(empty.attitude.is_empty());
+}
