@@ -19,6 +19,7 @@ if [ -n "${DECIMATE:-}" ]; then
   DEC="out/broad_dec$DECIMATE"
   python3 bench/decimate.py --every "$DECIMATE" --src "$BROAD" --dst "$DEC/broad"
   DATA="$DEC"; BROAD="$DEC/broad"; OUT="out/accuracy_dec$DECIMATE"; TAG=" DEC$DECIMATE"
+  export ATTITUDE_DATA="$DATA"   # the Rust peers (attitude-bench broad-peers) read it
 fi
 mkdir -p "$OUT"
 cargo build --release -q -p attitude-cli -p attitude-bench

@@ -22,21 +22,17 @@ import sys
 import numpy as np
 
 
+NEEDED = ("q_w", "q_x", "q_y", "q_z", "movement", "sigma_tilt_deg", "sigma_heading_deg")
+
+
 def read_csv(path):
+    """The numeric columns of NEEDED that the file has (empty cells and NaN → NaN)."""
     op = gzip.open if path.endswith(".gz") else open
     with op(path, "rt") as f:
         header = f.readline().strip().split(",")
-        rows = [line.rstrip("\n").split(",") for line in f]
-    cols = {}
-    for i, h in enumerate(header):
-        vals = []
-        for r in rows:
-            try:
-                vals.append(float(r[i]) if r[i] != "" else math.nan)
-            except (ValueError, IndexError):
-                vals.append(math.nan)
-        cols[h] = np.array(vals)
-    return cols
+        idx = [i for i, h in enumerate(header) if h in NEEDED]
+        data = np.genfromtxt(f, delimiter=",", usecols=idx, dtype=np.float64, filling_values=np.nan)
+    return {header[i]: data[:, k] for k, i in enumerate(idx)}
 
 
 def errors(est, gt):

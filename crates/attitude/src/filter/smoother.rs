@@ -43,7 +43,7 @@
 //! with `⊖` the global attitude error `log(q_a ⊗ q_b⁻¹)` and plain differences for `b`, `v`.
 //! Time and memory are linear in the log's length (one 9×9 Cholesky solve per sample).
 
-use crate::filter::robust::offline::estimate_mag_delay_s;
+use crate::filter::robust::offline::measure_mag_delay_s;
 use crate::filter::robust::{Robust, RobustParams};
 use crate::filter::{ImuSample, OrientationFilter, Status};
 use crate::rotation::{quat_from_rotvec, rotvec_from_quat, skew};
@@ -88,8 +88,6 @@ pub struct SmootherParams {
     pub tilt_sigma_init_rad: f64,
     /// Initial heading uncertainty with a magnetometer, rad.
     pub heading_sigma_init_rad: f64,
-    /// Estimate the magnetometer latency from the log (`estimate_mag_delay_s`).
-    pub estimate_mag_delay: bool,
 }
 
 impl Default for SmootherParams {
@@ -109,7 +107,6 @@ impl Default for SmootherParams {
             huber_k: 3.0,
             tilt_sigma_init_rad: 2.0 * DEG,
             heading_sigma_init_rad: 10.0 * DEG,
-            estimate_mag_delay: true,
         }
     }
 }
@@ -223,6 +220,41 @@ fn scalar_update(dx: &mut V9, p: &mut M9, h: &V9, z: f64, r: f64, huber_k: f64) 
     p.ger(-1.0, &k, &ph, 1.0);
 }
 
+/// What [`smooth_log`] returns.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SmoothedLog {
+    /// The smoothed estimates, one per input sample.
+    pub estimate: SmoothedEstimate,
+    /// The magnetometer latency measured from the log and used, s (`None`: not measured, or no
+    /// clear estimate; then `robust.mag_delay_s` was used).
+    pub mag_delay_s: Option<f64>,
+}
+
+/// The offline pipeline of `attitude run --offline`: with `measure_mag_delay`, the
+/// magnetometer latency is measured from the log
+/// ([`measure_mag_delay_s`](crate::filter::robust::offline::measure_mag_delay_s)) and replaces
+/// `robust.mag_delay_s` when found; then the log is smoothed ([`smooth`]).
+pub fn smooth_log(
+    params: &SmootherParams,
+    robust: RobustParams<f64>,
+    samples: &[ImuSample<f64>],
+    measure_mag_delay: bool,
+) -> Result<SmoothedLog, crate::ParamError> {
+    let mut robust = robust;
+    let mag_delay_s = if measure_mag_delay {
+        measure_mag_delay_s(samples)
+    } else {
+        None
+    };
+    if let Some(d) = mag_delay_s {
+        robust.mag_delay_s = d;
+    }
+    Ok(SmoothedLog {
+        estimate: smooth(params, robust, samples)?,
+        mag_delay_s,
+    })
+}
+
 /// Smooths a whole log. `samples[k].dt_s` is the time from sample `k − 1` to `k`. Samples with
 /// an invalid `dt` or gyro are carried over (the estimate of the previous sample, flagged as
 /// online); invalid accelerometer or magnetometer values are skipped.
@@ -230,16 +262,10 @@ pub fn smooth(
     params: &SmootherParams,
     robust: RobustParams<f64>,
     samples: &[ImuSample<f64>],
-) -> Result<SmoothedEstimate, crate::filter::robust::ParamError> {
+) -> Result<SmoothedEstimate, crate::ParamError> {
     let n = samples.len();
     let p = *params;
     // The online filter, for rest detection, magnetic-disturbance flags and the start attitude.
-    let mut robust = robust;
-    if p.estimate_mag_delay && samples.iter().any(|s| s.mag.is_some()) {
-        if let Some(d) = estimate_mag_delay_s(samples, 0.05) {
-            robust.mag_delay_s = d;
-        }
-    }
     let mag_delay_s = robust.mag_delay_s;
     let mut online = Robust::new(robust)?;
     let mut status = Vec::with_capacity(n);

@@ -21,9 +21,10 @@
 //! backward estimate is rotated about the vertical by the circular mean of the heading
 //! difference between the passes.
 
-use super::{ParamError, Robust, RobustParams};
+use super::{Robust, RobustParams};
 use crate::filter::{ImuSample, OrientationFilter, Status};
 use crate::rotation::{quat_from_rotvec, rotvec_from_quat};
+use crate::ParamError;
 use crate::{Mat3, Quat, Real, Vec3};
 use alloc::vec::Vec;
 
@@ -269,4 +270,64 @@ fn fuse_bias<T: Real>(bf: &Vec3<T>, pf: &Mat3<T>, bb: &Vec3<T>, pb: &Mat3<T>) ->
         },
         _ => (bf + bb) * T::lit(0.5),
     }
+}
+
+/// The largest magnetometer latency [`smooth_log`] looks for, s.
+pub const MAX_MAG_DELAY_S: f64 = 0.05;
+
+/// The magnetometer latency of a log, measured from the log itself for the offline pipelines
+/// ([`smooth_log`], [`crate::filter::smoother::smooth_log`]): [`estimate_mag_delay_s`] up to
+/// [`MAX_MAG_DELAY_S`] over the samples whose `dt_s` is finite (a rejected row has no time);
+/// `None` without magnetometer samples or without a clear estimate.
+pub fn measure_mag_delay_s<T: Real>(samples: &[ImuSample<T>]) -> Option<T> {
+    if !samples.iter().any(|s| s.mag.is_some()) {
+        return None;
+    }
+    let max = T::lit(MAX_MAG_DELAY_S);
+    if samples.iter().all(|s| s.dt_s.is_finite_val()) {
+        estimate_mag_delay_s(samples, max)
+    } else {
+        let timed: Vec<ImuSample<T>> = samples
+            .iter()
+            .filter(|s| s.dt_s.is_finite_val())
+            .copied()
+            .collect();
+        estimate_mag_delay_s(&timed, max)
+    }
+}
+
+/// What [`smooth_log`] returns.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SmoothedLog<T: Real> {
+    /// The smoothed estimates, one per input sample.
+    pub estimate: OfflineEstimate<T>,
+    /// The magnetometer latency measured from the log and used, s (`None`: not measured, or
+    /// no clear estimate; then `params.mag_delay_s` was used).
+    pub mag_delay_s: Option<T>,
+}
+
+/// The offline pipeline of a whole log, the one used by `attitude run --offline` and `attitude
+/// demo`: when `measure_mag_delay` and the log has magnetometer samples, the magnetometer's
+/// latency is measured from the log itself ([`estimate_mag_delay_s`] up to
+/// [`MAX_MAG_DELAY_S`], over the samples whose `dt_s` is finite, since a rejected row has no
+/// time) and replaces `params.mag_delay_s` when found; then the log is smoothed
+/// ([`estimate_offline`]).
+pub fn smooth_log<T: Real>(
+    params: RobustParams<T>,
+    samples: &[ImuSample<T>],
+    measure_mag_delay: bool,
+) -> Result<SmoothedLog<T>, ParamError> {
+    let mut params = params;
+    let mag_delay_s = if measure_mag_delay {
+        measure_mag_delay_s(samples)
+    } else {
+        None
+    };
+    if let Some(d) = mag_delay_s {
+        params.mag_delay_s = d;
+    }
+    Ok(SmoothedLog {
+        estimate: estimate_offline(params, samples)?,
+        mag_delay_s,
+    })
 }
