@@ -356,7 +356,12 @@ fn set_sparam(p: &mut SmootherParams, kv: &str) {
 
 /// The smoother's estimate of one log, with its 9D coverage (share of movement samples whose
 /// inclination / heading error is within 2σ) recorded.
-fn run_smoother(tr: &Trial, p: RobustParams<f64>, samples: &[ImuSample<f64>], use_mag: bool) -> (Vec<Quat<f64>>, Option<f64>) {
+fn run_smoother(
+    tr: &Trial,
+    p: RobustParams<f64>,
+    samples: &[ImuSample<f64>],
+    use_mag: bool,
+) -> (Vec<Quat<f64>>, Option<f64>) {
     let sp = SPARAMS.with(|c| *c.borrow());
     let t0 = std::time::Instant::now();
     let s = attitude::filter::smoother::smooth_log(&sp, p, samples, true).expect("params");
@@ -378,7 +383,10 @@ fn run_smoother(tr: &Trial, p: RobustParams<f64>, samples: &[ImuSample<f64>], us
                 hd += (head <= 2.0 * e.sigma_heading_rad[i]) as usize;
             }
         }
-        COVER.with(|c| c.borrow_mut().push([inc as f64 / cnt as f64, hd as f64 / cnt as f64]));
+        COVER.with(|c| {
+            c.borrow_mut()
+                .push([inc as f64 / cnt as f64, hd as f64 / cnt as f64])
+        });
     }
     (e.attitude, s.mag_delay_s)
 }

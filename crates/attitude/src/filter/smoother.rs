@@ -323,8 +323,12 @@ pub fn smooth(
         let propagate = started && dt_ok(dt) && vec_ok(&s.gyr_rad_s);
         let acc = s.acc_m_s2.filter(vec_ok);
         if propagate {
-            let c = x.q.to_rotation_matrix().into_inner();
+            // The specific force of sample k is measured at t_k: rotate it with the attitude at
+            // t_k (after this step's rotation), not the one before it (at 95 Hz and 7 rad/s the
+            // difference is 4°, a spurious 0.7 m/s² read as tilt).
             let w = s.gyr_rad_s - x.b;
+            let q_new = x.q * quat_from_rotvec(&(w * dt));
+            let c = q_new.to_rotation_matrix().into_inner();
             let f_n = acc.map(|a| c * a).unwrap_or(Vec3::new(0.0, 0.0, g));
             let mut pn = propagate_cov(&pm, &(-c * dt), &coupling(&f_n, dt, has_mag));
             let qth = (p.gyr_noise_rad_s_sqrt_hz.powi(2)
@@ -338,7 +342,7 @@ pub fn smooth(
                 pn[(i + 6, i + 6)] += qv;
             }
             pm = (pn + pn.transpose()) * 0.5;
-            x.q *= quat_from_rotvec(&(w * dt));
+            x.q = q_new;
             x.v += (f_n - Vec3::new(0.0, 0.0, g)) * dt;
         }
         started = true;
@@ -427,7 +431,7 @@ pub fn smooth(
         let (xk, pk) = (&xf[k], &pf[k]);
         let propagated = dt_ok(s1.dt_s) && vec_ok(&s1.gyr_rad_s);
         let (dxs, p_new) = if propagated {
-            let c = xk.q.to_rotation_matrix().into_inner();
+            let c = xp[k + 1].q.to_rotation_matrix().into_inner();
             let dt = s1.dt_s;
             let f_n = s1
                 .acc_m_s2
