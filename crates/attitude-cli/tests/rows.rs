@@ -105,7 +105,7 @@ fn run_keeps_every_row_and_equals_the_log_without_the_bad_rows() {
         let (lb, lr) = (lines(&ob), lines(&or));
         assert_eq!(lb.len(), bad.len(), "one output row per data row");
         let q_of = |l: &str| cells(l)[1..5].join(",");
-        let status = |l: &str| cells(l)[8].clone();
+        let status = |l: &str| cells(l).last().cloned().unwrap_or_default();
         for (k, what) in REJECTED {
             assert_eq!(status(&lb[k + 1]), what, "row {k}: {}", lb[k + 1]);
             assert_eq!(q_of(&lb[k + 1]), q_of(&lb[k]), "row {k} holds the attitude");

@@ -430,6 +430,13 @@ pub fn smooth(
         let s1 = &samples[k + 1];
         let (xk, pk) = (&xf[k], &pf[k]);
         let propagated = dt_ok(s1.dt_s) && vec_ok(&s1.gyr_rad_s);
+        // xˢ_{k+1} ⊖ x̂ᵖ_{k+1}.
+        let xp1 = &xp[k + 1];
+        let mut d = V9::zeros();
+        d.fixed_rows_mut::<3>(0)
+            .copy_from(&rotvec_from_quat(&(xs.q * xp1.q.inverse())));
+        d.fixed_rows_mut::<3>(3).copy_from(&(xs.b - xp1.b));
+        d.fixed_rows_mut::<3>(6).copy_from(&(xs.v - xp1.v));
         let (dxs, p_new) = if propagated {
             let c = xp[k + 1].q.to_rotation_matrix().into_inner();
             let dt = s1.dt_s;
@@ -439,12 +446,6 @@ pub fn smooth(
                 .map(|a| c * a)
                 .unwrap_or(Vec3::new(0.0, 0.0, g));
             let (a, bm) = (-c * dt, coupling(&f_n, dt, has_mag));
-            let xp1 = &xp[k + 1];
-            let mut d = V9::zeros();
-            d.fixed_rows_mut::<3>(0)
-                .copy_from(&rotvec_from_quat(&(xs.q * xp1.q.inverse())));
-            d.fixed_rows_mut::<3>(3).copy_from(&(xs.b - xp1.b));
-            d.fixed_rows_mut::<3>(6).copy_from(&(xs.v - xp1.v));
             // G = Pᶠ Fᵀ (Pᵖ)⁻¹  ⇔  Pᵖ Gᵀ = F Pᶠ.
             let mut fp = *pk;
             let mut r0 = fp.fixed_rows_mut::<3>(0);
@@ -462,13 +463,7 @@ pub fn smooth(
                 None => (V9::zeros(), *pk),
             }
         } else {
-            // No propagation between k and k+1: the states are the same.
-            let xp1 = &xp[k + 1];
-            let mut d = V9::zeros();
-            d.fixed_rows_mut::<3>(0)
-                .copy_from(&rotvec_from_quat(&(xs.q * xp1.q.inverse())));
-            d.fixed_rows_mut::<3>(3).copy_from(&(xs.b - xp1.b));
-            d.fixed_rows_mut::<3>(6).copy_from(&(xs.v - xp1.v));
+            // No propagation between k and k+1: x̂ᵖ_{k+1} = x̂ᶠ_k.
             (d, ps)
         };
         xs = Nominal {
