@@ -4,6 +4,7 @@
 use attitude::filter::robust::{Robust, RobustParams};
 use attitude::filter::{CommonParams, ImuSample, OrientationFilter, Propagation, Status};
 use attitude::rotation::{error_angle, quat_from_rotvec, up_in_body, EulerZyx};
+use attitude::sim::rng::SplitMix64;
 use attitude::{Quat, Real, Vec3};
 use proptest::prelude::*;
 
@@ -13,20 +14,6 @@ fn mag_nav() -> Vec3<f64> {
     Vec3::new(0.0, 20.0, -40.0)
 }
 const G: f64 = 9.81;
-
-/// A small deterministic noise source (xorshift), uniform in [−1, 1].
-struct Noise(u64);
-impl Noise {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    }
-    fn vec(&mut self, s: f64) -> Vec3<f64> {
-        Vec3::new(self.next(), self.next(), self.next()) * s
-    }
-}
 
 /// Ideal sensor readings of a body at attitude `q` (static specific force).
 fn readings(q: &Quat<f64>) -> (Vec3<f64>, Vec3<f64>) {
@@ -44,15 +31,15 @@ fn bias_converges_at_rest() {
     let q = EulerZyx::new(0.3, -0.2, 1.0).to_quat();
     let (acc, mag) = readings(&q);
     let mut f = new_f64();
-    let mut n = Noise(7);
+    let mut n = SplitMix64::new(7);
     let dt = 0.005;
     let mut t_conv = None;
     for k in 0..(20.0 / dt) as usize {
         let s = ImuSample {
             dt_s: dt,
-            gyr_rad_s: bias + n.vec(0.2 * DEG),
-            acc_m_s2: Some(acc + n.vec(0.05)),
-            mag: Some(mag + n.vec(0.3)),
+            gyr_rad_s: bias + n.uniform3(0.2 * DEG),
+            acc_m_s2: Some(acc + n.uniform3(0.05)),
+            mag: Some(mag + n.uniform3(0.3)),
         };
         f.update(&s);
         let err = (f.bias_rad_s() - bias).norm();
@@ -224,7 +211,7 @@ fn long_steady_disturbance_becomes_new_reference() {
 }
 
 fn synthetic_log(n: usize) -> Vec<ImuSample<f64>> {
-    let mut noise = Noise(99);
+    let mut noise = SplitMix64::new(99);
     let mut q = Quat::identity();
     let dt = 0.005;
     let bias = Vec3::new(0.3, -0.2, 0.4) * DEG;
@@ -245,10 +232,10 @@ fn synthetic_log(n: usize) -> Vec<ImuSample<f64>> {
             let disturbed = (6.0..8.0).contains(&t);
             ImuSample {
                 dt_s: dt,
-                gyr_rad_s: w + bias + noise.vec(0.3 * DEG),
-                acc_m_s2: Some(acc + noise.vec(0.1)),
+                gyr_rad_s: w + bias + noise.uniform3(0.3 * DEG),
+                acc_m_s2: Some(acc + noise.uniform3(0.1)),
                 mag: Some(
-                    mag + noise.vec(0.5)
+                    mag + noise.uniform3(0.5)
                         + if disturbed {
                             Vec3::new(25.0, 0.0, 0.0)
                         } else {
