@@ -134,6 +134,7 @@ impl<T: Real> SavedState<T> for RobustState<T> {
             last_w_rad_s,
             last_rate_rad_s,
             mag,
+            unc,
         } = self;
         v.quat(q_i_b);
         v.quat(q_e1_i);
@@ -188,6 +189,10 @@ impl<T: Real> SavedState<T> for RobustState<T> {
         v.real(cand_dip_rad);
         v.count(cand_n);
         v.real(cand_time_s);
+        v.real(&mut unc.tilt_var_rad2);
+        v.real(&mut unc.heading_var_rad2);
+        v.real(&mut unc.heading_bias_rad);
+        v.real(&mut unc.tilt_bias_var_rad2);
     }
 }
 

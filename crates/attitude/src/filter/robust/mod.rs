@@ -412,8 +412,10 @@ impl<T: Real> Robust<T> {
         };
         let k = ramp(dt_s / tau, s.acc_n);
         let resid = (acc_i - s.acc_lp_i).norm();
-        let bias_p_e1 = c_e1_b * s.bias_p * c_e1_b.transpose();
-        s.unc.correct_tilt(k, resid, dt_s, &bias_p_e1, p.tau_acc_s);
+        // Horizontal bias variance in E': rows x, y of C·P·Cᵀ's diagonal.
+        let (r0, r1) = (c_e1_b.row(0).transpose(), c_e1_b.row(1).transpose());
+        let p_h = r0.dot(&(s.bias_p * r0)) + r1.dot(&(s.bias_p * r1));
+        s.unc.correct_tilt(k, resid, dt_s, p_h, p.tau_acc_s);
 
         if !s.acc_initialized {
             s.acc_initialized = true;

@@ -86,14 +86,15 @@ impl<T: Real> Uncertainty<T> {
     }
 
     /// Accelerometer step with gain `k = dt/τ`, the linear-acceleration residual `resid_m_s2`
-    /// (`|f_I − LP(f_I)|`), the bias covariance in `E'` (`c_e1_b·P·c_e1_bᵀ`) and `τ_acc`.
-    pub fn correct_tilt(&mut self, k: T, resid_m_s2: T, dt_s: T, bias_p_e1: &Mat3<T>, tau_s: T) {
+    /// (`|f_I − LP(f_I)|`), the horizontal bias variance in `E'` (`P_b,x + P_b,y` of
+    /// `C_E'B·P·C_E'Bᵀ`, (rad/s)²) and `τ_acc`.
+    pub fn correct_tilt(&mut self, k: T, resid_m_s2: T, dt_s: T, bias_var_h: T, tau_s: T) {
         let a = resid_m_s2 / T::lit(G_M_S2);
         let r = a * a * T::lit(2.0 * ACC_DISTURBANCE_TAU_S) / dt_s;
         let k = k.min(T::one());
         let one_k = T::one() - k;
         self.tilt_var_rad2 = one_k * one_k * self.tilt_var_rad2 + k * k * r;
-        self.tilt_bias_var_rad2 = (bias_p_e1[(0, 0)] + bias_p_e1[(1, 1)]) * tau_s * tau_s;
+        self.tilt_bias_var_rad2 = bias_var_h * tau_s * tau_s;
     }
 
     /// Magnetometer step with the heading gain `k`.
