@@ -11,7 +11,7 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 /// The columns of `attitude run`'s output.
-pub const RUN_HEADER: [&str; 9] = [
+pub const RUN_HEADER: [&str; 11] = [
     "t",
     "q_w",
     "q_x",
@@ -20,8 +20,29 @@ pub const RUN_HEADER: [&str; 9] = [
     "roll_deg",
     "pitch_deg",
     "yaw_deg",
+    "sigma_tilt_deg",
+    "sigma_heading_deg",
     "status",
 ];
+
+/// A row of `RUN_HEADER` without the status: the attitude and its 1σ (NaN when the filter
+/// does not model it).
+fn run_row(t_s: f64, q: &attitude::Quat<f64>, sigma_rad: Option<(f64, f64)>) -> [f64; 10] {
+    let a = super::quat_row(t_s, q);
+    let (st, sh) = sigma_rad.unwrap_or((f64::NAN, f64::NAN));
+    [
+        a[0],
+        a[1],
+        a[2],
+        a[3],
+        a[4],
+        a[5],
+        a[6],
+        a[7],
+        st.to_degrees(),
+        sh.to_degrees(),
+    ]
+}
 
 /// What one run did, for the summary line.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
@@ -233,7 +254,9 @@ fn run_file_offline(a: &RunArgs, input: &Path, out: &Path) -> Result<RunSummary>
         .collect();
     // Offline, the magnetometer's latency behind the gyro is measured from the log itself
     // (no ground truth needed) unless --mag-delay-s gives it.
-    let smoothed = attitude::filter::robust::offline::smooth_log(
+    // The whole-log smoother (docs/offline.md).
+    let smoothed = attitude::filter::smoother::smooth_log(
+        &attitude::filter::smoother::SmootherParams::default(),
         params,
         &samples,
         a.tuning.mag_delay_s.is_none(),
@@ -257,23 +280,27 @@ fn run_file_offline(a: &RunArgs, input: &Path, out: &Path) -> Result<RunSummary>
     let mut w = CsvWriter::create(out, &RUN_HEADER)?;
     let mut summary = RunSummary::default();
     let nav = a.nav.into();
-    let mut smoothed_rows = est.attitude.iter().zip(&est.status);
+    let mut k = 0usize;
     let mut q = attitude::Quat::identity();
+    let mut sigma = (f64::NAN, f64::NAN);
     for row in &rows {
         summary.rows_in += 1;
         let text = match row.row.as_str() {
             Some(t) => t.to_string(),
             None => {
-                let (q_k, status) = smoothed_rows
-                    .next()
+                let status = est
+                    .status
+                    .get(k)
                     .context("internal error: offline estimate too short")?;
-                q = *q_k;
+                q = est.attitude[k];
+                sigma = (est.sigma_tilt_rad[k], est.sigma_heading_rad[k]);
+                k += 1;
                 summary.count(*status);
                 status.to_string()
             }
         };
         let q_out = convert_nav(&q, NavFrame::Enu, nav);
-        w.write_row_text(&super::quat_row(row.t_s, &q_out), &text)?;
+        w.write_row_text(&run_row(row.t_s, &q_out, Some(sigma)), &text)?;
         summary.rows_out += 1;
     }
     w.finish()?;
@@ -289,7 +316,7 @@ fn write_attitude(
     status: &str,
 ) -> Result<()> {
     let q = convert_nav(&f.attitude(), NavFrame::Enu, nav);
-    let row = super::quat_row(t_s, &q);
+    let row = run_row(t_s, &q, f.sigma_tilt_heading_rad());
     w.write_row_text(&row, status)
 }
 
