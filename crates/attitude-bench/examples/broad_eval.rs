@@ -12,7 +12,11 @@
 //! cargo run --release -p attitude-bench --example broad_eval [-- --est-dir DIR] [--trial SUBSTR]
 //!                                                            [--no-offline] [--set NAME=VALUE]...
 //!                                                            [--out-dir DIR] [--f32]
+//!                                                            [--smoother] [--sset NAME=VALUE]...
 //! ```
+//! `--smoother` runs the whole-log smoother (`filter::smoother`, the pipeline of `attitude run
+//! --offline`) in the offline columns instead of the forward–backward estimator, prints its share
+//! of 9D samples within 2σ and its cost per sample; `--sset` sets one of its parameters.
 //! `--f32` runs the online filter in `f32` (default parameters). `--est-dir DIR` evaluates
 //! estimates `DIR/<trial>.csv` (columns `t,q_w,q_x,q_y,q_z`) instead of running the filter (9D
 //! and 6D metrics). Data: `$ATTITUDE_DATA/broad`, else `../shared/data/broad` relative to the
@@ -20,6 +24,7 @@
 //! `attitude run` sees them), the errors are `attitude::metrics` (as `attitude eval`).
 
 use attitude::filter::robust::{Robust, RobustParams};
+use attitude::filter::smoother::SmootherParams;
 use attitude::filter::{ImuSample, OrientationFilter};
 use attitude::metrics::{
     error_quat, errors_of_error_quat, remove_heading_offset, AttitudeErrorStats, ErrorStats,
@@ -187,6 +192,11 @@ fn main() {
                 i += 1;
             }
             "--no-offline" => offline = false,
+            "--smoother" => SMOOTHER.with(|c| c.set(true)),
+            "--sset" => {
+                SPARAMS.with(|c| set_sparam(&mut c.borrow_mut(), &args[i + 1]));
+                i += 1;
+            }
             "--f32" => use_f32 = true,
             "--out-dir" => {
                 out_dir = Some(PathBuf::from(&args[i + 1]));
@@ -294,7 +304,91 @@ fn main() {
             );
         }
     });
+    TIMING.with(|c| {
+        let c = c.borrow();
+        if c.1 > 0 {
+            println!(
+                "smoother: {:.3} µs per sample (incl. the online pass and the latency estimate)",
+                c.0 / c.1 as f64 * 1e6
+            );
+        }
+    });
+    COVER.with(|c| {
+        let v = c.borrow();
+        if !v.is_empty() {
+            let n = v.len() as f64;
+            println!(
+                "smoother 9D: share within 2σ, mean over trials: inclination {:.3}, heading {:.3}",
+                v.iter().map(|x| x[0]).sum::<f64>() / n,
+                v.iter().map(|x| x[1]).sum::<f64>() / n
+            );
+        }
+    });
     println!("(6D columns: total after removing one constant heading offset; head = heading error without that removal)");
+}
+
+thread_local! {
+    static SMOOTHER: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+    static SPARAMS: std::cell::RefCell<SmootherParams> = std::cell::RefCell::new(Default::default());
+    static TIMING: std::cell::RefCell<(f64, usize)> = const { std::cell::RefCell::new((0.0, 0)) };
+    static COVER: std::cell::RefCell<Vec<[f64; 2]>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+fn set_sparam(p: &mut SmootherParams, kv: &str) {
+    let (k, v) = kv.split_once('=').expect("--sset NAME=VALUE");
+    let x: f64 = v.parse().expect("number");
+    let deg = x.to_radians();
+    match k {
+        "gyr_noise_dps_sqrt_hz" => p.gyr_noise_rad_s_sqrt_hz = deg,
+        "gyr_scale_sigma" => p.gyr_scale_sigma = x,
+        "gyr_scale_tau_s" => p.gyr_scale_tau_s = x,
+        "bias_rw_dps_sqrt_s" => p.bias_rw_rad_s_sqrt_s = deg,
+        "acc_noise" => p.acc_noise_m_s2_sqrt_hz = x,
+        "vel_sigma" => p.vel_sigma_m_s = x,
+        "vel_tau_s" => p.vel_tau_s = x,
+        "rest_vel_sigma" => p.rest_vel_sigma_m_s = x,
+        "mag_sigma_deg" => p.mag_sigma_rad = deg,
+        "mag_tau_s" => p.mag_tau_s = x,
+        "huber_k" => p.huber_k = x,
+        _ => panic!("unknown smoother parameter {k}"),
+    }
+}
+
+/// The smoother's estimate of one log, with its 9D coverage (share of movement samples whose
+/// inclination / heading error is within 2σ) recorded.
+fn run_smoother(
+    tr: &Trial,
+    p: RobustParams<f64>,
+    samples: &[ImuSample<f64>],
+    use_mag: bool,
+) -> (Vec<Quat<f64>>, Option<f64>) {
+    let sp = SPARAMS.with(|c| *c.borrow());
+    let t0 = std::time::Instant::now();
+    let s = attitude::filter::smoother::smooth_log(&sp, p, samples, true).expect("params");
+    TIMING.with(|c| {
+        let mut c = c.borrow_mut();
+        c.0 += t0.elapsed().as_secs_f64();
+        c.1 += samples.len();
+    });
+    let e = s.estimate;
+    if use_mag {
+        let (mut inc, mut hd, mut cnt) = (0usize, 0usize, 0usize);
+        for i in 0..tr.t.len() {
+            if let (true, Some(gt)) = (tr.movement[i], tr.gt[i]) {
+                let er = e.attitude[i] * gt.inverse();
+                let incl = 2.0 * (er.w * er.w + er.k * er.k).sqrt().clamp(0.0, 1.0).acos();
+                let head = 2.0 * (er.k / er.w).atan().abs();
+                cnt += 1;
+                inc += (incl <= 2.0 * e.sigma_tilt_rad[i]) as usize;
+                hd += (head <= 2.0 * e.sigma_heading_rad[i]) as usize;
+            }
+        }
+        COVER.with(|c| {
+            c.borrow_mut()
+                .push([inc as f64 / cnt as f64, hd as f64 / cnt as f64])
+        });
+    }
+    (e.attitude, s.mag_delay_s)
 }
 
 thread_local! {
@@ -312,17 +406,18 @@ fn run_offline(tr: &Trial, p: RobustParams<f64>, out_dir: Option<&Path>) -> Vec<
         };
         // Offline, the magnetometer latency is estimated from the log itself (no ground truth),
         // by the pipeline `attitude run --offline` uses.
-        let s = smooth_log(p, &samples, true).expect("params");
+        let (att, delay) = if SMOOTHER.with(|c| c.get()) {
+            run_smoother(tr, p, &samples, use_mag)
+        } else {
+            let s = smooth_log(p, &samples, true).expect("params");
+            (s.estimate.attitude, s.mag_delay_s)
+        };
         if use_mag {
-            MAG_DELAYS.with(|v| v.borrow_mut().push(s.mag_delay_s.unwrap_or(0.0)));
+            MAG_DELAYS.with(|v| v.borrow_mut().push(delay.unwrap_or(0.0)));
         }
-        let m = metric(tr, &s.estimate.attitude);
+        let m = metric(tr, &att);
         if let (Some(d), true) = (out_dir, use_mag) {
-            write_est(
-                &d.join(format!("{}_offline.csv", tr.name)),
-                &tr.t,
-                &s.estimate.attitude,
-            );
+            write_est(&d.join(format!("{}_offline.csv", tr.name)), &tr.t, &att);
         }
         out.push(if use_mag { m } else { [m[3], m[1], m[2], m[3]] });
     }

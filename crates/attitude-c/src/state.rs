@@ -152,6 +152,7 @@ impl<T: Real> SavedState<T> for RobustState<T> {
             acc_ref_i,
             acc_ref_rate_i,
             mag,
+            unc,
         } = self;
         v.quat(q_i_b);
         v.quat(q_e1_i);
@@ -220,6 +221,10 @@ impl<T: Real> SavedState<T> for RobustState<T> {
         v.real(cand_dip_rad);
         v.count(cand_n);
         v.real(cand_time_s);
+        v.real(&mut unc.tilt_var_rad2);
+        v.real(&mut unc.heading_var_rad2);
+        v.real(&mut unc.heading_bias_rad);
+        v.real(&mut unc.tilt_bias_var_rad2);
     }
 }
 

@@ -286,10 +286,11 @@ fn precision_weighted_bias_mean<T: Real>(
 /// The largest magnetometer latency [`smooth_log`] looks for, s.
 pub const MAX_MAG_DELAY_S: f64 = 0.05;
 
-/// The magnetometer latency [`smooth_log`] measures from a log (also for the Python package's
-/// `estimate_mag_delay_s`): `None` when no sample carries a magnetometer or there is no clear
-/// estimate, otherwise [`estimate_mag_delay_s`] up to [`MAX_MAG_DELAY_S`] over the samples whose
-/// `dt_s` is finite (a rejected row has no time).
+/// The magnetometer latency of a log, measured from the log itself for the offline pipelines
+/// ([`smooth_log`], [`crate::filter::smoother::smooth_log`]) and the Python package's
+/// `estimate_mag_delay_s`: [`estimate_mag_delay_s`] up to [`MAX_MAG_DELAY_S`] over the samples
+/// whose `dt_s` is finite (a rejected row has no time); `None` without magnetometer samples or
+/// without a clear estimate.
 pub fn log_mag_delay_s<T: Real>(samples: &[ImuSample<T>]) -> Option<T> {
     if !samples.iter().any(|s| s.mag.is_some()) {
         return None;
@@ -329,12 +330,13 @@ pub fn smooth_log<T: Real>(
     measure_mag_delay: bool,
 ) -> Result<SmoothedLog<T>, ParamError> {
     let mut params = params;
-    let mut mag_delay_s = None;
-    if measure_mag_delay {
-        if let Some(d) = log_mag_delay_s(samples) {
-            params.mag_delay_s = d;
-            mag_delay_s = Some(d);
-        }
+    let mag_delay_s = if measure_mag_delay {
+        log_mag_delay_s(samples)
+    } else {
+        None
+    };
+    if let Some(d) = mag_delay_s {
+        params.mag_delay_s = d;
     }
     Ok(SmoothedLog {
         estimate: estimate_offline(params, samples)?,

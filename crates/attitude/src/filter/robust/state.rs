@@ -83,6 +83,8 @@ pub struct RobustState<T: Real> {
     pub acc_gate_armed: bool,
     /// Magnetometer part.
     pub mag: MagState<T>,
+    /// Error variances of inclination and heading (the reported 1σ).
+    pub unc: super::uncertainty::Uncertainty<T>,
 }
 
 /// The magnetometer part of [`RobustState`]: heading initialization and disturbance detection.
@@ -187,6 +189,7 @@ impl<T: Real> RobustState<T> {
             acc_ref_i: z,
             acc_ref_rate_i: z,
             mag: MagState::default(),
+            unc: super::uncertainty::Uncertainty::initial(),
         }
     }
 
@@ -219,6 +222,7 @@ impl<T: Real> RobustState<T> {
             && v(&self.acc_gate_w_lp)
             && v(&self.acc_ref_i)
             && v(&self.acc_ref_rate_i)
+            && self.unc.is_finite()
             && [
                 m.cur_norm,
                 m.cur_dip_rad,
