@@ -2,7 +2,8 @@
 
 use crate::arrays::{imu_samples, quats_out, Dt, In};
 use crate::filters::params_from;
-use attitude::filter::robust::offline::{log_mag_delay_s, smooth_log};
+use attitude::filter::robust::offline::log_mag_delay_s;
+use attitude::filter::smoother::{smooth_log, SmootherParams};
 use attitude::filter::robust::RobustParams;
 use attitude::filter::Status;
 use attitude::Quat;
@@ -15,14 +16,16 @@ use pyo3::types::PyDict;
 /// robust_offline(gyr, acc, mag=None, *, dt, **params)
 /// --
 ///
-/// The robust filter's offline (forward-backward) smoother over a whole log, as
-/// `attitude run --offline`: returns `(quat, status)`, `quat` (N, 4) `q_nav_body` w, x, y, z
-/// (ENU), `status` (N,) uint16 (the final forward pass's flags).
+/// The offline estimator over a whole log, as `attitude run --offline`: the error-state
+/// Rauch–Tung–Striebel smoother of docs/offline.md (`attitude::filter::smoother`) with its
+/// default parameters, the robust filter's `params` for its online pass. Returns
+/// `(quat, status)`, `quat` (N, 4) `q_nav_body` w, x, y, z (ENU), `status` (N,) uint16 (the
+/// online pass's flags).
 ///
 /// gyr (N, 3) rad/s, acc (N, 3) m/s² or None, mag (N, 3) or None (NaN rows: no sample), dt in
 /// s, a float or (N,). params: the keywords of `attitude.Robust`. Unless `mag_delay_s` is given,
 /// the magnetometer latency is estimated from the log exactly as the CLI does
-/// (`attitude::filter::robust::offline::smooth_log`; `estimate_mag_delay_s` returns it). Rows
+/// (`attitude::filter::smoother::smooth_log`; `estimate_mag_delay_s` returns it). Rows
 /// with a NaN `dt` (rows `read_log` marks invalid) are left out of the smoothing and hold the
 /// previous row's attitude with status `dt_invalid`, as the CLI does.
 /// The GIL is released while it runs.
@@ -50,7 +53,7 @@ fn robust_offline<'py>(
         .filter(|s| !s.dt_s.is_nan())
         .copied()
         .collect();
-    let est = py.detach(|| smooth_log(p, &kept, !given_delay));
+    let est = py.detach(|| smooth_log(&SmootherParams::default(), p, &kept, !given_delay));
     let est = est
         .map_err(|e| PyValueError::new_err(format!("robust_offline: {e}")))?
         .estimate;

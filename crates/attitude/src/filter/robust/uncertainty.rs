@@ -49,6 +49,7 @@ const G_M_S2: f64 = 9.81;
 
 /// Error variances of the inclination and heading (see the [module documentation](self)).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Uncertainty<T> {
     /// Variance of the inclination error from noise, sum of both horizontal axes, rad².
     pub tilt_var_rad2: T,
