@@ -113,7 +113,11 @@ def broad_errors(
     (and heading_offset_deg in 6D)."""
 
 def read_log(path: Union[str, PathLike[str]], **column_options: Any) -> Dict[str, Optional[FloatArray]]:
-    """A log as arrays: t, dt, gyr, acc, mag (None when absent); quat, movement, dth if present."""
+    """A log as arrays: t, dt, gyr, acc, mag (None when absent); quat, movement, dth if present.
+
+    Flight logs (.ulg, DataFlash .bin, ROS 2 bags) also give mag_t/mag_samples at the
+    magnetometer's own time stamps, quat_t/quat_ref (the reference attitude), reference,
+    declination_rad, resets, notes and format."""
 
 def dcm_from_quat(q: ArrayLike) -> FloatArray: ...
 def quat_from_dcm(c: ArrayLike) -> FloatArray: ...

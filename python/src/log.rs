@@ -2,6 +2,7 @@
 //! reader), so a log gives the same numbers here as in `attitude run`.
 
 use attitude::rotation::quat_to_wxyz;
+use attitude_io::log::{detect, FlightLog, LogFormat, LogOptions};
 use attitude_io::{AccUnit, Group, GyrUnit, InputOptions, RecordReader, SampleRows, TimeUnit};
 use numpy::ndarray::Array1;
 use numpy::IntoPyArray;
@@ -90,15 +91,103 @@ fn input_options(kw: Option<&Bound<'_, PyDict>>) -> PyResult<InputOptions> {
             "rate_hz" => o.rate_hz = v.extract()?,
             "no_header" => o.no_header = v.extract()?,
             "strict" => o.strict = v.extract()?,
+            // Flight-log stream selection (the CLI's --instance, --imu-topic, --mag-topic).
+            "instance" | "imu_topic" | "mag_topic" => {}
             other => {
                 return Err(PyValueError::new_err(format!(
                     "read_log: unknown option {other:?} (col_t, col_gyr, col_acc, col_mag, col_q, \
-                     col_dth, col_movement, gyr_unit, acc_unit, time_unit, rate_hz, no_header, strict)"
+                     col_dth, col_movement, gyr_unit, acc_unit, time_unit, rate_hz, no_header, strict, \
+                     instance, imu_topic, mag_topic)"
                 )))
             }
         }
     }
     Ok(o)
+}
+
+/// The flight-log options (`instance`, `imu_topic`, `mag_topic`) from `read_log`'s keywords.
+fn log_options(kw: Option<&Bound<'_, PyDict>>) -> PyResult<LogOptions> {
+    let mut o = LogOptions::default();
+    let Some(kw) = kw else { return Ok(o) };
+    if let Some(v) = kw.get_item("instance")? {
+        o.instance = v.extract()?;
+    }
+    if let Some(v) = kw.get_item("imu_topic")? {
+        o.imu_topic = v.extract()?;
+    }
+    if let Some(v) = kw.get_item("mag_topic")? {
+        o.mag_topic = v.extract()?;
+    }
+    Ok(o)
+}
+
+/// A flight log (PX4 ULog, ArduPilot DataFlash, ROS 2 bag) as `read_log`'s dict: the IMU rows
+/// as the arrays of a CSV log, the magnetometer both at its own time stamps (`mag_t`,
+/// `mag_samples`) and as `mag` on the IMU rows (each sample on the first IMU row at or after
+/// it, NaN elsewhere: neither repeated nor interpolated), the reference attitude at its own
+/// time stamps, and what the reader found (declination, onboard resets, notes).
+fn flight_log_dict<'py>(py: Python<'py>, log: FlightLog) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let rows = |v: Vec<f64>, w: usize| crate::arrays::out_rows(py, v, w, false);
+    let n = log.imu.len();
+    let t: Vec<f64> = log.imu.iter().map(|r| r.t_s).collect();
+    let mut dt = Vec::with_capacity(n);
+    for k in 0..n {
+        // As the CLI: the first row takes the first interval.
+        let j = if k == 0 { 1.min(n - 1) } else { k };
+        dt.push(if j == 0 { f64::NAN } else { t[j] - t[j - 1] });
+    }
+    let gyr: Vec<f64> = log
+        .imu
+        .iter()
+        .flat_map(|r| v3(Some(&r.gyr_rad_s)))
+        .collect();
+    let acc: Vec<f64> = log.imu.iter().flat_map(|r| v3(Some(&r.acc_m_s2))).collect();
+    let mut mag = vec![f64::NAN; 3 * n];
+    let mut k = 0;
+    for m in &log.mag {
+        while k < n && t[k] < m.t_s {
+            k += 1;
+        }
+        if k < n && mag[3 * k].is_nan() {
+            mag[3 * k..3 * k + 3].copy_from_slice(&v3(Some(&m.mag_ut)));
+        }
+    }
+    d.set_item("format", format!("{:?}", log.format).to_lowercase())?;
+    d.set_item("t", Array1::from_vec(t).into_pyarray(py))?;
+    d.set_item("dt", Array1::from_vec(dt).into_pyarray(py))?;
+    d.set_item("row", vec!["ok"; n])?;
+    d.set_item("gyr", rows(gyr, 3))?;
+    d.set_item("acc", rows(acc, 3))?;
+    let has_mag = !log.mag.is_empty();
+    d.set_item("mag", has_mag.then(|| rows(mag, 3)))?;
+    if has_mag {
+        let mt: Vec<f64> = log.mag.iter().map(|m| m.t_s).collect();
+        let mv: Vec<f64> = log.mag.iter().flat_map(|m| v3(Some(&m.mag_ut))).collect();
+        d.set_item("mag_t", Array1::from_vec(mt).into_pyarray(py))?;
+        d.set_item("mag_samples", rows(mv, 3))?;
+    }
+    if let Some(r) = &log.reference {
+        let qt: Vec<f64> = r.rows.iter().map(|x| x.t_s).collect();
+        let qv: Vec<f64> = r
+            .rows
+            .iter()
+            .flat_map(|x| quat_to_wxyz(&x.q_nav_body))
+            .collect();
+        d.set_item("quat_t", Array1::from_vec(qt).into_pyarray(py))?;
+        d.set_item("quat_ref", rows(qv, 4))?;
+        d.set_item("reference", format!("{:?}", r.kind).to_lowercase())?;
+        d.set_item("reference_source", &r.source)?;
+    }
+    d.set_item("declination_rad", log.declination.as_ref().map(|x| x.0))?;
+    let resets: Vec<(f64, String, f64)> = log
+        .resets
+        .iter()
+        .map(|e| (e.t_s, e.source.clone(), e.angle_rad))
+        .collect();
+    d.set_item("resets", resets)?;
+    d.set_item("notes", log.notes.clone())?;
+    Ok(d)
 }
 
 /// The columns of a log, row by row (NaN where a row has no value).
@@ -176,8 +265,10 @@ fn read(path: &std::path::Path, o: &InputOptions) -> anyhow::Result<Columns> {
 /// read_log(path, **column_options)
 /// --
 ///
-/// Reads an IMU log with the CLI's reader (`.csv` or `.csv.gz` in FORMAT.md's columns, or any
-/// CSV through the column options; what `attitude run` reads). Returns a dict of NumPy arrays:
+/// Reads an IMU log with the CLI's reader: `.csv` or `.csv.gz` in FORMAT.md's columns, or any
+/// CSV through the column options, and the flight logs `attitude run` reads (PX4 `.ulg`,
+/// ArduPilot DataFlash `.bin`, ROS 2 bags: a folder with `metadata.yaml` or a `.mcap` file),
+/// told apart by content. Returns a dict of NumPy arrays:
 ///
 /// - `t` (N,) s (NaN where a row has no valid time); `dt` (N,) s, the time steps the CLI's
 ///   `run` gives the filters (`attitude_io::SampleRows`: the time since the previous valid
@@ -196,6 +287,15 @@ fn read(path: &std::path::Path, o: &InputOptions) -> anyhow::Result<Columns> {
 /// list), gyr_unit ("rad/s" | "deg/s"), acc_unit ("m/s2" | "g"), time_unit ("s" | "ms" | "us"),
 /// rate_hz (ignore the time column: t = k / rate_hz), no_header (bool), strict (bool: the
 /// first bad row is an error, as `--strict`).
+///
+/// Flight logs (frames and units converted as the CLI does: body FLU, ENU, µT): `t`, `dt`,
+/// `row`, `gyr`, `acc` per IMU sample; `mag` (N, 3) each magnetometer sample on the first IMU
+/// row at or after its time stamp (NaN elsewhere), and `mag_t` (M,), `mag_samples` (M, 3) at
+/// the magnetometer's own time stamps; the reference attitude (`reference`: "groundtruth" or
+/// "onboard") as `quat_t` (K,), `quat_ref` (K, 4) w, x, y, z at its own time stamps;
+/// `declination_rad` (None if not logged), `resets` [(t_s, source, angle_rad)] of the onboard
+/// estimator, `notes`, `format`. Options: instance, imu_topic, mag_topic (as the CLI's
+/// `--instance`, `--imu-topic`, `--mag-topic`).
 /// Errors: FileNotFoundError; ValueError for an unreadable log (the CLI's message, with the
 /// line). Without `strict`, bad rows are kept and marked as the CLI keeps them: every row of the
 /// file is one row of the arrays.
@@ -213,6 +313,13 @@ fn read_log<'py>(
             "{}: no such file",
             path.display()
         )));
+    }
+    if !matches!(detect(&path), Ok(LogFormat::Csv)) {
+        let lo = log_options(column_options)?;
+        let log = py
+            .detach(|| FlightLog::open(&path, &lo))
+            .map_err(|e| PyValueError::new_err(format!("{e:#}")))?;
+        return flight_log_dict(py, log);
     }
     let c = py
         .detach(|| read(&path, &o))

@@ -3,8 +3,8 @@
 use crate::arrays::{imu_samples, quats_out, Dt, In};
 use crate::filters::params_from;
 use attitude::filter::robust::offline::log_mag_delay_s;
-use attitude::filter::smoother::{smooth_log, SmootherParams};
 use attitude::filter::robust::RobustParams;
+use attitude::filter::smoother::{smooth_log, SmootherParams};
 use attitude::filter::Status;
 use attitude::Quat;
 use numpy::ndarray::Array1;

@@ -240,23 +240,10 @@ pub fn update<T: Real, P: Correction<T>>(
     }
     let mut st = Status::empty();
     let gyr_ok = common::is_finite3(&sample.gyr_rad_s);
+    let gyr_saturated = gyr_ok && p.limits.gyr_saturated(&sample.gyr_rad_s);
     if !gyr_ok {
         st |= Status::GYR_INVALID;
-    } else if p.limits.gyr_saturated(&sample.gyr_rad_s) {
-        // A clipped (or glitched) gyro: the rate is unknown, so the previous valid rate is
-        // extrapolated over this step, and the attitude is then uncertain by an unknown amount:
-        // recover with the fast-convergence gains for `recovery_time_s` (Fusion's angular-rate
-        // recovery, Madgwick et al., xioTechnologies Fusion README, "Angular rate recovery").
-        st |= Status::GYR_SATURATED;
-        s.recovery_s = p.recovery_time_s;
-        if s.initialized {
-            let w = law.predicted_rate(extra, &s.last_gyr_rad_s);
-            if let Some(q) = common::propagate(&s.q_nav_body, &w, dt, p.propagation) {
-                s.q_nav_body = q;
-            }
-        }
-        return st | Status::RECOVERING;
-    } else {
+    } else if !gyr_saturated {
         s.last_gyr_rad_s = sample.gyr_rad_s;
     }
     // A saturated accelerometer or magnetometer row is not used (ACC_SATURATED).
@@ -277,6 +264,23 @@ pub fn update<T: Real, P: Correction<T>>(
         _ => (None, Status::empty()),
     };
     st |= fm;
+    if gyr_saturated {
+        // A clipped (or glitched) gyro: the rate is unknown, so the previous valid rate is
+        // extrapolated over this step, and the attitude is then uncertain by an unknown amount:
+        // recover with the fast-convergence gains for `recovery_time_s` (Fusion's angular-rate
+        // recovery, Madgwick et al., xioTechnologies Fusion README, "Angular rate recovery").
+        // The aiding sensors were checked above (their flags say what they held) but do not
+        // correct this step.
+        st |= Status::GYR_SATURATED;
+        s.recovery_s = p.recovery_time_s;
+        if s.initialized {
+            let w = law.predicted_rate(extra, &s.last_gyr_rad_s);
+            if let Some(q) = common::propagate(&s.q_nav_body, &w, dt, p.propagation) {
+                s.q_nav_body = q;
+            }
+        }
+        return st | Status::RECOVERING;
+    }
     if s.recovery_s > T::zero() {
         st |= Status::RECOVERING;
     }

@@ -1,0 +1,63 @@
+"""read_log on real flight logs (../shared/testdata, or $ATTITUDE_TESTDATA): the samples are the
+ones the CLI's reader gives (the same ULog through PX4 and through its ROS 2 bag conversion), the
+magnetometer keeps its own time stamps, the reference attitude and the onboard resets come with."""
+
+import os
+
+import numpy as np
+import pytest
+
+import attitude
+from conftest import REPO, _absent
+
+
+def log_path(*parts):
+    d = os.environ.get("ATTITUDE_TESTDATA") or os.path.join(REPO, "..", "shared", "testdata")
+    p = os.path.join(d, "logs", *parts)
+    if not os.path.exists(p):
+        _absent(f"flight-log test data not found at {p} (set ATTITUDE_TESTDATA)")
+    return p
+
+
+def test_ulog_arrays_and_own_mag_stamps():
+    d = attitude.read_log(log_path("px4", "sample.ulg"))
+    n = len(d["t"])
+    assert d["format"] == "ulog"
+    assert d["gyr"].shape == (n, 3) and d["acc"].shape == (n, 3) and d["mag"].shape == (n, 3)
+    assert np.all(np.diff(d["t"]) > 0) and np.all(d["dt"] > 0)
+    # At rest before take-off the specific force is ~g on the FLU up axis (FRD converted).
+    assert 9.0 < np.linalg.norm(d["acc"][:50].mean(axis=0)) < 10.6
+    assert d["acc"][:50, 2].mean() > 9.0
+    # The magnetometer at its own stamps (~98 Hz against ~248 Hz IMU), µT (gauss × 100).
+    m = len(d["mag_t"])
+    assert 0.2 * n < m < 0.6 * n and d["mag_samples"].shape == (m, 3)
+    assert 20 < np.median(np.linalg.norm(d["mag_samples"], axis=1)) < 70
+    # On the IMU rows: each sample once (no repetition), never interpolated.
+    on_rows = ~np.isnan(d["mag"][:, 0])
+    assert on_rows.sum() <= m
+    assert np.all(np.isin(d["mag"][on_rows, 0], d["mag_samples"][:, 0]))
+    assert d["reference"] == "onboard" and d["quat_ref"].shape == (len(d["quat_t"]), 4)
+    assert np.allclose(np.linalg.norm(d["quat_ref"], axis=1), 1.0)
+
+
+def test_ros2_bag_has_the_ulogs_samples():
+    u = attitude.read_log(log_path("px4", "sample.ulg"))
+    b = attitude.read_log(log_path("ros2", "sample_imu_mag"))
+    assert b["format"] == "ros2"
+    assert len(b["t"]) == len(u["t"])
+    assert np.array_equal(b["gyr"], u["gyr"]) and np.array_equal(b["acc"], u["acc"])
+    assert np.allclose(b["mag_samples"], u["mag_samples"], rtol=1e-9, atol=0)
+
+
+def test_onboard_reset_is_reported():
+    d = attitude.read_log(log_path("px4", "sample-small.ulg"))
+    assert any(abs(np.degrees(a) - 120) < 10 for (_, _, a) in d["resets"])
+
+
+def test_dataflash_options():
+    d0 = attitude.read_log(log_path("ardupilot", "test.BIN"))
+    d1 = attitude.read_log(log_path("ardupilot", "test.BIN"), instance=1)
+    assert d0["format"] == "dataflash" and len(d0["t"]) == 45 and len(d0["mag_t"]) == 8
+    assert len(d1["t"]) > 0 and not np.array_equal(d0["gyr"][: len(d1["t"])], d1["gyr"][: len(d0["t"])])
+    with pytest.raises(ValueError):
+        attitude.read_log(log_path("ardupilot", "test.BIN"), instance=7)
