@@ -232,7 +232,7 @@ pub struct SmoothedLog {
 
 /// The offline pipeline of `attitude run --offline`: with `measure_mag_delay`, the
 /// magnetometer latency is measured from the log
-/// ([`log_mag_delay_s`](crate::filter::robust::offline::log_mag_delay_s)) and replaces
+/// ([`log_mag_delay_s`]) and replaces
 /// `robust.mag_delay_s` when found; then the log is smoothed ([`smooth`]).
 pub fn smooth_log(
     params: &SmootherParams,
