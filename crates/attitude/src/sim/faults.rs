@@ -585,7 +585,8 @@ impl<T: Real> Iterator for FaultRows<T> {
             self.k += 1;
             let dt = 1.0 / self.rate_hz;
             let t = k as f64 * dt;
-            let k_fault = (FAULT_TIME_S * self.rate_hz).round() as u64;
+            // Rounded to the nearest row (`f64::round` is not in `core`; the product is ≥ 0).
+            let k_fault = (FAULT_TIME_S * self.rate_hz + 0.5) as u64;
             let sc = self.scenario;
 
             // Random draws happen in the same order for every row (dropped or not).
