@@ -192,7 +192,8 @@ pub fn run_log(a: &crate::cli::RunArgs, input: &Path, out: &Path) -> Result<RunS
     let nav = a.nav.into();
     for ((t, q), st) in est.t_s.iter().zip(&est.q_nav_body).zip(&est.status) {
         let q = convert_nav(q, NavFrame::Enu, nav);
-        w.write_row_text(&super::quat_row(*t, &q), &st.to_string())?;
+        // The flight-log runner keeps no per-sample σ yet: its columns are NaN ("not modelled").
+        w.write_row_text(&super::run::run_row(*t, &q, None), &st.to_string())?;
     }
     w.finish()?;
     let mag = if a.tuning.no_mag {

@@ -27,7 +27,11 @@ pub const RUN_HEADER: [&str; 11] = [
 
 /// A row of `RUN_HEADER` without the status: the attitude and its 1σ (NaN when the filter
 /// does not model it).
-fn run_row(t_s: f64, q: &attitude::Quat<f64>, sigma_rad: Option<(f64, f64)>) -> [f64; 10] {
+pub(crate) fn run_row(
+    t_s: f64,
+    q: &attitude::Quat<f64>,
+    sigma_rad: Option<(f64, f64)>,
+) -> [f64; 10] {
     let a = super::quat_row(t_s, q);
     let (st, sh) = sigma_rad.unwrap_or((f64::NAN, f64::NAN));
     [
