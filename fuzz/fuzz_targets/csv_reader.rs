@@ -9,7 +9,7 @@
 //!   the problems of its records; an error (a broken file, or the first problem with `strict`)
 //!   ends the stream, names the file, and comes after no more items than there are rows; a file
 //!   the `csv` crate cannot read is never accepted without an error;
-//! - every record is sane: consecutive `index`, non-decreasing line numbers, finite sensor
+//! - every record is sane: consecutive `index`, strictly increasing line numbers, finite sensor
 //!   vectors, a unit quaternion; the rows without `row_invalid`/`dt_invalid` have finite,
 //!   strictly increasing times; with `strict` no record has a problem;
 //! - a sample of a skipped row has a NaN `dt` (so every filter leaves its state unchanged), a
@@ -127,9 +127,9 @@ fn check_records(
             assert!(n < rows, "more records than the {rows} data rows");
         }
         assert_eq!(r.index as usize, n, "index");
-        // Not strictly: the `csv` crate counts lines by `\n`, so with `\r`-only line ends every
-        // row is on line 1 (found by this target; see fuzz/README.md).
-        assert!(r.line >= prev_line, "line {} after {prev_line}", r.line);
+        // Strictly: every record starts on a later line, whatever the line ends (`\r`-only files
+        // once put every row on line 1: found by this target, fuzz/README.md).
+        assert!(r.line > prev_line, "line {} after {prev_line}", r.line);
         prev_line = r.line;
         if opts.strict {
             assert!(

@@ -27,6 +27,104 @@ pub fn open_maybe_gz(path: &Path) -> Result<Box<dyn Read + Send>> {
     }
 }
 
+/// Turns every line end into `\n`, and remembers where blank lines are, so that the reader's
+/// line numbers are the file's.
+///
+/// A lone `\r` (classic Mac OS) becomes `\n` and `\r\n` stays one `\n`: the `csv` crate ends a
+/// record at any of the three but counts lines by `\n` only, so every record of a `\r`-only file
+/// reported line 1 (found by the `csv_reader` fuzz target, fuzz/README.md). Record boundaries
+/// are unchanged. The `csv` crate also puts the start of a record that follows blank lines at
+/// the first blank line; [`BlankLines::line_of`] corrects that from the runs of blank lines
+/// recorded here (one entry per run, dropped once the reader has passed it: constant memory).
+pub struct UnixLineEnds<R> {
+    inner: R,
+    /// The last byte handed out was a `\r` turned into `\n`: a `\n` right after it is dropped.
+    after_cr: bool,
+    /// Output bytes handed out so far.
+    offset: u64,
+    /// The last byte handed out was a `\n` (true at the start: a first line can be blank).
+    after_lf: bool,
+    blanks: BlankLines,
+}
+
+/// The runs of blank lines seen by [`UnixLineEnds`]: `(offset of the first blank line's '\n',
+/// number of blank lines)`, shared with the reader that asks for line numbers.
+#[derive(Clone, Default)]
+pub struct BlankLines(std::sync::Arc<std::sync::Mutex<std::collections::VecDeque<(u64, u64)>>>);
+
+impl BlankLines {
+    /// The line of the first content of a record that the `csv` crate says starts at `pos`
+    /// (its line counts every `\n` before `pos.byte()`; the blank lines from there on are
+    /// added). Forgets the runs before `pos`: call with increasing positions.
+    pub fn line_of(&self, pos: &::csv::Position) -> u64 {
+        let mut runs = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        while runs.front().is_some_and(|&(at, _)| at < pos.byte()) {
+            runs.pop_front();
+        }
+        match runs.front() {
+            Some(&(at, n)) if at == pos.byte() => pos.line() + n,
+            _ => pos.line(),
+        }
+    }
+}
+
+impl<R: Read> UnixLineEnds<R> {
+    /// Wraps `inner`.
+    pub fn new(inner: R) -> Self {
+        Self {
+            inner,
+            after_cr: false,
+            offset: 0,
+            after_lf: true,
+            blanks: BlankLines::default(),
+        }
+    }
+
+    /// The blank-line runs, for [`BlankLines::line_of`].
+    pub fn blank_lines(&self) -> BlankLines {
+        self.blanks.clone()
+    }
+}
+
+impl<R: Read> Read for UnixLineEnds<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        loop {
+            let n = self.inner.read(buf)?;
+            if n == 0 {
+                return Ok(0);
+            }
+            let mut out = 0;
+            let mut runs = self.blanks.0.lock().unwrap_or_else(|e| e.into_inner());
+            for i in 0..n {
+                let b = buf[i];
+                if b == b'\n' && self.after_cr {
+                    self.after_cr = false;
+                    continue;
+                }
+                self.after_cr = b == b'\r';
+                let b = if self.after_cr { b'\n' } else { b };
+                if b == b'\n' && self.after_lf {
+                    let at = self.offset + out as u64;
+                    match runs.back_mut() {
+                        Some((start, len)) if *start + *len == at => *len += 1,
+                        _ => runs.push_back((at, 1)),
+                    }
+                }
+                self.after_lf = b == b'\n';
+                buf[out] = b;
+                out += 1;
+            }
+            drop(runs);
+            self.offset += out as u64;
+            // A read of a lone "\n" after "\r" leaves nothing: read again rather than report
+            // the end of the file.
+            if out > 0 {
+                return Ok(out);
+            }
+        }
+    }
+}
+
 /// A group of columns of [`Record`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Group {
@@ -81,6 +179,8 @@ struct Cols {
 pub struct RecordReader {
     path: PathBuf,
     rdr: ::csv::Reader<Box<dyn Read + Send>>,
+    /// Where the blank lines are (line numbers of records after them).
+    blank_lines: BlankLines,
     rec: ::csv::ByteRecord,
     cols: Cols,
     header: Vec<String>,
@@ -189,7 +289,9 @@ fn resolve_group<const N: usize>(
 impl RecordReader {
     /// Opens `path` (`.csv` or gzip) and resolves the columns from the header and `opts`.
     pub fn open(path: &Path, opts: &InputOptions) -> Result<Self> {
-        let src = open_maybe_gz(path)?;
+        let src = UnixLineEnds::new(open_maybe_gz(path)?);
+        let blank_lines = src.blank_lines();
+        let src: Box<dyn Read + Send> = Box::new(src);
         let mut rdr = ::csv::ReaderBuilder::new()
             .has_headers(false)
             .flexible(true)
@@ -296,6 +398,7 @@ impl RecordReader {
         Ok(Self {
             path: path.to_path_buf(),
             rdr,
+            blank_lines,
             rec,
             cols: Cols {
                 t,
@@ -440,7 +543,10 @@ impl RecordReader {
     }
 
     fn parse_row(&mut self) -> Record {
-        let line = self.rec.position().map_or(0, |p| p.line());
+        let line = self
+            .rec
+            .position()
+            .map_or(0, |p| self.blank_lines.line_of(p));
         let mut problems = Vec::new();
         let cells = self.rec.len();
         let expected = *self.ncells.get_or_insert(cells);

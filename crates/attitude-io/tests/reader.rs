@@ -45,6 +45,7 @@ fn bom_extra_columns_blank_lines_and_short_rows() {
     );
     assert_eq!(rows[1].gyr_rad_s, None);
     assert_eq!(rows[1].t_s, 0.5); // the time as read
+    assert_eq!(rows[1].line, 4); // the line after the blank one (the csv crate says 3)
     assert_eq!(rows[2].line, 5);
     assert_eq!(rows[2].gyr_rad_s, Some(Vec3::new(4.0, 5.0, 6.0)));
     assert!(rows[0].acc_m_s2.is_none() && rows[0].q.is_none());
@@ -374,4 +375,60 @@ fn folder_listing_and_trial_names() {
     assert_eq!(names, ["a", "b"]);
     assert_eq!(trial_name(Path::new("x/02_slow.csv.gz")), "02_slow");
     assert_eq!(trial_name(Path::new("x.gz")), "x.gz");
+}
+
+/// `\r`-only (classic Mac OS) and mixed line ends: the same rows as with `\n`, each on its own
+/// line number, and a `--strict` error names the line of the bad row.
+#[test]
+fn cr_only_and_mixed_line_ends_count_lines() {
+    let d = tempfile::tempdir().unwrap();
+    let lf = "t,gyr_x,gyr_y,gyr_z\n0,1,2,3\n0.5,1,2,3\n\n1.0,x,5,6\n1.5,4,5,6\n";
+    let variants = [
+        ("lf.csv", lf.to_string()),
+        ("cr.csv", lf.replace('\n', "\r")),
+        ("crlf.csv", lf.replace('\n', "\r\n")),
+    ];
+    for (name, text) in &variants {
+        let f = write(d.path(), name, text);
+        let rows = read(&f, &InputOptions::default());
+        let lines: Vec<u64> = rows.iter().map(|r| r.line).collect();
+        assert_eq!(lines, [2, 3, 5, 6], "{name}");
+        assert_eq!(rows[3].gyr_rad_s, Some(Vec3::new(4.0, 5.0, 6.0)), "{name}");
+        let strict = InputOptions {
+            strict: true,
+            ..Default::default()
+        };
+        let err = RecordReader::open(&f, &strict)
+            .unwrap()
+            .find_map(Result::err)
+            .expect("strict refuses the bad cell");
+        assert!(
+            err.to_string().contains(&format!("{name}:5")),
+            "{name}: {err}"
+        );
+    }
+}
+
+/// A `\r\n` split across two reads is still one line end.
+#[test]
+fn crlf_split_across_reads_is_one_line_end() {
+    use std::io::Read;
+    struct OneByte<'a>(&'a [u8]);
+    impl Read for OneByte<'_> {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            match self.0.split_first() {
+                Some((b, rest)) if !buf.is_empty() => {
+                    buf[0] = *b;
+                    self.0 = rest;
+                    Ok(1)
+                }
+                _ => Ok(0),
+            }
+        }
+    }
+    let mut out = String::new();
+    attitude_io::csv::UnixLineEnds::new(OneByte(b"a\r\nb\rc\n\r\r\nd"))
+        .read_to_string(&mut out)
+        .unwrap();
+    assert_eq!(out, "a\nb\nc\n\n\nd");
 }
