@@ -19,6 +19,25 @@ fn lane_inputs<T: Real>(lanes: usize) -> Vec<Vec<ImuSample<T>>> {
             for s in v.iter_mut().take(i * 3) {
                 s.acc_m_s2 = None;
             }
+            // Sensor limits (2000 °/s, 16 g by default), at a step short enough (0.1 ms) that
+            // the clipped rate turns less than 0.01 rad, so the vector kernel itself must see
+            // the saturation; then the recovery (2 s) that follows it.
+            let k0 = 300 + 50 * i % 1000;
+            match i % 3 {
+                1 => {
+                    for s in &mut v[k0..k0 + 3] {
+                        s.dt_s = T::lit(1e-4);
+                        s.gyr_rad_s.x = T::lit(40.0);
+                    }
+                }
+                2 => {
+                    for s in &mut v[k0..k0 + 4] {
+                        s.acc_m_s2 = Some(Vec3::new(T::lit(200.0), T::zero(), T::zero()));
+                        s.mag = Some(Vec3::new(T::lit(1e3), T::zero(), T::zero()));
+                    }
+                }
+                _ => {}
+            }
             v
         })
         .collect()
@@ -83,6 +102,12 @@ fn same<T: Real, const L: usize>(p: MahonyParams<T>, nine: bool) {
             assert_eq!(
                 bits(x.core.time_since_init_s),
                 bits(y.core.time_since_init_s)
+            );
+            assert_eq!(bits(x.core.recovery_s), bits(y.core.recovery_s));
+            assert_eq!(
+                x.core.last_gyr_rad_s.map(bits),
+                y.core.last_gyr_rad_s.map(bits),
+                "last valid rate, lane {i}, sample {k}"
             );
             assert_eq!(x.core.initialized, y.core.initialized);
             assert_eq!(x.core.heading_initialized, y.core.heading_initialized);

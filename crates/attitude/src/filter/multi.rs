@@ -12,14 +12,13 @@
 //! - the lane is not initialized yet, or its heading is about to be snapped from the first field;
 //! - a rotation of more than 0.01 rad in one sample (the exponential's `sin`/`cos` branch);
 //! - a vector with a squared norm outside `[1e-20, 1e20]` (the scaled normalization);
-//! - a propagation other than [`Propagation::Exp`] (then every lane runs the scalar filter).
+//! - a propagation other than [`Propagation::Exp`] (then every lane runs the scalar filter);
+//! - a gyro, accelerometer or magnetometer sample at or beyond full scale
+//!   ([`CommonParams::limits`](super::CommonParams)), and every sample of the lane's recovery
+//!   after a saturated gyro (`RECOVERING`): the scalar filter flags, extrapolates and recovers
+//!   exactly as [`Mahony`] does, with the lane's recovery timer and last valid rate kept here.
 //!
 //! In steady state none of these happen and the whole bank is the vector kernel.
-//!
-//! The bank does not check the sensor limits ([`CommonParams::limits`](super::CommonParams)): a
-//! saturated gyro sample (always more than 0.01 rad in a step) goes to the scalar filter, which
-//! flags it and holds the attitude, but the lane keeps no recovery timer afterwards; an
-//! accelerometer beyond full scale is used. Within the limits the bank is bit-exact.
 //!
 //! A lane whose accelerometer (or magnetometer) sample is missing takes NaN there: the filter
 //! behaves exactly as with a missing sample, and the status says `ACC_INVALID` (`MAG_INVALID`)
@@ -84,6 +83,10 @@ pub struct MahonyBank<T: Real, const N: usize> {
     q: [[T; N]; 4], // w, x, y, z
     bias: [[T; N]; 3],
     time_since_init_s: [T; N],
+    /// Seconds of recovery left after a saturated gyro sample (`RECOVERING` while > 0).
+    recovery_s: [T; N],
+    /// The last valid, unsaturated gyro rate (rad/s), extrapolated over a saturated sample.
+    last_gyr: [[T; N]; 3],
     initialized: [bool; N],
     heading_initialized: [bool; N],
 }
@@ -103,6 +106,8 @@ impl<T: Real, const N: usize> MahonyBank<T, N> {
             ],
             bias: [[T::zero(); N]; 3],
             time_since_init_s: [T::zero(); N],
+            recovery_s: [T::zero(); N],
+            last_gyr: [[T::zero(); N]; 3],
             initialized: [false; N],
             heading_initialized: [false; N],
         })
@@ -127,9 +132,12 @@ impl<T: Real, const N: usize> MahonyBank<T, N> {
                 initialized: *self.initialized.get(i)?,
                 heading_initialized: *self.heading_initialized.get(i)?,
                 time_since_init_s: g(&self.time_since_init_s)?,
-                // The bank does not check the sensor limits (see the module docs).
-                recovery_s: T::zero(),
-                last_gyr_rad_s: Vec3::zeros(),
+                recovery_s: g(&self.recovery_s)?,
+                last_gyr_rad_s: Vec3::new(
+                    g(&self.last_gyr[0])?,
+                    g(&self.last_gyr[1])?,
+                    g(&self.last_gyr[2])?,
+                ),
             },
             gyr_bias_rad_s: Vec3::new(g(&self.bias[0])?, g(&self.bias[1])?, g(&self.bias[2])?),
         })
@@ -161,6 +169,8 @@ impl<T: Real, const N: usize> MahonyBank<T, N> {
         let q = c.q_nav_body;
         let [qw, qx, qy, qz] = &mut self.q;
         let [bx, by, bz] = &mut self.bias;
+        let [gx, gy, gz] = &mut self.last_gyr;
+        let w = &c.last_gyr_rad_s;
         let vals = [
             (qw, q.w),
             (qx, q.i),
@@ -170,6 +180,10 @@ impl<T: Real, const N: usize> MahonyBank<T, N> {
             (by, b.y),
             (bz, b.z),
             (&mut self.time_since_init_s, c.time_since_init_s),
+            (&mut self.recovery_s, c.recovery_s),
+            (gx, w.x),
+            (gy, w.y),
+            (gz, w.z),
         ];
         for (a, v) in vals {
             if let Some(x) = a.get_mut(i) {
@@ -274,19 +288,22 @@ impl<T: Real, const N: usize> MahonyBank<T, N> {
     ) {
         // One lane per iteration, written so that the loop vectorizer runs several lanes per
         // instruction (`lane` is branch-free; `i < N`, the arrays' length, so no bounds checks).
+        let mut keep = [false; N];
         for i in 0..N {
             let q = [self.q[0][i], self.q[1][i], self.q[2][i], self.q[3][i]];
             let b = [self.bias[0][i], self.bias[1][i], self.bias[2][i]];
             let tsi = self.time_since_init_s[i];
+            let g = [s.gyr_rad_s[0][i], s.gyr_rad_s[1][i], s.gyr_rad_s[2][i]];
             let r = lane::<T, MAG>(
                 k,
                 q,
                 b,
                 tsi,
+                self.recovery_s[i],
                 self.initialized[i],
                 self.heading_initialized[i],
                 s.dt_s[i],
-                [s.gyr_rad_s[0][i], s.gyr_rad_s[1][i], s.gyr_rad_s[2][i]],
+                g,
                 [s.acc_m_s2[0][i], s.acc_m_s2[1][i], s.acc_m_s2[2][i]],
                 [mag[0][i], mag[1][i], mag[2][i]],
             );
@@ -299,14 +316,27 @@ impl<T: Real, const N: usize> MahonyBank<T, N> {
             self.bias[1][i] = sel(c, r.bias[1], b[1]);
             self.bias[2][i] = sel(c, r.bias[2], b[2]);
             self.time_since_init_s[i] = sel(c, r.time_since_init_s, tsi);
+            keep[i] = r.gyr_kept;
             status[i] = Status(r.status);
             scalar[i] = r.scalar;
+        }
+        // The scalar filter keeps every valid, unsaturated rate (even with the attitude held);
+        // the scalar lanes get theirs from it. (A loop of its own: in the kernel loop these
+        // stores stopped the vectorizer.)
+        for (ax, last) in self.last_gyr.iter_mut().enumerate() {
+            for ((l, &g), &k) in last.iter_mut().zip(&s.gyr_rad_s[ax]).zip(&keep) {
+                *l = sel(k, g, *l);
+            }
         }
     }
 }
 
 /// Parameters as the kernel uses them.
 struct Consts<T> {
+    /// `SensorLimits` thresholds (`SATURATION_FRACTION × full scale`; infinite when off).
+    gyr_lim: T,
+    acc_lim: T,
+    mag_lim: T,
     gravity: T,
     gate: bool,
     gate_m_s2: T,
@@ -322,7 +352,16 @@ struct Consts<T> {
 
 impl<T: Real> Consts<T> {
     fn new(p: &MahonyParams<T>, north: &Vec3<T>) -> Self {
+        let lim = |fs: Option<T>| {
+            fs.map_or(T::lit(f64::INFINITY), |fs| {
+                fs * T::lit(super::limits::SATURATION_FRACTION)
+            })
+        };
+        let l = &p.common.limits;
         Self {
+            gyr_lim: lim(l.gyr_full_scale_rad_s),
+            acc_lim: lim(l.acc_full_scale_m_s2),
+            mag_lim: lim(l.mag_full_scale),
             gravity: p.common.gravity_m_s2,
             gate: p.common.acc_rejection_m_s2.is_some(),
             gate_m_s2: p.common.acc_rejection_m_s2.unwrap_or(T::zero()),
@@ -343,6 +382,8 @@ struct Lane<T> {
     q: [T; 4],
     bias: [T; 3],
     time_since_init_s: T,
+    /// The gyro sample becomes the lane's last valid rate (kernel lanes only).
+    gyr_kept: bool,
     status: u16,
     /// The new state is valid (otherwise the lane keeps its state).
     commit: bool,
@@ -436,6 +477,7 @@ fn lane<T: Real, const MAG: bool>(
     q: [T; 4],
     b: [T; 3],
     tsi: T,
+    recovery_s: T,
     init: bool,
     head: bool,
     dt: T,
@@ -457,6 +499,14 @@ fn lane<T: Real, const MAG: bool>(
     let a_rej = a_safe & !a_zero & k.gate & ((an - k.gravity).abs() > k.gate_m_s2);
     let acc_ok = a_safe & !a_zero & !a_rej;
     let mut scalar = a_fin & !a_safe & !a_tiny; // huge: the scaled path
+                                                // Sensor limits and the recovery after a saturated gyro: the scalar filter's job.
+                                                // (|x| ≥ lim as two compares: `abs` may be a libm call that stops the vectorizer.)
+    let beyond = |v: &[T; 3], lim: T| {
+        let out = |x: T| (x >= lim) | (x <= -lim);
+        out(v[0]) | out(v[1]) | out(v[2])
+    };
+    scalar |= (gyr_ok & beyond(&g, k.gyr_lim)) | (a_fin & beyond(&a, k.acc_lim));
+    scalar |= recovery_s > zero;
     let mut st = bit(!gyr_ok, Status::GYR_INVALID)
         | bit(!a_fin, Status::ACC_INVALID)
         | bit(a_zero, Status::ACC_ZERO)
@@ -469,6 +519,7 @@ fn lane<T: Real, const MAG: bool>(
         let m_fin = finite3(&m);
         let m_zero = m_fin & !m_safe & (m[0] == zero) & (m[1] == zero) & (m[2] == zero);
         scalar |= m_fin & !m_safe & !m_zero; // tiny or huge but not zero: the scaled path
+        scalar |= m_fin & beyond(&m, k.mag_lim);
         st |= bit(!m_fin, Status::MAG_INVALID) | bit(m_zero, Status::MAG_ZERO);
         scalar |= init & !head & m_safe; // heading snap
     }
@@ -564,6 +615,7 @@ fn lane<T: Real, const MAG: bool>(
         q: qn,
         bias: nb,
         time_since_init_s: tsi_n,
+        gyr_kept: dt_ok & gyr_ok & !scalar,
         status: sel(dt_ok, st, Status::DT_INVALID.0),
         commit: ok & !scalar,
         scalar,
