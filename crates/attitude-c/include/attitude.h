@@ -221,6 +221,11 @@ typedef struct AttCommonSettings_f32 {
   uint32_t propagation;
   // Full-scale ranges of the sensors.
   struct AttSensorLimits_f32 limits;
+  // Recovery after a saturated gyro sample, s: Mahony and Madgwick then converge with their
+  // fast-convergence gains (`init_kp`, `init_beta_rad_s`) for this long
+  // (`ATT_STATUS_RECOVERING`). `>= 0`. Default 2.0. The robust filter has its own recovery
+  // (the core's `RobustParams::recovery_time_s`, default 2 s) and does not read this field.
+  float recovery_time_s;
 } AttCommonSettings_f32;
 
 // Settings of the robust filter (the default filter; docs/robust_filter.md). The remaining
@@ -249,6 +254,11 @@ typedef struct AttRobustSettings_f32 {
   // Largest time step accepted, s (a larger `dt` is a data gap: `ATT_STATUS_DT_INVALID`).
   // Default 1.0.
   float max_dt_s;
+  // Accelerometer gate: reject the accelerometer while its short-term mean disagrees with a
+  // slow reference mean for longer than 0.5 s (sustained linear acceleration the gyro does
+  // not confirm). Default `false` (on hand-held motion it costs accuracy,
+  // docs/robustness.md); turn it on for vehicles, whose linear accelerations last seconds.
+  bool acc_gate;
 } AttRobustSettings_f32;
 
 // Single-precision robust settings.
@@ -289,6 +299,11 @@ typedef struct AttCommonSettings_f64 {
   uint32_t propagation;
   // Full-scale ranges of the sensors.
   struct AttSensorLimits_f64 limits;
+  // Recovery after a saturated gyro sample, s: Mahony and Madgwick then converge with their
+  // fast-convergence gains (`init_kp`, `init_beta_rad_s`) for this long
+  // (`ATT_STATUS_RECOVERING`). `>= 0`. Default 2.0. The robust filter has its own recovery
+  // (the core's `RobustParams::recovery_time_s`, default 2 s) and does not read this field.
+  double recovery_time_s;
 } AttCommonSettings_f64;
 
 // Settings of the robust filter (the default filter; docs/robust_filter.md). The remaining
@@ -317,6 +332,11 @@ typedef struct AttRobustSettings_f64 {
   // Largest time step accepted, s (a larger `dt` is a data gap: `ATT_STATUS_DT_INVALID`).
   // Default 1.0.
   double max_dt_s;
+  // Accelerometer gate: reject the accelerometer while its short-term mean disagrees with a
+  // slow reference mean for longer than 0.5 s (sustained linear acceleration the gyro does
+  // not confirm). Default `false` (on hand-held motion it costs accuracy,
+  // docs/robustness.md); turn it on for vehicles, whose linear accelerations last seconds.
+  bool acc_gate;
 } AttRobustSettings_f64;
 
 // Double-precision robust settings.
@@ -725,6 +745,25 @@ int32_t att_robust_f32_get_bias_std(const struct AttRobustF32 *filter, float *st
 
 // Standard deviation of each component of the robust filter's bias estimate, double precision.
 int32_t att_robust_f64_get_bias_std(const struct AttRobustF64 *filter, double *std_rad_s);
+
+// The robust filter's 1σ uncertainty after the last update, in radians like every angle of
+// this API: `*sigma_tilt_rad` of the inclination (the RMS of the horizontal attitude error),
+// `*sigma_heading_rad` of the heading. They come from the filter's error-variance model
+// (docs/robust_filter.md, "Uncertainty"; the core's `Robust::sigma_tilt_heading_rad`): each
+// correction with gain `k` maps a variance `P` to `(1 − k)²·P + k²·R` (`R` the measurement's
+// noise variance per sample), and the gyro propagation adds its noise and bias variance, so
+// without a magnetometer (6D) the heading σ grows with time. These are the
+// `sigma_tilt_deg`, `sigma_heading_deg` columns of `attitude run`, in radians.
+// `ATT_ERR_NULL` (nothing written) when any pointer is `NULL`.
+int32_t att_robust_f32_get_sigma(const struct AttRobustF32 *filter,
+                                 float *sigma_tilt_rad,
+                                 float *sigma_heading_rad);
+
+// The robust filter's 1σ inclination and heading uncertainty, rad, double precision (see
+// `att_robust_f32_get_sigma`).
+int32_t att_robust_f64_get_sigma(const struct AttRobustF64 *filter,
+                                 double *sigma_tilt_rad,
+                                 double *sigma_heading_rad);
 
 // Mahony's integral term: the gyro bias estimate, body frame, rad/s.
 int32_t att_mahony_f32_get_bias(const struct AttMahonyF32 *filter, float *bias_rad_s);

@@ -792,6 +792,52 @@ pub unsafe extern "C" fn att_robust_f64_get_bias_std(
     code(get(filter).map(|s| write_n(std_rad_s, s.filter().bias_std_rad_s().into())))
 }
 
+/// `*_get_sigma`: both outputs or neither (`ATT_ERR_NULL` when either pointer is null).
+unsafe fn sigma<S, T>(obj: *const S, sigma_tilt_rad: *mut T, sigma_heading_rad: *mut T) -> i32
+where
+    T: Real,
+    S: Storage<T = T, Inner = Robust<T>>,
+{
+    code(get(obj).map(|s| {
+        if sigma_tilt_rad.is_null() || sigma_heading_rad.is_null() {
+            return ATT_ERR_NULL;
+        }
+        let (tilt, heading) = s.filter().sigma_tilt_heading_rad();
+        sigma_tilt_rad.write_unaligned(tilt);
+        sigma_heading_rad.write_unaligned(heading);
+        ATT_OK
+    }))
+}
+
+/// The robust filter's 1σ uncertainty after the last update, in radians like every angle of
+/// this API: `*sigma_tilt_rad` of the inclination (the RMS of the horizontal attitude error),
+/// `*sigma_heading_rad` of the heading. They come from the filter's error-variance model
+/// (docs/robust_filter.md, "Uncertainty"; the core's `Robust::sigma_tilt_heading_rad`): each
+/// correction with gain `k` maps a variance `P` to `(1 − k)²·P + k²·R` (`R` the measurement's
+/// noise variance per sample), and the gyro propagation adds its noise and bias variance, so
+/// without a magnetometer (6D) the heading σ grows with time. These are the
+/// `sigma_tilt_deg`, `sigma_heading_deg` columns of `attitude run`, in radians.
+/// `ATT_ERR_NULL` (nothing written) when any pointer is `NULL`.
+#[no_mangle]
+pub unsafe extern "C" fn att_robust_f32_get_sigma(
+    filter: *const AttRobustF32,
+    sigma_tilt_rad: *mut f32,
+    sigma_heading_rad: *mut f32,
+) -> i32 {
+    sigma(filter, sigma_tilt_rad, sigma_heading_rad)
+}
+
+/// The robust filter's 1σ inclination and heading uncertainty, rad, double precision (see
+/// `att_robust_f32_get_sigma`).
+#[no_mangle]
+pub unsafe extern "C" fn att_robust_f64_get_sigma(
+    filter: *const AttRobustF64,
+    sigma_tilt_rad: *mut f64,
+    sigma_heading_rad: *mut f64,
+) -> i32 {
+    sigma(filter, sigma_tilt_rad, sigma_heading_rad)
+}
+
 /// Mahony's integral term: the gyro bias estimate, body frame, rad/s.
 #[no_mangle]
 pub unsafe extern "C" fn att_mahony_f32_get_bias(

@@ -53,6 +53,11 @@ pub struct AttCommonSettings<T> {
     pub propagation: u32,
     /// Full-scale ranges of the sensors.
     pub limits: AttSensorLimits<T>,
+    /// Recovery after a saturated gyro sample, s: Mahony and Madgwick then converge with their
+    /// fast-convergence gains (`init_kp`, `init_beta_rad_s`) for this long
+    /// (`ATT_STATUS_RECOVERING`). `>= 0`. Default 2.0. The robust filter has its own recovery
+    /// (the core's `RobustParams::recovery_time_s`, default 2 s) and does not read this field.
+    pub recovery_time_s: T,
 }
 
 /// Settings of the robust filter (the default filter; docs/robust_filter.md). The remaining
@@ -83,6 +88,11 @@ pub struct AttRobustSettings<T> {
     /// Largest time step accepted, s (a larger `dt` is a data gap: `ATT_STATUS_DT_INVALID`).
     /// Default 1.0.
     pub max_dt_s: T,
+    /// Accelerometer gate: reject the accelerometer while its short-term mean disagrees with a
+    /// slow reference mean for longer than 0.5 s (sustained linear acceleration the gyro does
+    /// not confirm). Default `false` (on hand-held motion it costs accuracy,
+    /// docs/robustness.md); turn it on for vehicles, whose linear accelerations last seconds.
+    pub acc_gate: bool,
 }
 
 /// Settings of Mahony's PI complementary filter (the seed's).
@@ -175,6 +185,7 @@ pub(crate) fn default_common<T: Real>() -> AttCommonSettings<T> {
             acc_full_scale_m_s2: unopt(c.limits.acc_full_scale_m_s2),
             mag_full_scale: unopt(c.limits.mag_full_scale),
         },
+        recovery_time_s: c.recovery_time_s,
     }
 }
 
@@ -193,8 +204,7 @@ pub(crate) fn common_params<T: Real>(c: &AttCommonSettings<T>) -> Option<CommonP
             acc_full_scale_m_s2: opt(c.limits.acc_full_scale_m_s2),
             mag_full_scale: opt(c.limits.mag_full_scale),
         },
-        // Not in the C settings (yet): the core's default.
-        recovery_time_s: CommonParams::<T>::default().recovery_time_s,
+        recovery_time_s: c.recovery_time_s,
     })
 }
 
@@ -213,6 +223,7 @@ pub(crate) fn default_robust<T: Real>() -> AttRobustSettings<T> {
         rest_th_gyr_rad_s: p.rest_th_gyr_rad_s,
         rest_th_acc_m_s2: p.rest_th_acc_m_s2,
         max_dt_s: p.max_dt_s,
+        acc_gate: p.acc_gate,
     }
 }
 
@@ -231,6 +242,7 @@ pub(crate) fn robust_params<T: Real>(s: &AttRobustSettings<T>) -> Option<RobustP
         rest_th_gyr_rad_s: s.rest_th_gyr_rad_s,
         rest_th_acc_m_s2: s.rest_th_acc_m_s2,
         max_dt_s: s.max_dt_s,
+        acc_gate: s.acc_gate,
         ..RobustParams::default()
     })
 }
@@ -277,4 +289,55 @@ pub(crate) fn madgwick_params<T: Real>(s: &AttMadgwickSettings<T>) -> Option<Mad
         init_beta_rad_s: s.init_beta_rad_s,
         common: common_params(&s.common)?,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The C defaults are the core's defaults, field for field (a setting the C struct forgets to
+    /// carry, or carries with another default, makes the round trip differ).
+    #[test]
+    fn defaults_round_trip_to_the_core_defaults() {
+        assert_eq!(
+            robust_params(&default_robust::<f64>()),
+            Some(RobustParams::<f64>::default())
+        );
+        assert_eq!(
+            robust_params(&default_robust::<f32>()),
+            Some(RobustParams::<f32>::default())
+        );
+        assert_eq!(
+            mahony_params(&default_mahony::<f64>()),
+            Some(MahonyParams::<f64>::default())
+        );
+        assert_eq!(
+            madgwick_params(&default_madgwick::<f32>()),
+            Some(MadgwickParams::<f32>::default())
+        );
+    }
+
+    /// `recovery_time_s` and `acc_gate` reach the core's parameters, and the core's validation
+    /// (`ParamError`) refuses a bad `recovery_time_s` for every filter.
+    #[test]
+    fn recovery_time_and_acc_gate_are_forwarded_and_validated() {
+        let mut r = default_robust::<f64>();
+        r.acc_gate = true;
+        r.common.recovery_time_s = 0.5;
+        let p = robust_params(&r).unwrap();
+        assert!(p.acc_gate);
+        assert_eq!(p.common.recovery_time_s, 0.5);
+        assert!(p.validate().is_ok());
+        let mut m = default_mahony::<f64>();
+        m.common.recovery_time_s = 0.25;
+        assert_eq!(mahony_params(&m).unwrap().common.recovery_time_s, 0.25);
+        for bad in [-1.0, f64::NAN, f64::INFINITY] {
+            r.common.recovery_time_s = bad;
+            let e = robust_params(&r).unwrap().validate().unwrap_err();
+            assert_eq!(e.name, "recovery_time_s");
+            m.common.recovery_time_s = bad;
+            let e = mahony_params(&m).unwrap().validate().unwrap_err();
+            assert_eq!(e.name, "recovery_time_s");
+        }
+    }
 }

@@ -1,7 +1,9 @@
 //! The C API seen from C: compiles `tests/c/test_api.c` with the system C compiler (`cc`, or
 //! `$CC`) against the static library cargo built for this test, runs it (it checks every function
 //! and bad argument itself, see the file), and compares the filter outputs it writes with the Rust
-//! filters run on the same samples: status and quaternion bit for bit, in `double` and in `float`.
+//! filters run on the same samples: status and quaternion bit for bit, in `double` and in `float`,
+//! and the robust filter's per-sample 1σ (`att_robust_*_get_sigma`) bit for bit with the core's
+//! `Robust::sigma_tilt_heading_rad`.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -124,6 +126,23 @@ fn expected<T: Real, F: OrientationFilter<T>>(
         .collect()
 }
 
+/// The core's `Robust::sigma_tilt_heading_rad` after each row, as the bits the C program writes.
+fn expected_sigma<T: Real>(mut f: Robust<T>, rows: &[Row], bits: fn(T) -> String) -> Vec<String> {
+    let v = |a: [f64; 3]| Vec3::new(T::lit(a[0]), T::lit(a[1]), T::lit(a[2]));
+    rows.iter()
+        .map(|r| {
+            f.update(&ImuSample {
+                dt_s: T::lit(r.dt_s),
+                gyr_rad_s: v(r.gyr),
+                acc_m_s2: r.acc.map(v),
+                mag: r.mag.map(v),
+            });
+            let (tilt, heading) = f.sigma_tilt_heading_rad();
+            format!("{} {}", bits(tilt), bits(heading))
+        })
+        .collect()
+}
+
 fn bits32(x: f32) -> String {
     format!("{:08x}", x.to_bits())
 }
@@ -242,6 +261,22 @@ fn c_tests_pass_and_match_the_rust_filters() {
                 bits64,
             ),
         ),
+        (
+            "robust_sigma_f32",
+            expected_sigma(
+                Robust::<f32>::new(RobustParams::default()).unwrap(),
+                &rows,
+                bits32,
+            ),
+        ),
+        (
+            "robust_sigma_f64",
+            expected_sigma(
+                Robust::<f64>::new(RobustParams::default()).unwrap(),
+                &rows,
+                bits64,
+            ),
+        ),
     ];
     for (name, want) in cases {
         let got = std::fs::read_to_string(dir.join(format!("{name}.txt"))).unwrap();
@@ -254,7 +289,8 @@ fn c_tests_pass_and_match_the_rust_filters() {
         for (k, (g, w)) in got.iter().zip(&want).enumerate() {
             assert_eq!(
                 *g, w,
-                "{name}: row {k} differs between C and Rust (status q_w q_x q_y q_z bits)"
+                "{name}: row {k} differs between C and Rust (status q_w q_x q_y q_z bits, \
+                 or sigma_tilt_rad sigma_heading_rad bits)"
             );
         }
     }

@@ -9,7 +9,9 @@
  * 2. Runs each filter (robust, mahony, madgwick) in float and double with default settings over
  *    SAMPLES.txt (rows of hex IEEE-754 bits written by the Rust test: dt, gyr xyz, acc xyz, mag xyz,
  *    has_acc, has_mag) and writes OUT_DIR/<filter>_<f32|f64>.txt: per row the status and the
- *    quaternion bits, which the Rust test compares with the Rust filters.
+ *    quaternion bits, and OUT_DIR/robust_sigma_<f32|f64>.txt: per row the bits of the robust
+ *    filter's sigma_tilt_rad and sigma_heading_rad; the Rust test compares both with the Rust
+ *    filters.
  *
  * Exit status 0 only when every check passed.
  */
@@ -138,6 +140,12 @@ static void to_f32(const double *in, float *out) {
         CHECK_EQ(att_##NAME##_##P##_init(&f, &bad), ATT_ERR_PARAM);                                       \
         bad = s;                                                                                          \
         bad.common.limits.acc_full_scale_m_s2 = (T)NAN;                                                   \
+        CHECK_EQ(att_##NAME##_##P##_init(&f, &bad), ATT_ERR_PARAM);                                       \
+        bad = s;                                                                                          \
+        bad.common.recovery_time_s = -1;                                                                  \
+        CHECK_EQ(att_##NAME##_##P##_init(&f, &bad), ATT_ERR_PARAM);                                       \
+        bad = s;                                                                                          \
+        bad.common.recovery_time_s = (T)NAN;                                                              \
         CHECK_EQ(att_##NAME##_##P##_init(&f, &bad), ATT_ERR_PARAM);                                       \
         CHECK_EQ(att_##NAME##_##P##_update(&f, gyr0, acc0, NULL, (T)0.01), ATT_ERR_NOT_INITIALIZED);      \
         /* a misaligned object */                                                                         \
@@ -364,6 +372,82 @@ static void bias_checks(void) {
              ATT_ERR_NOT_INITIALIZED);
 }
 
+/* The robust filter's 1σ of inclination and heading (att_robust_*_get_sigma, radians). */
+#define SIGMA_CHECKS(p, P, T)                                                                           \
+    static void sigma_##p##_checks(void) {                                                        \
+        AttRobust##P f6, f9;                                                                      \
+        AttRobustSettings##P s;                                                                   \
+        T tilt = -1, heading = -1;                                                                \
+        const T gyr[3] = {(T)0.2, (T)-0.1, (T)0.3}, acc[3] = {0, 0, (T)9.81};                     \
+        const T mag[3] = {0, 20, -40};                                                            \
+        CHECK_EQ(att_robust_##p##_default_settings(&s), ATT_OK);                                  \
+        CHECK(!s.acc_gate);                                                                       \
+        memset(&f6, 0, sizeof f6);                                                                \
+        CHECK_EQ(att_robust_##p##_get_sigma(&f6, &tilt, &heading), ATT_ERR_NOT_INITIALIZED);      \
+        CHECK_EQ(att_robust_##p##_init(&f6, &s), ATT_OK);                                         \
+        CHECK_EQ(att_robust_##p##_init(&f9, &s), ATT_OK);                                         \
+        /* NULL anywhere: an error and nothing written */                                         \
+        CHECK_EQ(att_robust_##p##_get_sigma(NULL, &tilt, &heading), ATT_ERR_NULL);                \
+        CHECK_EQ(att_robust_##p##_get_sigma(&f6, NULL, &heading), ATT_ERR_NULL);                  \
+        CHECK_EQ(att_robust_##p##_get_sigma(&f6, &tilt, NULL), ATT_ERR_NULL);                     \
+        CHECK(tilt == -1 && heading == -1);                                                       \
+        {                                                                                         \
+            /* an object of another type is refused */                                            \
+            AttMahony##P m;                                                                       \
+            AttMahonySettings##P ms;                                                              \
+            att_mahony_##p##_default_settings(&ms);                                               \
+            CHECK_EQ(att_mahony_##p##_init(&m, &ms), ATT_OK);                                     \
+            CHECK_EQ(att_robust_##p##_get_sigma((const AttRobust##P *)(const void *)&m, &tilt,    \
+                                                &heading),                                        \
+                     ATT_ERR_NOT_INITIALIZED);                                                    \
+        }                                                                                         \
+        /* rotating about a tilted axis at 100 Hz: 6D (no magnetometer) and 9D */                 \
+        T h6_10 = 0, h6_60 = 0, h9_60 = 0, t6_60 = 0;                                             \
+        for (int k = 1; k <= 6000; k++) {                                                         \
+            att_robust_##p##_update(&f6, gyr, acc, NULL, (T)0.01);                                \
+            att_robust_##p##_update(&f9, gyr, acc, mag, (T)0.01);                                 \
+            if (k == 1000) CHECK_EQ(att_robust_##p##_get_sigma(&f6, &tilt, &h6_10), ATT_OK);      \
+        }                                                                                         \
+        CHECK_EQ(att_robust_##p##_get_sigma(&f6, &t6_60, &h6_60), ATT_OK);                        \
+        CHECK_EQ(att_robust_##p##_get_sigma(&f9, &tilt, &h9_60), ATT_OK);                         \
+        CHECK(isfinite((double)t6_60) && t6_60 > 0);                                              \
+        /* without a magnetometer the heading σ grows with time; with one it stays bounded */     \
+        CHECK(isfinite((double)h6_60) && h6_60 > h6_10 && h6_10 > 0);                             \
+        CHECK(isfinite((double)h9_60) && h9_60 > 0 && h9_60 < h6_60);                             \
+    }                                                                                             \
+    /* OUT_DIR/robust_sigma_<p>.txt: per row the bits of sigma_tilt_rad and sigma_heading_rad */  \
+    static void sigma_##p##_run(const Sample *smp, size_t n, const char *dir, void (*vec)(const double *, T *)) { \
+        char path[4096];                                                                          \
+        snprintf(path, sizeof path, "%s/robust_sigma_%s.txt", dir, #p);                           \
+        FILE *out = fopen(path, "w");                                                             \
+        if (!out) {                                                                               \
+            perror(path);                                                                         \
+            exit(2);                                                                              \
+        }                                                                                         \
+        AttRobust##P f;                                                                           \
+        AttRobustSettings##P s;                                                                   \
+        att_robust_##p##_default_settings(&s);                                                    \
+        CHECK_EQ(att_robust_##p##_init(&f, &s), ATT_OK);                                          \
+        T gyr[3], acc[3], mag[3], tilt, heading;                                                  \
+        for (size_t k = 0; k < n; k++) {                                                          \
+            vec(smp[k].gyr, gyr);                                                                 \
+            vec(smp[k].acc, acc);                                                                 \
+            vec(smp[k].mag, mag);                                                                 \
+            att_robust_##p##_update(&f, gyr, smp[k].has_acc ? acc : NULL,                         \
+                                    smp[k].has_mag ? mag : NULL, (T)smp[k].dt);                   \
+            CHECK_EQ(att_robust_##p##_get_sigma(&f, &tilt, &heading), ATT_OK);                    \
+            fprintf(out, SIGMA_BITS_##p(tilt));                                                   \
+            fprintf(out, " " SIGMA_BITS_##p(heading));                                            \
+            fprintf(out, "\n");                                                                   \
+        }                                                                                         \
+        fclose(out);                                                                              \
+    }
+
+#define SIGMA_BITS_f32(x) PRINT32(x)
+#define SIGMA_BITS_f64(x) PRINT64(x)
+SIGMA_CHECKS(f32, F32, float)
+SIGMA_CHECKS(f64, F64, double)
+
 /* The attitude-update methods: a constant 1 rad/s about z for 1 s turns by 1 rad exactly (up to
  * each method's truncation error, O(dθ³) per step, below 1e-4 rad after 100 steps of 0.01 rad). */
 #define INTEGRATOR_CHECKS(p, P, T, TOL)                                                               \
@@ -439,6 +523,8 @@ int main(int argc, char **argv) {
     madgwick_f32_check(smp, n);
     madgwick_f64_check(smp, n);
     bias_checks();
+    sigma_f32_checks();
+    sigma_f64_checks();
     integrator_f32_checks();
     integrator_f64_checks();
     robust_f32_run(smp, n, argv[2]);
@@ -447,6 +533,8 @@ int main(int argc, char **argv) {
     mahony_f64_run(smp, n, argv[2]);
     madgwick_f32_run(smp, n, argv[2]);
     madgwick_f64_run(smp, n, argv[2]);
+    sigma_f32_run(smp, n, argv[2], to_f32);
+    sigma_f64_run(smp, n, argv[2], copy3);
     free(smp);
     printf("C API: %d checks, %d failed\n", checks, failures);
     return failures == 0 ? 0 : 1;
