@@ -357,3 +357,77 @@ fn cli_runs_a_bag_folder_as_one_log() {
         17070 + 1
     );
 }
+
+/// The `sigma_tilt_deg`, `sigma_heading_deg` columns of `attitude run LOG -o OUT.csv`, parsed
+/// exactly (the CLI writes shortest round-trip decimals, `NaN` for a missing value).
+fn run_sigma_deg(log: &std::path::Path, extra: &[&str]) -> Vec<(f64, f64)> {
+    let dir = tempfile::tempdir().unwrap();
+    let est = dir.path().join("est.csv");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_attitude"))
+        .arg("run")
+        .arg(log)
+        .args(extra)
+        .arg("-o")
+        .arg(&est)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&est).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let (ct, ch) = (col("sigma_tilt_deg"), col("sigma_heading_deg"));
+    lines
+        .map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            (c[ct].parse().unwrap(), c[ch].parse().unwrap())
+        })
+        .collect()
+}
+
+#[test]
+fn run_log_writes_the_filters_sigma() {
+    let Some(p) = testdata("px4/sample.ulg") else {
+        return;
+    };
+    let log = open(&p);
+    for no_mag in [false, true] {
+        let mut args = vec![];
+        if no_mag {
+            args.push("--no-mag");
+        }
+        let cli = run_sigma_deg(&p, &args);
+        assert_eq!(cli.len(), log.imu.len(), "one row per IMU sample");
+        // Robust (the default) reports its σ on every row: finite, positive, and the filter's
+        // own value after the row (the same run through the library).
+        let tuning = Tuning {
+            no_mag,
+            ..Tuning::default()
+        };
+        let e = estimate(&log, FilterName::Default, &tuning, None).unwrap();
+        assert_eq!(e.sigma_rad.len(), cli.len());
+        for (k, ((t, h), s)) in cli.iter().zip(&e.sigma_rad).enumerate() {
+            assert!(t.is_finite() && *t > 0.0, "row {k}: sigma_tilt_deg {t}");
+            assert!(h.is_finite() && *h >= 0.0, "row {k}: sigma_heading_deg {h}");
+            let (st, sh) = s.expect("robust models its sigma");
+            assert_eq!((*t, *h), (st.to_degrees(), sh.to_degrees()), "row {k}");
+        }
+        if no_mag {
+            // 6D: nothing corrects the heading, so its σ never falls and grows over the log.
+            assert!(cli.windows(2).all(|w| w[1].1 >= w[0].1));
+            assert!(cli[cli.len() - 1].1 > cli[cli.len() / 10].1);
+        }
+        println!(
+            "sample.ulg {}: last row sigma_tilt_deg {:.3}, sigma_heading_deg {:.3}",
+            if no_mag { "6D" } else { "9D" },
+            cli[cli.len() - 1].0,
+            cli[cli.len() - 1].1
+        );
+    }
+    // Mahony and Madgwick model no σ: NaN, as `run` on a CSV writes.
+    for f in ["mahony", "madgwick"] {
+        let cli = run_sigma_deg(&p, &["--filter", f]);
+        assert_eq!(cli.len(), log.imu.len());
+        assert!(cli.iter().all(|(t, h)| t.is_nan() && h.is_nan()), "{f}");
+    }
+}

@@ -36,6 +36,10 @@ pub struct LogEstimate {
     /// Status of each row: the IMU sample's, with those of the magnetometer updates since the
     /// previous row.
     pub status: Vec<Status>,
+    /// The filter's 1σ of inclination and heading after each row (rad; after the magnetometer
+    /// updates folded into the row), `None` for a filter that does not model it
+    /// ([`OrientationFilter::sigma_tilt_heading_rad`]: Mahony, Madgwick).
+    pub sigma_rad: Vec<Option<(f64, f64)>>,
     /// Counts over the IMU rows.
     pub imu: RunSummary,
     /// Counts over the magnetometer updates (each one its own update).
@@ -105,6 +109,7 @@ pub fn estimate(
                     out.t_s.push(log.imu[i].t_s);
                     out.q_nav_body.push(f.attitude());
                     out.status.push(st);
+                    out.sigma_rad.push(Some(f.sigma_tilt_heading_rad()));
                 }
                 Event::Mag(m) if use_mag && !acc_seen => {
                     if held.replace(m).is_some() {
@@ -140,6 +145,7 @@ pub fn estimate(
                     out.t_s.push(log.imu[i].t_s);
                     out.q_nav_body.push(f.attitude());
                     out.status.push(st);
+                    out.sigma_rad.push(f.sigma_tilt_heading_rad());
                 }
                 Event::Mag(m) if use_mag => {
                     mag = Some(cal_mag(m));
@@ -190,10 +196,12 @@ pub fn run_log(a: &crate::cli::RunArgs, input: &Path, out: &Path) -> Result<RunS
     let est = estimate(&log, a.filter, &a.tuning, calib.as_ref())?;
     let mut w = CsvWriter::create(out, &RUN_HEADER)?;
     let nav = a.nav.into();
-    for ((t, q), st) in est.t_s.iter().zip(&est.q_nav_body).zip(&est.status) {
+    let rows = est.t_s.iter().zip(&est.q_nav_body).zip(&est.status);
+    for (((t, q), st), sigma) in rows.zip(&est.sigma_rad) {
         let q = convert_nav(q, NavFrame::Enu, nav);
-        // The flight-log runner keeps no per-sample σ yet: its columns are NaN ("not modelled").
-        w.write_row_text(&super::run::run_row(*t, &q, None), &st.to_string())?;
+        // The filter's σ after the row (robust); NaN where the filter has none (Mahony,
+        // Madgwick), as `run` on a CSV writes.
+        w.write_row_text(&super::run::run_row(*t, &q, *sigma), &st.to_string())?;
     }
     w.finish()?;
     let mag = if a.tuning.no_mag {
