@@ -6,7 +6,7 @@ Units and frames: gyro rad/s, accelerometer m/s², magnetometer any unit, time s
 
 import enum
 from os import PathLike
-from typing import Any, Dict, List, Literal, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, List, Literal, Optional, Sequence, Tuple, Union, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -22,10 +22,33 @@ class _Filter:
         self, gyr: ArrayLike, acc: Optional[ArrayLike], mag: Optional[ArrayLike] = None, *, dt: float
     ) -> int:
         """One sample; returns its status (bits of `Status`)."""
+    @overload
     def update_batch(
-        self, gyr: ArrayLike, acc: Optional[ArrayLike], mag: Optional[ArrayLike] = None, *, dt: Dt
+        self,
+        gyr: ArrayLike,
+        acc: Optional[ArrayLike],
+        mag: Optional[ArrayLike] = None,
+        *,
+        dt: Dt,
+        return_sigma: Literal[False] = ...,
     ) -> Tuple[FloatArray, npt.NDArray[np.uint16]]:
         """N samples ((N, 3) each); returns (quat (N, 4) w,x,y,z, status (N,) uint16)."""
+    @overload
+    def update_batch(
+        self,
+        gyr: ArrayLike,
+        acc: Optional[ArrayLike],
+        mag: Optional[ArrayLike] = None,
+        *,
+        dt: Dt,
+        return_sigma: Literal[True],
+    ) -> Tuple[FloatArray, npt.NDArray[np.uint16], FloatArray, FloatArray]:
+        """With return_sigma=True also sigma_tilt_deg, sigma_heading_deg (N,): the 1σ after
+        each sample, degrees (NaN for filters without an uncertainty model)."""
+    @property
+    def sigma_deg(self) -> Tuple[float, float]:
+        """(sigma_tilt_deg, sigma_heading_deg) after the last update, degrees; (nan, nan) for
+        Mahony and Madgwick, which model none."""
     @property
     def quat(self) -> FloatArray:
         """q_nav_body, w, x, y, z, shape (4,)."""
@@ -84,10 +107,28 @@ class Status(enum.IntFlag):
     @staticmethod
     def counts(status: ArrayLike) -> Dict[str, int]: ...
 
+@overload
 def robust_offline(
-    gyr: ArrayLike, acc: Optional[ArrayLike], mag: Optional[ArrayLike] = None, *, dt: Dt, **params: Any
+    gyr: ArrayLike,
+    acc: Optional[ArrayLike],
+    mag: Optional[ArrayLike] = None,
+    *,
+    dt: Dt,
+    return_sigma: Literal[False] = ...,
+    **params: Any,
 ) -> Tuple[FloatArray, npt.NDArray[np.uint16]]:
     """The offline smoother (`attitude run --offline`); latency estimated unless mag_delay_s given."""
+@overload
+def robust_offline(
+    gyr: ArrayLike,
+    acc: Optional[ArrayLike],
+    mag: Optional[ArrayLike] = None,
+    *,
+    dt: Dt,
+    return_sigma: Literal[True],
+    **params: Any,
+) -> Tuple[FloatArray, npt.NDArray[np.uint16], FloatArray, FloatArray]:
+    """With return_sigma=True also the smoother's sigma_tilt_deg, sigma_heading_deg (N,), degrees."""
 
 def estimate_mag_delay_s(gyr: ArrayLike, mag: Optional[ArrayLike], *, dt: Dt) -> Optional[float]:
     """The magnetometer latency behind the gyro, s, from the log alone (None: no clear minimum)."""

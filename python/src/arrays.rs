@@ -13,9 +13,20 @@ use std::borrow::Cow;
 pub trait Float:
     Real + Element + Send + Sync + serde::Serialize + serde::de::DeserializeOwned
 {
+    /// Radians to degrees in this precision: `f32::to_degrees` / `f64::to_degrees`, the
+    /// conversion the CLI's `sigma_*_deg` columns use (so float64 results equal them bit for bit).
+    fn to_deg(self) -> Self;
 }
-impl Float for f32 {}
-impl Float for f64 {}
+impl Float for f32 {
+    fn to_deg(self) -> Self {
+        self.to_degrees()
+    }
+}
+impl Float for f64 {
+    fn to_deg(self) -> Self {
+        self.to_degrees()
+    }
+}
 
 /// An input array converted to `T` (zero-copy when it already is a `T` array).
 pub type In<'py, T> = PyArrayLikeDyn<'py, T, AllowTypeChange>;

@@ -162,6 +162,16 @@ fn update_one<T: Float, F: Kind<T>>(
     Ok(f.update(&s).0)
 }
 
+/// The filter's 1σ of inclination and heading, degrees (NaN when it models none).
+fn sigma_deg_of<T: Float, F: Kind<T>>(f: &F) -> (T, T) {
+    match f.sigma_tilt_heading_rad() {
+        Some((tilt, heading)) => (tilt.to_deg(), heading.to_deg()),
+        None => (T::lit(f64::NAN), T::lit(f64::NAN)),
+    }
+}
+
+/// `update_batch`: `(quat, status)`, and with `return_sigma` also `sigma_tilt_deg`,
+/// `sigma_heading_deg` (N,) after each sample.
 fn batch<'py, T: Float, F: Kind<T>>(
     py: Python<'py>,
     f: &mut F,
@@ -169,7 +179,8 @@ fn batch<'py, T: Float, F: Kind<T>>(
     acc: Option<&Bound<'py, PyAny>>,
     mag: Option<&Bound<'py, PyAny>>,
     dt: &Bound<'py, PyAny>,
-) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)>
+    return_sigma: bool,
+) -> PyResult<Bound<'py, PyTuple>>
 where
     Vec<T>: FromPyObject<'py>,
 {
@@ -185,6 +196,11 @@ where
     let (g, a, m, dts) = (&*g, a.as_deref(), m.as_deref(), dts.as_deref());
     let mut out_q = vec![T::zero(); 4 * n];
     let mut out_s = vec![0u16; n];
+    let mut out_sigma = if return_sigma {
+        vec![(T::zero(), T::zero()); n]
+    } else {
+        vec![]
+    };
     py.detach(|| {
         // In chunks through small buffers that stay in cache: no N-sized copy of the input.
         const CHUNK: usize = 256;
@@ -209,17 +225,33 @@ where
                     mag: m.map(|m| v3(m, k)),
                 };
             }
-            f.update_batch(&buf[..len], &mut qb[..len], &mut sb[..len]);
+            if return_sigma {
+                // The σ after each sample: one `update` per sample, which is what
+                // `update_batch` does bit for bit (`OrientationFilter::update_batch`).
+                for i in 0..len {
+                    sb[i] = f.update(&buf[i]);
+                    qb[i] = f.attitude();
+                    out_sigma[start + i] = sigma_deg_of(f);
+                }
+            } else {
+                f.update_batch(&buf[..len], &mut qb[..len], &mut sb[..len]);
+            }
             for i in 0..len {
                 out_q[4 * (start + i)..4 * (start + i) + 4].copy_from_slice(&quat_to_wxyz(&qb[i]));
                 out_s[start + i] = sb[i].0;
             }
         }
     });
-    Ok((
+    let mut out = vec![
         crate::arrays::out_rows(py, out_q, 4, false),
         Array1::from_vec(out_s).into_pyarray(py).into_any(),
-    ))
+    ];
+    if return_sigma {
+        let (tilt, heading): (Vec<T>, Vec<T>) = out_sigma.into_iter().unzip();
+        out.push(Array1::from_vec(tilt).into_pyarray(py).into_any());
+        out.push(Array1::from_vec(heading).into_pyarray(py).into_any());
+    }
+    PyTuple::new(py, out)
 }
 
 fn state_of<'py, T: Float, F: Kind<T>>(py: Python<'py>, f: &F) -> PyResult<Bound<'py, PyAny>> {
@@ -302,11 +334,14 @@ macro_rules! filter_class {
             /// Processes N samples in one call (the GIL is released meanwhile); bit for bit the
             /// same as N calls of `update`. Returns `(quat, status)`: `quat` (N, 4) `q_nav_body`
             /// as w, x, y, z after each sample (ENU navigation frame), `status` (N,) uint16.
+            /// With `return_sigma=True`: `(quat, status, sigma_tilt_deg, sigma_heading_deg)`,
+            /// the 1σ of inclination and heading after each sample, degrees, (N,) each (the
+            /// `sigma_deg` after each `update`; NaN for a filter without an uncertainty model).
             ///
             /// gyr: (N, 3) rad/s, body frame; acc: (N, 3) m/s² or None; mag: (N, 3) or None for
             /// 6D (NaN rows where there is no magnetometer sample: skipped and flagged
             /// `mag_invalid`); dt: s, a float or (N,) (`dt[k] = t[k] − t[k−1]`).
-            #[pyo3(signature = (gyr, acc, mag = None, *, dt))]
+            #[pyo3(signature = (gyr, acc, mag = None, *, dt, return_sigma = false))]
             fn update_batch<'py>(
                 &mut self,
                 py: Python<'py>,
@@ -314,8 +349,22 @@ macro_rules! filter_class {
                 acc: Option<&Bound<'py, PyAny>>,
                 mag: Option<&Bound<'py, PyAny>>,
                 dt: &Bound<'py, PyAny>,
-            ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-                on!(&mut self.inner, f => batch(py, f, gyr, acc, mag, dt))
+                return_sigma: bool,
+            ) -> PyResult<Bound<'py, PyTuple>> {
+                on!(&mut self.inner, f => batch(py, f, gyr, acc, mag, dt, return_sigma))
+            }
+
+            /// `(sigma_tilt_deg, sigma_heading_deg)`: the filter's 1σ uncertainty of the
+            /// inclination (RMS of the horizontal attitude error) and of the heading after the
+            /// last update, degrees, as the `sigma_tilt_deg`, `sigma_heading_deg` columns of
+            /// `attitude run`. Robust: its error-variance model (`Robust::sigma_tilt_heading_rad`;
+            /// in 6D the heading σ grows with time); Mahony and Madgwick model none: (nan, nan).
+            #[getter]
+            fn sigma_deg(&self) -> (f64, f64) {
+                on!(&self.inner, f => {
+                    let (tilt, heading) = sigma_deg_of(f);
+                    (attitude::Real::to_f64(tilt), attitude::Real::to_f64(heading))
+                })
             }
 
             /// The attitude `q_nav_body` as w, x, y, z (ENU navigation frame), shape (4,).

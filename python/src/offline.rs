@@ -11,7 +11,7 @@ use numpy::ndarray::Array1;
 use numpy::IntoPyArray;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 
 /// robust_offline(gyr, acc, mag=None, *, dt, **params)
 /// --
@@ -20,25 +20,29 @@ use pyo3::types::PyDict;
 /// Rauch–Tung–Striebel smoother of docs/offline.md (`attitude::filter::smoother`) with its
 /// default parameters, the robust filter's `params` for its online pass. Returns
 /// `(quat, status)`, `quat` (N, 4) `q_nav_body` w, x, y, z (ENU), `status` (N,) uint16 (the
-/// online pass's flags).
+/// online pass's flags). With `return_sigma=True`: `(quat, status, sigma_tilt_deg,
+/// sigma_heading_deg)`, the smoother's 1σ of inclination and heading per sample, degrees, (N,)
+/// each, as the sigma columns of `attitude run --offline`.
 ///
 /// gyr (N, 3) rad/s, acc (N, 3) m/s² or None, mag (N, 3) or None (NaN rows: no sample), dt in
 /// s, a float or (N,). params: the keywords of `attitude.Robust`. Unless `mag_delay_s` is given,
 /// the magnetometer latency is estimated from the log exactly as the CLI does
 /// (`attitude::filter::smoother::smooth_log`; `estimate_mag_delay_s` returns it). Rows
 /// with a NaN `dt` (rows `read_log` marks invalid) are left out of the smoothing and hold the
-/// previous row's attitude with status `dt_invalid`, as the CLI does.
+/// previous row's attitude (and σ; NaN before the first valid row) with status `dt_invalid`,
+/// as the CLI does.
 /// The GIL is released while it runs.
 #[pyfunction]
-#[pyo3(signature = (gyr, acc, mag = None, *, dt, **params))]
+#[pyo3(signature = (gyr, acc, mag = None, *, dt, return_sigma = false, **params))]
 fn robust_offline<'py>(
     py: Python<'py>,
     gyr: In<'py, f64>,
     acc: Option<In<'py, f64>>,
     mag: Option<In<'py, f64>>,
     dt: Dt<'py, f64>,
+    return_sigma: bool,
     params: Option<&Bound<'py, PyDict>>,
-) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+) -> PyResult<Bound<'py, PyTuple>> {
     let given_delay = match params {
         Some(p) => p.contains("mag_delay_s")?,
         None => false,
@@ -57,17 +61,23 @@ fn robust_offline<'py>(
     let est = est
         .map_err(|e| PyValueError::new_err(format!("robust_offline: {e}")))?
         .estimate;
-    let mut smoothed = est.attitude.iter().zip(&est.status);
+    let sigma = est.sigma_tilt_rad.iter().zip(&est.sigma_heading_rad);
+    let mut smoothed = est.attitude.iter().zip(&est.status).zip(sigma);
     let mut q = Quat::identity();
+    let (mut tilt_deg, mut heading_deg) = (f64::NAN, f64::NAN);
     let mut quat = Vec::with_capacity(samples.len());
     let mut status = Vec::with_capacity(samples.len());
+    let mut sigma_tilt_deg = Vec::with_capacity(samples.len());
+    let mut sigma_heading_deg = Vec::with_capacity(samples.len());
     for s in &samples {
         let st = if s.dt_s.is_nan() {
             Status::DT_INVALID
         } else {
             match smoothed.next() {
-                Some((q_k, st)) => {
+                Some(((q_k, st), (t_k, h_k))) => {
                     q = *q_k;
+                    // As `attitude run --offline` writes them (`f64::to_degrees`).
+                    (tilt_deg, heading_deg) = (t_k.to_degrees(), h_k.to_degrees());
                     *st
                 }
                 None => return Err(PyValueError::new_err("internal error: estimate too short")),
@@ -75,11 +85,18 @@ fn robust_offline<'py>(
         };
         quat.push(q);
         status.push(st.0);
+        sigma_tilt_deg.push(tilt_deg);
+        sigma_heading_deg.push(heading_deg);
     }
-    Ok((
+    let mut out = vec![
         quats_out(py, &quat, false),
         Array1::from_vec(status).into_pyarray(py).into_any(),
-    ))
+    ];
+    if return_sigma {
+        out.push(Array1::from_vec(sigma_tilt_deg).into_pyarray(py).into_any());
+        out.push(Array1::from_vec(sigma_heading_deg).into_pyarray(py).into_any());
+    }
+    PyTuple::new(py, out)
 }
 
 /// estimate_mag_delay_s(gyr, mag, *, dt)

@@ -1,6 +1,6 @@
 """Bit-exact equality with the Rust CLI on BROAD trials: `attitude run` (each filter, 9D and
-6D, and --offline), `attitude eval` (BROAD's errors), `attitude integrate`, and the status
-column. Skips (with the reason printed) when the BROAD data or the CLI binary is absent."""
+6D, and --offline; the attitude, the status and the sigma columns), `attitude eval` (BROAD's
+errors), `attitude integrate`, and the status column. Skips (with the reason printed) when the BROAD data or the CLI binary is absent."""
 
 import os
 
@@ -33,12 +33,12 @@ def status_codes(text_col):
     return out
 
 
-def ours(d, filt, no_mag=False, offline=False):
+def ours(d, filt, no_mag=False, offline=False, return_sigma=False):
     mag = None if no_mag else d["mag"]
     if offline:
-        return attitude.robust_offline(d["gyr"], d["acc"], mag, dt=d["dt"])
+        return attitude.robust_offline(d["gyr"], d["acc"], mag, dt=d["dt"], return_sigma=return_sigma)
     cls = {"default": attitude.Robust, "robust": attitude.Robust, "mahony": attitude.Mahony, "madgwick": attitude.Madgwick}[filt]
-    return cls().update_batch(d["gyr"], d["acc"], mag, dt=d["dt"])
+    return cls().update_batch(d["gyr"], d["acc"], mag, dt=d["dt"], return_sigma=return_sigma)
 
 
 CASES = [
@@ -68,6 +68,17 @@ def test_run_and_eval_equal_cli(broad, cli, tmp_path, name, filt, no_mag, offlin
     assert np.array_equal(quat_of(c), q), "quaternions differ from attitude run"
     assert np.array_equal(status_codes(c["status"]), st)
     assert list(attitude.Status.text(st)) == list(c["status"])
+
+    # The per-sample 1σ: the CLI's sigma columns bit for bit (NaN for Mahony and Madgwick,
+    # which model none), and asking for it changes neither the attitude nor the status.
+    q2, st2, sig_tilt, sig_head = ours(d, filt, no_mag, offline, return_sigma=True)
+    assert np.array_equal(q2, q) and np.array_equal(st2, st)
+    assert np.array_equal(sig_tilt, c["sigma_tilt_deg"], equal_nan=True), "sigma_tilt_deg differs from attitude run"
+    assert np.array_equal(sig_head, c["sigma_heading_deg"], equal_nan=True), "sigma_heading_deg differs from attitude run"
+    models_sigma = filt in ("default", "robust")
+    assert np.all(np.isfinite(sig_tilt)) == models_sigma and np.all(np.isfinite(sig_head)) == models_sigma
+    if not models_sigma:
+        assert np.all(np.isnan(sig_tilt)) and np.all(np.isnan(sig_head))
 
     mode = "6d" if no_mag else "9d"
     ev = run_cli(cli, "eval", est, "--truth", path, "--csv", "--mode", mode).stdout.splitlines()

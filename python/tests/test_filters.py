@@ -176,3 +176,63 @@ def test_status_names():
     assert list(S.text(arr)) == ["gyr", "gyr|acc", "none"]
     c = S.counts(arr)
     assert c["gyr"] == 2 and c["acc"] == 1 and c["mag"] == 0 and len(c) == 16
+
+
+@pytest.mark.parametrize("cls", CLASSES)
+@pytest.mark.parametrize("dtype", ["float64", "float32"])
+def test_sigma_per_sample(cls, dtype):
+    """`update_batch(..., return_sigma=True)`: the same attitude and status as without it, and
+    after each sample the `sigma_deg` that per-sample updates give (bit for bit); the default
+    call keeps its two-array shape. Robust's σ is finite and positive, the others' NaN."""
+    gyr, acc, mag, dt = synthetic(n=1500)
+    plain = cls(dtype=dtype).update_batch(gyr, acc, mag, dt=dt)
+    assert len(plain) == 2
+    q, st, s_tilt, s_head = cls(dtype=dtype).update_batch(gyr, acc, mag, dt=dt, return_sigma=True)
+    assert np.array_equal(q, plain[0]) and np.array_equal(st, plain[1])
+    assert s_tilt.shape == s_head.shape == (len(gyr),)
+    assert s_tilt.dtype == s_head.dtype == np.dtype(dtype)
+    f = cls(dtype=dtype)
+    assert isinstance(f.sigma_deg, tuple) and len(f.sigma_deg) == 2
+    for k in range(len(gyr)):
+        f.update(gyr[k], acc[k], mag[k], dt=dt)
+        t, h = f.sigma_deg
+        assert np.array_equal([t, h], [s_tilt[k], s_head[k]], equal_nan=True), k
+    if cls is attitude.Robust:
+        assert np.all(np.isfinite(s_tilt)) and np.all(s_tilt > 0)
+        assert np.all(np.isfinite(s_head)) and np.all(s_head >= 0)
+    else:
+        assert np.all(np.isnan(s_tilt)) and np.all(np.isnan(s_head))
+
+
+@pytest.mark.parametrize("how", ["mag=None", "use_mag=False"])
+def test_robust_6d_heading_sigma_grows(how):
+    """Without a magnetometer nothing corrects the heading: its σ never falls and grows over
+    the run; with one it ends below the 6D value."""
+    gyr, acc, mag, dt = synthetic(n=6000)
+    if how == "mag=None":
+        _, _, t6, h6 = attitude.Robust().update_batch(gyr, acc, None, dt=dt, return_sigma=True)
+    else:
+        _, _, t6, h6 = attitude.Robust(use_mag=False).update_batch(gyr, acc, mag, dt=dt, return_sigma=True)
+    assert np.all(np.diff(h6) >= 0)
+    assert h6[-1] > 2 * h6[len(h6) // 10] > 0
+    _, _, t9, h9 = attitude.Robust().update_batch(gyr, acc, mag, dt=dt, return_sigma=True)
+    assert h9[-1] < h6[-1]
+    assert np.all(np.isfinite(t6)) and np.all(np.isfinite(t9))
+
+
+def test_robust_offline_sigma():
+    """`robust_offline(..., return_sigma=True)`: the same attitude and status as without it, and
+    the smoother's σ per sample, finite and positive; NaN-dt rows hold the previous row's σ."""
+    gyr, acc, mag, dt = synthetic(n=3000)
+    dts = np.full(len(gyr), dt)
+    dts[1000] = np.nan
+    plain = attitude.robust_offline(gyr, acc, mag, dt=dts)
+    assert len(plain) == 2
+    q, st, s_tilt, s_head = attitude.robust_offline(gyr, acc, mag, dt=dts, return_sigma=True)
+    assert np.array_equal(q, plain[0]) and np.array_equal(st, plain[1])
+    assert s_tilt.shape == s_head.shape == (len(gyr),) and s_tilt.dtype == np.float64
+    assert np.all(np.isfinite(s_tilt)) and np.all(s_tilt > 0) and np.all(np.isfinite(s_head))
+    assert s_tilt[1000] == s_tilt[999] and s_head[1000] == s_head[999]
+    # 6D offline: the heading σ grows with time without a magnetometer.
+    _, _, _, h6 = attitude.robust_offline(gyr, acc, None, dt=dt, return_sigma=True)
+    assert h6[-1] > h6[len(h6) // 10]
