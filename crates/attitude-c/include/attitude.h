@@ -221,10 +221,10 @@ typedef struct AttCommonSettings_f32 {
   uint32_t propagation;
   // Full-scale ranges of the sensors.
   struct AttSensorLimits_f32 limits;
-  // Recovery after a saturated gyro sample, s: Mahony and Madgwick then converge with their
-  // fast-convergence gains (`init_kp`, `init_beta_rad_s`) for this long
-  // (`ATT_STATUS_RECOVERING`). `>= 0`. Default 2.0. The robust filter has its own recovery
-  // (the core's `RobustParams::recovery_time_s`, default 2 s) and does not read this field.
+  // Recovery after a saturated gyro sample (and, robust filter, after a data gap that left the
+  // attitude uncertain), s: Mahony and Madgwick then converge with their fast-convergence
+  // gains (`init_kp`, `init_beta_rad_s`), the robust filter with its recovery time constants,
+  // for at least this long (`ATT_STATUS_RECOVERING`). `>= 0`. Default 2.0.
   float recovery_time_s;
 } AttCommonSettings_f32;
 
@@ -299,10 +299,10 @@ typedef struct AttCommonSettings_f64 {
   uint32_t propagation;
   // Full-scale ranges of the sensors.
   struct AttSensorLimits_f64 limits;
-  // Recovery after a saturated gyro sample, s: Mahony and Madgwick then converge with their
-  // fast-convergence gains (`init_kp`, `init_beta_rad_s`) for this long
-  // (`ATT_STATUS_RECOVERING`). `>= 0`. Default 2.0. The robust filter has its own recovery
-  // (the core's `RobustParams::recovery_time_s`, default 2 s) and does not read this field.
+  // Recovery after a saturated gyro sample (and, robust filter, after a data gap that left the
+  // attitude uncertain), s: Mahony and Madgwick then converge with their fast-convergence
+  // gains (`init_kp`, `init_beta_rad_s`), the robust filter with its recovery time constants,
+  // for at least this long (`ATT_STATUS_RECOVERING`). `>= 0`. Default 2.0.
   double recovery_time_s;
 } AttCommonSettings_f64;
 

@@ -53,10 +53,10 @@ pub struct AttCommonSettings<T> {
     pub propagation: u32,
     /// Full-scale ranges of the sensors.
     pub limits: AttSensorLimits<T>,
-    /// Recovery after a saturated gyro sample, s: Mahony and Madgwick then converge with their
-    /// fast-convergence gains (`init_kp`, `init_beta_rad_s`) for this long
-    /// (`ATT_STATUS_RECOVERING`). `>= 0`. Default 2.0. The robust filter has its own recovery
-    /// (the core's `RobustParams::recovery_time_s`, default 2 s) and does not read this field.
+    /// Recovery after a saturated gyro sample (and, robust filter, after a data gap that left the
+    /// attitude uncertain), s: Mahony and Madgwick then converge with their fast-convergence
+    /// gains (`init_kp`, `init_beta_rad_s`), the robust filter with its recovery time constants,
+    /// for at least this long (`ATT_STATUS_RECOVERING`). `>= 0`. Default 2.0.
     pub recovery_time_s: T,
 }
 

@@ -639,3 +639,32 @@ fn magnetometer_latency_is_estimated_and_compensated() {
     println!("RMS error without compensation {e0:.3}°, with {e1:.3}°");
     assert!(e1 < 0.5 * e0);
 }
+
+/// The robust filter's recovery length is `CommonParams::recovery_time_s`, the one every filter
+/// reads: a shorter setting ends the `RECOVERING` rows after one saturated gyro sample sooner,
+/// and the recovery lasts at least the setting.
+#[test]
+fn recovery_length_is_the_common_parameter() {
+    let recovering_rows = |recovery_time_s: f64| {
+        let mut p = RobustParams::<f64>::default();
+        p.common.recovery_time_s = recovery_time_s;
+        p.common.limits.gyr_full_scale_rad_s = Some(1.0);
+        let mut f = Robust::new(p).unwrap();
+        let (acc, mag) = readings(&Quat::identity());
+        (0..600)
+            .filter(|&k| {
+                let g = Vec3::new(if k == 200 { 5.0 } else { 0.0 }, 0.0, 0.0);
+                let st = f.update(&ImuSample {
+                    dt_s: 0.01,
+                    gyr_rad_s: g,
+                    acc_m_s2: Some(acc),
+                    mag: Some(mag),
+                });
+                st.contains(Status::RECOVERING)
+            })
+            .count()
+    };
+    let (short, long) = (recovering_rows(0.1), recovering_rows(2.0));
+    assert!(short >= 10 && long >= 200, "{short} {long}");
+    assert!(short < long, "{short} {long}");
+}

@@ -71,7 +71,7 @@
 //!   gyro reports only a lower bound of the rate, so the attitude is then off by an unknown
 //!   amount: a **recovery** starts (Fusion's angular-rate recovery, Madgwick et al., Fusion
 //!   README; VQF's faster correction after a rejection, Laidig & Seel 2023 Sec. 3.5): for at
-//!   least `recovery_time_s` the inclination low-pass runs with `tau_acc_recovery_s` and the
+//!   least `common.recovery_time_s` the inclination low-pass runs with `tau_acc_recovery_s` and the
 //!   heading with `tau_mag_recovery_s`, and it goes on while the tilt of the short-term mean
 //!   specific force or the magnetometer's heading error exceeds `recovery_end_rad` (at most
 //!   `recovery_max_time_s`). No bias is learned during a recovery (its corrections remove an
@@ -188,10 +188,11 @@ fn propagate_i_b<T: Real>(s: &mut RobustState<T>, w: &Vec3<T>, dt_s: T, prop: Pr
     }
 }
 
-/// Starts (or restarts) a recovery of `recovery_time_s`.
+/// Starts (or restarts) a recovery of `CommonParams::recovery_time_s` (the one recovery length
+/// of every filter).
 #[inline]
 fn start_recovery<T: Real>(s: &mut RobustState<T>, p: &RobustParams<T>) {
-    s.recovery_s = p.recovery_time_s;
+    s.recovery_s = p.common.recovery_time_s;
     s.recovery_elapsed_s = T::zero();
 }
 

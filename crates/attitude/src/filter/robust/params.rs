@@ -104,11 +104,6 @@ pub struct RobustParams<T> {
     /// accumulated meanwhile. Default 2.
     pub mag_rejection_factor: T,
 
-    /// Length of a recovery, s: after a saturated gyro or a data gap that left the attitude
-    /// uncertain, the inclination and
-    /// heading corrections run with `tau_acc_recovery_s` / `tau_mag_recovery_s` for this long
-    /// ([`Status::RECOVERING`](crate::filter::Status::RECOVERING)). Default 2 s.
-    pub recovery_time_s: T,
     /// A recovery goes on (by 0.5 s at a time) while the tilt of the short-term mean specific
     /// force or the heading error seen by the magnetometer exceeds this, rad. Default 2°.
     pub recovery_end_rad: T,
@@ -218,7 +213,6 @@ impl<T: Real> Default for RobustParams<T> {
             mag_new_first_time_s: T::lit(5.0),
             mag_new_min_gyr_rad_s: T::lit(20.0 * deg),
             mag_rejection_factor: T::lit(2.0),
-            recovery_time_s: T::lit(2.0),
             recovery_end_rad: T::lit(2.0 * deg),
             recovery_max_time_s: T::lit(20.0),
             tau_acc_recovery_s: T::lit(0.4),
@@ -283,7 +277,6 @@ impl<T: Real> RobustParams<T> {
             (self.mag_new_first_time_s, "mag_new_first_time_s"),
             (self.mag_new_min_gyr_rad_s, "mag_new_min_gyr_rad_s"),
             (self.mag_rejection_factor, "mag_rejection_factor"),
-            (self.recovery_time_s, "recovery_time_s"),
             (self.recovery_end_rad, "recovery_end_rad"),
             (self.recovery_max_time_s, "recovery_max_time_s"),
             (self.tau_acc_recovery_s, "tau_acc_recovery_s"),
