@@ -231,8 +231,26 @@ fn wrap_pi<T: Real>(a: T) -> T {
     }
 }
 
+/// The vertical of `E'` in the body frame, `q_E'_B* · z`, as nalgebra's rotation
+/// `v' = v + w·t + u × t`, `t = 2·(u × v)` (`u` the vector part of `q*`) evaluates it for
+/// `v = z`, without its products by the zero and unit components of `z` (which change at most
+/// the sign of a zero result).
+#[inline]
+fn up_in_body<T: Real>(q_e1_b: &Quat<T>) -> Vec3<T> {
+    let (a, b, c, w) = (-q_e1_b.i, -q_e1_b.j, -q_e1_b.k, q_e1_b.w);
+    let two = T::lit(2.0);
+    // t = 2·(u × z) = 2·(b, −a, 0)
+    let (tx, ty) = (b * two, -a * two);
+    // u × t with t_z = 0
+    let (cx, cy, cz) = (-(c * ty), c * tx, a * ty - b * tx);
+    Vec3::new(tx * w + cx, ty * w + cy, cz + T::one())
+}
+
+/// Every component finite and the squared norm finite: a NaN or infinite component makes the
+/// squared norm NaN or infinite, so the squared norm alone decides.
+#[inline]
 fn vec_ok<T: Real>(v: &Vec3<T>) -> bool {
-    v.iter().all(|c| c.is_finite_val()) && v.norm_squared().is_finite_val()
+    v.norm_squared().is_finite_val()
 }
 
 impl<T: Real> Robust<T> {
@@ -345,7 +363,13 @@ impl<T: Real> Robust<T> {
         if !self.dt_ok(dt_s) {
             return Status::DT_INVALID;
         }
-        let p = self.params;
+        self.gyr_step(gyr_rad_s, dt_s).0
+    }
+
+    /// [`Self::update_gyr`] after its `dt` check; also returns `q_E'_B = q_E'_I ⊗ q_I_B` after
+    /// the step when it formed it (a valid gyro row), for the accelerometer step to reuse.
+    fn gyr_step(&mut self, gyr_rad_s: &Vec3<T>, dt_s: T) -> (Status, Option<Quat<T>>) {
+        let p = &self.params;
         let s = &mut self.state;
         // Data gap: a step well above the nominal one (a running mean of the other steps).
         let gap = s.dt_nominal_s > T::zero() && dt_s > p.gap_factor * s.dt_nominal_s;
@@ -367,16 +391,16 @@ impl<T: Real> Robust<T> {
             let mut status = Status::GYR_INVALID;
             if saturated {
                 status = Status::GYR_SATURATED;
-                start_recovery(s, &p);
+                start_recovery(s, p);
             }
             if s.has_rate {
                 let w = s.last_w_rad_s;
                 propagate_i_b(s, &w, dt_s, p.common.propagation);
             }
-            return status | recovery_tick(s, dt_s);
+            return (status | recovery_tick(s, dt_s), None);
         }
-        self.coeffs.for_gyr(&p, dt_s);
-        let c = self.coeffs;
+        self.coeffs.for_gyr(p, dt_s);
+        let c = &self.coeffs;
         let s = &mut self.state;
         let mut status = Status::GYR_USED;
 
@@ -409,7 +433,7 @@ impl<T: Real> Robust<T> {
             let r = p.bias_sigma_rest_rad_s * p.bias_sigma_rest_rad_s / dt_s;
             let e = s.rest_gyr_lp - s.bias_rad_s;
             let hs = [Vec3::x(), Vec3::y(), Vec3::z()];
-            bias_update(s, &hs, &[e.x, e.y, e.z], r, p.bias_clip_rad_s, None);
+            bias_update(s, &hs, &[e.x, e.y, e.z], r, p.bias_clip_rad_s, None, None);
         }
 
         // Strapdown integration in the almost-inertial frame I. Over a gap the rate is known
@@ -419,7 +443,7 @@ impl<T: Real> Robust<T> {
         let w = gyr_rad_s - s.bias_rad_s;
         let w_step = if gap && s.has_rate {
             if (w - s.last_w_rad_s).norm() * dt_s * T::lit(0.5) > p.gap_recovery_min_rad {
-                start_recovery(s, &p);
+                start_recovery(s, p);
             }
             (w + s.last_w_rad_s) * T::lit(0.5)
         } else {
@@ -438,9 +462,10 @@ impl<T: Real> Robust<T> {
         s.last_w_rad_s = w;
         s.has_rate = true;
         propagate_i_b(s, &w_step, dt_s, p.common.propagation);
-        let up_b = (s.q_e1_i * s.q_i_b).inverse() * Vec3::z();
+        let q_e1_b = s.q_e1_i * s.q_i_b;
+        let up_b = up_in_body(&q_e1_b);
         s.unc.predict(s.last_rate_rad_s, dt_s, &s.bias_p, &up_b);
-        status | recovery_tick(s, dt_s)
+        (status | recovery_tick(s, dt_s), Some(q_e1_b))
     }
 
     /// Corrects the inclination with one accelerometer sample (specific force, m/s², body
@@ -449,6 +474,12 @@ impl<T: Real> Robust<T> {
         if !self.dt_ok(dt_s) {
             return Status::DT_INVALID;
         }
+        self.acc_step(acc_m_s2, dt_s, None)
+    }
+
+    /// [`Self::update_acc`] after its `dt` check. `q_e1_b`: `q_E'_I ⊗ q_I_B` of the current
+    /// state if the caller has it (the same product, so the same bits), else formed here.
+    fn acc_step(&mut self, acc_m_s2: &Vec3<T>, dt_s: T, q_e1_b: Option<Quat<T>>) -> Status {
         if !vec_ok(acc_m_s2) || acc_m_s2.norm() > self.params.max_acc_m_s2 {
             return Status::ACC_INVALID;
         }
@@ -459,18 +490,18 @@ impl<T: Real> Robust<T> {
         if acc_norm < T::lit(ACC_ZERO_M_S2) {
             return Status::ACC_ZERO;
         }
-        let p = self.params;
+        let p = &self.params;
         if let Some(th) = p.common.acc_rejection_m_s2 {
             if (acc_norm - p.common.gravity_m_s2).abs() > th {
                 return Status::ACC_REJECTED;
             }
         }
-        self.coeffs.for_acc(&p, dt_s);
+        self.coeffs.for_acc(p, dt_s);
         if self.state.rest {
-            self.coeffs.for_acc_rest(&p, dt_s);
+            self.coeffs.for_acc_rest(p, dt_s);
         }
-        self.coeffs.for_acc_recovery(&p, dt_s);
-        let c = self.coeffs;
+        self.coeffs.for_acc_recovery(p, dt_s);
+        let c = &self.coeffs;
         let s = &mut self.state;
         let mut status = Status::empty();
 
@@ -558,13 +589,14 @@ impl<T: Real> Robust<T> {
             status |= Status::RECOVERING;
             let a = s.q_e1_i * s.acc_gate_lp_i;
             let tilt = (a.x * a.x + a.y * a.y).sqrt().atan2(a.z);
-            extend_recovery(s, &p, tilt);
+            extend_recovery(s, p, tilt);
         }
 
         // Low-pass the specific force in the almost-inertial frame.
         s.acc_n = sat_inc(s.acc_n);
         s.acc_time_s = (s.acc_time_s + dt_s).min(T::lit(TIME_MAX_S));
-        let c_e1_b = (s.q_e1_i * s.q_i_b).to_rotation_matrix().into_inner();
+        let q_e1_b = q_e1_b.unwrap_or_else(|| s.q_e1_i * s.q_i_b);
+        let c_e1_b = q_e1_b.to_rotation_matrix().into_inner();
         if T::lit(s.acc_n as f64) * dt_s < p.tau_acc_s.max(p.common.init_period_s) {
             // Start-up (the fast-convergence phase): the running mean of the samples so far,
             // no lag to speak of.
@@ -631,7 +663,8 @@ impl<T: Real> Robust<T> {
             let sig = p.bias_sigma_motion_rad_s;
             // Loop-stability floor: the correction sees the drift through the low-pass (mean
             // delay τ_acc), so the bias loop must be slower than MOTION_LOOP_RATIO·τ_acc.
-            let pmax = h0.dot(&(s.bias_p * h0)).max(h1.dot(&(s.bias_p * h1))) / (dt_s * dt_s);
+            let ph0 = s.bias_p * h0;
+            let pmax = h0.dot(&ph0).max(h1.dot(&(s.bias_p * h1))) / (dt_s * dt_s);
             let r_floor = dt_s * pmax * T::lit(MOTION_LOOP_RATIO) * p.tau_acc_s;
             let r = (sig * sig * dt_s).max(r_floor);
             // The measurement says nothing about the bias along the (low-passed) vertical; do
@@ -646,6 +679,7 @@ impl<T: Real> Robust<T> {
                 r,
                 p.bias_clip_rad_s,
                 keep,
+                Some(ph0),
             );
         }
         status
@@ -657,6 +691,11 @@ impl<T: Real> Robust<T> {
         if !self.dt_ok(dt_s) {
             return Status::DT_INVALID;
         }
+        self.mag_step(mag, dt_s)
+    }
+
+    /// [`Self::update_mag`] after its `dt` check.
+    fn mag_step(&mut self, mag: &Vec3<T>, dt_s: T) -> Status {
         if !vec_ok(mag) {
             return Status::MAG_INVALID;
         }
@@ -670,9 +709,9 @@ impl<T: Real> Robust<T> {
         if !self.state.acc_initialized {
             return Status::empty();
         }
-        let p = self.params;
-        self.coeffs.for_mag(&p, dt_s);
-        let c = self.coeffs;
+        let p = &self.params;
+        self.coeffs.for_mag(p, dt_s);
+        let c = &self.coeffs;
         let s = &mut self.state;
 
         // Latency compensation, then the field in E' (heading-free): norm, dip, azimuth.
@@ -789,7 +828,7 @@ impl<T: Real> Robust<T> {
         if recovering {
             gain = gain.max(c.k_mag_rec);
             status |= Status::RECOVERING;
-            extend_recovery(s, &p, psi.abs());
+            extend_recovery(s, p, psi.abs());
         }
         let step = psi * gain;
         s.delta_rad = wrap_pi(s.delta_rad + step);
@@ -801,7 +840,15 @@ impl<T: Real> Robust<T> {
             let r_e1_b = (s.q_e1_i * s.q_i_b).to_rotation_matrix().into_inner();
             let h = r_e1_b.row(2).transpose() * dt_s;
             let sig = p.bias_sigma_mag_rad_s;
-            bias_update(s, &[h], &[-step], sig * sig * dt_s, p.bias_clip_rad_s, None);
+            bias_update(
+                s,
+                &[h],
+                &[-step],
+                sig * sig * dt_s,
+                p.bias_clip_rad_s,
+                None,
+                None,
+            );
         }
         status
     }
@@ -812,18 +859,25 @@ impl<T: Real> Robust<T> {
 /// `keep_axis = Some(u)` (unit) the gain is projected so that the component along `u` is not
 /// changed (in the spirit of observability-constrained filters, e.g. Hesch et al., *Consistency analysis and
 /// improvement of vision-aided inertial navigation*, IEEE T-RO 30(1), 2014, for the unobservable
-/// yaw of VINS), and the covariance follows by the Joseph form.
-fn bias_update<T: Real>(
+/// yaw of VINS), and the covariance follows by the Joseph form. `ph0`: `P·h₀` if the caller has
+/// formed it with the current `P` (the same product, so the same bits). Each call site has its
+/// own `N`, so inlining it duplicates no code.
+#[inline(always)]
+fn bias_update<T: Real, const N: usize>(
     s: &mut RobustState<T>,
-    hs: &[Vec3<T>],
-    zs: &[T],
+    hs: &[Vec3<T>; N],
+    zs: &[T; N],
     r: T,
     clip: T,
     keep_axis: Option<Vec3<T>>,
+    ph0: Option<Vec3<T>>,
 ) {
     let mut delta = Vec3::zeros();
-    for (h, z) in hs.iter().zip(zs) {
-        let ph = s.bias_p * h;
+    for (i, (h, z)) in hs.iter().zip(zs).enumerate() {
+        let ph = match ph0 {
+            Some(ph) if i == 0 => ph,
+            _ => s.bias_p * h,
+        };
         let sv = h.dot(&ph) + r;
         if !(sv > T::zero() && sv.is_finite_val()) {
             continue;
@@ -856,7 +910,17 @@ fn bias_update<T: Real>(
     }
     let b = s.bias_rad_s + delta;
     if vec_ok(&b) {
-        s.bias_rad_s = b.map(|x| x.max(-clip).min(clip));
+        // `b` is finite and `clip > 0` (validated): plain comparisons give `max(−clip).min(clip)`
+        // without the NaN handling of `max`/`min`.
+        s.bias_rad_s = b.map(|x| {
+            if x < -clip {
+                -clip
+            } else if x > clip {
+                clip
+            } else {
+                x
+            }
+        });
     }
 }
 
@@ -904,12 +968,14 @@ impl<T: Real> OrientationFilter<T> for Robust<T> {
         if !self.dt_ok(sample.dt_s) {
             return Status::DT_INVALID;
         }
-        let mut st = self.update_gyr(&sample.gyr_rad_s, sample.dt_s);
+        // One `dt` check for the three steps; the accelerometer step reuses the gyro step's
+        // `q_E'_B` (nothing changes the attitude between them).
+        let (mut st, q_e1_b) = self.gyr_step(&sample.gyr_rad_s, sample.dt_s);
         if let Some(a) = &sample.acc_m_s2 {
-            st |= self.update_acc(a, sample.dt_s);
+            st |= self.acc_step(a, sample.dt_s, q_e1_b);
         }
         if let (true, Some(m)) = (self.params.common.use_mag, &sample.mag) {
-            st |= self.update_mag(m, sample.dt_s);
+            st |= self.mag_step(m, sample.dt_s);
         }
         st
     }
