@@ -11,6 +11,11 @@ pub trait Real: RealField + Copy + Default + core::fmt::Debug {
     fn lit(x: f64) -> Self;
     /// Converts to `f64` (exact for both `f32` and `f64`).
     fn to_f64(self) -> f64;
+    /// Converts a count, rounding to nearest: the same value as `lit(n as f64)` (`n as f64` is
+    /// exact), in one conversion, so an `f32` build converts no `f64` at run time.
+    fn lit_u32(n: u32) -> Self {
+        Self::lit(n as f64)
+    }
     /// Machine epsilon of this type.
     fn eps() -> Self;
     /// `true` when the value is neither NaN nor infinite.
@@ -25,6 +30,10 @@ impl Real for f32 {
     #[inline]
     fn to_f64(self) -> f64 {
         self as f64
+    }
+    #[inline]
+    fn lit_u32(n: u32) -> Self {
+        n as f32
     }
     #[inline]
     fn eps() -> Self {

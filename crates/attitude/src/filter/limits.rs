@@ -75,7 +75,8 @@ fn beyond<T: Real>(v: &crate::Vec3<T>, full_scale: Option<T>) -> bool {
     match full_scale {
         Some(fs) => {
             let lim = fs * T::lit(SATURATION_FRACTION);
-            v.iter().any(|c| c.abs() >= lim)
+            // `|` rather than `any`: three compares, no branch per component.
+            (v.x.abs() >= lim) | (v.y.abs() >= lim) | (v.z.abs() >= lim)
         }
         None => false,
     }

@@ -157,7 +157,7 @@ pub struct Robust<T: Real> {
 
 #[inline]
 fn ramp<T: Real>(k: T, n: u32) -> T {
-    let inv = T::one() / T::lit(n as f64);
+    let inv = T::one() / T::lit_u32(n);
     if inv > k {
         inv
     } else {
@@ -597,10 +597,10 @@ impl<T: Real> Robust<T> {
         s.acc_time_s = (s.acc_time_s + dt_s).min(T::lit(TIME_MAX_S));
         let q_e1_b = q_e1_b.unwrap_or_else(|| s.q_e1_i * s.q_i_b);
         let c_e1_b = q_e1_b.to_rotation_matrix().into_inner();
-        if T::lit(s.acc_n as f64) * dt_s < p.tau_acc_s.max(p.common.init_period_s) {
+        if T::lit_u32(s.acc_n) * dt_s < p.tau_acc_s.max(p.common.init_period_s) {
             // Start-up (the fast-convergence phase): the running mean of the samples so far,
             // no lag to speak of.
-            let inv_n = T::one() / T::lit(s.acc_n as f64);
+            let inv_n = T::one() / T::lit_u32(s.acc_n);
             s.acc_lp_i += (acc_i - s.acc_lp_i) * inv_n;
             s.c_lp += (c_e1_b - s.c_lp) * inv_n;
         } else {
@@ -897,12 +897,23 @@ fn bias_update<T: Real, const N: usize>(
                 let k0 = ph / sv;
                 let k = k0 - u * u.dot(&k0);
                 delta += k * innov;
-                let kph = k * ph.transpose();
-                s.bias_p += k * k.transpose() * sv - kph - kph.transpose();
+                // Entry by entry in the order of `P += k·kᵀ·sv − k·phᵀ − (k·phᵀ)ᵀ`.
+                for j in 0..3 {
+                    for i in 0..3 {
+                        s.bias_p[(i, j)] += k[i] * k[j] * sv - k[i] * ph[j] - k[j] * ph[i];
+                    }
+                }
             }
         }
     }
-    s.bias_p = (s.bias_p + s.bias_p.transpose()) * T::lit(0.5);
+    // P ← (P + Pᵀ)/2, the upper triangle mirrored.
+    for j in 0..3 {
+        for i in 0..=j {
+            let v = (s.bias_p[(i, j)] + s.bias_p[(j, i)]) * T::lit(0.5);
+            s.bias_p[(i, j)] = v;
+            s.bias_p[(j, i)] = v;
+        }
+    }
     for i in 0..3 {
         if !(s.bias_p[(i, i)] > T::zero()) {
             s.bias_p[(i, i)] = T::eps() * T::eps();
