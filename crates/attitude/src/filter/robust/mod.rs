@@ -231,6 +231,20 @@ fn wrap_pi<T: Real>(a: T) -> T {
     }
 }
 
+/// One step of the Butterworth low-pass in increment form, element by element: with
+/// `e = y − u`, `y += Φ₁₁−1·e + Φ₁₂·ẏ` and `ẏ += Φ₂₁·e + Φ₂₂−1·ẏ`
+/// (`phi` = [`coeffs::butterworth_phi`]; the same operations as the vector expressions, in one
+/// pass over the elements).
+#[inline]
+fn butterworth_step<T: Real>(y: &mut [T], y_rate: &mut [T], u: &[T], phi: &[T; 4]) {
+    for ((y, v), u) in y.iter_mut().zip(y_rate.iter_mut()).zip(u) {
+        let e = *y - *u;
+        let v0 = *v;
+        *y += e * phi[0] + v0 * phi[1];
+        *v += e * phi[2] + v0 * phi[3];
+    }
+}
+
 /// The vertical of `E'` in the body frame, `q_E'_B* · z`, as nalgebra's rotation
 /// `v' = v + w·t + u × t`, `t = 2·(u × v)` (`u` the vector part of `q*`) evaluates it for
 /// `v = z`, without its products by the zero and unit components of `z` (which change at most
@@ -611,14 +625,18 @@ impl<T: Real> Robust<T> {
             } else {
                 [c.acc_phi11m1, c.acc_phi12, c.acc_phi21, c.acc_phi22m1]
             };
-            let e = s.acc_lp_i - acc_i;
-            let v = s.acc_lp_rate_i;
-            s.acc_lp_i += e * phi[0] + v * phi[1];
-            s.acc_lp_rate_i += e * phi[2] + v * phi[3];
-            let e = s.c_lp - c_e1_b;
-            let v = s.c_lp_rate;
-            s.c_lp += e * phi[0] + v * phi[1];
-            s.c_lp_rate += e * phi[2] + v * phi[3];
+            butterworth_step(
+                s.acc_lp_i.as_mut_slice(),
+                s.acc_lp_rate_i.as_mut_slice(),
+                acc_i.as_slice(),
+                &phi,
+            );
+            butterworth_step(
+                s.c_lp.as_mut_slice(),
+                s.c_lp_rate.as_mut_slice(),
+                c_e1_b.as_slice(),
+                &phi,
+            );
         }
 
         // The smallest rotation (in E') that makes the filtered specific force vertical.
@@ -666,7 +684,9 @@ impl<T: Real> Robust<T> {
             let ph0 = s.bias_p * h0;
             let pmax = h0.dot(&ph0).max(h1.dot(&(s.bias_p * h1))) / (dt_s * dt_s);
             let r_floor = dt_s * pmax * T::lit(MOTION_LOOP_RATIO) * p.tau_acc_s;
-            let r = (sig * sig * dt_s).max(r_floor);
+            // Both finite and ≥ 0: a comparison is `max` without its NaN handling.
+            let r_white = sig * sig * dt_s;
+            let r = if r_floor > r_white { r_floor } else { r_white };
             // The measurement says nothing about the bias along the (low-passed) vertical; do
             // not let cross-covariances move that component (it is what drifts the 6D heading).
             let up = s.c_lp.row(2).transpose();
