@@ -381,8 +381,9 @@ impl<T: Real> Robust<T> {
     }
 
     /// [`Self::update_gyr`] after its `dt` check; also returns `q_E'_B = q_E'_I ⊗ q_I_B` after
-    /// the step when it formed it (a valid gyro row), for the accelerometer step to reuse.
-    fn gyr_step(&mut self, gyr_rad_s: &Vec3<T>, dt_s: T) -> (Status, Option<Quat<T>>) {
+    /// the step and the vertical bias variance `u_Bᵀ·P·u_B` when it formed them (a valid gyro
+    /// row), for the accelerometer step to reuse.
+    fn gyr_step(&mut self, gyr_rad_s: &Vec3<T>, dt_s: T) -> (Status, Option<(Quat<T>, T)>) {
         let p = &self.params;
         let s = &mut self.state;
         // Data gap: a step well above the nominal one (a running mean of the other steps).
@@ -478,8 +479,10 @@ impl<T: Real> Robust<T> {
         propagate_i_b(s, &w_step, dt_s, p.common.propagation);
         let q_e1_b = s.q_e1_i * s.q_i_b;
         let up_b = up_in_body(&q_e1_b);
-        s.unc.predict(s.last_rate_rad_s, dt_s, &s.bias_p, &up_b);
-        (status | recovery_tick(s, dt_s), Some(q_e1_b))
+        let p_up = up_b.dot(&(s.bias_p * up_b));
+        s.unc
+            .predict_with_vertical_var(s.last_rate_rad_s, dt_s, p_up);
+        (status | recovery_tick(s, dt_s), Some((q_e1_b, p_up)))
     }
 
     /// Corrects the inclination with one accelerometer sample (specific force, m/s², body
@@ -491,9 +494,10 @@ impl<T: Real> Robust<T> {
         self.acc_step(acc_m_s2, dt_s, None)
     }
 
-    /// [`Self::update_acc`] after its `dt` check. `q_e1_b`: `q_E'_I ⊗ q_I_B` of the current
-    /// state if the caller has it (the same product, so the same bits), else formed here.
-    fn acc_step(&mut self, acc_m_s2: &Vec3<T>, dt_s: T, q_e1_b: Option<Quat<T>>) -> Status {
+    /// [`Self::update_acc`] after its `dt` check. `pre`: `q_E'_I ⊗ q_I_B` and `u_Bᵀ·P·u_B` of
+    /// the current state if the caller has them (the same products, so the same bits), else
+    /// formed here.
+    fn acc_step(&mut self, acc_m_s2: &Vec3<T>, dt_s: T, pre: Option<(Quat<T>, T)>) -> Status {
         if !vec_ok(acc_m_s2) || acc_m_s2.norm() > self.params.max_acc_m_s2 {
             return Status::ACC_INVALID;
         }
@@ -609,7 +613,11 @@ impl<T: Real> Robust<T> {
         // Low-pass the specific force in the almost-inertial frame.
         s.acc_n = sat_inc(s.acc_n);
         s.acc_time_s = (s.acc_time_s + dt_s).min(T::lit(TIME_MAX_S));
-        let q_e1_b = q_e1_b.unwrap_or_else(|| s.q_e1_i * s.q_i_b);
+        let (q_e1_b, p_up) = pre.unwrap_or_else(|| {
+            let q = s.q_e1_i * s.q_i_b;
+            let u = up_in_body(&q);
+            (q, u.dot(&(s.bias_p * u)))
+        });
         let c_e1_b = q_e1_b.to_rotation_matrix().into_inner();
         if T::lit_u32(s.acc_n) * dt_s < p.tau_acc_s.max(p.common.init_period_s) {
             // Start-up (the fast-convergence phase): the running mean of the samples so far,
@@ -664,9 +672,8 @@ impl<T: Real> Robust<T> {
         };
         let k = ramp(dt_s / tau, s.acc_n);
         let resid = (acc_i - s.acc_lp_i).norm();
-        // Horizontal bias variance in E': rows x, y of C·P·Cᵀ's diagonal.
-        let (r0, r1) = (c_e1_b.row(0).transpose(), c_e1_b.row(1).transpose());
-        let p_h = r0.dot(&(s.bias_p * r0)) + r1.dot(&(s.bias_p * r1));
+        // Horizontal bias variance in E': rows x, y of C·P·Cᵀ's diagonal, tr P − u_Bᵀ·P·u_B.
+        let p_h = uncertainty::horizontal_bias_var(&s.bias_p, p_up);
         s.unc.correct_tilt(k, resid, dt_s, p_h, p.tau_acc_s);
 
         if !s.acc_initialized {
@@ -1000,10 +1007,10 @@ impl<T: Real> OrientationFilter<T> for Robust<T> {
             return Status::DT_INVALID;
         }
         // One `dt` check for the three steps; the accelerometer step reuses the gyro step's
-        // `q_E'_B` (nothing changes the attitude between them).
-        let (mut st, q_e1_b) = self.gyr_step(&sample.gyr_rad_s, sample.dt_s);
+        // `q_E'_B` and `u_Bᵀ·P·u_B` (nothing changes the attitude or `P` between them).
+        let (mut st, pre) = self.gyr_step(&sample.gyr_rad_s, sample.dt_s);
         if let Some(a) = &sample.acc_m_s2 {
-            st |= self.acc_step(a, sample.dt_s, q_e1_b);
+            st |= self.acc_step(a, sample.dt_s, pre);
         }
         if let (true, Some(m)) = (self.params.common.use_mag, &sample.mag) {
             st |= self.mag_step(m, sample.dt_s);

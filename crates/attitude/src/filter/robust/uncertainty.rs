@@ -61,6 +61,31 @@ pub struct Uncertainty<T> {
     pub tilt_bias_var_rad2: T,
 }
 
+/// `x.min(m)` for a non-NaN `m` (also for a NaN `x`: then `m`), by one comparison instead of
+/// `min`'s NaN handling.
+#[inline]
+fn cap<T: Real>(x: T, m: T) -> T {
+    if x < m {
+        x
+    } else {
+        m
+    }
+}
+
+/// The horizontal bias variance in `E'`, `P_b,x + P_b,y` of `C·P·Cᵀ` (`C = C_E'B`), (rad/s)²,
+/// from the vertical one: the rows `c₀, c₁, c₂` of `C` are orthonormal, so
+/// `c₀c₀ᵀ + c₁c₁ᵀ = I − c₂c₂ᵀ` and `c₀ᵀPc₀ + c₁ᵀPc₁ = tr P − c₂ᵀPc₂`, with `c₂ = u_B` the vertical
+/// in the body frame (one quadratic form instead of three). Not below zero (rounding).
+#[inline]
+pub fn horizontal_bias_var<T: Real>(bias_p: &Mat3<T>, vertical_var: T) -> T {
+    let h = bias_p[(0, 0)] + bias_p[(1, 1)] + bias_p[(2, 2)] - vertical_var;
+    if h > T::zero() {
+        h
+    } else {
+        T::zero()
+    }
+}
+
 impl<T: Real> Uncertainty<T> {
     /// Before any sample: the inclination is unknown (1 rad², replaced by the first
     /// accelerometer sample's); the heading is measured from the start heading until a
@@ -77,13 +102,20 @@ impl<T: Real> Uncertainty<T> {
     /// Gyro step: random walk of both, and the heading drift of the vertical bias error
     /// (`bias_p` the bias covariance, `up_b` the vertical in the body frame).
     pub fn predict(&mut self, rate_rad_s: T, dt_s: T, bias_p: &Mat3<T>, up_b: &Vec3<T>) {
+        self.predict_with_vertical_var(rate_rad_s, dt_s, up_b.dot(&(bias_p * up_b)));
+    }
+
+    /// [`Self::predict`] with the vertical bias variance `u_Bᵀ·P·u_B` ((rad/s)², `u_B` the
+    /// vertical in the body frame) already formed (the filter reuses it for
+    /// [`horizontal_bias_var`]).
+    pub fn predict_with_vertical_var(&mut self, rate_rad_s: T, dt_s: T, vertical_var: T) {
         let sr = T::lit(GYR_SCALE_SIGMA) * rate_rad_s;
         let s2 = T::lit(GYR_NOISE_RAD_S_SQRT_HZ * GYR_NOISE_RAD_S_SQRT_HZ);
         let q = (s2 + sr * sr * T::lit(GYR_SCALE_TAU_S)) * dt_s;
-        self.tilt_var_rad2 = (self.tilt_var_rad2 + q + q).min(T::lit(10.0));
-        self.heading_var_rad2 = (self.heading_var_rad2 + q).min(T::lit(100.0));
-        let bz = up_b.dot(&(bias_p * up_b)).max(T::zero()).sqrt();
-        self.heading_bias_rad = (self.heading_bias_rad + bz * dt_s).min(T::lit(100.0));
+        self.tilt_var_rad2 = cap(self.tilt_var_rad2 + q + q, T::lit(10.0));
+        self.heading_var_rad2 = cap(self.heading_var_rad2 + q, T::lit(100.0));
+        let bz = vertical_var.max(T::zero()).sqrt();
+        self.heading_bias_rad = cap(self.heading_bias_rad + bz * dt_s, T::lit(100.0));
     }
 
     /// Accelerometer step with gain `k = dt/τ`, the linear-acceleration residual `resid_m_s2`
