@@ -10,7 +10,8 @@
 //! # change the filter
 //! cargo run --release -p attitude-bench --example robust_digest > after.txt && diff before.txt after.txt
 //! ```
-//! `--no-broad` skips the BROAD logs (`$ATTITUDE_DATA/broad`, else `../shared/data/broad`).
+//! `--no-broad` skips the BROAD logs (`$ATTITUDE_DATA/broad`, else `../shared/data/broad`);
+//! `--no-sigma` leaves the 1σ out of the hash (to check that a change touched only the σ).
 
 use attitude::filter::robust::{Robust, RobustParams};
 use attitude::filter::{ImuSample, OrientationFilter, Propagation};
@@ -53,7 +54,7 @@ fn variants<T: Real>() -> Vec<(&'static str, RobustParams<T>)> {
     ]
 }
 
-fn digest<T: Real>(p: RobustParams<T>, samples: &[ImuSample<f64>], nine: bool) -> u64 {
+fn digest<T: Real>(p: RobustParams<T>, samples: &[ImuSample<f64>], nine: bool, sigma: bool) -> u64 {
     let mut f = Robust::<T>::new(p).expect("params");
     let c = |v: &Vec3<f64>| v.map(T::lit);
     let mut h = Fnv(0xcbf2_9ce4_8422_2325);
@@ -69,9 +70,11 @@ fn digest<T: Real>(p: RobustParams<T>, samples: &[ImuSample<f64>], nine: bool) -
         for x in [q.w, q.i, q.j, q.k] {
             h.real(x);
         }
-        let (a, b) = f.sigma_tilt_heading_rad();
-        h.real(a);
-        h.real(b);
+        if sigma {
+            let (a, b) = f.sigma_tilt_heading_rad();
+            h.real(a);
+            h.real(b);
+        }
         for x in f.bias_rad_s().iter().chain(f.bias_covariance().iter()) {
             h.real(*x);
         }
@@ -80,13 +83,20 @@ fn digest<T: Real>(p: RobustParams<T>, samples: &[ImuSample<f64>], nine: bool) -
 }
 
 fn run(name: &str, samples: &[ImuSample<f64>]) {
+    let sigma = !std::env::args().any(|a| a == "--no-sigma");
     for nine in [false, true] {
         let d = if nine { "9d" } else { "6d" };
         for (v, p) in variants::<f32>() {
-            println!("{name} {d} f32 {v} {:016x}", digest(p, samples, nine));
+            println!(
+                "{name} {d} f32 {v} {:016x}",
+                digest(p, samples, nine, sigma)
+            );
         }
         for (v, p) in variants::<f64>() {
-            println!("{name} {d} f64 {v} {:016x}", digest(p, samples, nine));
+            println!(
+                "{name} {d} f64 {v} {:016x}",
+                digest(p, samples, nine, sigma)
+            );
         }
     }
 }

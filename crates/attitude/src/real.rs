@@ -82,8 +82,11 @@ impl Real for f64 {
 /// of a Cortex-M4F (`fpv4-sp-d16`) does not enable in Rust, so `s0` is saved and restored
 /// around the instruction instead of being named as an operand. Every hard-float ARM target
 /// (`eabihf`) has an FPU with `vsqrt.f32`.
+/// The crate's one `unsafe` block (the crate denies `unsafe_code`; stable Rust 1.81 has no safe
+/// way to reach the FPU's square root without `std`).
 #[cfg(all(target_arch = "arm", target_abi = "eabihf", not(feature = "std")))]
 #[inline]
+#[allow(unsafe_code)]
 fn sqrt_f32(x: f32) -> f32 {
     let r: f32;
     // SAFETY: the instructions read `x`, write `r`, and leave every other register and memory

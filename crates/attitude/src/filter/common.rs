@@ -79,7 +79,7 @@ pub fn unit_and_norm<T: Real>(v: &Vec3<T>) -> Option<(Vec3<T>, T)> {
     // exact to rounding. One square root and one division.
     let n2 = v.x * v.x + v.y * v.y + v.z * v.z;
     if n2 >= T::lit(SAFE_NORM2_MIN) && n2 <= T::lit(SAFE_NORM2_MAX) {
-        let n = n2.sqrt();
+        let n = n2.sqrt_ieee();
         let r = T::one() / n;
         return Some((Vec3::new(v.x * r, v.y * r, v.z * r), n));
     }
@@ -118,7 +118,7 @@ pub fn try_unit_quat<T: Real>(q: &Quaternion<T>) -> Option<Quat<T>> {
     // Fast path (see `unit_and_norm`): one square root and one division.
     let n2 = q.w * q.w + q.i * q.i + q.j * q.j + q.k * q.k;
     if n2 >= T::lit(SAFE_NORM2_MIN) && n2 <= T::lit(SAFE_NORM2_MAX) {
-        let r = T::one() / n2.sqrt();
+        let r = T::one() / n2.sqrt_ieee();
         return Some(Quat::new_unchecked(Quaternion::new(
             q.w * r,
             q.i * r,
@@ -494,7 +494,7 @@ pub fn mul_exp_raw<T: Real>(q: &Quat<T>, dtheta: &Vec3<T>, c: T, k: T) -> Quater
 /// `(cos(θ/2), sin(θ/2)/θ)` from `θ²` by the trigonometric functions (large angles).
 #[cold]
 fn exp_coefficients_trig<T: Real>(t2: T) -> (T, T) {
-    let theta = t2.sqrt();
+    let theta = t2.sqrt_ieee();
     let (s, c) = (theta * T::lit(0.5)).sin_cos();
     (c, s / theta)
 }

@@ -248,7 +248,7 @@ impl<T: Real> Correction<T> for MadgwickParams<T> {
         }
         if let Some(m) = x.mag_unit {
             let h = q * m;
-            let hn = (h.x * h.x + h.y * h.y).sqrt();
+            let hn = (h.x * h.x + h.y * h.y).sqrt_ieee();
             if hn >= T::lit(common::MAG_MIN_HORIZONTAL) {
                 let d_b = x.north_nav * hn + Vec3::new(T::zero(), T::zero(), h.z);
                 let g_b = q.inverse_transform_vector(&d_b).cross(m);

@@ -20,7 +20,7 @@ use nalgebra::{Quaternion, Unit};
 /// ```
 pub fn quat_from_rotvec<T: Real>(phi: &Vec3<T>) -> Quat<T> {
     let theta2 = phi.norm_squared();
-    let theta = theta2.sqrt();
+    let theta = theta2.sqrt_ieee();
     let half = T::lit(0.5);
     let (c, k) = if theta < T::lit(1e-2) {
         // cos(θ/2) and sin(θ/2)/θ by their Taylor series (error < θ⁶/3e5).
@@ -33,7 +33,7 @@ pub fn quat_from_rotvec<T: Real>(phi: &Vec3<T>) -> Quat<T> {
         (c, s / theta)
     };
     // Normalize away the last rounding so the result is unit to machine precision.
-    Quat::new_normalize(Quaternion::new(c, phi.x * k, phi.y * k, phi.z * k))
+    crate::real::normalize_quat(Quaternion::new(c, phi.x * k, phi.y * k, phi.z * k))
 }
 
 /// `φ = log(q)`, the rotation vector of `q`, with `|φ| ∈ [0, π]` (the sign of `q` is irrelevant).

@@ -110,6 +110,7 @@ pub use state::{MagState, RobustState};
 
 use super::common::{self, Propagation};
 use super::{ImuSample, OrientationFilter, Status};
+use crate::real::{norm, normalize_quat};
 use crate::rotation::quat_from_rotvec;
 use crate::{Mat3, ParamError, Quat, Real, Vec3};
 
@@ -395,7 +396,7 @@ impl<T: Real> Robust<T> {
                 dt_s
             };
         }
-        let invalid = !vec_ok(gyr_rad_s) || gyr_rad_s.norm() > p.max_gyr_rad_s;
+        let invalid = !vec_ok(gyr_rad_s) || norm(gyr_rad_s) > p.max_gyr_rad_s;
         let saturated = !invalid && p.common.limits.gyr_saturated(gyr_rad_s);
         if invalid || saturated {
             // The rate over this step is unknown: extrapolate the previous valid one (zero-order
@@ -457,7 +458,7 @@ impl<T: Real> Robust<T> {
         // `gap_recovery_min_rad` the attitude counts as uncertain and a recovery starts.
         let w = gyr_rad_s - s.bias_rad_s;
         let w_step = if gap && s.has_rate {
-            if (w - s.last_w_rad_s).norm() * dt_s * T::lit(0.5) > p.gap_recovery_min_rad {
+            if norm(&(w - s.last_w_rad_s)) * dt_s * T::lit(0.5) > p.gap_recovery_min_rad {
                 start_recovery(s, p);
             }
             (w + s.last_w_rad_s) * T::lit(0.5)
@@ -473,7 +474,7 @@ impl<T: Real> Robust<T> {
         let r = p.acc_gate_lever_arm_m;
         let a_rot = (s.acc_gate_w_lp.norm_squared() + dw.norm() / dt_s) * r;
         s.acc_gate_rot_m_s2 += (a_rot - s.acc_gate_rot_m_s2) * c.k_gate_gyr;
-        s.last_rate_rad_s = w.norm();
+        s.last_rate_rad_s = norm(&w);
         s.last_w_rad_s = w;
         s.has_rate = true;
         propagate_i_b(s, &w_step, dt_s, p.common.propagation);
@@ -498,13 +499,13 @@ impl<T: Real> Robust<T> {
     /// the current state if the caller has them (the same products, so the same bits), else
     /// formed here.
     fn acc_step(&mut self, acc_m_s2: &Vec3<T>, dt_s: T, pre: Option<(Quat<T>, T)>) -> Status {
-        if !vec_ok(acc_m_s2) || acc_m_s2.norm() > self.params.max_acc_m_s2 {
+        if !vec_ok(acc_m_s2) || norm(acc_m_s2) > self.params.max_acc_m_s2 {
             return Status::ACC_INVALID;
         }
         if self.params.common.limits.acc_saturated(acc_m_s2) {
             return Status::ACC_SATURATED;
         }
-        let acc_norm = acc_m_s2.norm();
+        let acc_norm = norm(acc_m_s2);
         if acc_norm < T::lit(ACC_ZERO_M_S2) {
             return Status::ACC_ZERO;
         }
@@ -606,7 +607,7 @@ impl<T: Real> Robust<T> {
         if recovering {
             status |= Status::RECOVERING;
             let a = s.q_e1_i * s.acc_gate_lp_i;
-            let tilt = (a.x * a.x + a.y * a.y).sqrt().atan2(a.z);
+            let tilt = (a.x * a.x + a.y * a.y).sqrt_ieee().atan2(a.z);
             extend_recovery(s, p, tilt);
         }
 
@@ -649,12 +650,12 @@ impl<T: Real> Robust<T> {
 
         // The smallest rotation (in E') that makes the filtered specific force vertical.
         let a = s.q_e1_i * s.acc_lp_i;
-        let n = a.norm();
+        let n = norm(&a);
         if !(n > T::lit(ACC_ZERO_M_S2)) {
             return status | Status::ACC_ZERO;
         }
         let a = a / n;
-        let horiz = (a.x * a.x + a.y * a.y).sqrt();
+        let horiz = (a.x * a.x + a.y * a.y).sqrt_ieee();
         let corr = if horiz > T::eps() {
             let angle = horiz.atan2(a.z);
             Vec3::new(a.y, -a.x, T::zero()) * (angle / horiz)
@@ -671,7 +672,7 @@ impl<T: Real> Robust<T> {
             p.tau_acc_s
         };
         let k = ramp(dt_s / tau, s.acc_n);
-        let resid = (acc_i - s.acc_lp_i).norm();
+        let resid = norm(&(acc_i - s.acc_lp_i));
         // Horizontal bias variance in E': rows x, y of C·P·Cᵀ's diagonal, tr P − u_Bᵀ·P·u_B.
         let p_h = uncertainty::horizontal_bias_var(&s.bias_p, p_up);
         s.unc.correct_tilt(k, resid, dt_s, p_h, p.tau_acc_s);
@@ -697,7 +698,7 @@ impl<T: Real> Robust<T> {
             // The measurement says nothing about the bias along the (low-passed) vertical; do
             // not let cross-covariances move that component (it is what drifts the 6D heading).
             let up = s.c_lp.row(2).transpose();
-            let n = up.norm();
+            let n = norm(&up);
             let keep = if n > T::lit(0.5) { Some(up / n) } else { None };
             bias_update(
                 s,
@@ -729,7 +730,7 @@ impl<T: Real> Robust<T> {
         if self.params.common.limits.mag_saturated(mag) {
             return Status::ACC_SATURATED;
         }
-        let norm = mag.norm();
+        let norm = norm(mag);
         if !(norm > T::zero()) {
             return Status::MAG_ZERO;
         }
@@ -748,7 +749,7 @@ impl<T: Real> Robust<T> {
             *mag
         };
         let m = (s.q_e1_i * s.q_i_b) * mag;
-        let horiz = (m.x * m.x + m.y * m.y).sqrt();
+        let horiz = (m.x * m.x + m.y * m.y).sqrt_ieee();
         if !(horiz > norm * T::lit(MAG_MIN_HORIZONTAL)) {
             return Status::MAG_ZERO;
         }
@@ -1022,7 +1023,7 @@ impl<T: Real> OrientationFilter<T> for Robust<T> {
         let s = &self.state;
         let (sh, ch) = (s.delta_rad * T::lit(0.5)).sin_cos();
         let rz = Quat::new_unchecked(nalgebra::Quaternion::new(ch, T::zero(), T::zero(), sh));
-        Quat::new_normalize((rz * s.q_e1_i * s.q_i_b).into_inner())
+        normalize_quat((rz * s.q_e1_i * s.q_i_b).into_inner())
     }
 
     /// Sets `q_E_B`; keeps the bias and the magnetic reference. The attitude is split as the

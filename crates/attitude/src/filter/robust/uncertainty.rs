@@ -114,7 +114,7 @@ impl<T: Real> Uncertainty<T> {
         let q = (s2 + sr * sr * T::lit(GYR_SCALE_TAU_S)) * dt_s;
         self.tilt_var_rad2 = cap(self.tilt_var_rad2 + q + q, T::lit(10.0));
         self.heading_var_rad2 = cap(self.heading_var_rad2 + q, T::lit(100.0));
-        let bz = vertical_var.max(T::zero()).sqrt();
+        let bz = vertical_var.max(T::zero()).sqrt_ieee();
         self.heading_bias_rad = cap(self.heading_bias_rad + bz * dt_s, T::lit(100.0));
     }
 
@@ -149,12 +149,12 @@ impl<T: Real> Uncertainty<T> {
     /// 1σ of the inclination error (RMS of the horizontal error), rad.
     pub fn sigma_tilt_rad(&self) -> T {
         (self.tilt_var_rad2 + self.tilt_bias_var_rad2 + T::lit(TILT_FLOOR_RAD * TILT_FLOOR_RAD))
-            .sqrt()
+            .sqrt_ieee()
     }
 
     /// 1σ of the heading error, rad.
     pub fn sigma_heading_rad(&self) -> T {
-        (self.heading_var_rad2 + self.heading_bias_rad * self.heading_bias_rad).sqrt()
+        (self.heading_var_rad2 + self.heading_bias_rad * self.heading_bias_rad).sqrt_ieee()
     }
 
     /// All values finite.
