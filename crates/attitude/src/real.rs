@@ -25,6 +25,16 @@ pub trait Real: RealField + Copy + Default + core::fmt::Debug {
     fn sqrt_ieee(self) -> Self {
         nalgebra::ComplexField::sqrt(self)
     }
+    /// `(sin x, cos x)` for angles known to be small (a wrapped heading, `|x| ≤ π`): for `f32`
+    /// a quadrant reduction by `π/2` in three parts (Cody & Waite, *Software Manual for the
+    /// Elementary Functions*, 1980, Ch. 8) and Taylor polynomials on `|r| ≤ π/4` (truncation
+    /// below 2·10⁻⁹), in `f32` arithmetic only, so a Cortex-M4F runs neither `libm`'s
+    /// large-argument reduction nor its `f64` kernels in software; within 2 ulp of the exact
+    /// values (absolute error below 10⁻⁹ near the zeros at `±π/2`, `±π`). Outside `|x| ≤ 4` (and
+    /// for NaN) it is `RealField::sin_cos`, as it is for `f64`.
+    fn sin_cos_small(self) -> (Self, Self) {
+        nalgebra::ComplexField::sin_cos(self)
+    }
     /// Machine epsilon of this type.
     fn eps() -> Self;
     /// `true` when the value is neither NaN nor infinite.
@@ -47,6 +57,10 @@ impl Real for f32 {
     #[inline]
     fn sqrt_ieee(self) -> Self {
         sqrt_f32(self)
+    }
+    #[inline]
+    fn sin_cos_small(self) -> (Self, Self) {
+        sin_cos_f32(self)
     }
     #[inline]
     fn eps() -> Self {
@@ -124,4 +138,72 @@ pub fn norm<T: Real>(v: &Vec3<T>) -> T {
 pub fn normalize_quat<T: Real>(q: nalgebra::Quaternion<T>) -> Quat<T> {
     let n = q.coords.norm_squared().sqrt_ieee();
     Quat::new_unchecked(nalgebra::Quaternion::from(q.coords / n))
+}
+
+/// [`Real::sin_cos_small`] for `f32`.
+fn sin_cos_f32(x: f32) -> (f32, f32) {
+    if !(x.abs() <= 4.0) {
+        return nalgebra::ComplexField::sin_cos(x);
+    }
+    // π/2 = P1 + P2 + P3: P1 has 8 significant bits, so k·P1 and x − k·P1 are exact (|k| ≤ 3).
+    const P1: f32 = 1.570_312_5;
+    const P2: f32 = 4.838_267_9e-4;
+    const P3: f32 = 2.563_283e-12;
+    let y = x * core::f32::consts::FRAC_2_PI;
+    let k = (if y < 0.0 { y - 0.5 } else { y + 0.5 }) as i32; // round half away from zero
+    let kf = k as f32;
+    let r = ((x - kf * P1) - kf * P2) - kf * P3;
+    let r2 = r * r;
+    // sin r = r − r³/3! + r⁵/5! − r⁷/7! + r⁹/9!, cos r = 1 − r²/2! + … + r¹⁰/10! (Horner).
+    let s = r + r * r2
+        * (-1.0 / 6.0 + r2 * (1.0 / 120.0 + r2 * (-1.0 / 5040.0 + r2 * (1.0 / 362_880.0))));
+    let c = 1.0 - r2 * 0.5
+        + r2 * r2
+            * (1.0 / 24.0
+                + r2 * (-1.0 / 720.0 + r2 * (1.0 / 40_320.0 + r2 * (-1.0 / 3_628_800.0))));
+    match k & 3 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
+
+#[cfg(all(test, feature = "std"))]
+mod tests {
+    use super::Real;
+
+    /// `sin_cos_small` in `f32` against `f64`'s `sin`/`cos` on a fine grid of `[−4, 4]` and at
+    /// the quadrant boundaries: within 2 ulp of the exact value, or 10⁻⁹ absolute.
+    #[test]
+    fn sin_cos_small_f32_within_2_ulp() {
+        let ulp = |v: f64| {
+            let f = (v as f32).abs();
+            (f32::from_bits(f.to_bits() + 1) - f) as f64
+        };
+        let mut xs: Vec<f32> = (0..=400_000).map(|i| -4.0 + 8.0 * i as f32 / 400_000.0).collect();
+        for k in -2..=2 {
+            let b = (k as f64 * core::f64::consts::FRAC_PI_4 * 2.0) as f32;
+            let mut v = b;
+            for _ in 0..50 {
+                xs.push(v);
+                xs.push(-v);
+                v = f32::from_bits(v.to_bits() + 1);
+            }
+        }
+        xs.extend([0.0, -0.0, core::f32::consts::PI, -core::f32::consts::PI, 4.0, -4.0]);
+        for &x in &xs {
+            let (s, c) = x.sin_cos_small();
+            for (got, exact) in [(s, (x as f64).sin()), (c, (x as f64).cos())] {
+                let err = (got as f64 - exact).abs();
+                let tol = (2.0 * ulp(exact)).max(1e-9);
+                assert!(err <= tol, "x = {x:e}: {got:e} vs {exact:e}");
+            }
+        }
+        assert_eq!(0.0f32.sin_cos_small(), (0.0, 1.0));
+        let (s, c) = f32::NAN.sin_cos_small();
+        assert!(s.is_nan() && c.is_nan());
+        let (s, c) = 10.0f32.sin_cos_small();
+        assert_eq!((s, c), nalgebra::ComplexField::sin_cos(10.0f32));
+    }
 }

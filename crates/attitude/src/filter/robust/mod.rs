@@ -757,7 +757,7 @@ impl<T: Real> Robust<T> {
         // Heading error after the current correction δ: rotating by ψ about z brings the
         // horizontal field of Rz(δ)·m_E' to magnetic north (+y, or azimuth `declination_rad`
         // east of it): ψ = atan2(m_x, m_y) − declination of that vector.
-        let (sd, cd) = s.delta_rad.sin_cos();
+        let (sd, cd) = s.delta_rad.sin_cos_small(); // δ is wrapped to (−π, π]
         let mx = cd * m.x - sd * m.y;
         let my = sd * m.x + cd * m.y;
         let psi = if p.common.declination_rad == T::zero() {
@@ -1021,7 +1021,7 @@ impl<T: Real> OrientationFilter<T> for Robust<T> {
 
     fn attitude(&self) -> Quat<T> {
         let s = &self.state;
-        let (sh, ch) = (s.delta_rad * T::lit(0.5)).sin_cos();
+        let (sh, ch) = (s.delta_rad * T::lit(0.5)).sin_cos_small();
         let rz = Quat::new_unchecked(nalgebra::Quaternion::new(ch, T::zero(), T::zero(), sh));
         normalize_quat((rz * s.q_e1_i * s.q_i_b).into_inner())
     }
