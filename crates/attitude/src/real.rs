@@ -155,7 +155,8 @@ fn sin_cos_f32(x: f32) -> (f32, f32) {
     let r = ((x - kf * P1) - kf * P2) - kf * P3;
     let r2 = r * r;
     // sin r = r − r³/3! + r⁵/5! − r⁷/7! + r⁹/9!, cos r = 1 − r²/2! + … + r¹⁰/10! (Horner).
-    let s = r + r * r2
+    let s = r + r
+        * r2
         * (-1.0 / 6.0 + r2 * (1.0 / 120.0 + r2 * (-1.0 / 5040.0 + r2 * (1.0 / 362_880.0))));
     let c = 1.0 - r2 * 0.5
         + r2 * r2
@@ -181,7 +182,9 @@ mod tests {
             let f = (v as f32).abs();
             (f32::from_bits(f.to_bits() + 1) - f) as f64
         };
-        let mut xs: Vec<f32> = (0..=400_000).map(|i| -4.0 + 8.0 * i as f32 / 400_000.0).collect();
+        let mut xs: Vec<f32> = (0..=400_000)
+            .map(|i| -4.0 + 8.0 * i as f32 / 400_000.0)
+            .collect();
         for k in -2..=2 {
             let b = (k as f64 * core::f64::consts::FRAC_PI_4 * 2.0) as f32;
             let mut v = b;
@@ -191,7 +194,14 @@ mod tests {
                 v = f32::from_bits(v.to_bits() + 1);
             }
         }
-        xs.extend([0.0, -0.0, core::f32::consts::PI, -core::f32::consts::PI, 4.0, -4.0]);
+        xs.extend([
+            0.0,
+            -0.0,
+            core::f32::consts::PI,
+            -core::f32::consts::PI,
+            4.0,
+            -4.0,
+        ]);
         for &x in &xs {
             let (s, c) = x.sin_cos_small();
             for (got, exact) in [(s, (x as f64).sin()), (c, (x as f64).cos())] {

@@ -969,7 +969,7 @@ fn limit_covariance<T: Real>(p: &mut Mat3<T>, max: T) {
     for i in 0..3 {
         let v = p[(i, i)];
         if v > max {
-            let f = (max / v).sqrt();
+            let f = (max / v).sqrt_ieee();
             for j in 0..3 {
                 p[(i, j)] *= f;
                 p[(j, i)] *= f;
