@@ -142,12 +142,12 @@ pub fn normalize_quat<T: Real>(q: nalgebra::Quaternion<T>) -> Quat<T> {
 
 /// [`Real::sin_cos_small`] for `f32`.
 fn sin_cos_f32(x: f32) -> (f32, f32) {
-    if !(x.abs() <= 4.0) {
+    if x.is_nan() || x.abs() > 4.0 {
         return nalgebra::ComplexField::sin_cos(x);
     }
     // π/2 = P1 + P2 + P3: P1 has 8 significant bits, so k·P1 and x − k·P1 are exact (|k| ≤ 3).
     const P1: f32 = 1.570_312_5;
-    const P2: f32 = 4.838_267_9e-4;
+    const P2: f32 = 4.838_268e-4;
     const P3: f32 = 2.563_283e-12;
     let y = x * core::f32::consts::FRAC_2_PI;
     let k = (if y < 0.0 { y - 0.5 } else { y + 0.5 }) as i32; // round half away from zero
