@@ -110,6 +110,7 @@ pub use state::{MagState, RobustState};
 
 use super::common::{self, Propagation};
 use super::{ImuSample, OrientationFilter, Status};
+use crate::real::{norm, normalize_quat};
 use crate::rotation::quat_from_rotvec;
 use crate::{Mat3, ParamError, Quat, Real, Vec3};
 
@@ -157,7 +158,7 @@ pub struct Robust<T: Real> {
 
 #[inline]
 fn ramp<T: Real>(k: T, n: u32) -> T {
-    let inv = T::one() / T::lit(n as f64);
+    let inv = T::one() / T::lit_u32(n);
     if inv > k {
         inv
     } else {
@@ -232,8 +233,40 @@ fn wrap_pi<T: Real>(a: T) -> T {
     }
 }
 
+/// One step of the Butterworth low-pass in increment form, element by element: with
+/// `e = y − u`, `y += Φ₁₁−1·e + Φ₁₂·ẏ` and `ẏ += Φ₂₁·e + Φ₂₂−1·ẏ`
+/// (`phi` = [`coeffs::butterworth_phi`]; the same operations as the vector expressions, in one
+/// pass over the elements).
+#[inline]
+fn butterworth_step<T: Real>(y: &mut [T], y_rate: &mut [T], u: &[T], phi: &[T; 4]) {
+    for ((y, v), u) in y.iter_mut().zip(y_rate.iter_mut()).zip(u) {
+        let e = *y - *u;
+        let v0 = *v;
+        *y += e * phi[0] + v0 * phi[1];
+        *v += e * phi[2] + v0 * phi[3];
+    }
+}
+
+/// The vertical of `E'` in the body frame, `q_E'_B* · z`, as nalgebra's rotation
+/// `v' = v + w·t + u × t`, `t = 2·(u × v)` (`u` the vector part of `q*`) evaluates it for
+/// `v = z`, without its products by the zero and unit components of `z` (which change at most
+/// the sign of a zero result).
+#[inline]
+fn up_in_body<T: Real>(q_e1_b: &Quat<T>) -> Vec3<T> {
+    let (a, b, c, w) = (-q_e1_b.i, -q_e1_b.j, -q_e1_b.k, q_e1_b.w);
+    let two = T::lit(2.0);
+    // t = 2·(u × z) = 2·(b, −a, 0)
+    let (tx, ty) = (b * two, -a * two);
+    // u × t with t_z = 0
+    let (cx, cy, cz) = (-(c * ty), c * tx, a * ty - b * tx);
+    Vec3::new(tx * w + cx, ty * w + cy, cz + T::one())
+}
+
+/// Every component finite and the squared norm finite: a NaN or infinite component makes the
+/// squared norm NaN or infinite, so the squared norm alone decides.
+#[inline]
 fn vec_ok<T: Real>(v: &Vec3<T>) -> bool {
-    v.iter().all(|c| c.is_finite_val()) && v.norm_squared().is_finite_val()
+    v.norm_squared().is_finite_val()
 }
 
 impl<T: Real> Robust<T> {
@@ -346,7 +379,14 @@ impl<T: Real> Robust<T> {
         if !self.dt_ok(dt_s) {
             return Status::DT_INVALID;
         }
-        let p = self.params;
+        self.gyr_step(gyr_rad_s, dt_s).0
+    }
+
+    /// [`Self::update_gyr`] after its `dt` check; also returns `q_E'_B = q_E'_I ⊗ q_I_B` after
+    /// the step and the vertical bias variance `u_Bᵀ·P·u_B` when it formed them (a valid gyro
+    /// row), for the accelerometer step to reuse.
+    fn gyr_step(&mut self, gyr_rad_s: &Vec3<T>, dt_s: T) -> (Status, Option<(Quat<T>, T)>) {
+        let p = &self.params;
         let s = &mut self.state;
         // Data gap: a step well above the nominal one (a running mean of the other steps).
         let gap = s.dt_nominal_s > T::zero() && dt_s > p.gap_factor * s.dt_nominal_s;
@@ -357,7 +397,7 @@ impl<T: Real> Robust<T> {
                 dt_s
             };
         }
-        let invalid = !vec_ok(gyr_rad_s) || gyr_rad_s.norm() > p.max_gyr_rad_s;
+        let invalid = !vec_ok(gyr_rad_s) || norm(gyr_rad_s) > p.max_gyr_rad_s;
         let saturated = !invalid && p.common.limits.gyr_saturated(gyr_rad_s);
         if invalid || saturated {
             // The rate over this step is unknown: extrapolate the previous valid one (zero-order
@@ -368,16 +408,16 @@ impl<T: Real> Robust<T> {
             let mut status = Status::GYR_INVALID;
             if saturated {
                 status = Status::GYR_SATURATED;
-                start_recovery(s, &p);
+                start_recovery(s, p);
             }
             if s.has_rate {
                 let w = s.last_w_rad_s;
                 propagate_i_b(s, &w, dt_s, p.common.propagation);
             }
-            return status | recovery_tick(s, dt_s);
+            return (status | recovery_tick(s, dt_s), None);
         }
-        self.coeffs.for_gyr(&p, dt_s);
-        let c = self.coeffs;
+        self.coeffs.for_gyr(p, dt_s);
+        let c = &self.coeffs;
         let s = &mut self.state;
         let mut status = Status::GYR_USED;
 
@@ -410,7 +450,7 @@ impl<T: Real> Robust<T> {
             let r = p.bias_sigma_rest_rad_s * p.bias_sigma_rest_rad_s / dt_s;
             let e = s.rest_gyr_lp - s.bias_rad_s;
             let hs = [Vec3::x(), Vec3::y(), Vec3::z()];
-            bias_update(s, &hs, &[e.x, e.y, e.z], r, p.bias_clip_rad_s, None);
+            bias_update(s, &hs, &[e.x, e.y, e.z], r, p.bias_clip_rad_s, None, None);
         }
 
         // Strapdown integration in the almost-inertial frame I. Over a gap the rate is known
@@ -419,8 +459,8 @@ impl<T: Real> Robust<T> {
         // `gap_recovery_min_rad` the attitude counts as uncertain and a recovery starts.
         let w = gyr_rad_s - s.bias_rad_s;
         let w_step = if gap && s.has_rate {
-            if (w - s.last_w_rad_s).norm() * dt_s * T::lit(0.5) > p.gap_recovery_min_rad {
-                start_recovery(s, &p);
+            if norm(&(w - s.last_w_rad_s)) * dt_s * T::lit(0.5) > p.gap_recovery_min_rad {
+                start_recovery(s, p);
             }
             (w + s.last_w_rad_s) * T::lit(0.5)
         } else {
@@ -435,13 +475,16 @@ impl<T: Real> Robust<T> {
         let r = p.acc_gate_lever_arm_m;
         let a_rot = (s.acc_gate_w_lp.norm_squared() + dw.norm() / dt_s) * r;
         s.acc_gate_rot_m_s2 += (a_rot - s.acc_gate_rot_m_s2) * c.k_gate_gyr;
-        s.last_rate_rad_s = w.norm();
+        s.last_rate_rad_s = norm(&w);
         s.last_w_rad_s = w;
         s.has_rate = true;
         propagate_i_b(s, &w_step, dt_s, p.common.propagation);
-        let up_b = (s.q_e1_i * s.q_i_b).inverse() * Vec3::z();
-        s.unc.predict(s.last_rate_rad_s, dt_s, &s.bias_p, &up_b);
-        status | recovery_tick(s, dt_s)
+        let q_e1_b = s.q_e1_i * s.q_i_b;
+        let up_b = up_in_body(&q_e1_b);
+        let p_up = up_b.dot(&(s.bias_p * up_b));
+        s.unc
+            .predict_with_vertical_var(s.last_rate_rad_s, dt_s, p_up);
+        (status | recovery_tick(s, dt_s), Some((q_e1_b, p_up)))
     }
 
     /// Corrects the inclination with one accelerometer sample (specific force, m/s², body
@@ -450,28 +493,35 @@ impl<T: Real> Robust<T> {
         if !self.dt_ok(dt_s) {
             return Status::DT_INVALID;
         }
-        if !vec_ok(acc_m_s2) || acc_m_s2.norm() > self.params.max_acc_m_s2 {
+        self.acc_step(acc_m_s2, dt_s, None)
+    }
+
+    /// [`Self::update_acc`] after its `dt` check. `pre`: `q_E'_I ⊗ q_I_B` and `u_Bᵀ·P·u_B` of
+    /// the current state if the caller has them (the same products, so the same bits), else
+    /// formed here.
+    fn acc_step(&mut self, acc_m_s2: &Vec3<T>, dt_s: T, pre: Option<(Quat<T>, T)>) -> Status {
+        if !vec_ok(acc_m_s2) || norm(acc_m_s2) > self.params.max_acc_m_s2 {
             return Status::ACC_INVALID;
         }
         if self.params.common.limits.acc_saturated(acc_m_s2) {
             return Status::ACC_SATURATED;
         }
-        let acc_norm = acc_m_s2.norm();
+        let acc_norm = norm(acc_m_s2);
         if acc_norm < T::lit(ACC_ZERO_M_S2) {
             return Status::ACC_ZERO;
         }
-        let p = self.params;
+        let p = &self.params;
         if let Some(th) = p.common.acc_rejection_m_s2 {
             if (acc_norm - p.common.gravity_m_s2).abs() > th {
                 return Status::ACC_REJECTED;
             }
         }
-        self.coeffs.for_acc(&p, dt_s);
+        self.coeffs.for_acc(p, dt_s);
         if self.state.rest {
-            self.coeffs.for_acc_rest(&p, dt_s);
+            self.coeffs.for_acc_rest(p, dt_s);
         }
-        self.coeffs.for_acc_recovery(&p, dt_s);
-        let c = self.coeffs;
+        self.coeffs.for_acc_recovery(p, dt_s);
+        let c = &self.coeffs;
         let s = &mut self.state;
         let mut status = Status::empty();
 
@@ -558,18 +608,23 @@ impl<T: Real> Robust<T> {
         if recovering {
             status |= Status::RECOVERING;
             let a = s.q_e1_i * s.acc_gate_lp_i;
-            let tilt = (a.x * a.x + a.y * a.y).sqrt().atan2(a.z);
-            extend_recovery(s, &p, tilt);
+            let tilt = (a.x * a.x + a.y * a.y).sqrt_ieee().atan2(a.z);
+            extend_recovery(s, p, tilt);
         }
 
         // Low-pass the specific force in the almost-inertial frame.
         s.acc_n = sat_inc(s.acc_n);
         s.acc_time_s = (s.acc_time_s + dt_s).min(T::lit(TIME_MAX_S));
-        let c_e1_b = (s.q_e1_i * s.q_i_b).to_rotation_matrix().into_inner();
-        if T::lit(s.acc_n as f64) * dt_s < p.tau_acc_s.max(p.common.init_period_s) {
+        let (q_e1_b, p_up) = pre.unwrap_or_else(|| {
+            let q = s.q_e1_i * s.q_i_b;
+            let u = up_in_body(&q);
+            (q, u.dot(&(s.bias_p * u)))
+        });
+        let c_e1_b = q_e1_b.to_rotation_matrix().into_inner();
+        if T::lit_u32(s.acc_n) * dt_s < p.tau_acc_s.max(p.common.init_period_s) {
             // Start-up (the fast-convergence phase): the running mean of the samples so far,
             // no lag to speak of.
-            let inv_n = T::one() / T::lit(s.acc_n as f64);
+            let inv_n = T::one() / T::lit_u32(s.acc_n);
             s.acc_lp_i += (acc_i - s.acc_lp_i) * inv_n;
             s.c_lp += (c_e1_b - s.c_lp) * inv_n;
         } else {
@@ -580,24 +635,28 @@ impl<T: Real> Robust<T> {
             } else {
                 [c.acc_phi11m1, c.acc_phi12, c.acc_phi21, c.acc_phi22m1]
             };
-            let e = s.acc_lp_i - acc_i;
-            let v = s.acc_lp_rate_i;
-            s.acc_lp_i += e * phi[0] + v * phi[1];
-            s.acc_lp_rate_i += e * phi[2] + v * phi[3];
-            let e = s.c_lp - c_e1_b;
-            let v = s.c_lp_rate;
-            s.c_lp += e * phi[0] + v * phi[1];
-            s.c_lp_rate += e * phi[2] + v * phi[3];
+            butterworth_step(
+                s.acc_lp_i.as_mut_slice(),
+                s.acc_lp_rate_i.as_mut_slice(),
+                acc_i.as_slice(),
+                &phi,
+            );
+            butterworth_step(
+                s.c_lp.as_mut_slice(),
+                s.c_lp_rate.as_mut_slice(),
+                c_e1_b.as_slice(),
+                &phi,
+            );
         }
 
         // The smallest rotation (in E') that makes the filtered specific force vertical.
         let a = s.q_e1_i * s.acc_lp_i;
-        let n = a.norm();
+        let n = norm(&a);
         if !(n > T::lit(ACC_ZERO_M_S2)) {
             return status | Status::ACC_ZERO;
         }
         let a = a / n;
-        let horiz = (a.x * a.x + a.y * a.y).sqrt();
+        let horiz = (a.x * a.x + a.y * a.y).sqrt_ieee();
         let corr = if horiz > T::eps() {
             let angle = horiz.atan2(a.z);
             Vec3::new(a.y, -a.x, T::zero()) * (angle / horiz)
@@ -614,10 +673,9 @@ impl<T: Real> Robust<T> {
             p.tau_acc_s
         };
         let k = ramp(dt_s / tau, s.acc_n);
-        let resid = (acc_i - s.acc_lp_i).norm();
-        // Horizontal bias variance in E': rows x, y of C·P·Cᵀ's diagonal.
-        let (r0, r1) = (c_e1_b.row(0).transpose(), c_e1_b.row(1).transpose());
-        let p_h = r0.dot(&(s.bias_p * r0)) + r1.dot(&(s.bias_p * r1));
+        let resid = norm(&(acc_i - s.acc_lp_i));
+        // Horizontal bias variance in E': rows x, y of C·P·Cᵀ's diagonal, tr P − u_Bᵀ·P·u_B.
+        let p_h = uncertainty::horizontal_bias_var(&s.bias_p, p_up);
         s.unc.correct_tilt(k, resid, dt_s, p_h, p.tau_acc_s);
 
         if !s.acc_initialized {
@@ -632,13 +690,16 @@ impl<T: Real> Robust<T> {
             let sig = p.bias_sigma_motion_rad_s;
             // Loop-stability floor: the correction sees the drift through the low-pass (mean
             // delay τ_acc), so the bias loop must be slower than MOTION_LOOP_RATIO·τ_acc.
-            let pmax = h0.dot(&(s.bias_p * h0)).max(h1.dot(&(s.bias_p * h1))) / (dt_s * dt_s);
+            let ph0 = s.bias_p * h0;
+            let pmax = h0.dot(&ph0).max(h1.dot(&(s.bias_p * h1))) / (dt_s * dt_s);
             let r_floor = dt_s * pmax * T::lit(MOTION_LOOP_RATIO) * p.tau_acc_s;
-            let r = (sig * sig * dt_s).max(r_floor);
+            // Both finite and ≥ 0: a comparison is `max` without its NaN handling.
+            let r_white = sig * sig * dt_s;
+            let r = if r_floor > r_white { r_floor } else { r_white };
             // The measurement says nothing about the bias along the (low-passed) vertical; do
             // not let cross-covariances move that component (it is what drifts the 6D heading).
             let up = s.c_lp.row(2).transpose();
-            let n = up.norm();
+            let n = norm(&up);
             let keep = if n > T::lit(0.5) { Some(up / n) } else { None };
             bias_update(
                 s,
@@ -647,6 +708,7 @@ impl<T: Real> Robust<T> {
                 r,
                 p.bias_clip_rad_s,
                 keep,
+                Some(ph0),
             );
         }
         status
@@ -658,22 +720,27 @@ impl<T: Real> Robust<T> {
         if !self.dt_ok(dt_s) {
             return Status::DT_INVALID;
         }
+        self.mag_step(mag, dt_s)
+    }
+
+    /// [`Self::update_mag`] after its `dt` check.
+    fn mag_step(&mut self, mag: &Vec3<T>, dt_s: T) -> Status {
         if !vec_ok(mag) {
             return Status::MAG_INVALID;
         }
         if self.params.common.limits.mag_saturated(mag) {
             return Status::ACC_SATURATED;
         }
-        let norm = mag.norm();
+        let norm = norm(mag);
         if !(norm > T::zero()) {
             return Status::MAG_ZERO;
         }
         if !self.state.acc_initialized {
             return Status::empty();
         }
-        let p = self.params;
-        self.coeffs.for_mag(&p, dt_s);
-        let c = self.coeffs;
+        let p = &self.params;
+        self.coeffs.for_mag(p, dt_s);
+        let c = &self.coeffs;
         let s = &mut self.state;
 
         // Latency compensation, then the field in E' (heading-free): norm, dip, azimuth.
@@ -683,7 +750,7 @@ impl<T: Real> Robust<T> {
             *mag
         };
         let m = (s.q_e1_i * s.q_i_b) * mag;
-        let horiz = (m.x * m.x + m.y * m.y).sqrt();
+        let horiz = (m.x * m.x + m.y * m.y).sqrt_ieee();
         if !(horiz > norm * T::lit(MAG_MIN_HORIZONTAL)) {
             return Status::MAG_ZERO;
         }
@@ -691,7 +758,7 @@ impl<T: Real> Robust<T> {
         // Heading error after the current correction δ: rotating by ψ about z brings the
         // horizontal field of Rz(δ)·m_E' to magnetic north (+y, or azimuth `declination_rad`
         // east of it): ψ = atan2(m_x, m_y) − declination of that vector.
-        let (sd, cd) = s.delta_rad.sin_cos();
+        let (sd, cd) = s.delta_rad.sin_cos_small(); // δ is wrapped to (−π, π]
         let mx = cd * m.x - sd * m.y;
         let my = sd * m.x + cd * m.y;
         let psi = if p.common.declination_rad == T::zero() {
@@ -790,7 +857,7 @@ impl<T: Real> Robust<T> {
         if recovering {
             gain = gain.max(c.k_mag_rec);
             status |= Status::RECOVERING;
-            extend_recovery(s, &p, psi.abs());
+            extend_recovery(s, p, psi.abs());
         }
         let step = psi * gain;
         s.delta_rad = wrap_pi(s.delta_rad + step);
@@ -802,7 +869,15 @@ impl<T: Real> Robust<T> {
             let r_e1_b = (s.q_e1_i * s.q_i_b).to_rotation_matrix().into_inner();
             let h = r_e1_b.row(2).transpose() * dt_s;
             let sig = p.bias_sigma_mag_rad_s;
-            bias_update(s, &[h], &[-step], sig * sig * dt_s, p.bias_clip_rad_s, None);
+            bias_update(
+                s,
+                &[h],
+                &[-step],
+                sig * sig * dt_s,
+                p.bias_clip_rad_s,
+                None,
+                None,
+            );
         }
         status
     }
@@ -813,18 +888,25 @@ impl<T: Real> Robust<T> {
 /// `keep_axis = Some(u)` (unit) the gain is projected so that the component along `u` is not
 /// changed (in the spirit of observability-constrained filters, e.g. Hesch et al., *Consistency analysis and
 /// improvement of vision-aided inertial navigation*, IEEE T-RO 30(1), 2014, for the unobservable
-/// yaw of VINS), and the covariance follows by the Joseph form.
-fn bias_update<T: Real>(
+/// yaw of VINS), and the covariance follows by the Joseph form. `ph0`: `P·h₀` if the caller has
+/// formed it with the current `P` (the same product, so the same bits). Each call site has its
+/// own `N`, so inlining it duplicates no code.
+#[inline(always)]
+fn bias_update<T: Real, const N: usize>(
     s: &mut RobustState<T>,
-    hs: &[Vec3<T>],
-    zs: &[T],
+    hs: &[Vec3<T>; N],
+    zs: &[T; N],
     r: T,
     clip: T,
     keep_axis: Option<Vec3<T>>,
+    ph0: Option<Vec3<T>>,
 ) {
     let mut delta = Vec3::zeros();
-    for (h, z) in hs.iter().zip(zs) {
-        let ph = s.bias_p * h;
+    for (i, (h, z)) in hs.iter().zip(zs).enumerate() {
+        let ph = match ph0 {
+            Some(ph) if i == 0 => ph,
+            _ => s.bias_p * h,
+        };
         let sv = h.dot(&ph) + r;
         if !(sv > T::zero() && sv.is_finite_val()) {
             continue;
@@ -844,12 +926,23 @@ fn bias_update<T: Real>(
                 let k0 = ph / sv;
                 let k = k0 - u * u.dot(&k0);
                 delta += k * innov;
-                let kph = k * ph.transpose();
-                s.bias_p += k * k.transpose() * sv - kph - kph.transpose();
+                // Entry by entry in the order of `P += k·kᵀ·sv − k·phᵀ − (k·phᵀ)ᵀ`.
+                for j in 0..3 {
+                    for i in 0..3 {
+                        s.bias_p[(i, j)] += k[i] * k[j] * sv - k[i] * ph[j] - k[j] * ph[i];
+                    }
+                }
             }
         }
     }
-    s.bias_p = (s.bias_p + s.bias_p.transpose()) * T::lit(0.5);
+    // P ← (P + Pᵀ)/2, the upper triangle mirrored.
+    for j in 0..3 {
+        for i in 0..=j {
+            let v = (s.bias_p[(i, j)] + s.bias_p[(j, i)]) * T::lit(0.5);
+            s.bias_p[(i, j)] = v;
+            s.bias_p[(j, i)] = v;
+        }
+    }
     for i in 0..3 {
         if !(s.bias_p[(i, i)] > T::zero()) {
             s.bias_p[(i, i)] = T::eps() * T::eps();
@@ -857,7 +950,17 @@ fn bias_update<T: Real>(
     }
     let b = s.bias_rad_s + delta;
     if vec_ok(&b) {
-        s.bias_rad_s = b.map(|x| x.max(-clip).min(clip));
+        // `b` is finite and `clip > 0` (validated): plain comparisons give `max(−clip).min(clip)`
+        // without the NaN handling of `max`/`min`.
+        s.bias_rad_s = b.map(|x| {
+            if x < -clip {
+                -clip
+            } else if x > clip {
+                clip
+            } else {
+                x
+            }
+        });
     }
 }
 
@@ -867,7 +970,7 @@ fn limit_covariance<T: Real>(p: &mut Mat3<T>, max: T) {
     for i in 0..3 {
         let v = p[(i, i)];
         if v > max {
-            let f = (max / v).sqrt();
+            let f = (max / v).sqrt_ieee();
             for j in 0..3 {
                 p[(i, j)] *= f;
                 p[(j, i)] *= f;
@@ -905,21 +1008,23 @@ impl<T: Real> OrientationFilter<T> for Robust<T> {
         if !self.dt_ok(sample.dt_s) {
             return Status::DT_INVALID;
         }
-        let mut st = self.update_gyr(&sample.gyr_rad_s, sample.dt_s);
+        // One `dt` check for the three steps; the accelerometer step reuses the gyro step's
+        // `q_E'_B` and `u_Bᵀ·P·u_B` (nothing changes the attitude or `P` between them).
+        let (mut st, pre) = self.gyr_step(&sample.gyr_rad_s, sample.dt_s);
         if let Some(a) = &sample.acc_m_s2 {
-            st |= self.update_acc(a, sample.dt_s);
+            st |= self.acc_step(a, sample.dt_s, pre);
         }
         if let (true, Some(m)) = (self.params.common.use_mag, &sample.mag) {
-            st |= self.update_mag(m, sample.dt_s);
+            st |= self.mag_step(m, sample.dt_s);
         }
         st
     }
 
     fn attitude(&self) -> Quat<T> {
         let s = &self.state;
-        let (sh, ch) = (s.delta_rad * T::lit(0.5)).sin_cos();
+        let (sh, ch) = (s.delta_rad * T::lit(0.5)).sin_cos_small();
         let rz = Quat::new_unchecked(nalgebra::Quaternion::new(ch, T::zero(), T::zero(), sh));
-        Quat::new_normalize((rz * s.q_e1_i * s.q_i_b).into_inner())
+        normalize_quat((rz * s.q_e1_i * s.q_i_b).into_inner())
     }
 
     /// Sets `q_E_B`; keeps the bias and the magnetic reference. The attitude is split as the
