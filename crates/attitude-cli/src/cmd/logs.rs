@@ -7,12 +7,13 @@ use super::eval::EvalResult;
 use super::run::{RunSummary, RUN_HEADER};
 use crate::cli::EvalMode;
 use crate::io::calib::Calibration;
-use crate::io::log::{magnetic_to_true, Event, FlightLog, Reference, ReferenceKind, ResetEvent};
+use crate::io::log::estimate as log_estimate;
+use crate::io::log::{magnetic_to_true, FlightLog, Reference, ReferenceKind, ResetEvent};
 use crate::io::CsvWriter;
 use crate::registry::{self, FilterName, Tuning};
 use anyhow::{bail, Result};
 use attitude::filter::robust::Robust;
-use attitude::filter::{ImuSample, OrientationFilter, Status};
+use attitude::filter::Status;
 use attitude::metrics::{
     error_quat, errors_of_error_quat, remove_heading_offset, signed_heading, AttitudeErrorStats,
     ErrorStats, HeadingOffset,
@@ -38,7 +39,7 @@ pub struct LogEstimate {
     pub status: Vec<Status>,
     /// The filter's 1σ of inclination and heading after each row (rad; after the magnetometer
     /// updates folded into the row), `None` for a filter that does not model it
-    /// ([`OrientationFilter::sigma_tilt_heading_rad`]: Mahony, Madgwick).
+    /// ([`attitude::filter::OrientationFilter::sigma_tilt_heading_rad`]: Mahony, Madgwick).
     pub sigma_rad: Vec<Option<(f64, f64)>>,
     /// Counts over the IMU rows.
     pub imu: RunSummary,
@@ -47,115 +48,64 @@ pub struct LogEstimate {
 }
 
 /// Runs `filter` over a flight log, the magnetometer as separate updates at its own time
-/// stamps: for the robust filter through `update_mag(m, dt_mag)` with `dt_mag` the time since
-/// the previous magnetometer sample (its time constants then hold whatever the two rates; a
-/// sample before the first accelerometer update, when there is no inclination to reference the
-/// heading to yet, is applied right after that update);
-/// Madgwick and Mahony take one sample with all sensors, so there the magnetometer sample is
-/// given with the next IMU sample (at most one IMU interval late; a second magnetometer sample
-/// within one IMU interval replaces the first and is counted as `mag` in the summary all the
-/// same). `calib` is applied to every sample first.
+/// stamps for the robust filter ([`crate::io::log::estimate::estimate_robust`]: `update_mag(m,
+/// dt_mag)` with `dt_mag` the time since the previous magnetometer sample; a sample before the
+/// first accelerometer update is applied right after that update); Madgwick and Mahony take
+/// one sample with all sensors, so there the magnetometer sample is given with the next IMU
+/// sample ([`crate::io::log::estimate::estimate_per_row`]: at most one IMU interval late; a
+/// second magnetometer sample within one IMU interval replaces the first and is counted as
+/// `mag` in the summary all the same). `calib` is applied to every sample first. The filter
+/// loops live in `attitude-io` so that Python's `attitude.run_log` runs the same code.
 pub fn estimate(
     log: &FlightLog,
     filter: FilterName,
     tuning: &Tuning,
     calib: Option<&Calibration>,
 ) -> Result<LogEstimate> {
-    let mut out = LogEstimate::default();
-    let imu_dt = |i: usize| interval_s(|k| log.imu[k].t_s, log.imu.len(), i);
-    let mag_dt = |m: usize| interval_s(|k| log.mag[k].t_s, log.mag.len(), m);
-    let cal_imu = |i: usize| {
-        let r = &log.imu[i];
-        match calib {
-            Some(c) => (c.gyr(&r.gyr_rad_s), c.acc(&r.acc_m_s2)),
-            None => (r.gyr_rad_s, r.acc_m_s2),
+    let calibrated;
+    let log = match calib {
+        Some(c) => {
+            calibrated = calibrated_log(log, c);
+            &calibrated
         }
-    };
-    let cal_mag = |m: usize| {
-        let v = log.mag[m].mag_ut;
-        calib.map_or(v, |c| c.mag(&v))
+        None => log,
     };
     let use_mag = !tuning.no_mag;
-    let events = log.events();
-    if filter.resolve() == FilterName::Robust {
-        let mut f = Robust::<f64>::new(registry::robust_params::<f64>(tuning)?)
+    let e = if filter.resolve() == FilterName::Robust {
+        let f = Robust::<f64>::new(registry::robust_params::<f64>(tuning)?)
             .map_err(|e| anyhow::anyhow!("robust: {e}"))?;
-        let mut pending = Status::empty();
-        // The heading needs an inclination: a magnetometer sample before the first
-        // accelerometer update is held and applied right after it (the latest one; an earlier
-        // held one is counted with an empty status).
-        let mut acc_seen = false;
-        let mut held: Option<usize> = None;
-        for ev in events {
-            match ev {
-                Event::Imu(i) => {
-                    let dt = imu_dt(i);
-                    let (g, a) = cal_imu(i);
-                    let mut st = f.update_gyr(&g, dt);
-                    if st != Status::DT_INVALID {
-                        st |= f.update_acc(&a, dt);
-                    }
-                    acc_seen |= st.contains(Status::ACC_USED);
-                    if acc_seen {
-                        if let Some(m) = held.take() {
-                            let sm = f.update_mag(&cal_mag(m), mag_dt(m));
-                            tally(&mut out.mag, sm);
-                            st |= sm;
-                        }
-                    }
-                    st |= pending;
-                    pending = Status::empty();
-                    tally(&mut out.imu, st);
-                    out.t_s.push(log.imu[i].t_s);
-                    out.q_nav_body.push(f.attitude());
-                    out.status.push(st);
-                    out.sigma_rad.push(Some(f.sigma_tilt_heading_rad()));
-                }
-                Event::Mag(m) if use_mag && !acc_seen => {
-                    if held.replace(m).is_some() {
-                        tally(&mut out.mag, Status::empty());
-                    }
-                }
-                Event::Mag(m) if use_mag => {
-                    let st = f.update_mag(&cal_mag(m), mag_dt(m));
-                    tally(&mut out.mag, st);
-                    pending |= st;
-                }
-                Event::Mag(_) => {}
-            }
-        }
-        if held.is_some() {
-            tally(&mut out.mag, Status::empty());
-        }
+        log_estimate::estimate_robust(log, f, use_mag)
     } else {
         let mut f = registry::build::<f64>(filter, tuning)?;
-        let mut mag = None;
-        for ev in events {
-            match ev {
-                Event::Imu(i) => {
-                    let (g, a) = cal_imu(i);
-                    let s = ImuSample {
-                        dt_s: imu_dt(i),
-                        gyr_rad_s: g,
-                        acc_m_s2: Some(a),
-                        mag: mag.take(),
-                    };
-                    let st = f.update(&s);
-                    tally(&mut out.imu, st);
-                    out.t_s.push(log.imu[i].t_s);
-                    out.q_nav_body.push(f.attitude());
-                    out.status.push(st);
-                    out.sigma_rad.push(f.sigma_tilt_heading_rad());
-                }
-                Event::Mag(m) if use_mag => {
-                    mag = Some(cal_mag(m));
-                    tally(&mut out.mag, Status::MAG_USED);
-                }
-                Event::Mag(_) => {}
-            }
-        }
+        log_estimate::estimate_per_row(log, f.as_mut(), use_mag)
+    };
+    let mut out = LogEstimate {
+        t_s: e.t_s,
+        q_nav_body: e.q_nav_body,
+        status: e.status,
+        sigma_rad: e.sigma_rad,
+        ..LogEstimate::default()
+    };
+    for st in &out.status {
+        tally(&mut out.imu, *st);
+    }
+    for st in &e.mag_status {
+        tally(&mut out.mag, *st);
     }
     Ok(out)
+}
+
+/// A copy of `log` with `c` applied to every gyro, accelerometer and magnetometer sample.
+pub fn calibrated_log(log: &FlightLog, c: &Calibration) -> FlightLog {
+    let mut l = log.clone();
+    for r in &mut l.imu {
+        r.gyr_rad_s = c.gyr(&r.gyr_rad_s);
+        r.acc_m_s2 = c.acc(&r.acc_m_s2);
+    }
+    for m in &mut l.mag {
+        m.mag_ut = c.mag(&m.mag_ut);
+    }
+    l
 }
 
 /// Counts one row (or magnetometer update) in and out with its status flags.
@@ -163,18 +113,6 @@ fn tally(s: &mut RunSummary, st: Status) {
     s.rows_in += 1;
     s.rows_out += 1;
     s.count(st);
-}
-
-/// The interval ending at sample `i` of a series of `n` times (sample 0: the first interval;
-/// NaN for a single sample).
-fn interval_s(t: impl Fn(usize) -> f64, n: usize, i: usize) -> f64 {
-    if i > 0 {
-        t(i) - t(i - 1)
-    } else if n > 1 {
-        t(1) - t(0)
-    } else {
-        f64::NAN
-    }
 }
 
 /// `attitude run LOG -o OUT`: writes one row per IMU sample (RUN_HEADER columns).

@@ -19,6 +19,7 @@
 
 #[cfg(feature = "dataflash")]
 pub mod dataflash;
+pub mod estimate;
 #[cfg(feature = "ros2")]
 pub mod ros2;
 #[cfg(feature = "ulog")]

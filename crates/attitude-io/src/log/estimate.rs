@@ -1,0 +1,157 @@
+//! A filter run over a [`FlightLog`]: the one implementation behind `attitude run LOG` (the CLI)
+//! and `attitude.run_log` (Python), so that both give the same numbers bit for bit.
+//!
+//! The robust filter takes the magnetometer as separate updates at its own time stamps
+//! ([`estimate_robust`]); Mahony and Madgwick take one sample with all sensors, so there each
+//! magnetometer sample rides on the next IMU row ([`estimate_per_row`], [`samples_on_imu_rows`]).
+
+use super::{Event, FlightLog};
+use attitude::filter::robust::Robust;
+use attitude::filter::{ImuSample, OrientationFilter, Status};
+use attitude::Quat;
+
+/// The filter's output over a flight log: one attitude per IMU sample.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LogEstimate {
+    /// IMU sample times, s.
+    pub t_s: Vec<f64>,
+    /// `q_enu_flu` after each IMU sample (magnetic north).
+    pub q_nav_body: Vec<Quat<f64>>,
+    /// Status of each row: the IMU sample's, with those of the magnetometer updates since the
+    /// previous row.
+    pub status: Vec<Status>,
+    /// The filter's 1σ of inclination and heading after each row (rad; after the magnetometer
+    /// updates folded into the row), `None` for a filter that does not model it
+    /// ([`OrientationFilter::sigma_tilt_heading_rad`]: Mahony, Madgwick).
+    pub sigma_rad: Vec<Option<(f64, f64)>>,
+    /// The status of each magnetometer sample used (one entry per sample of
+    /// [`FlightLog::mag`] when the magnetometer is used, none otherwise): the robust filter's
+    /// update status (empty for a sample held before the first accelerometer update and then
+    /// replaced by a later one); `MAG_USED` for the per-row filters.
+    pub mag_status: Vec<Status>,
+}
+
+/// The interval ending at sample `i` of a series of `n` times (sample 0: the first interval;
+/// NaN for a single sample).
+pub fn interval_s(t: impl Fn(usize) -> f64, n: usize, i: usize) -> f64 {
+    if i > 0 {
+        t(i) - t(i - 1)
+    } else if n > 1 {
+        t(1) - t(0)
+    } else {
+        f64::NAN
+    }
+}
+
+/// `dt` of IMU row `i`: `t_i − t_(i−1)` (row 0: the first interval).
+pub fn imu_dt_s(log: &FlightLog, i: usize) -> f64 {
+    interval_s(|k| log.imu[k].t_s, log.imu.len(), i)
+}
+
+/// `dt_mag` of magnetometer sample `m`: the time since the previous magnetometer sample
+/// (sample 0: the first interval).
+pub fn mag_dt_s(log: &FlightLog, m: usize) -> f64 {
+    interval_s(|k| log.mag[k].t_s, log.mag.len(), m)
+}
+
+/// Runs the robust filter over a flight log, the magnetometer as separate updates at its own
+/// time stamps: per IMU row `update_gyr(ω, dt)` then `update_acc(a, dt)` (not after a
+/// `DT_INVALID` gyro update), per magnetometer sample `update_mag(m, dt_mag)` with `dt_mag` the
+/// time since the previous magnetometer sample (the filter's time constants then hold whatever
+/// the two rates). The heading needs an inclination: a magnetometer sample before the first
+/// accelerometer update is held and applied right after that update (the latest one; an
+/// earlier held one is counted with an empty status). Without `use_mag` the magnetometer is
+/// ignored.
+pub fn estimate_robust(log: &FlightLog, mut f: Robust<f64>, use_mag: bool) -> LogEstimate {
+    let mut out = LogEstimate::default();
+    let mut pending = Status::empty();
+    let mut acc_seen = false;
+    let mut held: Option<usize> = None;
+    for ev in log.events() {
+        match ev {
+            Event::Imu(i) => {
+                let dt = imu_dt_s(log, i);
+                let r = &log.imu[i];
+                let mut st = f.update_gyr(&r.gyr_rad_s, dt);
+                if st != Status::DT_INVALID {
+                    st |= f.update_acc(&r.acc_m_s2, dt);
+                }
+                acc_seen |= st.contains(Status::ACC_USED);
+                if acc_seen {
+                    if let Some(m) = held.take() {
+                        let sm = f.update_mag(&log.mag[m].mag_ut, mag_dt_s(log, m));
+                        out.mag_status.push(sm);
+                        st |= sm;
+                    }
+                }
+                st |= pending;
+                pending = Status::empty();
+                out.t_s.push(r.t_s);
+                out.q_nav_body.push(f.attitude());
+                out.status.push(st);
+                out.sigma_rad.push(Some(f.sigma_tilt_heading_rad()));
+            }
+            Event::Mag(m) if use_mag && !acc_seen => {
+                if held.replace(m).is_some() {
+                    out.mag_status.push(Status::empty());
+                }
+            }
+            Event::Mag(m) if use_mag => {
+                let st = f.update_mag(&log.mag[m].mag_ut, mag_dt_s(log, m));
+                out.mag_status.push(st);
+                pending |= st;
+            }
+            Event::Mag(_) => {}
+        }
+    }
+    if held.is_some() {
+        out.mag_status.push(Status::empty());
+    }
+    out
+}
+
+/// The flight log as one filter sample per IMU row: `dt` from the IMU stamps, and each
+/// magnetometer sample as `mag` on the next IMU row in [`FlightLog::events`] order (at most one
+/// IMU interval late; a second sample within one IMU interval replaces the first). Without
+/// `use_mag` no row has `mag`.
+pub fn samples_on_imu_rows(log: &FlightLog, use_mag: bool) -> Vec<ImuSample<f64>> {
+    let mut out = Vec::with_capacity(log.imu.len());
+    let mut mag = None;
+    for ev in log.events() {
+        match ev {
+            Event::Imu(i) => {
+                let r = &log.imu[i];
+                out.push(ImuSample {
+                    dt_s: imu_dt_s(log, i),
+                    gyr_rad_s: r.gyr_rad_s,
+                    acc_m_s2: Some(r.acc_m_s2),
+                    mag: mag.take(),
+                });
+            }
+            Event::Mag(m) if use_mag => mag = Some(log.mag[m].mag_ut),
+            Event::Mag(_) => {}
+        }
+    }
+    out
+}
+
+/// Runs a one-sample-per-row filter (Mahony, Madgwick, or the robust filter through its
+/// [`OrientationFilter::update`]) over the rows of [`samples_on_imu_rows`].
+pub fn estimate_per_row(
+    log: &FlightLog,
+    f: &mut dyn OrientationFilter<f64>,
+    use_mag: bool,
+) -> LogEstimate {
+    let mut out = LogEstimate::default();
+    for (r, s) in log.imu.iter().zip(samples_on_imu_rows(log, use_mag)) {
+        let st = f.update(&s);
+        out.t_s.push(r.t_s);
+        out.q_nav_body.push(f.attitude());
+        out.status.push(st);
+        out.sigma_rad.push(f.sigma_tilt_heading_rad());
+    }
+    if use_mag {
+        out.mag_status = vec![Status::MAG_USED; log.mag.len()];
+    }
+    out
+}
