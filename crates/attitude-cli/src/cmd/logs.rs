@@ -117,10 +117,10 @@ fn tally(s: &mut RunSummary, st: Status) {
 
 /// `attitude run LOG -o OUT`: writes one row per IMU sample (RUN_HEADER columns).
 pub fn run_log(a: &crate::cli::RunArgs, input: &Path, out: &Path) -> Result<RunSummary> {
-    if a.offline {
+    if a.offline && a.filter.resolve() != FilterName::Robust {
         bail!(
-            "{}: --offline reads CSV logs; for a flight log run online (or convert it to CSV)",
-            input.display()
+            "--offline is available for the robust filter (the default), not {}",
+            a.filter.as_str()
         );
     }
     let log = FlightLog::open(input, &a.log_opts)?;
@@ -131,6 +131,9 @@ pub fn run_log(a: &crate::cli::RunArgs, input: &Path, out: &Path) -> Result<RunS
         Some(p) => Some(Calibration::load(p)?),
         None => None,
     };
+    if a.offline {
+        return run_log_offline(a, &log, calib.as_ref(), out);
+    }
     let est = estimate(&log, a.filter, &a.tuning, calib.as_ref())?;
     let mut w = CsvWriter::create(out, &RUN_HEADER)?;
     let nav = a.nav.into();
@@ -161,6 +164,88 @@ pub fn run_log(a: &crate::cli::RunArgs, input: &Path, out: &Path) -> Result<RunS
         log.mag_source.as_deref().unwrap_or("none"),
     );
     Ok(est.imu)
+}
+
+/// `attitude run LOG --offline -o OUT`: the whole-log smoother
+/// ([`attitude::filter::smoother::smooth_log`], docs/offline.md) over the log's IMU rows. The
+/// smoother takes one sample per row, so each magnetometer sample is given with the next IMU
+/// row ([`log_estimate::samples_on_imu_rows`]: at most one IMU interval late, the CSV path's
+/// `mag` on the IMU rows); the magnetometer latency the smoother measures from the log (unless
+/// `--mag-delay-s`) then includes that wait. Same columns as online, the smoother's σ.
+fn run_log_offline(
+    a: &crate::cli::RunArgs,
+    log: &FlightLog,
+    calib: Option<&Calibration>,
+    out: &Path,
+) -> Result<RunSummary> {
+    let calibrated;
+    let log = match calib {
+        Some(c) => {
+            calibrated = calibrated_log(log, c);
+            &calibrated
+        }
+        None => log,
+    };
+    let input = &log.path;
+    let params = registry::robust_params::<f64>(&a.tuning)?;
+    let samples = log_estimate::samples_on_imu_rows(log, !a.tuning.no_mag);
+    let smoother = log_estimate::smoother_params_for_rows(&samples);
+    let smoothed = attitude::filter::smoother::smooth_log(
+        &smoother,
+        params,
+        &samples,
+        a.tuning.mag_delay_s.is_none(),
+    )
+    .map_err(|e| anyhow::anyhow!("robust: {e}"))?;
+    if let Some(d) = smoothed.mag_delay_s {
+        eprintln!(
+            "{}: magnetometer latency estimated from the log: {:.1} ms",
+            input.display(),
+            d * 1e3
+        );
+    }
+    let est = smoothed.estimate;
+    let n = samples.len();
+    if est.attitude.len() != n
+        || est.status.len() != n
+        || est.sigma_tilt_rad.len() != n
+        || est.sigma_heading_rad.len() != n
+    {
+        bail!(
+            "internal error: offline estimate has {} rows for {n} IMU rows",
+            est.attitude.len()
+        );
+    }
+    let mut w = CsvWriter::create(out, &RUN_HEADER)?;
+    let nav = a.nav.into();
+    let mut summary = RunSummary::default();
+    for (k, r) in log.imu.iter().enumerate() {
+        let q = convert_nav(&est.attitude[k], NavFrame::Enu, nav);
+        let sigma = (est.sigma_tilt_rad[k], est.sigma_heading_rad[k]);
+        let st = est.status[k];
+        w.write_row_text(
+            &super::run::run_row(r.t_s, &q, Some(sigma)),
+            &st.to_string(),
+        )?;
+        tally(&mut summary, st);
+    }
+    w.finish()?;
+    let with_mag = samples.iter().filter(|s| s.mag.is_some()).count();
+    let mag = if a.tuning.no_mag {
+        "not used (--no-mag)".to_string()
+    } else {
+        format!("{with_mag} given with the next IMU row (offline smoother)")
+    };
+    eprintln!(
+        "{}: {} IMU samples ({}) → {} rows; {} magnetometer samples ({}) {mag}",
+        input.display(),
+        log.imu.len(),
+        log.imu_source,
+        n,
+        log.mag.len(),
+        log.mag_source.as_deref().unwrap_or("none"),
+    );
+    Ok(summary)
 }
 
 /// The heading of one stretch between onboard-estimator resets.

@@ -138,10 +138,108 @@ fn progress(input: &Path) -> Option<indicatif::ProgressBar> {
     Some(b)
 }
 
+/// File-name endings of flight logs. A file so named whose content is not a flight log is not
+/// skipped in folder mode: it is listed as failed (an empty or cut ULog would otherwise vanish
+/// from the run without a word).
+const FLIGHT_LOG_EXTENSIONS: [&str; 3] = ["ulg", "bin", "mcap"];
+
+/// One input of `run DIR -o OUT`: the log and the name of its output in `OUT`, or why it gets
+/// none.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FolderInput {
+    /// The CSV file, flight-log file or ROS 2 bag folder.
+    pub path: PathBuf,
+    /// The output's file name in `OUT`, or why the input cannot be run.
+    pub output: std::result::Result<String, String>,
+}
+
+/// The logs of a folder for `run DIR -o OUT`, sorted by path:
+/// - every `.csv` / `.csv.gz` file ([`log_files`]), output `OUT/<same name>` (gzip stays gzip),
+///   whatever its content (a ULog named `.csv` is run as a flight log, as the single-file path does);
+/// - every other file that is a flight log by content ([`crate::io::log::detect`]: ULog,
+///   DataFlash, MCAP), and every sub-folder holding `metadata.yaml` (a ROS 2 bag, one log),
+///   output `OUT/<full name>.csv` (`a.ulg` → `a.ulg.csv`, `a.BIN` → `a.BIN.csv`, bag `b/` →
+///   `b.csv`), so that two logs of the same stem in different formats never share an output;
+/// - a file named `*.ulg`, `*.bin`, `*.mcap` (any case) whose content is none of these: failed,
+///   with the reason.
+///
+/// Names starting with `.` are left out of the flight-log search (the writer's temporary files
+/// are `.<name>.tmp-…`). A flight log whose `<name>.csv` is already the output of a CSV file of
+/// the folder (`x.ulg` beside `x.ulg.csv`) fails with that reason instead of overwriting it.
+pub fn folder_inputs(dir: &Path) -> Result<Vec<FolderInput>> {
+    let csv = log_files(dir)?;
+    let mut inputs: Vec<FolderInput> = csv
+        .iter()
+        .map(|f| FolderInput {
+            path: f.clone(),
+            output: Ok(f
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default()),
+        })
+        .collect();
+    let taken: std::collections::HashSet<String> = inputs
+        .iter()
+        .filter_map(|i| i.output.clone().ok())
+        .collect();
+    let mut others: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("cannot read folder {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| !csv.contains(p))
+        .collect();
+    others.sort();
+    for path in others {
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        if name.starts_with('.') {
+            continue;
+        }
+        let flight = if path.is_dir() {
+            path.join("metadata.yaml").is_file()
+        } else if path.is_file() {
+            super::logs::is_flight_log(&path)
+        } else {
+            false
+        };
+        let output = if flight {
+            let out = format!("{name}.csv");
+            if taken.contains(&out) {
+                Err(format!(
+                    "its output {out} is also the output of the CSV file {out} of the folder; \
+                     rename one of them"
+                ))
+            } else {
+                Ok(out)
+            }
+        } else {
+            let ext = path
+                .extension()
+                .map(|e| e.to_string_lossy().to_ascii_lowercase());
+            match ext {
+                Some(e) if path.is_file() && FLIGHT_LOG_EXTENSIONS.contains(&e.as_str()) => {
+                    Err(format!(
+                        "named .{e} but not a flight log by content (no ULog, DataFlash or MCAP \
+                         header: empty or corrupt?)"
+                    ))
+                }
+                _ => continue,
+            }
+        };
+        inputs.push(FolderInput { path, output });
+    }
+    inputs.sort_by(|a, b| a.path.cmp(&b.path));
+    Ok(inputs)
+}
+
 fn run_folder(a: &RunArgs) -> Result<()> {
-    let files = log_files(&a.input)?;
+    let files = folder_inputs(&a.input)?;
     if files.is_empty() {
-        bail!("{}: no .csv or .csv.gz files", a.input.display());
+        bail!(
+            "{}: no .csv or .csv.gz files and no flight logs (ULog, DataFlash, ROS 2 bag)",
+            a.input.display()
+        );
     }
     if a.output.exists() && !a.output.is_dir() {
         bail!(
@@ -159,9 +257,11 @@ fn run_folder(a: &RunArgs) -> Result<()> {
         files
             .par_iter()
             .map(|f| {
-                let name = f.file_name().map(|n| n.to_os_string()).unwrap_or_default();
-                let out = a.output.join(name);
-                (f.clone(), run_file(a, f, &out, None))
+                let r = match &f.output {
+                    Ok(name) => run_file(a, &f.path, &a.output.join(name), None),
+                    Err(why) => Err(anyhow::anyhow!("{why}")),
+                };
+                (f.path.clone(), r)
             })
             .collect()
     });

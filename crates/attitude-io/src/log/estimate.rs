@@ -155,3 +155,23 @@ pub fn estimate_per_row(
     }
     out
 }
+
+/// The smoother's parameters for flight-log rows where only some rows carry the magnetometer
+/// ([`samples_on_imu_rows`]). The smoother weighs a magnetometer row as the average over the
+/// row's interval: measurement variance `R = σ_m²·τ_m / dt_row` (`mag_sigma_rad`, `mag_tau_s`,
+/// docs/offline.md). A magnetometer sample stands for the interval since the previous one,
+/// `dt_mag ≈ dt_row · N_rows / N_mag`, so `R = σ_m²·τ_m / dt_mag` is had with
+/// `τ_m' = τ_m · N_mag / N_rows`; without it a 98 Hz magnetometer on 248 Hz rows would weigh
+/// 0.4× and a 2 Hz one on 197 Hz rows 0.01× what the same field weighs on a CSV log with the
+/// magnetometer on every row. With the magnetometer on every row (or on none) this is the
+/// default.
+pub fn smoother_params_for_rows(
+    samples: &[ImuSample<f64>],
+) -> attitude::filter::smoother::SmootherParams {
+    let mut p = attitude::filter::smoother::SmootherParams::default();
+    let n_mag = samples.iter().filter(|s| s.mag.is_some()).count();
+    if n_mag > 0 && n_mag < samples.len() {
+        p.mag_tau_s *= n_mag as f64 / samples.len() as f64;
+    }
+    p
+}

@@ -1,0 +1,100 @@
+//! `attitude run LOG --offline` on real flight logs (`../shared/testdata/logs` or
+//! `$ATTITUDE_TESTDATA`; without them each test prints a line and passes): the whole-log
+//! smoother over the IMU rows, the magnetometer on the next IMU row, the same columns as online.
+//! The bound is the online filter's own error on the same log (docs/logs.md has the values).
+
+mod common;
+use common::{run, run_ok, stderr};
+use std::path::{Path, PathBuf};
+
+fn testdata(rel: &str) -> Option<PathBuf> {
+    let base = std::env::var_os("ATTITUDE_TESTDATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/testdata")
+        });
+    let p = base.join("logs").join(rel);
+    if p.exists() {
+        Some(p)
+    } else {
+        println!(
+            "{} not found (../shared/testdata or $ATTITUDE_TESTDATA): skipping",
+            p.display()
+        );
+        None
+    }
+}
+
+fn s(p: &Path) -> String {
+    p.to_string_lossy().into_owned()
+}
+
+/// `total_rmse_deg` of `attitude eval EST --truth LOG --csv`.
+fn total_rmse_deg(est: &Path, log: &Path) -> f64 {
+    let o = run_ok(&["eval", &s(est), "--truth", &s(log), "--csv"]);
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    let mut l = text.lines();
+    let head: Vec<&str> = l.next().unwrap().split(',').collect();
+    let row: Vec<&str> = l.next().unwrap().split(',').collect();
+    let k = head.iter().position(|h| *h == "total_rmse_deg").unwrap();
+    row[k].parse().unwrap()
+}
+
+#[test]
+fn offline_on_a_flight_log_against_the_simulators_truth() {
+    let Some(log) = testdata("px4/sitl_with_groundtruth.ulg") else {
+        return;
+    };
+    let d = tempfile::tempdir().unwrap();
+    let (on, off) = (d.path().join("on.csv"), d.path().join("off.csv"));
+    run_ok(&["run", &s(&log), "-o", &s(&on)]);
+    let o = run_ok(&["run", &s(&log), "--offline", "-o", &s(&off)]);
+    assert!(
+        stderr(&o).contains("given with the next IMU row (offline smoother)"),
+        "{}",
+        stderr(&o)
+    );
+    let (ton, toff) = (
+        std::fs::read_to_string(&on).unwrap(),
+        std::fs::read_to_string(&off).unwrap(),
+    );
+    assert_eq!(
+        ton.lines().next(),
+        toff.lines().next(),
+        "the same columns as online"
+    );
+    assert_eq!(toff.lines().count(), 2028 + 1, "one row per IMU sample");
+    assert_ne!(ton, toff, "the smoother's estimate, not the online one");
+    // Every row: a unit quaternion, finite positive σ, a status.
+    for line in toff.lines().skip(1) {
+        let c: Vec<&str> = line.split(',').collect();
+        let v: Vec<f64> = c[..10].iter().map(|x| x.parse().unwrap()).collect();
+        let n = (v[1] * v[1] + v[2] * v[2] + v[3] * v[3] + v[4] * v[4]).sqrt();
+        assert!((n - 1.0).abs() < 1e-9, "{line}");
+        assert!(
+            v[8] > 0.0 && v[8].is_finite() && v[9] > 0.0 && v[9].is_finite(),
+            "{line}"
+        );
+        assert!(c[10].contains("gyr"), "{line}");
+    }
+    let (eon, eoff) = (total_rmse_deg(&on, &log), total_rmse_deg(&off, &log));
+    println!("sitl_with_groundtruth.ulg vs ground truth: online {eon:.4}°, offline {eoff:.4}°");
+    assert!(eoff <= eon, "offline {eoff}° worse than online {eon}°");
+}
+
+#[test]
+fn offline_on_a_flight_log_is_robust_only() {
+    let Some(log) = testdata("ardupilot/test.BIN") else {
+        return;
+    };
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("m.csv");
+    let o = run(&["run", &s(&log), "-f", "mahony", "--offline", "-o", &s(&out)]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("--offline is available for the robust filter"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.exists());
+}
