@@ -18,7 +18,6 @@ use attitude::metrics::{
     error_quat, errors_of_error_quat, remove_heading_offset, signed_heading, AttitudeErrorStats,
     ErrorStats, HeadingOffset,
 };
-use attitude::rotation::frames::{convert_nav, NavFrame};
 use attitude::Quat;
 use std::path::Path;
 
@@ -136,19 +135,32 @@ pub fn run_log(a: &crate::cli::RunArgs, input: &Path, out: &Path) -> Result<RunS
     }
     let est = estimate(&log, a.filter, &a.tuning, calib.as_ref())?;
     let mut w = CsvWriter::create(out, &RUN_HEADER)?;
-    let nav = a.nav.into();
-    let rows = est.t_s.iter().zip(&est.q_nav_body).zip(&est.status);
-    for (((t, q), st), sigma) in rows.zip(&est.sigma_rad) {
-        let q = convert_nav(q, NavFrame::Enu, nav);
-        // The filter's σ after the row (robust); NaN where the filter has none (Mahony,
-        // Madgwick), as `run` on a CSV writes.
-        w.write_row_text(&super::run::run_row(*t, &q, *sigma), &st.to_string())?;
+    // The filter's σ after the row (robust); NaN where the filter has none (Mahony, Madgwick),
+    // as `run` on a CSV writes. `attitude.run_log` (Python) gives the same rows.
+    let LogEstimate {
+        t_s,
+        q_nav_body,
+        status,
+        sigma_rad,
+        imu,
+        mag,
+    } = est;
+    let n_rows = t_s.len();
+    let lib = log_estimate::LogEstimate {
+        t_s,
+        q_nav_body,
+        status,
+        sigma_rad,
+        mag_status: vec![],
+    };
+    for (row, st) in log_estimate::output_rows(&lib, a.nav.into()) {
+        w.write_row_text(&row, &st.to_string())?;
     }
     w.finish()?;
     let mag = if a.tuning.no_mag {
         "not used (--no-mag)".to_string()
     } else {
-        let d = est.mag.describe();
+        let d = mag.describe();
         format!(
             "separate updates: {}",
             d.split_once("; ").map_or("", |p| p.1)
@@ -159,11 +171,11 @@ pub fn run_log(a: &crate::cli::RunArgs, input: &Path, out: &Path) -> Result<RunS
         input.display(),
         log.imu.len(),
         log.imu_source,
-        est.t_s.len(),
+        n_rows,
         log.mag.len(),
         log.mag_source.as_deref().unwrap_or("none"),
     );
-    Ok(est.imu)
+    Ok(imu)
 }
 
 /// `attitude run LOG --offline -o OUT`: the whole-log smoother
@@ -187,50 +199,37 @@ fn run_log_offline(
         None => log,
     };
     let input = &log.path;
-    let params = registry::robust_params::<f64>(&a.tuning)?;
-    let samples = log_estimate::samples_on_imu_rows(log, !a.tuning.no_mag);
-    let smoother = log_estimate::smoother_params_for_rows(&samples);
-    let smoothed = attitude::filter::smoother::smooth_log(
-        &smoother,
-        params,
-        &samples,
+    let use_mag = !a.tuning.no_mag;
+    let (est, mag_delay_s) = log_estimate::estimate_offline(
+        log,
+        registry::robust_params::<f64>(&a.tuning)?,
+        use_mag,
         a.tuning.mag_delay_s.is_none(),
     )
-    .map_err(|e| anyhow::anyhow!("robust: {e}"))?;
-    if let Some(d) = smoothed.mag_delay_s {
+    .map_err(|e| anyhow::anyhow!("{e}"))?;
+    if let Some(d) = mag_delay_s {
         eprintln!(
             "{}: magnetometer latency estimated from the log: {:.1} ms",
             input.display(),
             d * 1e3
         );
     }
-    let est = smoothed.estimate;
-    let n = samples.len();
-    if est.attitude.len() != n
-        || est.status.len() != n
-        || est.sigma_tilt_rad.len() != n
-        || est.sigma_heading_rad.len() != n
-    {
-        bail!(
-            "internal error: offline estimate has {} rows for {n} IMU rows",
-            est.attitude.len()
-        );
-    }
+    let n = est.t_s.len();
     let mut w = CsvWriter::create(out, &RUN_HEADER)?;
-    let nav = a.nav.into();
     let mut summary = RunSummary::default();
-    for (k, r) in log.imu.iter().enumerate() {
-        let q = convert_nav(&est.attitude[k], NavFrame::Enu, nav);
-        let sigma = (est.sigma_tilt_rad[k], est.sigma_heading_rad[k]);
-        let st = est.status[k];
-        w.write_row_text(
-            &super::run::run_row(r.t_s, &q, Some(sigma)),
-            &st.to_string(),
-        )?;
+    for (row, st) in log_estimate::output_rows(&est, a.nav.into()) {
+        w.write_row_text(&row, &st.to_string())?;
         tally(&mut summary, st);
     }
     w.finish()?;
-    let with_mag = samples.iter().filter(|s| s.mag.is_some()).count();
+    let with_mag = if use_mag {
+        log_estimate::samples_on_imu_rows(log, true)
+            .iter()
+            .filter(|s| s.mag.is_some())
+            .count()
+    } else {
+        0
+    };
     let mag = if a.tuning.no_mag {
         "not used (--no-mag)".to_string()
     } else {

@@ -14,9 +14,9 @@ pub mod simulate;
 
 /// Formats `[w, x, y, z]` and ZYX Euler angles (degrees) of `q` as output values.
 pub(crate) fn quat_row(t_s: f64, q: &attitude::Quat<f64>) -> [f64; 8] {
-    let [w, x, y, z] = attitude::rotation::quat_to_wxyz(q);
-    let [r, p, yaw] = attitude::rotation::EulerZyx::from_quat(q).to_degrees();
-    [t_s, w, x, y, z, r, p, yaw]
+    // The first eight columns of `attitude run`'s rows (one implementation, in attitude-io).
+    let r = crate::io::log::estimate::run_row(t_s, q, None);
+    [r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7]]
 }
 
 /// The columns of an attitude output file.

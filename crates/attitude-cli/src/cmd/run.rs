@@ -32,20 +32,8 @@ pub(crate) fn run_row(
     q: &attitude::Quat<f64>,
     sigma_rad: Option<(f64, f64)>,
 ) -> [f64; 10] {
-    let a = super::quat_row(t_s, q);
-    let (st, sh) = sigma_rad.unwrap_or((f64::NAN, f64::NAN));
-    [
-        a[0],
-        a[1],
-        a[2],
-        a[3],
-        a[4],
-        a[5],
-        a[6],
-        a[7],
-        st.to_degrees(),
-        sh.to_degrees(),
-    ]
+    // One implementation for the CLI and Python's `attitude.run_log`.
+    crate::io::log::estimate::run_row(t_s, q, sigma_rad)
 }
 
 /// What one run did, for the summary line.

@@ -175,3 +175,85 @@ pub fn smoother_params_for_rows(
     }
     p
 }
+
+/// The whole-log smoother of `attitude run LOG --offline` over a flight log
+/// ([`attitude::filter::smoother::smooth_log`], docs/offline.md): the rows of
+/// [`samples_on_imu_rows`] (each magnetometer sample on the next IMU row), the parameters of
+/// [`smoother_params_for_rows`], `robust` for its online pass; with `measure_mag_delay` the
+/// magnetometer latency is measured from the log (returned; it includes the wait for the next
+/// IMU row). Every row gets the smoother's σ; [`LogEstimate::mag_status`] stays empty (the
+/// smoother reports per row only).
+pub fn estimate_offline(
+    log: &FlightLog,
+    robust: attitude::filter::robust::RobustParams<f64>,
+    use_mag: bool,
+    measure_mag_delay: bool,
+) -> Result<(LogEstimate, Option<f64>), String> {
+    let samples = samples_on_imu_rows(log, use_mag);
+    let smoothed = attitude::filter::smoother::smooth_log(
+        &smoother_params_for_rows(&samples),
+        robust,
+        &samples,
+        measure_mag_delay,
+    )
+    .map_err(|e| format!("robust: {e}"))?;
+    let e = smoothed.estimate;
+    let n = samples.len();
+    if [
+        e.attitude.len(),
+        e.status.len(),
+        e.sigma_tilt_rad.len(),
+        e.sigma_heading_rad.len(),
+    ]
+    .iter()
+    .any(|&k| k != n)
+    {
+        return Err(format!(
+            "internal error: offline estimate has {} rows for {n} IMU rows",
+            e.attitude.len()
+        ));
+    }
+    let out = LogEstimate {
+        t_s: log.imu.iter().map(|r| r.t_s).collect(),
+        q_nav_body: e.attitude,
+        status: e.status,
+        sigma_rad: e
+            .sigma_tilt_rad
+            .into_iter()
+            .zip(e.sigma_heading_rad)
+            .map(Some)
+            .collect(),
+        mag_status: vec![],
+    };
+    Ok((out, smoothed.mag_delay_s))
+}
+
+/// The values of one `attitude run` output row before its status: `t, q_w, q_x, q_y, q_z,
+/// roll_deg, pitch_deg, yaw_deg` of `q` (ZYX Euler angles in degrees) and `sigma_tilt_deg,
+/// sigma_heading_deg` (NaN without a σ): the columns of `attitude run`'s output
+/// (`attitude_cli::cmd::run::RUN_HEADER`), written by the CLI and returned by Python's
+/// `attitude.run_log` from this one function.
+pub fn run_row(t_s: f64, q: &Quat<f64>, sigma_rad: Option<(f64, f64)>) -> [f64; 10] {
+    let [w, x, y, z] = attitude::rotation::quat_to_wxyz(q);
+    let [r, p, yaw] = attitude::rotation::EulerZyx::from_quat(q).to_degrees();
+    let (st, sh) = sigma_rad.unwrap_or((f64::NAN, f64::NAN));
+    [t_s, w, x, y, z, r, p, yaw, st.to_degrees(), sh.to_degrees()]
+}
+
+/// The output rows of an estimate in the navigation frame `nav` (the estimate is ENU), with
+/// their statuses: what `attitude run LOG` writes, row by row.
+pub fn output_rows(
+    est: &LogEstimate,
+    nav: attitude::rotation::frames::NavFrame,
+) -> impl Iterator<Item = ([f64; 10], Status)> + '_ {
+    use attitude::rotation::frames::{convert_nav, NavFrame};
+    est.t_s
+        .iter()
+        .zip(&est.q_nav_body)
+        .zip(&est.status)
+        .zip(&est.sigma_rad)
+        .map(move |(((t, q), st), sigma)| {
+            let q = convert_nav(q, NavFrame::Enu, nav);
+            (run_row(*t, &q, *sigma), *st)
+        })
+}
