@@ -160,6 +160,27 @@ def read_log(path: Union[str, PathLike[str]], **column_options: Any) -> Dict[str
     magnetometer's own time stamps, quat_t/quat_ref (the reference attitude), reference,
     declination_rad, resets, notes and format."""
 
+def run_log(
+    path: Union[str, PathLike[str]],
+    filter: Literal["robust", "default", "mahony", "madgwick"] = "robust",
+    *,
+    offline: bool = False,
+    nav: Literal["enu", "ned"] = "enu",
+    instance: Optional[int] = None,
+    imu_topic: Optional[str] = None,
+    mag_topic: Optional[str] = None,
+    **params: Any,
+) -> Dict[str, Any]:
+    """``attitude run LOG`` on a flight log (ULog, DataFlash, ROS 2 bag), the CLI's own runner:
+    the robust filter takes the magnetometer at its own time stamps (update_mag), Mahony and
+    Madgwick with the next IMU row; offline=True is ``run LOG --offline`` (robust only).
+
+    Returns one (N,) array per output column of the CLI, bit for bit: t, q_w, q_x, q_y, q_z,
+    roll_deg, pitch_deg, yaw_deg, sigma_tilt_deg, sigma_heading_deg (float64) and status
+    (uint16 bits); also quat (N, 4), mag_status (uint16 per magnetometer update; empty
+    offline), mag_delay_s (offline: measured latency or None) and notes. params: the filter
+    class's keywords (use_mag=False is --no-mag)."""
+
 def dcm_from_quat(q: ArrayLike) -> FloatArray: ...
 def quat_from_dcm(c: ArrayLike) -> FloatArray: ...
 def rotvec_from_quat(q: ArrayLike) -> FloatArray: ...

@@ -11,6 +11,7 @@ mod log;
 mod metrics;
 mod offline;
 mod rotation;
+mod runlog;
 
 use attitude::filter::Status;
 use pyo3::prelude::*;
@@ -65,5 +66,6 @@ fn _attitude(m: &Bound<'_, PyModule>) -> PyResult<()> {
     metrics::register(m)?;
     rotation::register(m)?;
     log::register(m)?;
+    runlog::register(m)?;
     Ok(())
 }

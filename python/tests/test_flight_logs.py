@@ -61,3 +61,45 @@ def test_dataflash_options():
     assert len(d1["t"]) > 0 and not np.array_equal(d0["gyr"][: len(d1["t"])], d1["gyr"][: len(d0["t"])])
     with pytest.raises(ValueError):
         attitude.read_log(log_path("ardupilot", "test.BIN"), instance=7)
+
+
+RUN_COLUMNS = ["t", "q_w", "q_x", "q_y", "q_z", "roll_deg", "pitch_deg", "yaw_deg", "sigma_tilt_deg", "sigma_heading_deg"]
+
+
+@pytest.mark.parametrize(
+    "log,filt,kw,cli_args",
+    [
+        (("px4", "sample.ulg"), "robust", {}, []),
+        (("px4", "sample.ulg"), "robust", {"use_mag": False}, ["--no-mag"]),
+        (("px4", "sample.ulg"), "mahony", {}, ["-f", "mahony"]),
+        (("ardupilot", "test.BIN"), "robust", {"nav": "ned"}, ["--nav", "ned"]),
+        (("px4", "sitl_with_groundtruth.ulg"), "robust", {"offline": True}, ["--offline"]),
+    ],
+)
+def test_run_log_equals_cli_run_log(cli, tmp_path, log, filt, kw, cli_args):
+    """attitude.run_log is `attitude run LOG` bit for bit: every column, the status text."""
+    from conftest import read_cli_csv, run_cli
+
+    path = log_path(*log)
+    est = tmp_path / "est.csv"
+    run_cli(cli, "run", path, "-o", est, *cli_args)
+    c = read_cli_csv(est)
+    ours = attitude.run_log(path, filt, **kw)
+    assert len(ours["t"]) == len(c["t"]) > 0
+    for col in RUN_COLUMNS:
+        assert np.array_equal(ours[col], c[col], equal_nan=True), col
+    assert [attitude.Status.text(s) for s in ours["status"]] == list(c["status"])
+    assert np.array_equal(ours["quat"][:, 0], c["q_w"])
+    if filt == "robust" and not kw:
+        # The magnetometer at its own stamps: one update per sample, not per IMU row.
+        assert len(ours["mag_status"]) == len(attitude.read_log(path)["mag_t"])
+
+
+def test_run_log_refuses_what_the_cli_refuses():
+    path = log_path("ardupilot", "test.BIN")
+    with pytest.raises(ValueError, match="offline=True is available for the robust filter"):
+        attitude.run_log(path, "mahony", offline=True)
+    with pytest.raises(ValueError, match="unknown parameter"):
+        attitude.run_log(path, no_such=1)
+    with pytest.raises(FileNotFoundError):
+        attitude.run_log(path + ".absent")
