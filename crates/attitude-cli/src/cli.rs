@@ -116,10 +116,13 @@ pub struct RunArgs {
     /// Offline (whole-log) estimation: a Rauch–Tung–Striebel smoother over attitude, gyro bias
     /// and velocity (docs/offline.md), with the robust filter's rest and magnetic-disturbance
     /// flags and the magnetometer latency estimated from the log (printed; `--mag-delay-s`
-    /// overrides it). Keeps the whole log in memory (about 1.6 kB per row).
+    /// overrides it). Keeps the whole log in memory (about 1.6 kB per row). On a flight log the
+    /// magnetometer goes with the next IMU row (docs/cli.md, flight logs).
     #[arg(long)]
     pub offline: bool,
-    /// Input IMU log (`.csv`, `.csv.gz`), or a folder of logs (processed in parallel).
+    /// Input IMU log (`.csv`, `.csv.gz`, or a flight log: ULog, DataFlash, ROS 2 bag), or a
+    /// folder of logs (processed in parallel; flight logs found by content, output
+    /// `<name>.csv`, e.g. `flight.ulg` → `flight.ulg.csv`).
     pub input: PathBuf,
     /// Output file (`.gz` → gzip, `-` → stdout), or a folder when the input is a folder.
     /// Columns: t,q_w,q_x,q_y,q_z,roll_deg,pitch_deg,yaw_deg,sigma_tilt_deg,sigma_heading_deg,status
