@@ -94,7 +94,11 @@ fn robust_offline<'py>(
     ];
     if return_sigma {
         out.push(Array1::from_vec(sigma_tilt_deg).into_pyarray(py).into_any());
-        out.push(Array1::from_vec(sigma_heading_deg).into_pyarray(py).into_any());
+        out.push(
+            Array1::from_vec(sigma_heading_deg)
+                .into_pyarray(py)
+                .into_any(),
+        );
     }
     PyTuple::new(py, out)
 }
