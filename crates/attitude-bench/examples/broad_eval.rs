@@ -168,6 +168,7 @@ fn set_param(p: &mut RobustParams<f64>, kv: &str) {
         "mag_ref_tau_s" => p.mag_ref_tau_s = x,
         "mag_rejection_factor" => p.mag_rejection_factor = x,
         "mag_min_undisturbed_time_s" => p.mag_min_undisturbed_time_s = x,
+        "acc_gate" => p.acc_gate = b,
         _ => panic!("unknown parameter {k}"),
     }
 }

@@ -108,7 +108,7 @@
 #define ATT_OBJECT_ALIGN 8
 
 // Version of the saved-state byte format (bytes 4-5 of a saved state, little-endian).
-#define ATT_STATE_VERSION 2
+#define ATT_STATE_VERSION 3
 
 // Size of `AttRobustF32`, bytes.
 #define ATT_ROBUST_F32_SIZE 896
@@ -135,10 +135,10 @@
 #define ATT_INTEGRATOR_F64_SIZE 256
 
 // Bytes of a saved `AttRobustF32` state.
-#define ATT_ROBUST_F32_STATE_SIZE 400
+#define ATT_ROBUST_F32_STATE_SIZE 428
 
 // Bytes of a saved `AttRobustF64` state.
-#define ATT_ROBUST_F64_STATE_SIZE 756
+#define ATT_ROBUST_F64_STATE_SIZE 812
 
 // Bytes of a saved `AttMahonyF32` state.
 #define ATT_MAHONY_F32_STATE_SIZE 58

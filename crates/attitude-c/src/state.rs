@@ -149,8 +149,10 @@ impl<T: Real> SavedState<T> for RobustState<T> {
             acc_gate_w_lp,
             acc_gate_rot_m_s2,
             acc_gate_armed,
-            acc_ref_i,
-            acc_ref_rate_i,
+            acc_dv_i,
+            acc_snap_q_e1_i,
+            acc_snap_lp_i,
+            acc_snap_lp_rate_i,
             mag,
             unc,
         } = self;
@@ -187,8 +189,10 @@ impl<T: Real> SavedState<T> for RobustState<T> {
         vec3(v, acc_gate_w_lp);
         v.real(acc_gate_rot_m_s2);
         v.flag(acc_gate_armed);
-        vec3(v, acc_ref_i);
-        vec3(v, acc_ref_rate_i);
+        vec3(v, acc_dv_i);
+        v.quat(acc_snap_q_e1_i);
+        vec3(v, acc_snap_lp_i);
+        vec3(v, acc_snap_lp_rate_i);
         let MagState {
             heading_initialized,
             cur_n,

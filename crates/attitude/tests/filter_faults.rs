@@ -50,10 +50,11 @@ fn robust_meets_every_target_but_the_bursts() {
     );
 }
 
-/// With `acc_gate` on, the 4 s |f| = g burst too (and the rest still). The |f|-changing bursts
-/// stay above the "< 1.5° from 3 s after each burst" (docs/robustness.md).
+/// With `acc_gate` on, every target, the linear-acceleration bursts included (the gate rewinds
+/// the inclination to the start of a disagreement whose velocity change grows beyond a hand's,
+/// so nothing of the burst is left 3 s after it; docs/robustness.md).
 #[test]
-fn robust_with_the_accelerometer_gate_meets_every_target_but_acc_bursts() {
+fn robust_with_the_accelerometer_gate_meets_every_target() {
     check_all(
         "robust+gate",
         || {
@@ -63,7 +64,7 @@ fn robust_with_the_accelerometer_gate_meets_every_target_but_acc_bursts() {
             };
             Box::new(Robust::<f64>::new(p).unwrap())
         },
-        |s| *s != Scenario::AccBursts,
+        |_| true,
     );
 }
 

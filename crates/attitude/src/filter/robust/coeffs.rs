@@ -72,8 +72,6 @@ pub struct Coefficients<T> {
     pub acc_rec_dt_s: T,
     /// The recovery Butterworth transition matrix (`τ_acc_recovery`).
     pub acc_rec_phi: [T; 4],
-    /// The gate reference's Butterworth transition matrix (`acc_gate_ref_tau_s`).
-    pub acc_ref_phi: [T; 4],
     /// Gain of the accelerometer gate's short-term mean.
     pub k_acc_gate: T,
 
@@ -109,7 +107,6 @@ impl<T: Real> Default for Coefficients<T> {
             acc_rest_phi: [z; 4],
             acc_rec_dt_s: z,
             acc_rec_phi: [z; 4],
-            acc_ref_phi: [z; 4],
             k_acc_gate: z,
             k_mag_rec: z,
             mag_dt_s: z,
@@ -139,8 +136,6 @@ impl<T: Real> Coefficients<T> {
             self.acc_dt_s = dt_s;
             self.k_rest_acc = gain_from_tau(dt_s, p.rest_filter_tau_s);
             self.k_acc_gate = gain_from_tau(dt_s, p.acc_gate_tau_s);
-            self.acc_ref_phi =
-                butterworth_phi(dt_s.to_f64(), p.acc_gate_ref_tau_s.to_f64()).map(T::lit);
 
             let phi = butterworth_phi(dt_s.to_f64(), p.tau_acc_s.to_f64());
             self.acc_phi11m1 = T::lit(phi[0]);

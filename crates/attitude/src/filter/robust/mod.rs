@@ -84,15 +84,19 @@
 //! - A saturated accelerometer or magnetometer row is not used (`ACC_SATURATED`).
 //! - **Accelerometer gate** (`acc_gate`, off by default): a specific-force direction or norm
 //!   change that the gyro does not confirm is linear acceleration. The short-term mean of the
-//!   specific force in `I` (`acc_gate_tau_s`) is compared with a slow reference mean of *all*
-//!   samples (`acc_gate_ref_tau_s`; both compared at equal delay) and, when they disagree by more
-//!   than `acc_gate_angle_rad` (plus what the gyro's bias and scale-factor uncertainty and a
-//!   lever arm `acc_gate_lever_arm_m` explain) for longer than `acc_gate_min_time_s`, the
-//!   sample is rejected (`ACC_REJECTED`) and the inclination low-pass holds, for at most
-//!   `acc_gate_max_time_s`. The reference takes every sample so that the gate never judges by
-//!   what it let through itself (a gate against its own estimate locks out the accelerometer
-//!   for good once the estimate is off). Off by default: on BROAD's hand-held trials, whose
-//!   linear accelerations the low-pass in `I` already averages out, it costs accuracy.
+//!   specific force in `I` (`acc_gate_tau_s`) is compared with the inclination low-pass's own
+//!   output `LP(f_I)` (gravity in `I` as the filter believes it). A disagreement beyond
+//!   `acc_gate_angle_rad` (plus what the gyro's bias and scale-factor uncertainty and a lever
+//!   arm `acc_gate_lever_arm_m` explain) that lasts `acc_gate_min_time_s` *and* whose velocity
+//!   change `|∫(f_I − LP(f_I)) dt|` since it began exceeds `acc_gate_velocity_m_s` closes the
+//!   gate: the inclination (`q_E'_I` and the low-pass state) is **rewound** to its value when
+//!   the disagreement began, so the samples taken while the velocity grew leave nothing behind
+//!   (the estimate is right again after the burst, not 3 s later), and then held
+//!   (`ACC_REJECTED`) while the disagreement lasts, for at most `acc_gate_max_time_s`; no bias
+//!   is learned while the test disagrees. A hand-held IMU's linear acceleration reverses within
+//!   about a second (bounded velocity) and stays below the velocity bound; a vehicle's keeps
+//!   growing. Off by default: on BROAD's hand-held trials it still costs accuracy
+//!   (docs/robustness.md gives the numbers).
 
 // `!(x > y)` is deliberate throughout: it is also true when `x` is NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -481,39 +485,32 @@ impl<T: Real> Robust<T> {
         s.rest_acc_ok =
             (acc_m_s2 - s.rest_acc_lp).norm_squared() < p.rest_th_acc_m_s2 * p.rest_th_acc_m_s2;
 
-        // Gate: in the gyro-propagated frame I a tilt error moves the short-term mean and a
-        // slow reference mean of all samples (`acc_gate_ref_tau_s`) alike; a difference between them in direction or norm is a change of the
-        // specific force that the gyro does not confirm, i.e. linear acceleration (or a bad
-        // row). Such samples are rejected, like an innovation outside its gate in a Kalman
-        // filter (Bar-Shalom, Li & Kirubarajan, *Estimation with Applications to Tracking and
-        // Navigation*, 2001, Sec. 5.4), whose bound grows with the prediction's uncertainty:
-        // while samples are rejected the gyro alone carries the attitude and can drift by
-        // `σ_b·t` (bias, from its covariance) plus `k_sf·∫|ω|dt` (scale factor and
-        // misalignment, `acc_gate_scale_factor`). The norm test alone cannot see a direction
-        // change at |f| = g. Gated for `acc_gate_max_time_s` on end, the gate opens until the
-        // two agree again (the disagreement is then taken for a tilt error and corrected at the
-        // normal rate); during a recovery the gate is open.
+        // Gate: in the gyro-propagated frame I gravity stays put (up to the drift the bias and
+        // scale-factor uncertainty allow); a short-term mean of the specific force that leaves the
+        // inclination low-pass's output in direction or norm is a change the gyro does not
+        // confirm, i.e. linear acceleration (or a bad row). It is rejected, like an innovation
+        // outside its gate in a Kalman filter (Bar-Shalom, Li & Kirubarajan, *Estimation with
+        // Applications to Tracking and Navigation*, 2001, Sec. 5.4), whose bound grows with the
+        // prediction's uncertainty: while samples are rejected the gyro alone carries the
+        // attitude and can drift by `σ_b·t` plus `k_sf·∫|ω|dt`. It closes only once the
+        // velocity change since the disagreement began exceeds `acc_gate_velocity_m_s` (a hand
+        // reverses first), and then rewinds the inclination to where it was when the
+        // disagreement began. The norm test alone cannot see a direction change at |f| = g.
+        // Gated for `acc_gate_max_time_s` on end, the gate opens until the two agree again
+        // (the disagreement is then taken for a tilt error and corrected at the normal rate);
+        // during a recovery the gate is open.
         let acc_i = s.q_i_b * acc_m_s2;
         s.acc_gate_n = sat_inc(s.acc_gate_n);
         s.acc_gate_lp_i += (acc_i - s.acc_gate_lp_i) * ramp(c.k_acc_gate, s.acc_gate_n);
-        if s.acc_gate_n == 1 {
-            s.acc_ref_i = acc_i;
-        } else {
-            let phi = c.acc_ref_phi;
-            let (e, v) = (s.acc_ref_i - acc_i, s.acc_ref_rate_i);
-            s.acc_ref_i += e * phi[0] + v * phi[1];
-            s.acc_ref_rate_i += e * phi[2] + v * phi[3];
-        }
         let mut gated = false;
         if p.acc_gate
             && s.acc_initialized
             && s.acc_time_s > p.tau_acc_s
             && !(s.recovery_s > T::zero())
         {
-            // Both means lag a slowly turning input (a residual gyro bias turns I) by their
-            // delays (the Butterworth's DC group delay τ_ref, the first-order mean's τ_gate):
-            // compare at equal delay, ref + ṙef·(τ_ref − τ_gate).
-            let lp = s.acc_ref_i + s.acc_ref_rate_i * (p.acc_gate_ref_tau_s - p.acc_gate_tau_s);
+            // The filter's own estimate of the specific force's mean in I (held, and rewound,
+            // while gated).
+            let lp = s.acc_lp_i;
             let g = s.acc_gate_lp_i;
             let nl = lp.norm();
             let angle = lp.cross(&g).norm().atan2(lp.dot(&g));
@@ -525,11 +522,30 @@ impl<T: Real> Robust<T> {
                     + p_max.sqrt() * s.acc_gated_s
                     + p.acc_gate_scale_factor * s.acc_gated_rot_rad;
                 if !(angle <= allowed && norm_ok) {
+                    if !(s.acc_disagree_s > T::zero()) {
+                        // A disagreement begins: remember the inclination as it is now.
+                        s.acc_snap_q_e1_i = s.q_e1_i;
+                        s.acc_snap_lp_i = s.acc_lp_i;
+                        s.acc_snap_lp_rate_i = s.acc_lp_rate_i;
+                        s.acc_dv_i = Vec3::zeros();
+                    }
                     s.acc_disagree_s = (s.acc_disagree_s + dt_s).min(T::lit(TIME_MAX_S));
+                    s.acc_dv_i += (acc_i - lp) * dt_s;
                 } else {
                     s.acc_disagree_s = T::zero();
+                    s.acc_dv_i = Vec3::zeros();
                 }
-                if s.acc_disagree_s >= p.acc_gate_min_time_s {
+                let v2 = p.acc_gate_velocity_m_s * p.acc_gate_velocity_m_s;
+                if s.acc_disagree_s >= p.acc_gate_min_time_s
+                    && (s.acc_gated_s > T::zero() || !(s.acc_dv_i.norm_squared() < v2))
+                {
+                    if !(s.acc_gated_s > T::zero()) {
+                        // The gate closes: undo what the samples since the disagreement began
+                        // did to the inclination (they were this linear acceleration).
+                        s.q_e1_i = s.acc_snap_q_e1_i;
+                        s.acc_lp_i = s.acc_snap_lp_i;
+                        s.acc_lp_rate_i = s.acc_snap_lp_rate_i;
+                    }
                     s.acc_gated_s = (s.acc_gated_s + dt_s).min(T::lit(TIME_MAX_S));
                     s.acc_gated_rot_rad =
                         (s.acc_gated_rot_rad + s.last_rate_rad_s * dt_s).min(T::lit(TIME_MAX_S));
@@ -549,8 +565,7 @@ impl<T: Real> Robust<T> {
             }
         }
         if gated {
-            // The inclination low-pass holds; the reference above has taken the sample (it
-            // averages all of them, so the gate never judges by what it let through itself).
+            // The inclination low-pass holds.
             return status | Status::ACC_REJECTED;
         }
         let recovering = s.recovery_s > T::zero();
@@ -625,7 +640,15 @@ impl<T: Real> Robust<T> {
         }
         // Motion bias measurement: −c = dt·[LP{C_E'B}]_xy·e_b, once the low-pass has settled.
         // (Not during a recovery: its corrections remove an attitude error, not a bias.)
-        if p.motion_bias_estimation && !s.rest && !recovering && s.acc_time_s > p.tau_acc_s {
+        // (Nor while the gate's test disagrees: those corrections may be linear acceleration
+        // that the gate is about to rewind.)
+        let disagreeing = p.acc_gate && s.acc_disagree_s > T::zero();
+        if p.motion_bias_estimation
+            && !s.rest
+            && !recovering
+            && !disagreeing
+            && s.acc_time_s > p.tau_acc_s
+        {
             let h0 = s.c_lp.row(0).transpose() * dt_s;
             let h1 = s.c_lp.row(1).transpose() * dt_s;
             let sig = p.bias_sigma_motion_rad_s;

@@ -127,18 +127,19 @@ pub struct RobustParams<T> {
     /// trapezoidal rule's error bound for a rate that changes monotonically) exceeds this, rad.
     /// Default 0.25°.
     pub gap_recovery_min_rad: T,
-    /// Gate the accelerometer (reject samples whose short-term mean disagrees with a slow
-    /// reference mean for longer than `acc_gate_min_time_s`: sustained linear acceleration that
-    /// the gyro does not confirm). Default `false`: on BROAD's hand-held trials it costs
+    /// Gate the accelerometer (reject samples whose short-term mean disagrees with the
+    /// inclination low-pass for longer than `acc_gate_min_time_s` and by more than
+    /// `acc_gate_velocity_m_s` of velocity change: sustained linear acceleration that the gyro
+    /// does not confirm; the inclination is rewound to the start of the disagreement). Default `false`: on BROAD's hand-held trials it costs
     /// accuracy (docs/robustness.md gives the numbers); turn it on for vehicles, whose linear
     /// accelerations last seconds.
     pub acc_gate: bool,
     /// Time constant of the short-term mean of the specific force (in the almost-inertial
     /// frame) that the accelerometer gate compares with the long low-pass, s. Default 0.2 s.
     pub acc_gate_tau_s: T,
-    /// Delay of the gate's reference mean of all specific-force samples (a Butterworth like
-    /// the inclination's, but slower, so that a burst of several seconds stands out), s.
-    /// Default 20 s.
+    /// Not used any more (kept so that existing configurations still load): the gate used to
+    /// compare with a reference mean of all samples of this delay, s; it now compares with the
+    /// inclination low-pass's own output and rewinds it. Default 20 s.
     pub acc_gate_ref_tau_s: T,
     /// Accelerometer gate: largest angle between the short-term mean and the low-passed
     /// specific force, rad. In the gyro-propagated frame a true tilt error changes both alike;
@@ -160,6 +161,13 @@ pub struct RobustParams<T> {
     /// body-worn IMU's linear acceleration reverses within about a second (its velocity stays
     /// bounded) and the low-pass averages it out; a vehicle's lasts longer. Default 0.5 s.
     pub acc_gate_min_time_s: T,
+    /// The gate closes only once the velocity change since the disagreement began,
+    /// `|∫(f_I − f_ref) dt|`, exceeds this, m/s: a hand-held or body-worn IMU's velocity stays
+    /// within a few m/s and reverses, so its linear acceleration integrates to a bounded
+    /// velocity that the low-pass averages out; a vehicle's keeps growing. When the gate closes
+    /// the inclination is rewound to the start of the disagreement, so the samples that were
+    /// taken while the velocity grew are undone. Default 2 m/s.
+    pub acc_gate_velocity_m_s: T,
     /// After this long of continuous gating the gate opens until the means agree again, s.
     /// Default 6 s.
     pub acc_gate_max_time_s: T,
@@ -233,6 +241,7 @@ impl<T: Real> Default for RobustParams<T> {
             acc_gate_lever_arm_m: T::lit(0.1),
             acc_gate_norm: T::lit(0.06),
             acc_gate_min_time_s: T::lit(0.5),
+            acc_gate_velocity_m_s: T::lit(2.0),
             acc_gate_max_time_s: T::lit(6.0),
             max_dt_s: T::lit(1.0),
             max_gyr_rad_s: T::lit(1000.0),
@@ -297,6 +306,7 @@ impl<T: Real> RobustParams<T> {
             (self.acc_gate_lever_arm_m, "acc_gate_lever_arm_m"),
             (self.acc_gate_norm, "acc_gate_norm"),
             (self.acc_gate_min_time_s, "acc_gate_min_time_s"),
+            (self.acc_gate_velocity_m_s, "acc_gate_velocity_m_s"),
             (self.acc_gate_max_time_s, "acc_gate_max_time_s"),
             (self.max_dt_s, "max_dt_s"),
             (self.max_gyr_rad_s, "max_gyr_rad_s"),

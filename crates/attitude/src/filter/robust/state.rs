@@ -74,13 +74,16 @@ pub struct RobustState<T: Real> {
     pub acc_gate_w_lp: Vec3<T>,
     /// Low-passed rotation-induced specific force at the lever arm, m/s² (gate allowance).
     pub acc_gate_rot_m_s2: T,
-    /// The gate's reference: all specific-force samples in `I` through a Butterworth
-    /// low-pass of delay `acc_gate_ref_tau_s`, m/s².
-    pub acc_ref_i: Vec3<T>,
-    /// Its time derivative, m/s³.
-    pub acc_ref_rate_i: Vec3<T>,
     /// The gate may reject (false after it timed out, until the means agree again).
     pub acc_gate_armed: bool,
+    /// Velocity change in `I` since the current disagreement began, `∫(f_I − f_ref) dt`, m/s.
+    pub acc_dv_i: Vec3<T>,
+    /// `q_E'_I` when the current disagreement began (restored when the gate closes).
+    pub acc_snap_q_e1_i: Quat<T>,
+    /// The inclination low-pass output when the current disagreement began, m/s².
+    pub acc_snap_lp_i: Vec3<T>,
+    /// Its derivative then, m/s³.
+    pub acc_snap_lp_rate_i: Vec3<T>,
     /// Magnetometer part.
     pub mag: MagState<T>,
     /// Error variances of inclination and heading (the reported 1σ).
@@ -186,8 +189,10 @@ impl<T: Real> RobustState<T> {
             acc_gate_w_lp: z,
             acc_gate_rot_m_s2: T::zero(),
             acc_gate_armed: true,
-            acc_ref_i: z,
-            acc_ref_rate_i: z,
+            acc_dv_i: z,
+            acc_snap_q_e1_i: Quat::identity(),
+            acc_snap_lp_i: z,
+            acc_snap_lp_rate_i: z,
             mag: MagState::default(),
             unc: super::uncertainty::Uncertainty::initial(),
         }
@@ -220,8 +225,10 @@ impl<T: Real> RobustState<T> {
             && self.acc_disagree_s.is_finite_val()
             && self.acc_gate_rot_m_s2.is_finite_val()
             && v(&self.acc_gate_w_lp)
-            && v(&self.acc_ref_i)
-            && v(&self.acc_ref_rate_i)
+            && v(&self.acc_dv_i)
+            && q(&self.acc_snap_q_e1_i)
+            && v(&self.acc_snap_lp_i)
+            && v(&self.acc_snap_lp_rate_i)
             && self.unc.is_finite()
             && [
                 m.cur_norm,
