@@ -169,6 +169,7 @@ fn set_param(p: &mut RobustParams<f64>, kv: &str) {
         "mag_rejection_factor" => p.mag_rejection_factor = x,
         "mag_min_undisturbed_time_s" => p.mag_min_undisturbed_time_s = x,
         "acc_gate" => p.acc_gate = b,
+        "acc_gate_velocity_m_s" => p.acc_gate_velocity_m_s = x,
         _ => panic!("unknown parameter {k}"),
     }
 }

@@ -135,10 +135,10 @@
 #define ATT_INTEGRATOR_F64_SIZE 256
 
 // Bytes of a saved `AttRobustF32` state.
-#define ATT_ROBUST_F32_STATE_SIZE 428
+#define ATT_ROBUST_F32_STATE_SIZE 440
 
 // Bytes of a saved `AttRobustF64` state.
-#define ATT_ROBUST_F64_STATE_SIZE 812
+#define ATT_ROBUST_F64_STATE_SIZE 836
 
 // Bytes of a saved `AttMahonyF32` state.
 #define ATT_MAHONY_F32_STATE_SIZE 58

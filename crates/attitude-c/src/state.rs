@@ -150,6 +150,7 @@ impl<T: Real> SavedState<T> for RobustState<T> {
             acc_gate_rot_m_s2,
             acc_gate_armed,
             acc_dv_i,
+            acc_dp_i,
             acc_snap_q_e1_i,
             acc_snap_lp_i,
             acc_snap_lp_rate_i,
@@ -190,6 +191,7 @@ impl<T: Real> SavedState<T> for RobustState<T> {
         v.real(acc_gate_rot_m_s2);
         v.flag(acc_gate_armed);
         vec3(v, acc_dv_i);
+        vec3(v, acc_dp_i);
         v.quat(acc_snap_q_e1_i);
         vec3(v, acc_snap_lp_i);
         vec3(v, acc_snap_lp_rate_i);

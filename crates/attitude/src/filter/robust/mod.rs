@@ -85,18 +85,22 @@
 //! - **Accelerometer gate** (`acc_gate`, off by default): a specific-force direction or norm
 //!   change that the gyro does not confirm is linear acceleration. The short-term mean of the
 //!   specific force in `I` (`acc_gate_tau_s`) is compared with the inclination low-pass's own
-//!   output `LP(f_I)` (gravity in `I` as the filter believes it). A disagreement beyond
-//!   `acc_gate_angle_rad` (plus what the gyro's bias and scale-factor uncertainty and a lever
-//!   arm `acc_gate_lever_arm_m` explain) that lasts `acc_gate_min_time_s` *and* whose velocity
-//!   change `|∫(f_I − LP(f_I)) dt|` since it began exceeds `acc_gate_velocity_m_s` closes the
-//!   gate: the inclination (`q_E'_I` and the low-pass state) is **rewound** to its value when
-//!   the disagreement began, so the samples taken while the velocity grew leave nothing behind
-//!   (the estimate is right again after the burst, not 3 s later), and then held
-//!   (`ACC_REJECTED`) while the disagreement lasts, for at most `acc_gate_max_time_s`; no bias
-//!   is learned while the test disagrees. A hand-held IMU's linear acceleration reverses within
-//!   about a second (bounded velocity) and stays below the velocity bound; a vehicle's keeps
-//!   growing. Off by default: on BROAD's hand-held trials it still costs accuracy
-//!   (docs/robustness.md gives the numbers).
+//!   output `LP(f_I)` (gravity in `I` as the filter believes it; gravity stays put in `I` up to
+//!   the drift the gyro's bias and scale-factor uncertainty allow). A disagreement beyond
+//!   `acc_gate_angle_rad` (plus that drift, `σ_b·t + k_sf·∫|ω|dt`, and what a lever arm
+//!   `acc_gate_lever_arm_m` explains) that has lasted `acc_gate_min_time_s`, and whose velocity
+//!   change `Δv = ∫(f_I − LP(f_I)) dt` and displacement `∫Δv dt` since it began exceed a
+//!   hand's (`acc_gate_velocity_m_s`, `acc_gate_displacement_m`), closes the gate: the
+//!   inclination (`q_E'_I` and the low-pass state) is **rewound** to its value when the
+//!   disagreement began and then held (`ACC_REJECTED`) until `|Δv|` is back below a quarter of
+//!   the velocity bound and the means agree, for at most `acc_gate_max_time_s`; no bias is
+//!   learned while the test disagrees. The physics: a hand-held IMU's velocity stays bounded
+//!   and reverses within about a second, so the low-pass averages its linear acceleration out,
+//!   and a gate must then reject a motion whole or not at all (rejecting only its strong
+//!   phases leaves a biased mean); a vehicle's velocity keeps growing. The rewind removes
+//!   what the burst put into the low-pass before the gate could tell, so the estimate is right
+//!   after the burst, not seconds later. Off by default: on BROAD's vigorous hand-held trials
+//!   it still costs accuracy (docs/robustness.md gives the numbers).
 
 // `!(x > y)` is deliberate throughout: it is also true when `x` is NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -521,24 +525,38 @@ impl<T: Real> Robust<T> {
                     + s.acc_gate_rot_m_s2 / nl
                     + p_max.sqrt() * s.acc_gated_s
                     + p.acc_gate_scale_factor * s.acc_gated_rot_rad;
-                if !(angle <= allowed && norm_ok) {
-                    if !(s.acc_disagree_s > T::zero()) {
-                        // A disagreement begins: remember the inclination as it is now.
-                        s.acc_snap_q_e1_i = s.q_e1_i;
-                        s.acc_snap_lp_i = s.acc_lp_i;
-                        s.acc_snap_lp_rate_i = s.acc_lp_rate_i;
-                        s.acc_dv_i = Vec3::zeros();
-                    }
+                let disagree = !(angle <= allowed && norm_ok);
+                let was_gated = s.acc_gated_s > T::zero();
+                if disagree && !(s.acc_disagree_s > T::zero()) && !was_gated {
+                    // A disagreement begins: remember the inclination as it is now.
+                    s.acc_snap_q_e1_i = s.q_e1_i;
+                    s.acc_snap_lp_i = s.acc_lp_i;
+                    s.acc_snap_lp_rate_i = s.acc_lp_rate_i;
+                    s.acc_dv_i = Vec3::zeros();
+                    s.acc_dp_i = Vec3::zeros();
+                }
+                if disagree || was_gated {
                     s.acc_disagree_s = (s.acc_disagree_s + dt_s).min(T::lit(TIME_MAX_S));
                     s.acc_dv_i += (acc_i - lp) * dt_s;
+                    s.acc_dp_i += s.acc_dv_i * dt_s;
                 } else {
                     s.acc_disagree_s = T::zero();
                     s.acc_dv_i = Vec3::zeros();
+                    s.acc_dp_i = Vec3::zeros();
                 }
                 let v2 = p.acc_gate_velocity_m_s * p.acc_gate_velocity_m_s;
-                if s.acc_disagree_s >= p.acc_gate_min_time_s
-                    && (s.acc_gated_s > T::zero() || !(s.acc_dv_i.norm_squared() < v2))
-                {
+                let dv2 = s.acc_dv_i.norm_squared();
+                // Closes once the velocity change and the displacement since the disagreement
+                // began are both beyond a hand's; stays closed until the velocity has come back
+                // to within a quarter of that bound and the means agree (a motion that returns
+                // is then rejected whole, outward and return push alike, so the samples that
+                // are taken still average its linear acceleration out; a gate that reopened as
+                // soon as the means agreed took the return push alone and tilted the estimate).
+                let close = s.acc_disagree_s >= p.acc_gate_min_time_s
+                    && !(dv2 < v2)
+                    && !(s.acc_dp_i.norm() < p.acc_gate_displacement_m);
+                let stay = was_gated && (disagree || !(dv2 < v2 * T::lit(1.0 / 16.0)));
+                if close || stay {
                     if !(s.acc_gated_s > T::zero()) {
                         // The gate closes: undo what the samples since the disagreement began
                         // did to the inclination (they were this linear acceleration).

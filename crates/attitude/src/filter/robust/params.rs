@@ -127,15 +127,17 @@ pub struct RobustParams<T> {
     /// trapezoidal rule's error bound for a rate that changes monotonically) exceeds this, rad.
     /// Default 0.25°.
     pub gap_recovery_min_rad: T,
-    /// Gate the accelerometer (reject samples whose short-term mean disagrees with the
-    /// inclination low-pass for longer than `acc_gate_min_time_s` and by more than
-    /// `acc_gate_velocity_m_s` of velocity change: sustained linear acceleration that the gyro
-    /// does not confirm; the inclination is rewound to the start of the disagreement). Default `false`: on BROAD's hand-held trials it costs
-    /// accuracy (docs/robustness.md gives the numbers); turn it on for vehicles, whose linear
-    /// accelerations last seconds.
+    /// Gate the accelerometer: a short-term mean of the specific force that disagrees with the
+    /// inclination low-pass (linear acceleration the gyro does not confirm) for longer than
+    /// `acc_gate_min_time_s`, with a velocity change and a displacement since it began beyond a
+    /// hand's (`acc_gate_velocity_m_s`, `acc_gate_displacement_m`), rewinds the inclination to
+    /// the start of the disagreement and holds it until the velocity has come back. Default
+    /// `false`: on BROAD's hand-held trials it still costs accuracy (docs/robustness.md gives
+    /// the numbers); turn it on for vehicles, whose linear accelerations last seconds.
     pub acc_gate: bool,
     /// Time constant of the short-term mean of the specific force (in the almost-inertial
-    /// frame) that the accelerometer gate compares with the long low-pass, s. Default 0.2 s.
+    /// frame) that the accelerometer gate compares with the inclination low-pass, s.
+    /// Default 0.2 s.
     pub acc_gate_tau_s: T,
     /// Not used any more (kept so that existing configurations still load): the gate used to
     /// compare with a reference mean of all samples of this delay, s; it now compares with the
@@ -162,13 +164,19 @@ pub struct RobustParams<T> {
     /// bounded) and the low-pass averages it out; a vehicle's lasts longer. Default 0.5 s.
     pub acc_gate_min_time_s: T,
     /// The gate closes only once the velocity change since the disagreement began,
-    /// `|∫(f_I − f_ref) dt|`, exceeds this, m/s: a hand-held or body-worn IMU's velocity stays
-    /// within a few m/s and reverses, so its linear acceleration integrates to a bounded
-    /// velocity that the low-pass averages out; a vehicle's keeps growing. When the gate closes
-    /// the inclination is rewound to the start of the disagreement, so the samples that were
-    /// taken while the velocity grew are undone. Default 2 m/s.
+    /// `|∫(f_I − LP(f_I)) dt|`, exceeds this (and the displacement `acc_gate_displacement_m`),
+    /// m/s: a hand-held or body-worn IMU's velocity stays within a few m/s and reverses, and the
+    /// low-pass averages its linear acceleration out; a vehicle's keeps growing. When the gate
+    /// closes the inclination is rewound to the start of the disagreement (the samples taken
+    /// while the velocity grew are undone); it opens again once the velocity change is back
+    /// below a quarter of this and the means agree. Default 2 m/s.
     pub acc_gate_velocity_m_s: T,
-    /// After this long of continuous gating the gate opens until the means agree again, s.
+    /// The gate closes only once the displacement since the disagreement began,
+    /// `|∫∫(f_I − LP(f_I))|`, exceeds this too, m: a hand stays within an arm's reach.
+    /// Default 1 m.
+    pub acc_gate_displacement_m: T,
+    /// After this long of continuous gating the gate opens (and stays open until the means
+    /// agree again), s.
     /// Default 6 s.
     pub acc_gate_max_time_s: T,
     /// Largest accepted time step, s; longer (and non-finite, or below 1 µs) are rejected as
@@ -242,6 +250,7 @@ impl<T: Real> Default for RobustParams<T> {
             acc_gate_norm: T::lit(0.06),
             acc_gate_min_time_s: T::lit(0.5),
             acc_gate_velocity_m_s: T::lit(2.0),
+            acc_gate_displacement_m: T::lit(1.0),
             acc_gate_max_time_s: T::lit(6.0),
             max_dt_s: T::lit(1.0),
             max_gyr_rad_s: T::lit(1000.0),
@@ -307,6 +316,7 @@ impl<T: Real> RobustParams<T> {
             (self.acc_gate_norm, "acc_gate_norm"),
             (self.acc_gate_min_time_s, "acc_gate_min_time_s"),
             (self.acc_gate_velocity_m_s, "acc_gate_velocity_m_s"),
+            (self.acc_gate_displacement_m, "acc_gate_displacement_m"),
             (self.acc_gate_max_time_s, "acc_gate_max_time_s"),
             (self.max_dt_s, "max_dt_s"),
             (self.max_gyr_rad_s, "max_gyr_rad_s"),

@@ -76,8 +76,10 @@ pub struct RobustState<T: Real> {
     pub acc_gate_rot_m_s2: T,
     /// The gate may reject (false after it timed out, until the means agree again).
     pub acc_gate_armed: bool,
-    /// Velocity change in `I` since the current disagreement began, `∫(f_I − f_ref) dt`, m/s.
+    /// Velocity change in `I` since the current disagreement began, `∫(f_I − LP(f_I)) dt`, m/s.
     pub acc_dv_i: Vec3<T>,
+    /// Displacement in `I` since the current disagreement began, `∫ acc_dv_i dt`, m.
+    pub acc_dp_i: Vec3<T>,
     /// `q_E'_I` when the current disagreement began (restored when the gate closes).
     pub acc_snap_q_e1_i: Quat<T>,
     /// The inclination low-pass output when the current disagreement began, m/s².
@@ -190,6 +192,7 @@ impl<T: Real> RobustState<T> {
             acc_gate_rot_m_s2: T::zero(),
             acc_gate_armed: true,
             acc_dv_i: z,
+            acc_dp_i: z,
             acc_snap_q_e1_i: Quat::identity(),
             acc_snap_lp_i: z,
             acc_snap_lp_rate_i: z,
@@ -226,6 +229,7 @@ impl<T: Real> RobustState<T> {
             && self.acc_gate_rot_m_s2.is_finite_val()
             && v(&self.acc_gate_w_lp)
             && v(&self.acc_dv_i)
+            && v(&self.acc_dp_i)
             && q(&self.acc_snap_q_e1_i)
             && v(&self.acc_snap_lp_i)
             && v(&self.acc_snap_lp_rate_i)
