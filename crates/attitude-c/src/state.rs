@@ -151,6 +151,7 @@ impl<T: Real> SavedState<T> for RobustState<T> {
             acc_gate_armed,
             acc_dv_i,
             acc_dp_i,
+            acc_path_m_s,
             acc_snap_q_e1_i,
             acc_snap_lp_i,
             acc_snap_lp_rate_i,
@@ -192,6 +193,7 @@ impl<T: Real> SavedState<T> for RobustState<T> {
         v.flag(acc_gate_armed);
         vec3(v, acc_dv_i);
         vec3(v, acc_dp_i);
+        v.real(acc_path_m_s);
         v.quat(acc_snap_q_e1_i);
         vec3(v, acc_snap_lp_i);
         vec3(v, acc_snap_lp_rate_i);

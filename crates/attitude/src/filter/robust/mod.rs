@@ -90,10 +90,13 @@
 //!   `acc_gate_angle_rad` (plus that drift, `σ_b·t + k_sf·∫|ω|dt`, and what a lever arm
 //!   `acc_gate_lever_arm_m` explains) that has lasted `acc_gate_min_time_s`, and whose velocity
 //!   change `Δv = ∫(f_I − LP(f_I)) dt` and displacement `∫Δv dt` since it began exceed a
-//!   hand's (`acc_gate_velocity_m_s`, `acc_gate_displacement_m`), closes the gate: the
+//!   hand's (`acc_gate_velocity_m_s`, `acc_gate_displacement_m`), one way (`|Δv|` at least
+//!   0.8 of the path the short-term mean's velocity took: a push that has not turned), closes
+//!   the gate: the
 //!   inclination (`q_E'_I` and the low-pass state) is **rewound** to its value when the
 //!   disagreement began and then held (`ACC_REJECTED`) until `|Δv|` is back below a quarter of
-//!   the velocity bound and the means agree, for at most `acc_gate_max_time_s`; no bias is
+//!   the velocity bound (plus `2σ_tilt·g·t`, what the held estimate's own tilt error makes of
+//!   it) and the means agree, for at most `acc_gate_max_time_s`; no bias is
 //!   learned while the test disagrees. The physics: a hand-held IMU's velocity stays bounded
 //!   and reverses within about a second, so the low-pass averages its linear acceleration out,
 //!   and a gate must then reject a motion whole or not at all (rejecting only its strong
@@ -138,6 +141,9 @@ const RECOVERY_HOLD_S: f64 = 0.5;
 /// Gain of the running mean of the step that defines the nominal `dt` (about 20 steps).
 const DT_NOMINAL_GAIN: f64 = 0.05;
 const TIME_MAX_S: f64 = 1e6;
+/// The accelerometer gate closes only on a one-way velocity change: `|Δv|` at least this
+/// fraction of the path length `∫|ḡ − LP(f_I)| dt` since the disagreement began.
+const ACC_GATE_ONE_WAY: f64 = 0.8;
 
 /// The robust orientation filter. See the [module documentation](self) for the design.
 ///
@@ -534,8 +540,10 @@ impl<T: Real> Robust<T> {
                     s.acc_snap_lp_rate_i = s.acc_lp_rate_i;
                     s.acc_dv_i = Vec3::zeros();
                     s.acc_dp_i = Vec3::zeros();
+                    s.acc_path_m_s = T::zero();
                 }
                 if disagree || was_gated {
+                    s.acc_path_m_s += (g - lp).norm() * dt_s;
                     s.acc_disagree_s = (s.acc_disagree_s + dt_s).min(T::lit(TIME_MAX_S));
                     s.acc_dv_i += (acc_i - lp) * dt_s;
                     s.acc_dp_i += s.acc_dv_i * dt_s;
@@ -547,15 +555,25 @@ impl<T: Real> Robust<T> {
                 let v2 = p.acc_gate_velocity_m_s * p.acc_gate_velocity_m_s;
                 let dv2 = s.acc_dv_i.norm_squared();
                 // Closes once the velocity change and the displacement since the disagreement
-                // began are both beyond a hand's; stays closed until the velocity has come back
-                // to within a quarter of that bound and the means agree (a motion that returns
-                // is then rejected whole, outward and return push alike, so the samples that
-                // are taken still average its linear acceleration out; a gate that reopened as
-                // soon as the means agreed took the return push alone and tilted the estimate).
+                // began are both beyond a hand's and the velocity change is one-way (at least
+                // 0.8 of the path the short-term mean's velocity took: a push that has not
+                // turned; a hand's shaking turns within the episode). Stays closed until the
+                // velocity change is back within a quarter of the bound, plus what the held
+                // estimate's own tilt error makes of it (2σ_tilt·g·t), and the means agree: a
+                // motion that returns is then rejected whole, outward and return push alike,
+                // so the samples that are taken still average its linear acceleration out (a
+                // gate that reopened as soon as the means agreed took the return push alone
+                // and tilted the estimate).
                 let close = s.acc_disagree_s >= p.acc_gate_min_time_s
                     && !(dv2 < v2)
-                    && !(s.acc_dp_i.norm() < p.acc_gate_displacement_m);
-                let stay = was_gated && (disagree || !(dv2 < v2 * T::lit(1.0 / 16.0)));
+                    && !(s.acc_dp_i.norm() < p.acc_gate_displacement_m)
+                    && !(dv2
+                        < T::lit(ACC_GATE_ONE_WAY * ACC_GATE_ONE_WAY)
+                            * s.acc_path_m_s
+                            * s.acc_path_m_s);
+                let v_back = p.acc_gate_velocity_m_s * T::lit(0.25)
+                    + T::lit(2.0) * nl * s.unc.sigma_tilt_rad() * s.acc_disagree_s;
+                let stay = was_gated && (disagree || !(dv2 < v_back * v_back));
                 if close || stay {
                     if !(s.acc_gated_s > T::zero()) {
                         // The gate closes: undo what the samples since the disagreement began

@@ -80,6 +80,9 @@ pub struct RobustState<T: Real> {
     pub acc_dv_i: Vec3<T>,
     /// Displacement in `I` since the current disagreement began, `∫ acc_dv_i dt`, m.
     pub acc_dp_i: Vec3<T>,
+    /// Path length of the velocity since the disagreement began, `∫|ḡ − LP(f_I)| dt` (`ḡ` the
+    /// gate's short-term mean), m/s.
+    pub acc_path_m_s: T,
     /// `q_E'_I` when the current disagreement began (restored when the gate closes).
     pub acc_snap_q_e1_i: Quat<T>,
     /// The inclination low-pass output when the current disagreement began, m/s².
@@ -193,6 +196,7 @@ impl<T: Real> RobustState<T> {
             acc_gate_armed: true,
             acc_dv_i: z,
             acc_dp_i: z,
+            acc_path_m_s: T::zero(),
             acc_snap_q_e1_i: Quat::identity(),
             acc_snap_lp_i: z,
             acc_snap_lp_rate_i: z,
@@ -230,6 +234,7 @@ impl<T: Real> RobustState<T> {
             && v(&self.acc_gate_w_lp)
             && v(&self.acc_dv_i)
             && v(&self.acc_dp_i)
+            && self.acc_path_m_s.is_finite_val()
             && q(&self.acc_snap_q_e1_i)
             && v(&self.acc_snap_lp_i)
             && v(&self.acc_snap_lp_rate_i)
