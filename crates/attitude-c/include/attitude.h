@@ -135,10 +135,10 @@
 #define ATT_INTEGRATOR_F64_SIZE 256
 
 // Bytes of a saved `AttRobustF32` state.
-#define ATT_ROBUST_F32_STATE_SIZE 444
+#define ATT_ROBUST_F32_STATE_SIZE 456
 
 // Bytes of a saved `AttRobustF64` state.
-#define ATT_ROBUST_F64_STATE_SIZE 844
+#define ATT_ROBUST_F64_STATE_SIZE 868
 
 // Bytes of a saved `AttMahonyF32` state.
 #define ATT_MAHONY_F32_STATE_SIZE 58

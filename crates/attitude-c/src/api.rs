@@ -111,9 +111,9 @@ pub const ATT_INTEGRATOR_F32_SIZE: usize = 256;
 pub const ATT_INTEGRATOR_F64_SIZE: usize = 256;
 
 /// Bytes of a saved `AttRobustF32` state.
-pub const ATT_ROBUST_F32_STATE_SIZE: usize = 444;
+pub const ATT_ROBUST_F32_STATE_SIZE: usize = 456;
 /// Bytes of a saved `AttRobustF64` state.
-pub const ATT_ROBUST_F64_STATE_SIZE: usize = 844;
+pub const ATT_ROBUST_F64_STATE_SIZE: usize = 868;
 /// Bytes of a saved `AttMahonyF32` state.
 pub const ATT_MAHONY_F32_STATE_SIZE: usize = 58;
 /// Bytes of a saved `AttMahonyF64` state.

@@ -155,6 +155,7 @@ impl<T: Real> SavedState<T> for RobustState<T> {
             acc_snap_q_e1_i,
             acc_snap_lp_i,
             acc_snap_lp_rate_i,
+            acc_snap_bias_rad_s,
             mag,
             unc,
         } = self;
@@ -197,6 +198,7 @@ impl<T: Real> SavedState<T> for RobustState<T> {
         v.quat(acc_snap_q_e1_i);
         vec3(v, acc_snap_lp_i);
         vec3(v, acc_snap_lp_rate_i);
+        vec3(v, acc_snap_bias_rad_s);
         let MagState {
             heading_initialized,
             cur_n,

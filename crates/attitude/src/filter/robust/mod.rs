@@ -89,21 +89,21 @@
 //!   the drift the gyro's bias and scale-factor uncertainty allow). A disagreement beyond
 //!   `acc_gate_angle_rad` (plus that drift, `σ_b·t + k_sf·∫|ω|dt`, and what a lever arm
 //!   `acc_gate_lever_arm_m` explains) that has lasted `acc_gate_min_time_s`, and whose velocity
-//!   change `Δv = ∫(f_I − LP(f_I)) dt` and displacement `∫Δv dt` since it began exceed a
-//!   hand's (`acc_gate_velocity_m_s`, `acc_gate_displacement_m`), one way (`|Δv|` at least
-//!   0.8 of the path the short-term mean's velocity took: a push that has not turned), closes
-//!   the gate: the
-//!   inclination (`q_E'_I` and the low-pass state) is **rewound** to its value when the
+//!   change `Δv = ∫(f_I − LP(f_I)) dt` and displacement `∫Δv dt` since it began exceed a hand's
+//!   (`acc_gate_velocity_m_s`, `acc_gate_displacement_m`), one way (`|Δv|` at least 0.8 of the
+//!   path the short-term mean's velocity took: a push that has not turned), closes the gate:
+//!   the inclination (`q_E'_I` and the low-pass state) is **rewound** to its value when the
 //!   disagreement began and then held (`ACC_REJECTED`) until `|Δv|` is back below a quarter of
 //!   the velocity bound (plus `2σ_tilt·g·t`, what the held estimate's own tilt error makes of
-//!   it) and the means agree, for at most `acc_gate_max_time_s`; no bias is
-//!   learned while the test disagrees. The physics: a hand-held IMU's velocity stays bounded
-//!   and reverses within about a second, so the low-pass averages its linear acceleration out,
-//!   and a gate must then reject a motion whole or not at all (rejecting only its strong
-//!   phases leaves a biased mean); a vehicle's velocity keeps growing. The rewind removes
-//!   what the burst put into the low-pass before the gate could tell, so the estimate is right
-//!   after the burst, not seconds later. Off by default: on BROAD's vigorous hand-held trials
-//!   it still costs accuracy (docs/robustness.md gives the numbers).
+//!   it) and the means agree, for at most `acc_gate_max_time_s`. The bias estimate is rewound
+//!   with it (what the rejected samples taught it is undone). The physics: a hand-held IMU's
+//!   velocity stays bounded and reverses within about a second, so the low-pass averages its
+//!   linear acceleration out, and a gate must then reject a motion whole or not at all
+//!   (rejecting only its strong phases leaves a biased mean); a vehicle's velocity keeps
+//!   growing. The rewind removes what the burst put into the low-pass before the gate could
+//!   tell, so the estimate is right after the burst, not seconds later. Off by default: on
+//!   BROAD's vigorous hand-held trials it still costs accuracy (docs/robustness.md gives the
+//!   numbers).
 
 // `!(x > y)` is deliberate throughout: it is also true when `x` is NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -538,6 +538,7 @@ impl<T: Real> Robust<T> {
                     s.acc_snap_q_e1_i = s.q_e1_i;
                     s.acc_snap_lp_i = s.acc_lp_i;
                     s.acc_snap_lp_rate_i = s.acc_lp_rate_i;
+                    s.acc_snap_bias_rad_s = s.bias_rad_s;
                     s.acc_dv_i = Vec3::zeros();
                     s.acc_dp_i = Vec3::zeros();
                     s.acc_path_m_s = T::zero();
@@ -577,10 +578,12 @@ impl<T: Real> Robust<T> {
                 if close || stay {
                     if !(s.acc_gated_s > T::zero()) {
                         // The gate closes: undo what the samples since the disagreement began
-                        // did to the inclination (they were this linear acceleration).
+                        // did to the inclination and the bias (they were this linear
+                        // acceleration).
                         s.q_e1_i = s.acc_snap_q_e1_i;
                         s.acc_lp_i = s.acc_snap_lp_i;
                         s.acc_lp_rate_i = s.acc_snap_lp_rate_i;
+                        s.bias_rad_s = s.acc_snap_bias_rad_s;
                     }
                     s.acc_gated_s = (s.acc_gated_s + dt_s).min(T::lit(TIME_MAX_S));
                     s.acc_gated_rot_rad =
@@ -676,15 +679,7 @@ impl<T: Real> Robust<T> {
         }
         // Motion bias measurement: −c = dt·[LP{C_E'B}]_xy·e_b, once the low-pass has settled.
         // (Not during a recovery: its corrections remove an attitude error, not a bias.)
-        // (Nor while the gate's test disagrees: those corrections may be linear acceleration
-        // that the gate is about to rewind.)
-        let disagreeing = p.acc_gate && s.acc_disagree_s > T::zero();
-        if p.motion_bias_estimation
-            && !s.rest
-            && !recovering
-            && !disagreeing
-            && s.acc_time_s > p.tau_acc_s
-        {
+        if p.motion_bias_estimation && !s.rest && !recovering && s.acc_time_s > p.tau_acc_s {
             let h0 = s.c_lp.row(0).transpose() * dt_s;
             let h1 = s.c_lp.row(1).transpose() * dt_s;
             let sig = p.bias_sigma_motion_rad_s;

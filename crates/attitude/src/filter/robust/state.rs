@@ -89,6 +89,8 @@ pub struct RobustState<T: Real> {
     pub acc_snap_lp_i: Vec3<T>,
     /// Its derivative then, m/s³.
     pub acc_snap_lp_rate_i: Vec3<T>,
+    /// The bias estimate when the current disagreement began, rad/s.
+    pub acc_snap_bias_rad_s: Vec3<T>,
     /// Magnetometer part.
     pub mag: MagState<T>,
     /// Error variances of inclination and heading (the reported 1σ).
@@ -200,6 +202,7 @@ impl<T: Real> RobustState<T> {
             acc_snap_q_e1_i: Quat::identity(),
             acc_snap_lp_i: z,
             acc_snap_lp_rate_i: z,
+            acc_snap_bias_rad_s: z,
             mag: MagState::default(),
             unc: super::uncertainty::Uncertainty::initial(),
         }
@@ -238,6 +241,7 @@ impl<T: Real> RobustState<T> {
             && q(&self.acc_snap_q_e1_i)
             && v(&self.acc_snap_lp_i)
             && v(&self.acc_snap_lp_rate_i)
+            && v(&self.acc_snap_bias_rad_s)
             && self.unc.is_finite()
             && [
                 m.cur_norm,
