@@ -149,8 +149,13 @@ impl<T: Real> SavedState<T> for RobustState<T> {
             acc_gate_w_lp,
             acc_gate_rot_m_s2,
             acc_gate_armed,
-            acc_ref_i,
-            acc_ref_rate_i,
+            acc_dv_i,
+            acc_dp_i,
+            acc_path_m_s,
+            acc_snap_q_e1_i,
+            acc_snap_lp_i,
+            acc_snap_lp_rate_i,
+            acc_snap_bias_rad_s,
             mag,
             unc,
         } = self;
@@ -187,8 +192,13 @@ impl<T: Real> SavedState<T> for RobustState<T> {
         vec3(v, acc_gate_w_lp);
         v.real(acc_gate_rot_m_s2);
         v.flag(acc_gate_armed);
-        vec3(v, acc_ref_i);
-        vec3(v, acc_ref_rate_i);
+        vec3(v, acc_dv_i);
+        vec3(v, acc_dp_i);
+        v.real(acc_path_m_s);
+        v.quat(acc_snap_q_e1_i);
+        vec3(v, acc_snap_lp_i);
+        vec3(v, acc_snap_lp_rate_i);
+        vec3(v, acc_snap_bias_rad_s);
         let MagState {
             heading_initialized,
             cur_n,
