@@ -513,7 +513,7 @@ impl<T: Real> Robust<T> {
     /// [`Self::update_acc`] after its `dt` check. `pre`: `q_E'_I ⊗ q_I_B` and `u_Bᵀ·P·u_B` of
     /// the current state if the caller has them (the same products, so the same bits), else
     /// formed here.
-    fn acc_step(&mut self, acc_m_s2: &Vec3<T>, dt_s: T, pre: Option<(Quat<T>, T)>) -> Status {
+    fn acc_step(&mut self, acc_m_s2: &Vec3<T>, dt_s: T, mut pre: Option<(Quat<T>, T)>) -> Status {
         if !vec_ok(acc_m_s2) || norm(acc_m_s2) > self.params.max_acc_m_s2 {
             return Status::ACC_INVALID;
         }
@@ -632,6 +632,7 @@ impl<T: Real> Robust<T> {
                         // did to the inclination and the bias (they were this linear
                         // acceleration).
                         s.q_e1_i = s.acc_snap_q_e1_i;
+                        pre = None; // the gyro step's q_E'_I ⊗ q_I_B is no longer current
                         s.acc_lp_i = s.acc_snap_lp_i;
                         s.acc_lp_rate_i = s.acc_snap_lp_rate_i;
                         s.bias_rad_s = s.acc_snap_bias_rad_s;
