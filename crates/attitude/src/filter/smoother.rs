@@ -46,13 +46,15 @@
 use crate::filter::robust::offline::log_mag_delay_s;
 use crate::filter::robust::{Robust, RobustParams};
 use crate::filter::{ImuSample, OrientationFilter, Status};
-use crate::rotation::{quat_from_rotvec, rotvec_from_quat, skew};
+use crate::rotation::{quat_from_rotvec, rotvec_from_quat};
 use crate::{Quat, Vec3};
 use alloc::vec::Vec;
-use nalgebra::{SMatrix, SVector};
 
-type M9 = SMatrix<f64, 9, 9>;
-type V9 = SVector<f64, 9>;
+// Fixed-size row-major arrays on the stack: the structure of `F` and the symmetry of `P` are
+// used by hand, which nalgebra's generic products do not.
+type M9 = [[f64; 9]; 9];
+type V9 = [f64; 9];
+type M3 = [[f64; 3]; 3];
 
 const DEG: f64 = core::f64::consts::PI / 180.0;
 
@@ -143,81 +145,295 @@ fn vec_ok(v: &Vec3<f64>) -> bool {
     v.iter().all(|c| c.is_finite())
 }
 
+/// The upper triangle of a symmetric 9×9 matrix, row by row (45 entries): what is stored per
+/// sample of the filtered covariance.
+type Packed = [f64; 45];
+
+fn pack(p: &M9) -> Packed {
+    let mut o = [0.0; 45];
+    let mut n = 0;
+    for i in 0..9 {
+        for j in i..9 {
+            o[n] = p[i][j];
+            n += 1;
+        }
+    }
+    o
+}
+
+fn unpack(s: &Packed) -> M9 {
+    let mut p = [[0.0; 9]; 9];
+    let mut n = 0;
+    for i in 0..9 {
+        for j in i..9 {
+            p[i][j] = s[n];
+            p[j][i] = s[n];
+            n += 1;
+        }
+    }
+    p
+}
+
+/// `(P + Pᵀ)/2`.
+fn symmetrize(p: &mut M9) {
+    for i in 0..9 {
+        for j in i + 1..9 {
+            let m = (p[i][j] + p[j][i]) * 0.5;
+            p[i][j] = m;
+            p[j][i] = m;
+        }
+    }
+}
+
+/// One propagation step of the nominal state and what the covariance step needs.
+struct Step {
+    /// The predicted nominal state `x̂ᵖ_{k+1}`.
+    x: Nominal,
+    /// `A = −C·dt`, the attitude error from the bias error.
+    a: M3,
+    /// `B = −[C f]×·dt`, the velocity error from the attitude error ([`coupling`]).
+    b: M3,
+    /// Process noise variances of `δθ`, `δb`, `δv` (per axis, for this `dt`).
+    q: [f64; 3],
+}
+
+/// The strapdown step from `x` with sample `s` (gyro and specific force held over `s.dt_s`).
+/// The forward pass and the backward pass both call it, so the backward pass recomputes
+/// `x̂ᵖ_{k+1}`, `F_k` and `Pᵖ_{k+1}` from `x̂ᶠ_k` and `Pᶠ_k` instead of storing them (the same
+/// arithmetic on the same inputs: the same values).
+fn predict(x: &Nominal, s: &ImuSample<f64>, g: f64, has_mag: bool, p: &SmootherParams) -> Step {
+    let dt = s.dt_s;
+    // The specific force of sample k is measured at t_k: rotate it with the attitude at t_k
+    // (after this step's rotation), not the one before it (at 95 Hz and 7 rad/s the difference
+    // is 4°, a spurious 0.7 m/s² read as tilt).
+    let w = s.gyr_rad_s - x.b;
+    let q_new = x.q * quat_from_rotvec(&(w * dt));
+    let c = q_new.to_rotation_matrix().into_inner();
+    let f_n = s
+        .acc_m_s2
+        .filter(vec_ok)
+        .map(|a| c * a)
+        .unwrap_or(Vec3::new(0.0, 0.0, g));
+    let mut a = [[0.0; 3]; 3];
+    for (i, row) in a.iter_mut().enumerate() {
+        for (j, e) in row.iter_mut().enumerate() {
+            *e = -c[(i, j)] * dt;
+        }
+    }
+    let qth = (p.gyr_noise_rad_s_sqrt_hz.powi(2)
+        + (p.gyr_scale_sigma * s.gyr_rad_s.norm()).powi(2) * p.gyr_scale_tau_s)
+        * dt;
+    let qb = p.bias_rw_rad_s_sqrt_s.powi(2) * dt;
+    let qv = p.acc_noise_m_s2_sqrt_hz.powi(2) * dt;
+    Step {
+        x: Nominal {
+            q: q_new,
+            b: x.b,
+            v: x.v + (f_n - Vec3::new(0.0, 0.0, g)) * dt,
+        },
+        a,
+        b: coupling(&f_n, dt, has_mag),
+        q: [qth, qb, qv],
+    }
+}
+
 /// `B = −[C f]×·dt`, the velocity error from the attitude error. Without a magnetometer the
 /// column of the heading error is dropped: with only a velocity *bound* (no velocity
 /// measurement) the heading is unobservable, and keeping the coupling lets accelerations move
 /// it (an observability constraint as in Hesch et al., IEEE T-RO 30(1), 2014).
-fn coupling(f_n: &Vec3<f64>, dt: f64, heading_observable: bool) -> nalgebra::Matrix3<f64> {
-    let mut b = -skew(f_n) * dt;
+fn coupling(f_n: &Vec3<f64>, dt: f64, heading_observable: bool) -> M3 {
+    let (x, y, z) = (f_n.x * dt, f_n.y * dt, f_n.z * dt);
+    // −[f]× = [[0, z, −y], [−z, 0, x], [y, −x, 0]] (times dt).
+    let mut b = [[0.0, z, -y], [-z, 0.0, x], [y, -x, 0.0]];
     if !heading_observable {
-        b[(0, 2)] = 0.0;
-        b[(1, 2)] = 0.0;
-        b[(2, 2)] = 0.0;
+        for row in &mut b {
+            row[2] = 0.0;
+        }
     }
     b
 }
 
-/// `F P Fᵀ` for the block structure `F = [I A 0; 0 I 0; B 0 I]` (`A = −C·dt`, `B = −[C f]×·dt`):
-/// `F P` changes only the rows of `δθ` (`+ A·P_b`) and `δv` (`+ B·P_θ`), and likewise the
-/// columns, so the product costs four 3×9 products instead of two dense 9×9 ones.
-fn propagate_cov(p: &M9, a: &nalgebra::Matrix3<f64>, b: &nalgebra::Matrix3<f64>) -> M9 {
+/// `F P` for `F = [I A 0; 0 I 0; B 0 I]` (blocks `δθ, δb, δv`): only the rows of `δθ`
+/// (`+ A·P_b·`) and of `δv` (`+ B·P_θ·`) change, two 3×3·3×9 products.
+fn f_times(p: &M9, a: &M3, b: &M3) -> M9 {
     let mut fp = *p;
-    let pb_rows = p.fixed_rows::<3>(3).into_owned();
-    let pt_rows = p.fixed_rows::<3>(0).into_owned();
-    let mut r0 = fp.fixed_rows_mut::<3>(0);
-    r0 += a * pb_rows;
-    let mut r6 = fp.fixed_rows_mut::<3>(6);
-    r6 += b * pt_rows;
-    // (F P) Fᵀ: columns likewise, with the rows of F P.
-    let mut out = fp;
-    let cb = fp.fixed_columns::<3>(3).into_owned();
-    let ct = fp.fixed_columns::<3>(0).into_owned();
-    let mut c0 = out.fixed_columns_mut::<3>(0);
-    c0 += cb * a.transpose();
-    let mut c6 = out.fixed_columns_mut::<3>(6);
-    c6 += ct * b.transpose();
+    for i in 0..3 {
+        for j in 0..9 {
+            let mut sa = 0.0;
+            let mut sb = 0.0;
+            for k in 0..3 {
+                sa += a[i][k] * p[3 + k][j];
+                sb += b[i][k] * p[k][j];
+            }
+            fp[i][j] += sa;
+            fp[6 + i][j] += sb;
+        }
+    }
+    fp
+}
+
+/// `Pᵖ = F P Fᵀ + Q` with the block structure of `F` ([`f_times`], then the same for the
+/// columns: four 3×3·3×9 products instead of two dense 9×9 ones), symmetric.
+fn propagate_cov(p: &M9, st: &Step) -> M9 {
+    let fp = f_times(p, &st.a, &st.b);
+    // (F P) Fᵀ = (F (F P)ᵀ)ᵀ, and F P Fᵀ is symmetric: compute the rows of F (F P)ᵀ.
+    let mut fpt = [[0.0; 9]; 9];
+    for i in 0..9 {
+        for j in 0..9 {
+            fpt[i][j] = fp[j][i];
+        }
+    }
+    let mut out = f_times(&fpt, &st.a, &st.b);
+    for i in 0..3 {
+        out[i][i] += st.q[0];
+        out[i + 3][i + 3] += st.q[1];
+        out[i + 6][i + 6] += st.q[2];
+    }
+    symmetrize(&mut out);
     out
+}
+
+/// The Huber-weighted innovation variance: beyond `k` σ the residual's weight falls as
+/// `k/|r|`, i.e. its noise `r` grows by `|r|/k` (Huber 1964).
+fn huber_s(s0: f64, r: f64, innov: f64, huber_k: f64) -> Option<f64> {
+    let s = s0 + r;
+    if !(s > 0.0 && s.is_finite()) {
+        return None;
+    }
+    let nrm = innov.abs() / s.sqrt();
+    Some(if nrm > huber_k {
+        s0 + r * nrm / huber_k
+    } else {
+        s
+    })
+}
+
+/// `δx += K·ν`, `P −= K·(P h)ᵀ` with `K = P h / s`.
+fn apply_gain(dx: &mut V9, p: &mut M9, ph: &V9, s: f64, innov: f64) {
+    let inv = 1.0 / s;
+    let k: V9 = core::array::from_fn(|i| ph[i] * inv);
+    for i in 0..9 {
+        dx[i] += k[i] * innov;
+        for j in 0..9 {
+            p[i][j] -= k[i] * ph[j];
+        }
+    }
 }
 
 /// [`scalar_update`] for `h = e_i` (a state measured directly): `P·h` is a column of `P`.
 fn unit_update(dx: &mut V9, p: &mut M9, i: usize, z: f64, r: f64, huber_k: f64) {
-    let ph = p.column(i).into_owned();
-    let s0 = ph[i];
-    let s = s0 + r;
-    if !(s > 0.0 && s.is_finite()) {
-        return;
-    }
+    let ph: V9 = core::array::from_fn(|j| p[j][i]);
     let innov = z - dx[i];
-    let nrm = innov.abs() / s.sqrt();
-    let s = if nrm > huber_k {
-        s0 + r * nrm / huber_k
-    } else {
-        s
-    };
-    let k = ph / s;
-    *dx += k * innov;
-    p.ger(-1.0, &k, &ph, 1.0);
+    if let Some(s) = huber_s(ph[i], r, innov, huber_k) {
+        apply_gain(dx, p, &ph, s, innov);
+    }
 }
 
-/// One Huber-weighted scalar Kalman update `z = h·δx + n`, `n ~ N(0, r)`, of `(dx, p)`.
-fn scalar_update(dx: &mut V9, p: &mut M9, h: &V9, z: f64, r: f64, huber_k: f64) {
-    let ph = *p * h;
-    let s = h.dot(&ph) + r;
-    if !(s > 0.0 && s.is_finite()) {
-        return;
+/// One Huber-weighted scalar Kalman update `z = h·δx + n`, `n ~ N(0, r)`, of `(dx, p)`, for an
+/// `h` that is zero outside the attitude error (`h = (h_θ, 0, 0)`).
+fn scalar_update(dx: &mut V9, p: &mut M9, h: &[f64; 3], z: f64, r: f64, huber_k: f64) {
+    let ph: V9 = core::array::from_fn(|i| p[i][0] * h[0] + p[i][1] * h[1] + p[i][2] * h[2]);
+    let s0 = h[0] * ph[0] + h[1] * ph[1] + h[2] * ph[2];
+    let innov = z - (h[0] * dx[0] + h[1] * dx[1] + h[2] * dx[2]);
+    if let Some(s) = huber_s(s0, r, innov, huber_k) {
+        apply_gain(dx, p, &ph, s, innov);
     }
-    let innov = z - h.dot(dx);
-    let nrm = innov.abs() / s.sqrt();
-    // Huber: beyond k σ the residual's weight falls as k/|r|, i.e. its noise grows by |r|/k.
-    let (s, ph) = if nrm > huber_k {
-        let r2 = r * nrm / huber_k;
-        (h.dot(&ph) + r2, ph)
-    } else {
-        (s, ph)
-    };
-    let k = ph / s;
-    *dx += k * innov;
-    p.ger(-1.0, &k, &ph, 1.0);
+}
+
+/// Cholesky factor `L` (lower) of a symmetric positive definite `A = L Lᵀ`, with the
+/// reciprocals of its diagonal; `None` if `A` is not positive definite.
+fn cholesky(a: &M9) -> Option<(M9, V9)> {
+    let mut l = [[0.0; 9]; 9];
+    let mut inv_d = [0.0; 9];
+    for j in 0..9 {
+        let mut d = a[j][j];
+        for k in 0..j {
+            d -= l[j][k] * l[j][k];
+        }
+        if !(d > 0.0 && d.is_finite()) {
+            return None;
+        }
+        let ljj = d.sqrt();
+        let inv = 1.0 / ljj;
+        l[j][j] = ljj;
+        inv_d[j] = inv;
+        for i in j + 1..9 {
+            let mut s = a[i][j];
+            for k in 0..j {
+                s -= l[i][k] * l[j][k];
+            }
+            l[i][j] = s * inv;
+        }
+    }
+    Some((l, inv_d))
+}
+
+/// `X = A⁻¹ B` from the Cholesky factor of `A` (forward then back substitution on the rows of
+/// `B`, all nine columns at once).
+fn chol_solve(l: &M9, inv_d: &V9, b: &M9) -> M9 {
+    let mut y = *b;
+    for i in 0..9 {
+        for k in 0..i {
+            let lik = l[i][k];
+            let yk = y[k];
+            for (e, &v) in y[i].iter_mut().zip(&yk) {
+                *e -= lik * v;
+            }
+        }
+        for e in &mut y[i] {
+            *e *= inv_d[i];
+        }
+    }
+    for i in (0..9).rev() {
+        for k in i + 1..9 {
+            let lki = l[k][i];
+            let yk = y[k];
+            for (e, &v) in y[i].iter_mut().zip(&yk) {
+                *e -= lki * v;
+            }
+        }
+        for e in &mut y[i] {
+            *e *= inv_d[i];
+        }
+    }
+    y
+}
+
+/// `A B` (9×9), row by row.
+fn mul(a: &M9, b: &M9) -> M9 {
+    let mut o = [[0.0; 9]; 9];
+    for i in 0..9 {
+        for k in 0..9 {
+            let aik = a[i][k];
+            for (e, &v) in o[i].iter_mut().zip(&b[k]) {
+                *e += aik * v;
+            }
+        }
+    }
+    o
+}
+
+/// `Aᵀ B` (9×9), row by row.
+fn mul_tn(a: &M9, b: &M9) -> M9 {
+    let mut o = [[0.0; 9]; 9];
+    for k in 0..9 {
+        for i in 0..9 {
+            let aki = a[k][i];
+            for (e, &v) in o[i].iter_mut().zip(&b[k]) {
+                *e += aki * v;
+            }
+        }
+    }
+    o
+}
+
+fn v3(v: &V9, i: usize) -> Vec3<f64> {
+    Vec3::new(v[i], v[i + 1], v[i + 2])
+}
+
+/// `√(P_xx + P_yy)` and `√P_zz`: the 1σ of inclination and heading.
+fn sigmas(p: &M9) -> (f64, f64) {
+    ((p[0][0] + p[1][1]).max(0.0).sqrt(), p[2][2].max(0.0).sqrt())
 }
 
 /// What [`smooth_log`] returns.
@@ -258,6 +474,10 @@ pub fn smooth_log(
 /// Smooths a whole log. `samples[k].dt_s` is the time from sample `k − 1` to `k`. Samples with
 /// an invalid `dt` or gyro are carried over (the estimate of the previous sample, flagged as
 /// online); invalid accelerometer or magnetometer values are skipped.
+///
+/// Stored per sample for the backward pass: the filtered nominal state and the upper triangle
+/// of the filtered covariance (45 values), 440 bytes; the predicted state and covariance are
+/// recomputed from them ([`predict`], [`propagate_cov`]).
 pub fn smooth(
     params: &SmootherParams,
     robust: RobustParams<f64>,
@@ -293,65 +513,41 @@ pub fn smooth(
 
     // Forward filter.
     let mut xf: Vec<Nominal> = Vec::with_capacity(n);
-    let mut xp: Vec<Nominal> = Vec::with_capacity(n);
-    let mut pf: Vec<M9> = Vec::with_capacity(n);
-    let mut pp: Vec<M9> = Vec::with_capacity(n);
+    let mut pf: Vec<Packed> = Vec::with_capacity(n);
     let mut x = Nominal {
         q: q_start.unwrap_or_else(Quat::identity),
         b: Vec3::zeros(),
         v: Vec3::zeros(),
     };
-    let mut pm = M9::zeros();
+    let mut pm: M9 = [[0.0; 9]; 9];
     let t2 = p.tilt_sigma_init_rad * p.tilt_sigma_init_rad;
-    pm[(0, 0)] = t2;
-    pm[(1, 1)] = t2;
-    pm[(2, 2)] = if has_mag {
+    pm[0][0] = t2;
+    pm[1][1] = t2;
+    pm[2][2] = if has_mag {
         p.heading_sigma_init_rad * p.heading_sigma_init_rad
     } else {
         0.0
     };
     let b2 = p.bias_sigma_init_rad_s * p.bias_sigma_init_rad_s;
     for i in 3..6 {
-        pm[(i, i)] = b2;
+        pm[i][i] = b2;
     }
     for i in 6..9 {
-        pm[(i, i)] = p.rest_vel_sigma_m_s * p.rest_vel_sigma_m_s;
+        pm[i][i] = p.rest_vel_sigma_m_s * p.rest_vel_sigma_m_s;
     }
     let mut started = false;
     for (k, s) in samples.iter().enumerate() {
         let dt = s.dt_s;
-        let propagate = started && dt_ok(dt) && vec_ok(&s.gyr_rad_s);
-        let acc = s.acc_m_s2.filter(vec_ok);
-        if propagate {
-            // The specific force of sample k is measured at t_k: rotate it with the attitude at
-            // t_k (after this step's rotation), not the one before it (at 95 Hz and 7 rad/s the
-            // difference is 4°, a spurious 0.7 m/s² read as tilt).
-            let w = s.gyr_rad_s - x.b;
-            let q_new = x.q * quat_from_rotvec(&(w * dt));
-            let c = q_new.to_rotation_matrix().into_inner();
-            let f_n = acc.map(|a| c * a).unwrap_or(Vec3::new(0.0, 0.0, g));
-            let mut pn = propagate_cov(&pm, &(-c * dt), &coupling(&f_n, dt, has_mag));
-            let qth = (p.gyr_noise_rad_s_sqrt_hz.powi(2)
-                + (p.gyr_scale_sigma * s.gyr_rad_s.norm()).powi(2) * p.gyr_scale_tau_s)
-                * dt;
-            let qb = p.bias_rw_rad_s_sqrt_s.powi(2) * dt;
-            let qv = p.acc_noise_m_s2_sqrt_hz.powi(2) * dt;
-            for i in 0..3 {
-                pn[(i, i)] += qth;
-                pn[(i + 3, i + 3)] += qb;
-                pn[(i + 6, i + 6)] += qv;
-            }
-            pm = (pn + pn.transpose()) * 0.5;
-            x.q = q_new;
-            x.v += (f_n - Vec3::new(0.0, 0.0, g)) * dt;
+        if started && dt_ok(dt) && vec_ok(&s.gyr_rad_s) {
+            let st = predict(&x, s, g, has_mag, &p);
+            pm = propagate_cov(&pm, &st);
+            x = st.x;
         }
         started = true;
-        xp.push(x);
-        pp.push(pm);
 
         // Measurements.
         let dtm = if dt_ok(dt) { dt } else { 1e-2 };
-        let mut dx = V9::zeros();
+        let mut dx: V9 = [0.0; 9];
         let rest = status[k].contains(Status::REST);
         let (sv, huber) = if rest {
             (p.rest_vel_sigma_m_s, f64::INFINITY)
@@ -379,28 +575,25 @@ pub fn smooth(
                 m
             };
             // The field in the navigation frame, corrected by the errors estimated so far.
-            let q = quat_from_rotvec(&dx.fixed_rows::<3>(0).into_owned()) * x.q;
+            let q = quat_from_rotvec(&v3(&dx, 0)) * x.q;
             let mn = q * m;
             let h2 = mn.x * mn.x + mn.y * mn.y;
             if h2 > 1e-6 * mn.norm_squared() {
                 let psi = mn.x.atan2(mn.y);
-                let mut h = V9::zeros();
-                h[0] = mn.x * mn.z / h2;
-                h[1] = mn.y * mn.z / h2;
-                h[2] = -1.0;
+                let h = [mn.x * mn.z / h2, mn.y * mn.z / h2, -1.0];
                 // Innovation relative to the error already in dx: z − h·dx is formed inside.
-                let z = -psi + h.fixed_rows::<3>(0).dot(&dx.fixed_rows::<3>(0));
+                let z = -psi + (h[0] * dx[0] + h[1] * dx[1] + h[2] * dx[2]);
                 let rm = p.mag_sigma_rad * p.mag_sigma_rad * p.mag_tau_s / dtm;
                 scalar_update(&mut dx, &mut pm, &h, z, rm, p.huber_k);
             }
         }
         // Inject the error into the nominal state.
-        x.q = quat_from_rotvec(&dx.fixed_rows::<3>(0).into_owned()) * x.q;
-        x.b += dx.fixed_rows::<3>(3);
-        x.v += dx.fixed_rows::<3>(6);
-        pm = (pm + pm.transpose()) * 0.5;
+        x.q = quat_from_rotvec(&v3(&dx, 0)) * x.q;
+        x.b += v3(&dx, 3);
+        x.v += v3(&dx, 6);
+        symmetrize(&mut pm);
         xf.push(x);
-        pf.push(pm);
+        pf.push(pack(&pm));
     }
 
     // Backward (RTS) pass.
@@ -420,63 +613,70 @@ pub fn smooth(
         });
     }
     let mut xs = xf[n - 1];
-    let mut ps = pf[n - 1];
+    let mut ps = unpack(&pf[n - 1]);
     attitude[n - 1] = xs.q;
     bias[n - 1] = xs.b;
     vel[n - 1] = xs.v;
-    s_tilt[n - 1] = (ps[(0, 0)] + ps[(1, 1)]).max(0.0).sqrt();
-    s_head[n - 1] = ps[(2, 2)].max(0.0).sqrt();
+    (s_tilt[n - 1], s_head[n - 1]) = sigmas(&ps);
     for k in (0..n - 1).rev() {
         let s1 = &samples[k + 1];
-        let (xk, pk) = (&xf[k], &pf[k]);
+        let xk = &xf[k];
+        let pk = unpack(&pf[k]);
         let propagated = dt_ok(s1.dt_s) && vec_ok(&s1.gyr_rad_s);
+        // x̂ᵖ_{k+1}: the forward pass's prediction, recomputed; without propagation, x̂ᶠ_k.
+        let step = propagated.then(|| predict(xk, s1, g, has_mag, &p));
+        let xp1 = step.as_ref().map_or(*xk, |st| st.x);
         // xˢ_{k+1} ⊖ x̂ᵖ_{k+1}.
-        let xp1 = &xp[k + 1];
-        let mut d = V9::zeros();
-        d.fixed_rows_mut::<3>(0)
-            .copy_from(&rotvec_from_quat(&(xs.q * xp1.q.inverse())));
-        d.fixed_rows_mut::<3>(3).copy_from(&(xs.b - xp1.b));
-        d.fixed_rows_mut::<3>(6).copy_from(&(xs.v - xp1.v));
-        let (dxs, p_new) = if propagated {
-            let c = xp[k + 1].q.to_rotation_matrix().into_inner();
-            let dt = s1.dt_s;
-            let f_n = s1
-                .acc_m_s2
-                .filter(vec_ok)
-                .map(|a| c * a)
-                .unwrap_or(Vec3::new(0.0, 0.0, g));
-            let (a, bm) = (-c * dt, coupling(&f_n, dt, has_mag));
-            // G = Pᶠ Fᵀ (Pᵖ)⁻¹  ⇔  Pᵖ Gᵀ = F Pᶠ.
-            let mut fp = *pk;
-            let mut r0 = fp.fixed_rows_mut::<3>(0);
-            r0 += a * pk.fixed_rows::<3>(3);
-            let mut r6 = fp.fixed_rows_mut::<3>(6);
-            r6 += bm * pk.fixed_rows::<3>(0);
-            match pp[k + 1].cholesky() {
-                Some(ch) => {
-                    let gt = ch.solve(&fp);
-                    let g = gt.transpose();
-                    let dxs = g * d;
-                    let pn = pk + g * ((ps - pp[k + 1]) * gt);
-                    (dxs, (pn + pn.transpose()) * 0.5)
+        let dq = rotvec_from_quat(&(xs.q * xp1.q.inverse()));
+        let (db, dv) = (xs.b - xp1.b, xs.v - xp1.v);
+        let d: V9 = [dq.x, dq.y, dq.z, db.x, db.y, db.z, dv.x, dv.y, dv.z];
+        let (dxs, p_new) = match &step {
+            Some(st) => {
+                let pp = propagate_cov(&pk, st);
+                // G = Pᶠ Fᵀ (Pᵖ)⁻¹  ⇔  Pᵖ Gᵀ = F Pᶠ.
+                let fp = f_times(&pk, &st.a, &st.b);
+                match cholesky(&pp) {
+                    Some((l, inv_d)) => {
+                        let gt = chol_solve(&l, &inv_d, &fp);
+                        // δxˢ = G d = (Gᵀ)ᵀ d.
+                        let mut dxs = [0.0; 9];
+                        for (j, row) in gt.iter().enumerate() {
+                            for (e, &v) in dxs.iter_mut().zip(row) {
+                                *e += v * d[j];
+                            }
+                        }
+                        // Pˢ = Pᶠ + G (Pˢ − Pᵖ) Gᵀ.
+                        let mut dp = ps;
+                        for (r, q) in dp.iter_mut().zip(&pp) {
+                            for (e, &v) in r.iter_mut().zip(q) {
+                                *e -= v;
+                            }
+                        }
+                        let mut pn = mul_tn(&gt, &mul(&dp, &gt));
+                        for (r, q) in pn.iter_mut().zip(&pk) {
+                            for (e, &v) in r.iter_mut().zip(q) {
+                                *e += v;
+                            }
+                        }
+                        symmetrize(&mut pn);
+                        (dxs, pn)
+                    }
+                    None => ([0.0; 9], pk),
                 }
-                None => (V9::zeros(), *pk),
             }
-        } else {
             // No propagation between k and k+1: x̂ᵖ_{k+1} = x̂ᶠ_k.
-            (d, ps)
+            None => (d, ps),
         };
         xs = Nominal {
-            q: quat_from_rotvec(&dxs.fixed_rows::<3>(0).into_owned()) * xk.q,
-            b: xk.b + dxs.fixed_rows::<3>(3),
-            v: xk.v + dxs.fixed_rows::<3>(6),
+            q: quat_from_rotvec(&v3(&dxs, 0)) * xk.q,
+            b: xk.b + v3(&dxs, 3),
+            v: xk.v + v3(&dxs, 6),
         };
         ps = p_new;
         attitude[k] = xs.q;
         bias[k] = xs.b;
         vel[k] = xs.v;
-        s_tilt[k] = (ps[(0, 0)] + ps[(1, 1)]).max(0.0).sqrt();
-        s_head[k] = ps[(2, 2)].max(0.0).sqrt();
+        (s_tilt[k], s_head[k]) = sigmas(&ps);
     }
     Ok(SmoothedEstimate {
         attitude,
