@@ -161,8 +161,7 @@ fn pack(p: &M9) -> Packed {
     o
 }
 
-fn unpack(s: &Packed) -> M9 {
-    let mut p = [[0.0; 9]; 9];
+fn unpack(s: &Packed, p: &mut M9) {
     let mut n = 0;
     for i in 0..9 {
         for j in i..9 {
@@ -171,7 +170,6 @@ fn unpack(s: &Packed) -> M9 {
             n += 1;
         }
     }
-    p
 }
 
 /// `(P + Pᵀ)/2`.
@@ -253,44 +251,95 @@ fn coupling(f_n: &Vec3<f64>, dt: f64, heading_observable: bool) -> M3 {
     b
 }
 
-/// `F P` for `F = [I A 0; 0 I 0; B 0 I]` (blocks `δθ, δb, δv`): only the rows of `δθ`
-/// (`+ A·P_b·`) and of `δv` (`+ B·P_θ·`) change, two 3×3·3×9 products.
-fn f_times(p: &M9, a: &M3, b: &M3) -> M9 {
-    let mut fp = *p;
-    for i in 0..3 {
-        for j in 0..9 {
-            let mut sa = 0.0;
-            let mut sb = 0.0;
-            for k in 0..3 {
-                sa += a[i][k] * p[3 + k][j];
-                sb += b[i][k] * p[k][j];
-            }
-            fp[i][j] += sa;
-            fp[6 + i][j] += sb;
-        }
+/// The 3×3 block of `p` at rows `3r..3r+3`, columns `3c..3c+3`.
+#[inline(always)]
+fn blk(p: &M9, r: usize, c: usize) -> M3 {
+    let mut m = [[0.0; 3]; 3];
+    for (i, row) in m.iter_mut().enumerate() {
+        row.copy_from_slice(&p[3 * r + i][3 * c..3 * c + 3]);
     }
-    fp
+    m
 }
 
-/// `Pᵖ = F P Fᵀ + Q` with the block structure of `F` ([`f_times`], then the same for the
-/// columns: four 3×3·3×9 products instead of two dense 9×9 ones), symmetric.
-fn propagate_cov(p: &M9, st: &Step) -> M9 {
-    let fp = f_times(p, &st.a, &st.b);
-    // (F P) Fᵀ = (F (F P)ᵀ)ᵀ, and F P Fᵀ is symmetric: compute the rows of F (F P)ᵀ.
-    let mut fpt = [[0.0; 9]; 9];
-    for i in 0..9 {
-        for j in 0..9 {
-            fpt[i][j] = fp[j][i];
+/// Writes block `(r, c)` of `p` and its transpose at `(c, r)`.
+fn put_sym(p: &mut M9, r: usize, c: usize, m: &M3) {
+    for i in 0..3 {
+        for j in 0..3 {
+            p[3 * r + i][3 * c + j] = m[i][j];
+            p[3 * c + j][3 * r + i] = m[i][j];
         }
     }
-    let mut out = f_times(&fpt, &st.a, &st.b);
+}
+
+/// `x + a·b` (3×3).
+#[inline(always)]
+fn madd(x: &M3, a: &M3, b: &M3) -> M3 {
+    let mut o = [[0.0; 3]; 3];
     for i in 0..3 {
-        out[i][i] += st.q[0];
-        out[i + 3][i + 3] += st.q[1];
-        out[i + 6][i + 6] += st.q[2];
+        for j in 0..3 {
+            o[i][j] = x[i][j] + (a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j]);
+        }
     }
-    symmetrize(&mut out);
-    out
+    o
+}
+
+/// `x + a·bᵀ` (3×3).
+#[inline(always)]
+fn madd_t(x: &M3, a: &M3, b: &M3) -> M3 {
+    let mut o = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            o[i][j] = x[i][j] + (a[i][0] * b[j][0] + a[i][1] * b[j][1] + a[i][2] * b[j][2]);
+        }
+    }
+    o
+}
+
+/// The rows of `δθ` and `δv` of `F P` for `F = [I A 0; 0 I 0; B 0 I]` (blocks `δθ, δb, δv`):
+/// `X_θ· = P_θ· + A·P_b·`, `X_v· = P_v· + B·P_θ·` (the rows of `δb` are `P_b·`), as blocks
+/// `[[X_θθ, X_θb, X_θv], [X_vθ, X_vb, X_vv]]`.
+fn f_rows(p: &M9, a: &M3, b: &M3) -> [[M3; 3]; 2] {
+    let mut x = [[[[0.0; 3]; 3]; 3]; 2];
+    for c in 0..3 {
+        x[0][c] = madd(&blk(p, 0, c), a, &blk(p, 1, c));
+        x[1][c] = madd(&blk(p, 2, c), b, &blk(p, 0, c));
+    }
+    x
+}
+
+/// `Pᵖ = F P Fᵀ + Q` by blocks (symmetric, upper blocks computed and mirrored), with `X = F P`
+/// from [`f_rows`]: `(X Fᵀ)_·θ = X_·θ + X_·b·Aᵀ`, `(X Fᵀ)_·b = X_·b`,
+/// `(X Fᵀ)_·v = X_·v + X_·θ·Bᵀ`. About 250 multiply–adds instead of two dense 9×9 products.
+fn propagate_cov(p: &M9, st: &Step, x: &[[M3; 3]; 2], out: &mut M9) {
+    let (a, b) = (&st.a, &st.b);
+    let [[xtt, xtb, xtv], [xvt, _, xvv]] = x;
+    let pbt = blk(p, 1, 0);
+    let mut tt = madd_t(xtt, xtb, a);
+    let tv = madd_t(xtv, xtt, b);
+    let mut bb = blk(p, 1, 1);
+    let bv = madd_t(&blk(p, 1, 2), &pbt, b);
+    let mut vv = madd_t(xvv, xvt, b);
+    for i in 0..3 {
+        tt[i][i] += st.q[0];
+        bb[i][i] += st.q[1];
+        vv[i][i] += st.q[2];
+    }
+    // The diagonal blocks are symmetric in exact arithmetic; make them so in floating point.
+    for m in [&mut tt, &mut bb, &mut vv] {
+        for i in 0..3 {
+            for j in i + 1..3 {
+                let s = (m[i][j] + m[j][i]) * 0.5;
+                m[i][j] = s;
+                m[j][i] = s;
+            }
+        }
+    }
+    put_sym(out, 0, 0, &tt);
+    put_sym(out, 0, 1, xtb);
+    put_sym(out, 0, 2, &tv);
+    put_sym(out, 1, 1, &bb);
+    put_sym(out, 1, 2, &bv);
+    put_sym(out, 2, 2, &vv);
 }
 
 /// The Huber-weighted innovation variance: beyond `k` σ the residual's weight falls as
@@ -340,18 +389,17 @@ fn scalar_update(dx: &mut V9, p: &mut M9, h: &[f64; 3], z: f64, r: f64, huber_k:
     }
 }
 
-/// Cholesky factor `L` (lower) of a symmetric positive definite `A = L Lᵀ`, with the
-/// reciprocals of its diagonal; `None` if `A` is not positive definite.
-fn cholesky(a: &M9) -> Option<(M9, V9)> {
-    let mut l = [[0.0; 9]; 9];
-    let mut inv_d = [0.0; 9];
+/// Cholesky factor `L` (lower; the strict upper triangle is not touched) of a symmetric
+/// positive definite `A = L Lᵀ`, with the reciprocals of its diagonal; `false` if `A` is not
+/// positive definite.
+fn cholesky(a: &M9, l: &mut M9, inv_d: &mut V9) -> bool {
     for j in 0..9 {
         let mut d = a[j][j];
         for k in 0..j {
             d -= l[j][k] * l[j][k];
         }
         if !(d > 0.0 && d.is_finite()) {
-            return None;
+            return false;
         }
         let ljj = d.sqrt();
         let inv = 1.0 / ljj;
@@ -365,13 +413,12 @@ fn cholesky(a: &M9) -> Option<(M9, V9)> {
             l[i][j] = s * inv;
         }
     }
-    Some((l, inv_d))
+    true
 }
 
-/// `X = A⁻¹ B` from the Cholesky factor of `A` (forward then back substitution on the rows of
+/// `B ← A⁻¹ B` from the Cholesky factor of `A` (forward then back substitution on the rows of
 /// `B`, all nine columns at once).
-fn chol_solve(l: &M9, inv_d: &V9, b: &M9) -> M9 {
-    let mut y = *b;
+fn chol_solve(l: &M9, inv_d: &V9, y: &mut M9) {
     for i in 0..9 {
         for k in 0..i {
             let lik = l[i][k];
@@ -396,13 +443,12 @@ fn chol_solve(l: &M9, inv_d: &V9, b: &M9) -> M9 {
             *e *= inv_d[i];
         }
     }
-    y
 }
 
-/// `A B` (9×9), row by row.
-fn mul(a: &M9, b: &M9) -> M9 {
-    let mut o = [[0.0; 9]; 9];
+/// `o = A B` (9×9), row by row.
+fn mul(a: &M9, b: &M9, o: &mut M9) {
     for i in 0..9 {
+        o[i] = [0.0; 9];
         for k in 0..9 {
             let aik = a[i][k];
             for (e, &v) in o[i].iter_mut().zip(&b[k]) {
@@ -410,21 +456,21 @@ fn mul(a: &M9, b: &M9) -> M9 {
             }
         }
     }
-    o
 }
 
-/// `Aᵀ B` (9×9), row by row.
-fn mul_tn(a: &M9, b: &M9) -> M9 {
-    let mut o = [[0.0; 9]; 9];
-    for k in 0..9 {
-        for i in 0..9 {
-            let aki = a[k][i];
-            for (e, &v) in o[i].iter_mut().zip(&b[k]) {
-                *e += aki * v;
+/// `o = Aᵀ B + C` for a result known to be symmetric: the upper triangle, mirrored.
+fn mul_tn_sym_add(a: &M9, b: &M9, c: &M9, o: &mut M9) {
+    for i in 0..9 {
+        for j in i..9 {
+            let mut s = 0.0;
+            for k in 0..9 {
+                s += a[k][i] * b[k][j];
             }
+            let s = s + c[i][j];
+            o[i][j] = s;
+            o[j][i] = s;
         }
     }
-    o
 }
 
 fn v3(v: &V9, i: usize) -> Vec3<f64> {
@@ -540,7 +586,9 @@ pub fn smooth(
         let dt = s.dt_s;
         if started && dt_ok(dt) && vec_ok(&s.gyr_rad_s) {
             let st = predict(&x, s, g, has_mag, &p);
-            pm = propagate_cov(&pm, &st);
+            let xr = f_rows(&pm, &st.a, &st.b);
+            let p_prev = pm;
+            propagate_cov(&p_prev, &st, &xr, &mut pm);
             x = st.x;
         }
         started = true;
@@ -613,7 +661,13 @@ pub fn smooth(
         });
     }
     let mut xs = xf[n - 1];
-    let mut ps = unpack(&pf[n - 1]);
+    // Work matrices of the backward pass, reused for every sample (no per-sample allocation,
+    // no 9×9 copies): Pᶠ_k, Pᵖ_{k+1}, Gᵀ (solved in place from F Pᶠ_k), (Pˢ − Pᵖ) Gᵀ, Pˢ.
+    let zero: M9 = [[0.0; 9]; 9];
+    let (mut pk, mut pp, mut m, mut l) = (zero, zero, zero, zero);
+    let mut inv_d = [0.0; 9];
+    let mut ps = zero;
+    unpack(&pf[n - 1], &mut ps);
     attitude[n - 1] = xs.q;
     bias[n - 1] = xs.b;
     vel[n - 1] = xs.v;
@@ -621,7 +675,6 @@ pub fn smooth(
     for k in (0..n - 1).rev() {
         let s1 = &samples[k + 1];
         let xk = &xf[k];
-        let pk = unpack(&pf[k]);
         let propagated = dt_ok(s1.dt_s) && vec_ok(&s1.gyr_rad_s);
         // x̂ᵖ_{k+1}: the forward pass's prediction, recomputed; without propagation, x̂ᶠ_k.
         let step = propagated.then(|| predict(xk, s1, g, has_mag, &p));
@@ -630,49 +683,52 @@ pub fn smooth(
         let dq = rotvec_from_quat(&(xs.q * xp1.q.inverse()));
         let (db, dv) = (xs.b - xp1.b, xs.v - xp1.v);
         let d: V9 = [dq.x, dq.y, dq.z, db.x, db.y, db.z, dv.x, dv.y, dv.z];
-        let (dxs, p_new) = match &step {
+        let mut dxs = [0.0; 9];
+        match &step {
             Some(st) => {
-                let pp = propagate_cov(&pk, st);
-                // G = Pᶠ Fᵀ (Pᵖ)⁻¹  ⇔  Pᵖ Gᵀ = F Pᶠ.
-                let fp = f_times(&pk, &st.a, &st.b);
-                match cholesky(&pp) {
-                    Some((l, inv_d)) => {
-                        let gt = chol_solve(&l, &inv_d, &fp);
+                unpack(&pf[k], &mut pk);
+                let xr = f_rows(&pk, &st.a, &st.b);
+                propagate_cov(&pk, st, &xr, &mut pp);
+                if cholesky(&pp, &mut l, &mut inv_d) {
+                    {
+                        // G = Pᶠ Fᵀ (Pᵖ)⁻¹  ⇔  Pᵖ Gᵀ = F Pᶠ: the rows of F Pᶠ are those of
+                        // Pᶠ with the rows of δθ and δv from `xr`.
+                        let mut gt = pk;
+                        for (r, row) in [(0, &xr[0]), (2, &xr[1])] {
+                            for (c, blk3) in row.iter().enumerate() {
+                                for i in 0..3 {
+                                    gt[3 * r + i][3 * c..3 * c + 3].copy_from_slice(&blk3[i]);
+                                }
+                            }
+                        }
+                        chol_solve(&l, &inv_d, &mut gt);
                         // δxˢ = G d = (Gᵀ)ᵀ d.
-                        let mut dxs = [0.0; 9];
                         for (j, row) in gt.iter().enumerate() {
                             for (e, &v) in dxs.iter_mut().zip(row) {
                                 *e += v * d[j];
                             }
                         }
-                        // Pˢ = Pᶠ + G (Pˢ − Pᵖ) Gᵀ.
-                        let mut dp = ps;
-                        for (r, q) in dp.iter_mut().zip(&pp) {
+                        // Pˢ_k = Pᶠ_k + G (Pˢ_{k+1} − Pᵖ_{k+1}) Gᵀ.
+                        for (r, q) in ps.iter_mut().zip(&pp) {
                             for (e, &v) in r.iter_mut().zip(q) {
                                 *e -= v;
                             }
                         }
-                        let mut pn = mul_tn(&gt, &mul(&dp, &gt));
-                        for (r, q) in pn.iter_mut().zip(&pk) {
-                            for (e, &v) in r.iter_mut().zip(q) {
-                                *e += v;
-                            }
-                        }
-                        symmetrize(&mut pn);
-                        (dxs, pn)
+                        mul(&ps, &gt, &mut m);
+                        mul_tn_sym_add(&gt, &m, &pk, &mut ps);
                     }
-                    None => ([0.0; 9], pk),
+                } else {
+                    ps = pk;
                 }
             }
-            // No propagation between k and k+1: x̂ᵖ_{k+1} = x̂ᶠ_k.
-            None => (d, ps),
-        };
+            // No propagation between k and k+1: x̂ᵖ_{k+1} = x̂ᶠ_k, and Pˢ_k = Pˢ_{k+1}.
+            None => dxs = d,
+        }
         xs = Nominal {
             q: quat_from_rotvec(&v3(&dxs, 0)) * xk.q,
             b: xk.b + v3(&dxs, 3),
             v: xk.v + v3(&dxs, 6),
         };
-        ps = p_new;
         attitude[k] = xs.q;
         bias[k] = xs.b;
         vel[k] = xs.v;

@@ -216,12 +216,17 @@ pub fn estimate_mag_delay_s<T: Real>(samples: &[ImuSample<T>], max_lag_s: T) -> 
     if hi <= lo + 100 {
         return None;
     }
+    // The field's derivative and value at every usable sample, computed once for all lags.
+    let inv = 1.0 / (2 * half) as f64 / dt;
+    let terms: Vec<(usize, [f64; 3], [f64; 3])> = (lo..hi)
+        .filter_map(|i| {
+            let (a, b, m) = (mag(i + half)?, mag(i - half)?, mag(i)?);
+            Some((i, [0, 1, 2].map(|j| (a[j] - b[j]) * inv), m))
+        })
+        .collect();
     let cost = |lag: isize| -> (f64, usize) {
         let (mut sum, mut used) = (0.0, 0usize);
-        for i in lo..hi {
-            let (Some(a), Some(b), Some(m)) = (mag(i + half), mag(i - half), mag(i)) else {
-                continue;
-            };
+        for &(i, dm, m) in &terms {
             let c0 = (i as isize - lag - half as isize) as usize;
             let c1 = (i as isize - lag + half as isize + 1) as usize;
             let cnt_w = cnt[c1] - cnt[c0];
@@ -229,8 +234,6 @@ pub fn estimate_mag_delay_s<T: Real>(samples: &[ImuSample<T>], max_lag_s: T) -> 
                 continue;
             }
             let w = [0, 1, 2].map(|j| (cum[c1][j] - cum[c0][j]) / cnt_w as f64);
-            let inv = 1.0 / (2 * half) as f64 / dt;
-            let dm = [0, 1, 2].map(|j| (a[j] - b[j]) * inv);
             let cr = [
                 w[1] * m[2] - w[2] * m[1],
                 w[2] * m[0] - w[0] * m[2],
