@@ -2,11 +2,15 @@
 //! offline estimator (`robust::offline::estimate_offline`, three online passes) in the same run,
 //! on a seeded 60 s log at 200 Hz (5 s rest, then coning with a gyro bias).
 //!
+//! `smoother_log/9d` is the whole pipeline of `attitude run --offline` on the 9D log
+//! (`smooth_log`: the magnetometer-latency search, then `smooth`).
+//!
 //! `cargo bench -p attitude --bench smoother` (criterion reports time per log; `Throughput`
-//! gives samples/s, i.e. 1/(µs per sample)).
+//! gives samples/s, i.e. 1/(µs per sample)). On a loaded machine, wall time overstates the cost;
+//! `perf stat -e task-clock` of the bench binary gives the CPU time (docs/offline.md).
 use attitude::filter::robust::offline::estimate_offline;
 use attitude::filter::robust::RobustParams;
-use attitude::filter::smoother::{smooth, SmootherParams};
+use attitude::filter::smoother::{smooth, smooth_log, SmootherParams};
 use attitude::filter::ImuSample;
 use attitude::rotation::up_in_body;
 use attitude::sim::{Coning, Motion};
@@ -63,6 +67,18 @@ fn offline(c: &mut Criterion) {
                 ))
             })
         });
+        if nine {
+            g.bench_function("smoother_log/9d", |b| {
+                b.iter(|| {
+                    black_box(smooth_log(
+                        &SmootherParams::default(),
+                        RobustParams::default(),
+                        black_box(&data),
+                        true,
+                    ))
+                })
+            });
+        }
         g.bench_function(format!("forward_backward/{mode}"), |b| {
             b.iter(|| black_box(estimate_offline(RobustParams::default(), black_box(&data))))
         });

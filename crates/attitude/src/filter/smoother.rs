@@ -43,7 +43,10 @@
 //! with `⊖` the global attitude error `log(q_a ⊗ q_b⁻¹)` and plain differences for `b`, `v`.
 //! Time and memory are linear in the log's length (one 9×9 Cholesky solve per sample).
 
-use crate::filter::robust::offline::log_mag_delay_s;
+// The small matrix kernels below index rows and columns as the equations do (`P[i][j]`).
+#![allow(clippy::needless_range_loop)]
+
+use crate::filter::robust::offline::with_log_mag_delay;
 use crate::filter::robust::{Robust, RobustParams};
 use crate::filter::{ImuSample, OrientationFilter, Status};
 use crate::rotation::{quat_from_rotvec, rotvec_from_quat};
@@ -492,25 +495,19 @@ pub struct SmoothedLog {
     pub mag_delay_s: Option<f64>,
 }
 
-/// The offline pipeline of `attitude run --offline`: with `measure_mag_delay`, the
-/// magnetometer latency is measured from the log
-/// ([`log_mag_delay_s`]) and replaces
-/// `robust.mag_delay_s` when found; then the log is smoothed ([`smooth`]).
+/// The offline pipeline of `attitude run --offline` and Python's `robust_offline`: with
+/// `measure_mag_delay`, the magnetometer latency is measured from the log
+/// ([`log_mag_delay_s`](crate::filter::robust::offline::log_mag_delay_s)) and replaces
+/// `robust.mag_delay_s` when found (the same first step as
+/// [`robust::offline::smooth_log`](crate::filter::robust::offline::smooth_log), the
+/// forward–backward pipeline of `attitude demo`); then the log is smoothed ([`smooth`]).
 pub fn smooth_log(
     params: &SmootherParams,
     robust: RobustParams<f64>,
     samples: &[ImuSample<f64>],
     measure_mag_delay: bool,
 ) -> Result<SmoothedLog, crate::ParamError> {
-    let mut robust = robust;
-    let mag_delay_s = if measure_mag_delay {
-        log_mag_delay_s(samples)
-    } else {
-        None
-    };
-    if let Some(d) = mag_delay_s {
-        robust.mag_delay_s = d;
-    }
+    let (robust, mag_delay_s) = with_log_mag_delay(robust, samples, measure_mag_delay);
     Ok(SmoothedLog {
         estimate: smooth(params, robust, samples)?,
         mag_delay_s,
@@ -523,7 +520,7 @@ pub fn smooth_log(
 ///
 /// Stored per sample for the backward pass: the filtered nominal state and the upper triangle
 /// of the filtered covariance (45 values), 440 bytes; the predicted state and covariance are
-/// recomputed from them ([`predict`], [`propagate_cov`]).
+/// recomputed from them (the same `predict` and `propagate_cov` steps).
 pub fn smooth(
     params: &SmootherParams,
     robust: RobustParams<f64>,

@@ -332,6 +332,22 @@ pub fn smooth_log<T: Real>(
     samples: &[ImuSample<T>],
     measure_mag_delay: bool,
 ) -> Result<SmoothedLog<T>, ParamError> {
+    let (params, mag_delay_s) = with_log_mag_delay(params, samples, measure_mag_delay);
+    Ok(SmoothedLog {
+        estimate: estimate_offline(params, samples)?,
+        mag_delay_s,
+    })
+}
+
+/// The first step of both offline pipelines ([`smooth_log`] and
+/// [`crate::filter::smoother::smooth_log`]): with `measure_mag_delay`, the magnetometer latency
+/// measured from the log ([`log_mag_delay_s`]) replaces `params.mag_delay_s` when found.
+/// Returns the parameters to use and the measured latency.
+pub(crate) fn with_log_mag_delay<T: Real>(
+    params: RobustParams<T>,
+    samples: &[ImuSample<T>],
+    measure_mag_delay: bool,
+) -> (RobustParams<T>, Option<T>) {
     let mut params = params;
     let mag_delay_s = if measure_mag_delay {
         log_mag_delay_s(samples)
@@ -341,8 +357,5 @@ pub fn smooth_log<T: Real>(
     if let Some(d) = mag_delay_s {
         params.mag_delay_s = d;
     }
-    Ok(SmoothedLog {
-        estimate: estimate_offline(params, samples)?,
-        mag_delay_s,
-    })
+    (params, mag_delay_s)
 }
