@@ -7,7 +7,9 @@
 //!
 //! `cargo bench -p attitude --bench smoother` (criterion reports time per log; `Throughput`
 //! gives samples/s, i.e. 1/(µs per sample)). On a loaded machine, wall time overstates the cost;
-//! `perf stat -e task-clock` of the bench binary gives the CPU time (docs/offline.md).
+//! the group `offline_cpu` times the same calls by this thread's CPU time (Linux
+//! `/proc/thread-self/schedstat`, nanoseconds on the CPU; skipped where it is not readable), which
+//! other processes on a shared machine do not inflate.
 use attitude::filter::robust::offline::estimate_offline;
 use attitude::filter::robust::RobustParams;
 use attitude::filter::smoother::{smooth, smooth_log, SmootherParams};
@@ -17,6 +19,7 @@ use attitude::sim::{Coning, Motion};
 use attitude::{Quat, Vec3};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::hint::black_box;
+use std::time::Duration;
 
 const N: usize = 12_000;
 
@@ -52,35 +55,75 @@ fn log(nine_d: bool) -> Vec<ImuSample<f64>> {
         .collect()
 }
 
+/// This thread's time on the CPU (Linux `/proc/thread-self/schedstat`, first field, ns).
+fn thread_cpu_ns() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    s.split_whitespace().next()?.parse().ok()
+}
+
+/// The estimators compared, by name: `(name, nine_d, run)`.
+type Case = (&'static str, bool, fn(&[ImuSample<f64>]));
+
+const CASES: [Case; 5] = [
+    ("smoother/6d", false, |d| {
+        black_box(smooth(
+            &SmootherParams::default(),
+            RobustParams::default(),
+            d,
+        ))
+        .ok();
+    }),
+    ("forward_backward/6d", false, |d| {
+        black_box(estimate_offline(RobustParams::default(), d)).ok();
+    }),
+    ("smoother/9d", true, |d| {
+        black_box(smooth(
+            &SmootherParams::default(),
+            RobustParams::default(),
+            d,
+        ))
+        .ok();
+    }),
+    ("smoother_log/9d", true, |d| {
+        black_box(smooth_log(
+            &SmootherParams::default(),
+            RobustParams::default(),
+            d,
+            true,
+        ))
+        .ok();
+    }),
+    ("forward_backward/9d", true, |d| {
+        black_box(estimate_offline(RobustParams::default(), d)).ok();
+    }),
+];
+
 fn offline(c: &mut Criterion) {
+    let logs = [log(false), log(true)];
     let mut g = c.benchmark_group("offline");
     g.throughput(Throughput::Elements(N as u64));
     g.sample_size(10);
-    for (mode, nine) in [("6d", false), ("9d", true)] {
-        let data = log(nine);
-        g.bench_function(format!("smoother/{mode}"), |b| {
-            b.iter(|| {
-                black_box(smooth(
-                    &SmootherParams::default(),
-                    RobustParams::default(),
-                    black_box(&data),
-                ))
+    for (name, nine, run) in CASES {
+        let data = &logs[nine as usize];
+        g.bench_function(name, |b| b.iter(|| run(black_box(data))));
+    }
+    g.finish();
+    if thread_cpu_ns().is_none() {
+        return;
+    }
+    let mut g = c.benchmark_group("offline_cpu");
+    g.throughput(Throughput::Elements(N as u64));
+    g.sample_size(10);
+    for (name, nine, run) in CASES {
+        let data = &logs[nine as usize];
+        g.bench_function(name, |b| {
+            b.iter_custom(|iters| {
+                let t0 = thread_cpu_ns().unwrap_or(0);
+                for _ in 0..iters {
+                    run(black_box(data));
+                }
+                Duration::from_nanos(thread_cpu_ns().unwrap_or(0).saturating_sub(t0))
             })
-        });
-        if nine {
-            g.bench_function("smoother_log/9d", |b| {
-                b.iter(|| {
-                    black_box(smooth_log(
-                        &SmootherParams::default(),
-                        RobustParams::default(),
-                        black_box(&data),
-                        true,
-                    ))
-                })
-            });
-        }
-        g.bench_function(format!("forward_backward/{mode}"), |b| {
-            b.iter(|| black_box(estimate_offline(RobustParams::default(), black_box(&data))))
         });
     }
     g.finish();
