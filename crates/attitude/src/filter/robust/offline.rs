@@ -224,16 +224,28 @@ pub fn estimate_mag_delay_s<T: Real>(samples: &[ImuSample<T>], max_lag_s: T) -> 
             Some((i, [0, 1, 2].map(|j| (a[j] - b[j]) * inv), m))
         })
         .collect();
+    // The gyro averaged over the window centred on sample c (None if a sample in it is
+    // invalid); the lag only shifts the centre, so each mean is computed once.
+    let w_mean: Vec<Option<[f64; 3]>> = (0..n)
+        .map(|c| {
+            let c0 = c.checked_sub(half)?;
+            let c1 = c + half + 1;
+            if c1 > n {
+                return None;
+            }
+            let cnt_w = cnt[c1] - cnt[c0];
+            if cnt_w != c1 - c0 {
+                return None;
+            }
+            Some([0, 1, 2].map(|j| (cum[c1][j] - cum[c0][j]) / cnt_w as f64))
+        })
+        .collect();
     let cost = |lag: isize| -> (f64, usize) {
         let (mut sum, mut used) = (0.0, 0usize);
         for &(i, dm, m) in &terms {
-            let c0 = (i as isize - lag - half as isize) as usize;
-            let c1 = (i as isize - lag + half as isize + 1) as usize;
-            let cnt_w = cnt[c1] - cnt[c0];
-            if cnt_w != c1 - c0 {
+            let Some(w) = w_mean[(i as isize - lag) as usize] else {
                 continue;
-            }
-            let w = [0, 1, 2].map(|j| (cum[c1][j] - cum[c0][j]) / cnt_w as f64);
+            };
             let cr = [
                 w[1] * m[2] - w[2] * m[1],
                 w[2] * m[0] - w[0] * m[2],
