@@ -216,21 +216,36 @@ pub fn estimate_mag_delay_s<T: Real>(samples: &[ImuSample<T>], max_lag_s: T) -> 
     if hi <= lo + 100 {
         return None;
     }
-    let cost = |lag: isize| -> (f64, usize) {
-        let (mut sum, mut used) = (0.0, 0usize);
-        for i in lo..hi {
-            let (Some(a), Some(b), Some(m)) = (mag(i + half), mag(i - half), mag(i)) else {
-                continue;
-            };
-            let c0 = (i as isize - lag - half as isize) as usize;
-            let c1 = (i as isize - lag + half as isize + 1) as usize;
+    // The field's derivative and value at every usable sample, computed once for all lags.
+    let inv = 1.0 / (2 * half) as f64 / dt;
+    let terms: Vec<(usize, [f64; 3], [f64; 3])> = (lo..hi)
+        .filter_map(|i| {
+            let (a, b, m) = (mag(i + half)?, mag(i - half)?, mag(i)?);
+            Some((i, [0, 1, 2].map(|j| (a[j] - b[j]) * inv), m))
+        })
+        .collect();
+    // The gyro averaged over the window centred on sample c (None if a sample in it is
+    // invalid); the lag only shifts the centre, so each mean is computed once.
+    let w_mean: Vec<Option<[f64; 3]>> = (0..n)
+        .map(|c| {
+            let c0 = c.checked_sub(half)?;
+            let c1 = c + half + 1;
+            if c1 > n {
+                return None;
+            }
             let cnt_w = cnt[c1] - cnt[c0];
             if cnt_w != c1 - c0 {
-                continue;
+                return None;
             }
-            let w = [0, 1, 2].map(|j| (cum[c1][j] - cum[c0][j]) / cnt_w as f64);
-            let inv = 1.0 / (2 * half) as f64 / dt;
-            let dm = [0, 1, 2].map(|j| (a[j] - b[j]) * inv);
+            Some([0, 1, 2].map(|j| (cum[c1][j] - cum[c0][j]) / cnt_w as f64))
+        })
+        .collect();
+    let cost = |lag: isize| -> (f64, usize) {
+        let (mut sum, mut used) = (0.0, 0usize);
+        for &(i, dm, m) in &terms {
+            let Some(w) = w_mean[(i as isize - lag) as usize] else {
+                continue;
+            };
             let cr = [
                 w[1] * m[2] - w[2] * m[1],
                 w[2] * m[0] - w[0] * m[2],
@@ -329,6 +344,22 @@ pub fn smooth_log<T: Real>(
     samples: &[ImuSample<T>],
     measure_mag_delay: bool,
 ) -> Result<SmoothedLog<T>, ParamError> {
+    let (params, mag_delay_s) = with_log_mag_delay(params, samples, measure_mag_delay);
+    Ok(SmoothedLog {
+        estimate: estimate_offline(params, samples)?,
+        mag_delay_s,
+    })
+}
+
+/// The first step of both offline pipelines ([`smooth_log`] and
+/// [`crate::filter::smoother::smooth_log`]): with `measure_mag_delay`, the magnetometer latency
+/// measured from the log ([`log_mag_delay_s`]) replaces `params.mag_delay_s` when found.
+/// Returns the parameters to use and the measured latency.
+pub(crate) fn with_log_mag_delay<T: Real>(
+    params: RobustParams<T>,
+    samples: &[ImuSample<T>],
+    measure_mag_delay: bool,
+) -> (RobustParams<T>, Option<T>) {
     let mut params = params;
     let mag_delay_s = if measure_mag_delay {
         log_mag_delay_s(samples)
@@ -338,8 +369,5 @@ pub fn smooth_log<T: Real>(
     if let Some(d) = mag_delay_s {
         params.mag_delay_s = d;
     }
-    Ok(SmoothedLog {
-        estimate: estimate_offline(params, samples)?,
-        mag_delay_s,
-    })
+    (params, mag_delay_s)
 }
