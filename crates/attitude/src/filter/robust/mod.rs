@@ -487,7 +487,7 @@ impl<T: Real> Robust<T> {
         let dw = (w - s.acc_gate_w_lp) * c.k_gate_gyr;
         s.acc_gate_w_lp += dw;
         let r = p.acc_gate_lever_arm_m;
-        let a_rot = (s.acc_gate_w_lp.norm_squared() + dw.norm() / dt_s) * r;
+        let a_rot = (s.acc_gate_w_lp.norm_squared() + norm(&dw) / dt_s) * r;
         s.acc_gate_rot_m_s2 += (a_rot - s.acc_gate_rot_m_s2) * c.k_gate_gyr;
         s.last_rate_rad_s = norm(&w);
         s.last_w_rad_s = w;
@@ -573,14 +573,14 @@ impl<T: Real> Robust<T> {
             // while gated).
             let lp = s.acc_lp_i;
             let g = s.acc_gate_lp_i;
-            let nl = lp.norm();
-            let angle = lp.cross(&g).norm().atan2(lp.dot(&g));
-            let norm_ok = (g.norm() - nl).abs() <= p.acc_gate_norm * nl + s.acc_gate_rot_m_s2;
+            let nl = norm(&lp);
+            let angle = norm(&lp.cross(&g)).atan2(lp.dot(&g));
+            let norm_ok = (norm(&g) - nl).abs() <= p.acc_gate_norm * nl + s.acc_gate_rot_m_s2;
             if s.acc_gate_armed {
                 let p_max = s.bias_p[(0, 0)].max(s.bias_p[(1, 1)]).max(s.bias_p[(2, 2)]);
                 let allowed = p.acc_gate_angle_rad
                     + s.acc_gate_rot_m_s2 / nl
-                    + p_max.sqrt() * s.acc_gated_s
+                    + p_max.sqrt_ieee() * s.acc_gated_s
                     + p.acc_gate_scale_factor * s.acc_gated_rot_rad;
                 let disagree = !(angle <= allowed && norm_ok);
                 let was_gated = s.acc_gated_s > T::zero();
@@ -595,7 +595,7 @@ impl<T: Real> Robust<T> {
                     s.acc_path_m_s = T::zero();
                 }
                 if disagree || was_gated {
-                    s.acc_path_m_s += (g - lp).norm() * dt_s;
+                    s.acc_path_m_s += norm(&(g - lp)) * dt_s;
                     s.acc_disagree_s = (s.acc_disagree_s + dt_s).min(T::lit(TIME_MAX_S));
                     s.acc_dv_i += (acc_i - lp) * dt_s;
                     s.acc_dp_i += s.acc_dv_i * dt_s;
@@ -618,7 +618,7 @@ impl<T: Real> Robust<T> {
                 // and tilted the estimate).
                 let close = s.acc_disagree_s >= p.acc_gate_min_time_s
                     && !(dv2 < v2)
-                    && !(s.acc_dp_i.norm() < p.acc_gate_displacement_m)
+                    && !(norm(&s.acc_dp_i) < p.acc_gate_displacement_m)
                     && !(dv2
                         < T::lit(ACC_GATE_ONE_WAY * ACC_GATE_ONE_WAY)
                             * s.acc_path_m_s
