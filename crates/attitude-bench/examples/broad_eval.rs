@@ -170,6 +170,11 @@ fn set_param(p: &mut RobustParams<f64>, kv: &str) {
         "mag_min_undisturbed_time_s" => p.mag_min_undisturbed_time_s = x,
         "acc_gate" => p.acc_gate = b,
         "acc_gate_velocity_m_s" => p.acc_gate_velocity_m_s = x,
+        "acc_gate_displacement_m" => p.acc_gate_displacement_m = x,
+        "acc_gate_min_time_s" => p.acc_gate_min_time_s = x,
+        "acc_gate_max_time_s" => p.acc_gate_max_time_s = x,
+        "acc_gate_angle_deg" => p.acc_gate_angle_rad = deg,
+        "acc_gate_tau_s" => p.acc_gate_tau_s = x,
         _ => panic!("unknown parameter {k}"),
     }
 }

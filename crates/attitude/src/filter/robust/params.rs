@@ -127,8 +127,9 @@ pub struct RobustParams<T> {
     /// `acc_gate_min_time_s`, with a velocity change and a displacement since it began beyond a
     /// hand's (`acc_gate_velocity_m_s`, `acc_gate_displacement_m`), rewinds the inclination to
     /// the start of the disagreement and holds it until the velocity has come back. Default
-    /// `false`: on BROAD's hand-held trials it still costs accuracy (docs/robustness.md gives
-    /// the numbers); turn it on for vehicles, whose linear accelerations last seconds.
+    /// `false` (with the 2 m displacement bound it closes on none of BROAD's hand-held trials;
+    /// docs/robustness.md gives the numbers); turn it on for vehicles, whose linear
+    /// accelerations last seconds.
     pub acc_gate: bool,
     /// Time constant of the short-term mean of the specific force (in the almost-inertial
     /// frame) that the accelerometer gate compares with the inclination low-pass, s.
@@ -167,8 +168,10 @@ pub struct RobustParams<T> {
     /// below a quarter of this and the means agree. Default 2 m/s.
     pub acc_gate_velocity_m_s: T,
     /// The gate closes only once the displacement since the disagreement began,
-    /// `|∫∫(f_I − LP(f_I))|`, exceeds this too, m: a hand stays within an arm's reach.
-    /// Default 1 m.
+    /// `|∫∫(f_I − LP(f_I))|`, exceeds this too, m: a hand stays within an arm's reach (a
+    /// standing adult's arm span is about 1.7 m, so one push, end to end of the reach, stays
+    /// below 2 m). Default 2 m (it was 1 m: BROAD's vigorous hand pushes passed that, were
+    /// rejected whole and cost 0.04° of inclination over the 30 trials; docs/robustness.md).
     pub acc_gate_displacement_m: T,
     /// After this long of continuous gating the gate opens (and stays open until the means
     /// agree again), s.
@@ -244,7 +247,7 @@ impl<T: Real> Default for RobustParams<T> {
             acc_gate_norm: T::lit(0.06),
             acc_gate_min_time_s: T::lit(0.5),
             acc_gate_velocity_m_s: T::lit(2.0),
-            acc_gate_displacement_m: T::lit(1.0),
+            acc_gate_displacement_m: T::lit(2.0),
             acc_gate_max_time_s: T::lit(6.0),
             max_dt_s: T::lit(1.0),
             max_gyr_rad_s: T::lit(1000.0),
