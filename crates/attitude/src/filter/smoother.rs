@@ -12,8 +12,11 @@
 //! ```text
 //! q ← q ⊗ exp((ω − b)·dt),  b ← b,  v ← v + (C f − g·ẑ)·dt          (strapdown, C = C(q))
 //! δθ ← δθ − C·dt·δb,  δb ← δb,  δv ← δv − [C f]×·dt·δθ              (F)
-//! Q = diag((σ_ω² + (s_ω·|ω|)²·τ_s)·dt·I,  σ_bw²·dt·I,  σ_a²·dt·I)
+//! Q = diag((σ_ω² + (s_ω·|ω|)²·τ_s)·dt·I,  σ_bw²·dt·I,  (σ_a² + (|ω × f|·δt_s)²·τ_a)·dt·I)
 //! ```
+//!
+//! `|ω × f|·δt_s` is the acceleration error of a gyro–accelerometer timing error `δt_s` (the
+//! specific force rotated with an attitude off by `ω·δt_s`), white-equivalent over `τ_a`.
 //!
 //! The accelerometer is an *input* of the velocity, not a measurement of gravity: linear
 //! acceleration is estimated (as `v̇`) instead of filtered out. What makes the inclination
@@ -77,6 +80,14 @@ pub struct SmootherParams {
     pub bias_sigma_init_rad_s: f64,
     /// Accelerometer white noise incl. vibration, m/s²/√Hz.
     pub acc_noise_m_s2_sqrt_hz: f64,
+    /// Timing error between the gyro and the accelerometer (sampling and filter delays), 1σ, s:
+    /// the specific force is rotated with an attitude that is off by `ω·δt`, an acceleration
+    /// error `|ω × f|·δt` in motion (zero at rest); process noise `(|ω × f|·δt)²·τ·dt` on the
+    /// velocity. MEMS gyro and accelerometer low-pass filters differ in group delay by
+    /// milliseconds (data sheets; per-axis offsets: Rehder et al., ICRA 2016).
+    pub acc_sync_sigma_s: f64,
+    /// Correlation time of that acceleration error, s.
+    pub acc_sync_tau_s: f64,
     /// Velocity bound in motion: 1σ of the velocity averaged over `vel_tau_s`, m/s.
     pub vel_sigma_m_s: f64,
     /// Correlation time of the velocity, s.
@@ -104,6 +115,8 @@ impl Default for SmootherParams {
             bias_rw_rad_s_sqrt_s: 0.003 * DEG,
             bias_sigma_init_rad_s: 0.5 * DEG,
             acc_noise_m_s2_sqrt_hz: 0.02,
+            acc_sync_sigma_s: 0.002,
+            acc_sync_tau_s: 1.0,
             vel_sigma_m_s: 0.5,
             vel_tau_s: 1.0,
             rest_vel_sigma_m_s: 0.01,
@@ -225,7 +238,10 @@ fn predict(x: &Nominal, s: &ImuSample<f64>, g: f64, has_mag: bool, p: &SmootherP
         + (p.gyr_scale_sigma * s.gyr_rad_s.norm()).powi(2) * p.gyr_scale_tau_s)
         * dt;
     let qb = p.bias_rw_rad_s_sqrt_s.powi(2) * dt;
-    let qv = p.acc_noise_m_s2_sqrt_hz.powi(2) * dt;
+    let w_n = c * w;
+    let qv = (p.acc_noise_m_s2_sqrt_hz.powi(2)
+        + (w_n.cross(&f_n).norm() * p.acc_sync_sigma_s).powi(2) * p.acc_sync_tau_s)
+        * dt;
     Step {
         x: Nominal {
             q: q_new,
