@@ -5,26 +5,8 @@
 //! flight log listed as failed with no output while the others succeed.
 
 mod common;
-use common::{run, run_ok, stderr};
-use std::path::{Path, PathBuf};
-
-fn testdata(rel: &str) -> Option<PathBuf> {
-    let base = std::env::var_os("ATTITUDE_TESTDATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/testdata")
-        });
-    let p = base.join("logs").join(rel);
-    if p.exists() {
-        Some(p)
-    } else {
-        println!(
-            "{} not found (../shared/testdata or $ATTITUDE_TESTDATA): skipping",
-            p.display()
-        );
-        None
-    }
-}
+use common::{run, run_ok, stderr, testdata};
+use std::path::Path;
 
 fn copy_dir(from: &Path, to: &Path) {
     std::fs::create_dir_all(to).unwrap();

@@ -8,25 +8,8 @@ use attitude_cli::cli::EvalMode;
 use attitude_cli::cmd::logs::{compare, estimate, RefComparison};
 use attitude_cli::io::log::{FlightLog, LogFormat, LogOptions, ReferenceKind};
 use attitude_cli::registry::{FilterName, Tuning};
-use std::path::PathBuf;
-
-fn testdata(rel: &str) -> Option<PathBuf> {
-    let base = std::env::var_os("ATTITUDE_TESTDATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/testdata")
-        });
-    let p = base.join("logs").join(rel);
-    if p.exists() {
-        Some(p)
-    } else {
-        println!(
-            "{} not found (../shared/testdata or $ATTITUDE_TESTDATA): skipping",
-            p.display()
-        );
-        None
-    }
-}
+mod common;
+use common::testdata;
 
 fn open(p: &std::path::Path) -> FlightLog {
     FlightLog::open(p, &LogOptions::default()).unwrap()

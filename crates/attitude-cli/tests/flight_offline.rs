@@ -4,26 +4,8 @@
 //! The bound is the online filter's own error on the same log (docs/logs.md has the values).
 
 mod common;
-use common::{run, run_ok, stderr};
-use std::path::{Path, PathBuf};
-
-fn testdata(rel: &str) -> Option<PathBuf> {
-    let base = std::env::var_os("ATTITUDE_TESTDATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/testdata")
-        });
-    let p = base.join("logs").join(rel);
-    if p.exists() {
-        Some(p)
-    } else {
-        println!(
-            "{} not found (../shared/testdata or $ATTITUDE_TESTDATA): skipping",
-            p.display()
-        );
-        None
-    }
-}
+use common::{run, run_ok, stderr, testdata};
+use std::path::Path;
 
 fn s(p: &Path) -> String {
     p.to_string_lossy().into_owned()

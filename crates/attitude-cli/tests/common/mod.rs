@@ -1,7 +1,7 @@
 //! Helpers shared by the end-to-end tests: run the `attitude` binary, read its output.
 #![allow(dead_code)]
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// Runs `attitude ARGS`.
@@ -40,4 +40,24 @@ pub fn lines(path: &str) -> Vec<String> {
         .lines()
         .map(str::to_string)
         .collect()
+}
+
+/// `logs/REL` of the real flight logs (`../shared/testdata`, or `$ATTITUDE_TESTDATA`), or `None`
+/// with a line saying the test is skipped when it is not there.
+pub fn testdata(rel: &str) -> Option<PathBuf> {
+    let base = std::env::var_os("ATTITUDE_TESTDATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/testdata")
+        });
+    let p = base.join("logs").join(rel);
+    if p.exists() {
+        Some(p)
+    } else {
+        println!(
+            "{} not found (../shared/testdata or $ATTITUDE_TESTDATA): skipping",
+            p.display()
+        );
+        None
+    }
 }
