@@ -7,7 +7,7 @@ use attitude::filter::mahony::{Mahony, MahonyParams};
 use attitude::filter::robust::{Robust, RobustParams};
 use attitude::rotation::frames::NavFrame;
 use attitude_io::log::estimate::{
-    estimate_offline, estimate_per_row, estimate_robust, output_rows, LogEstimate,
+    estimate_offline, estimate_per_row, estimate_robust, output_rows, LogEstimate, RUN_HEADER,
 };
 use attitude_io::log::{FlightLog, LogOptions};
 use numpy::ndarray::Array1;
@@ -16,20 +16,6 @@ use pyo3::exceptions::{PyFileNotFoundError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
-
-/// The column names of `attitude run`'s output, in order (the CLI's `RUN_HEADER`).
-const COLUMNS: [&str; 10] = [
-    "t",
-    "q_w",
-    "q_x",
-    "q_y",
-    "q_z",
-    "roll_deg",
-    "pitch_deg",
-    "yaw_deg",
-    "sigma_tilt_deg",
-    "sigma_heading_deg",
-];
 
 /// run_log(path, filter="robust", *, offline=False, nav="enu", instance=None, imu_topic=None, mag_topic=None, **params)
 /// --
@@ -139,7 +125,9 @@ fn run_log<'py>(
     };
     let (log, est, delay) = py.detach(run).map_err(PyValueError::new_err)?;
     let n = est.t_s.len();
-    let mut cols: Vec<Vec<f64>> = (0..COLUMNS.len()).map(|_| Vec::with_capacity(n)).collect();
+    // The CLI's column names, but the status (an integer array of its own below).
+    let columns = &RUN_HEADER[..RUN_HEADER.len() - 1];
+    let mut cols: Vec<Vec<f64>> = (0..columns.len()).map(|_| Vec::with_capacity(n)).collect();
     let mut status = Vec::with_capacity(n);
     let mut quat = Vec::with_capacity(4 * n);
     for (row, st) in output_rows(&est, nav) {
@@ -150,7 +138,7 @@ fn run_log<'py>(
         status.push(st.0);
     }
     let d = PyDict::new(py);
-    for (name, c) in COLUMNS.iter().zip(cols) {
+    for (name, c) in columns.iter().zip(cols) {
         d.set_item(*name, Array1::from_vec(c).into_pyarray(py))?;
     }
     d.set_item("status", Array1::from_vec(status).into_pyarray(py))?;

@@ -19,14 +19,9 @@ pub(crate) fn quat_row(t_s: f64, q: &attitude::Quat<f64>) -> [f64; 8] {
     [r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7]]
 }
 
-/// The columns of an attitude output file.
-pub const ATTITUDE_HEADER: [&str; 8] = [
-    "t",
-    "q_w",
-    "q_x",
-    "q_y",
-    "q_z",
-    "roll_deg",
-    "pitch_deg",
-    "yaw_deg",
-];
+/// The columns of an attitude output file: the first eight of `attitude run`'s
+/// ([`run::RUN_HEADER`]), the values of [`quat_row`].
+pub const ATTITUDE_HEADER: [&str; 8] = {
+    let h = run::RUN_HEADER;
+    [h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7]]
+};

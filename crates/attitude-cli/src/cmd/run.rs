@@ -10,31 +10,9 @@ use rayon::prelude::*;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
-/// The columns of `attitude run`'s output.
-pub const RUN_HEADER: [&str; 11] = [
-    "t",
-    "q_w",
-    "q_x",
-    "q_y",
-    "q_z",
-    "roll_deg",
-    "pitch_deg",
-    "yaw_deg",
-    "sigma_tilt_deg",
-    "sigma_heading_deg",
-    "status",
-];
-
-/// A row of `RUN_HEADER` without the status: the attitude and its 1σ (NaN when the filter
-/// does not model it).
-pub(crate) fn run_row(
-    t_s: f64,
-    q: &attitude::Quat<f64>,
-    sigma_rad: Option<(f64, f64)>,
-) -> [f64; 10] {
-    // One implementation for the CLI and Python's `attitude.run_log`.
-    crate::io::log::estimate::run_row(t_s, q, sigma_rad)
-}
+use crate::io::log::estimate::run_row;
+/// The columns of `attitude run`'s output (one list, in attitude-io beside the row it names).
+pub use crate::io::log::estimate::RUN_HEADER;
 
 /// What one run did, for the summary line.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]

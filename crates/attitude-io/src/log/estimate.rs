@@ -228,11 +228,26 @@ pub fn estimate_offline(
     Ok((out, smoothed.mag_delay_s))
 }
 
-/// The values of one `attitude run` output row before its status: `t, q_w, q_x, q_y, q_z,
-/// roll_deg, pitch_deg, yaw_deg` of `q` (ZYX Euler angles in degrees) and `sigma_tilt_deg,
-/// sigma_heading_deg` (NaN without a σ): the columns of `attitude run`'s output
-/// (`attitude_cli::cmd::run::RUN_HEADER`), written by the CLI and returned by Python's
-/// `attitude.run_log` from this one function.
+/// The columns of `attitude run`'s output, in order: [`run_row`]'s ten values, then the status.
+/// The CLI writes them and Python's `attitude.run_log` names its arrays by them.
+pub const RUN_HEADER: [&str; 11] = [
+    "t",
+    "q_w",
+    "q_x",
+    "q_y",
+    "q_z",
+    "roll_deg",
+    "pitch_deg",
+    "yaw_deg",
+    "sigma_tilt_deg",
+    "sigma_heading_deg",
+    "status",
+];
+
+/// The values of one `attitude run` output row before its status ([`RUN_HEADER`]): `t, q_w,
+/// q_x, q_y, q_z, roll_deg, pitch_deg, yaw_deg` of `q` (ZYX Euler angles in degrees) and
+/// `sigma_tilt_deg, sigma_heading_deg` (NaN without a σ), written by the CLI and returned by
+/// Python's `attitude.run_log` from this one function.
 pub fn run_row(t_s: f64, q: &Quat<f64>, sigma_rad: Option<(f64, f64)>) -> [f64; 10] {
     let [w, x, y, z] = attitude::rotation::quat_to_wxyz(q);
     let [r, p, yaw] = attitude::rotation::EulerZyx::from_quat(q).to_degrees();
