@@ -61,14 +61,8 @@ pub fn estimate(
     tuning: &Tuning,
     calib: Option<&Calibration>,
 ) -> Result<LogEstimate> {
-    let calibrated;
-    let log = match calib {
-        Some(c) => {
-            calibrated = calibrated_log(log, c);
-            &calibrated
-        }
-        None => log,
-    };
+    let log = calibrated_log(log, calib);
+    let log = &*log;
     let use_mag = !tuning.no_mag;
     let e = if filter.resolve() == FilterName::Robust {
         let f = Robust::<f64>::new(registry::robust_params::<f64>(tuning)?)
@@ -94,8 +88,15 @@ pub fn estimate(
     Ok(out)
 }
 
-/// A copy of `log` with `c` applied to every gyro, accelerometer and magnetometer sample.
-pub fn calibrated_log(log: &FlightLog, c: &Calibration) -> FlightLog {
+/// `log` with `calib` applied to every gyro, accelerometer and magnetometer sample (a copy), or
+/// `log` itself without a calibration.
+pub fn calibrated_log<'a>(
+    log: &'a FlightLog,
+    calib: Option<&Calibration>,
+) -> std::borrow::Cow<'a, FlightLog> {
+    let Some(c) = calib else {
+        return std::borrow::Cow::Borrowed(log);
+    };
     let mut l = log.clone();
     for r in &mut l.imu {
         r.gyr_rad_s = c.gyr(&r.gyr_rad_s);
@@ -104,7 +105,7 @@ pub fn calibrated_log(log: &FlightLog, c: &Calibration) -> FlightLog {
     for m in &mut l.mag {
         m.mag_ut = c.mag(&m.mag_ut);
     }
-    l
+    std::borrow::Cow::Owned(l)
 }
 
 /// Counts one row (or magnetometer update) in and out with its status flags.
@@ -190,14 +191,8 @@ fn run_log_offline(
     calib: Option<&Calibration>,
     out: &Path,
 ) -> Result<RunSummary> {
-    let calibrated;
-    let log = match calib {
-        Some(c) => {
-            calibrated = calibrated_log(log, c);
-            &calibrated
-        }
-        None => log,
-    };
+    let log = calibrated_log(log, calib);
+    let log = &*log;
     let input = &log.path;
     let use_mag = !a.tuning.no_mag;
     let (est, mag_delay_s) = log_estimate::estimate_offline(
