@@ -2,7 +2,7 @@
 //! results: every sample's status, attitude, 1σ, bias and bias covariance (their bit patterns)
 //! are hashed (FNV-1a 64) per workload, in `f32` and `f64`, 6D and 9D, with the default
 //! parameters and a few variants that reach the other paths (magnetometer bias, latency,
-//! declination, RK propagation, gate on), over the bench's seeded input, every fault scenario and
+//! declination, RK propagation, the accelerometer gate off), over the bench's seeded input, every fault scenario and
 //! (when present) the BROAD trials.
 //!
 //! ```text
@@ -43,14 +43,14 @@ fn variants<T: Real>() -> Vec<(&'static str, RobustParams<T>)> {
     delay.common.declination_rad = T::lit(0.1);
     let mut rk = d;
     rk.common.propagation = Propagation::Rk2;
-    let mut gate = d;
-    gate.acc_gate = true;
+    let mut no_gate = d;
+    no_gate.acc_gate = false;
     vec![
         ("default", d),
         ("mag_bias", magbias),
         ("delay_decl", delay),
         ("rk2", rk),
-        ("gate", gate),
+        ("no_gate", no_gate),
     ]
 }
 

@@ -108,7 +108,7 @@
 #define ATT_OBJECT_ALIGN 8
 
 // Version of the saved-state byte format (bytes 4-5 of a saved state, little-endian).
-#define ATT_STATE_VERSION 3
+#define ATT_STATE_VERSION 4
 
 // Size of `AttRobustF32`, bytes.
 #define ATT_ROBUST_F32_SIZE 896
@@ -135,10 +135,10 @@
 #define ATT_INTEGRATOR_F64_SIZE 256
 
 // Bytes of a saved `AttRobustF32` state.
-#define ATT_ROBUST_F32_STATE_SIZE 456
+#define ATT_ROBUST_F32_STATE_SIZE 460
 
 // Bytes of a saved `AttRobustF64` state.
-#define ATT_ROBUST_F64_STATE_SIZE 868
+#define ATT_ROBUST_F64_STATE_SIZE 876
 
 // Bytes of a saved `AttMahonyF32` state.
 #define ATT_MAHONY_F32_STATE_SIZE 58
@@ -254,10 +254,12 @@ typedef struct AttRobustSettings_f32 {
   // Largest time step accepted, s (a larger `dt` is a data gap: `ATT_STATUS_DT_INVALID`).
   // Default 1.0.
   float max_dt_s;
-  // Accelerometer gate: reject the accelerometer while its short-term mean disagrees with a
-  // slow reference mean for longer than 0.5 s (sustained linear acceleration the gyro does
-  // not confirm). Default `false` (on hand-held motion it costs accuracy,
-  // docs/robustness.md); turn it on for vehicles, whose linear accelerations last seconds.
+  // Accelerometer gate: a specific force that leaves the inclination low-pass faster than
+  // gyro drift can, with a one-way velocity change and displacement beyond a hand's (2 m/s,
+  // 2 m), is linear acceleration the gyro does not confirm: the inclination is rewound to the
+  // start of the disagreement and held until the velocity has come back, for at most 6 s.
+  // Default `true` (it closes on none of BROAD's hand-held trials; docs/robustness.md);
+  // `false` is VQF's design, every sample into the low-pass.
   bool acc_gate;
 } AttRobustSettings_f32;
 
@@ -332,10 +334,12 @@ typedef struct AttRobustSettings_f64 {
   // Largest time step accepted, s (a larger `dt` is a data gap: `ATT_STATUS_DT_INVALID`).
   // Default 1.0.
   double max_dt_s;
-  // Accelerometer gate: reject the accelerometer while its short-term mean disagrees with a
-  // slow reference mean for longer than 0.5 s (sustained linear acceleration the gyro does
-  // not confirm). Default `false` (on hand-held motion it costs accuracy,
-  // docs/robustness.md); turn it on for vehicles, whose linear accelerations last seconds.
+  // Accelerometer gate: a specific force that leaves the inclination low-pass faster than
+  // gyro drift can, with a one-way velocity change and displacement beyond a hand's (2 m/s,
+  // 2 m), is linear acceleration the gyro does not confirm: the inclination is rewound to the
+  // start of the disagreement and held until the velocity has come back, for at most 6 s.
+  // Default `true` (it closes on none of BROAD's hand-held trials; docs/robustness.md);
+  // `false` is VQF's design, every sample into the low-pass.
   bool acc_gate;
 } AttRobustSettings_f64;
 

@@ -91,7 +91,7 @@ const _: () = {
 /// Alignment of every object type, bytes (they are arrays of `uint64_t`).
 pub const ATT_OBJECT_ALIGN: usize = 8;
 /// Version of the saved-state byte format (bytes 4-5 of a saved state, little-endian).
-pub const ATT_STATE_VERSION: u16 = 3;
+pub const ATT_STATE_VERSION: u16 = 4;
 
 /// Size of `AttRobustF32`, bytes.
 pub const ATT_ROBUST_F32_SIZE: usize = 896;
@@ -111,9 +111,9 @@ pub const ATT_INTEGRATOR_F32_SIZE: usize = 256;
 pub const ATT_INTEGRATOR_F64_SIZE: usize = 256;
 
 /// Bytes of a saved `AttRobustF32` state.
-pub const ATT_ROBUST_F32_STATE_SIZE: usize = 456;
+pub const ATT_ROBUST_F32_STATE_SIZE: usize = 460;
 /// Bytes of a saved `AttRobustF64` state.
-pub const ATT_ROBUST_F64_STATE_SIZE: usize = 868;
+pub const ATT_ROBUST_F64_STATE_SIZE: usize = 876;
 /// Bytes of a saved `AttMahonyF32` state.
 pub const ATT_MAHONY_F32_STATE_SIZE: usize = 58;
 /// Bytes of a saved `AttMahonyF64` state.

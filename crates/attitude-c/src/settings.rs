@@ -88,10 +88,12 @@ pub struct AttRobustSettings<T> {
     /// Largest time step accepted, s (a larger `dt` is a data gap: `ATT_STATUS_DT_INVALID`).
     /// Default 1.0.
     pub max_dt_s: T,
-    /// Accelerometer gate: reject the accelerometer while its short-term mean disagrees with a
-    /// slow reference mean for longer than 0.5 s (sustained linear acceleration the gyro does
-    /// not confirm). Default `false` (on hand-held motion it costs accuracy,
-    /// docs/robustness.md); turn it on for vehicles, whose linear accelerations last seconds.
+    /// Accelerometer gate: a specific force that leaves the inclination low-pass faster than
+    /// gyro drift can, with a one-way velocity change and displacement beyond a hand's (2 m/s,
+    /// 2 m), is linear acceleration the gyro does not confirm: the inclination is rewound to the
+    /// start of the disagreement and held until the velocity has come back, for at most 6 s.
+    /// Default `true` (it closes on none of BROAD's hand-held trials; docs/robustness.md);
+    /// `false` is VQF's design, every sample into the low-pass.
     pub acc_gate: bool,
 }
 
@@ -322,10 +324,11 @@ mod tests {
     #[test]
     fn recovery_time_and_acc_gate_are_forwarded_and_validated() {
         let mut r = default_robust::<f64>();
-        r.acc_gate = true;
+        assert!(r.acc_gate, "on by default, as in the core");
+        r.acc_gate = false;
         r.common.recovery_time_s = 0.5;
         let p = robust_params(&r).unwrap();
-        assert!(p.acc_gate);
+        assert!(!p.acc_gate);
         assert_eq!(p.common.recovery_time_s, 0.5);
         assert!(p.validate().is_ok());
         let mut m = default_mahony::<f64>();

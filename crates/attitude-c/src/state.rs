@@ -149,6 +149,7 @@ impl<T: Real> SavedState<T> for RobustState<T> {
             acc_gate_w_lp,
             acc_gate_rot_m_s2,
             acc_gate_armed,
+            acc_gate_drift_env_rad,
             acc_dv_i,
             acc_dp_i,
             acc_path_m_s,
@@ -192,6 +193,7 @@ impl<T: Real> SavedState<T> for RobustState<T> {
         vec3(v, acc_gate_w_lp);
         v.real(acc_gate_rot_m_s2);
         v.flag(acc_gate_armed);
+        v.real(acc_gate_drift_env_rad);
         vec3(v, acc_dv_i);
         vec3(v, acc_dp_i);
         v.real(acc_path_m_s);

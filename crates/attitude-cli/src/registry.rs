@@ -119,10 +119,15 @@ pub struct Tuning {
     /// [default: 0].
     #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub mag_delay_s: Option<f64>,
-    /// Robust: turn on the accelerometer gate (sustained linear acceleration that the gyro does
-    /// not confirm is rejected; for vehicles, see docs/robustness.md) [default: off].
-    #[arg(long, help_heading = "Filter tuning")]
+    /// Robust: the accelerometer gate (sustained linear acceleration that the gyro does not
+    /// confirm is rejected, see docs/robustness.md) is on by default; this flag is accepted so
+    /// that older command lines still run [default: on].
+    #[arg(long, help_heading = "Filter tuning", conflicts_with = "no_acc_gate")]
     pub acc_gate: bool,
+    /// Robust: turn the accelerometer gate off (every specific-force sample goes into the
+    /// inclination low-pass, as in VQF).
+    #[arg(long, help_heading = "Filter tuning")]
+    pub no_acc_gate: bool,
 }
 
 impl Tuning {
@@ -162,6 +167,7 @@ impl Tuning {
                 FilterName::Robust,
             ),
             ("--acc-gate", self.acc_gate, FilterName::Robust),
+            ("--no-acc-gate", self.no_acc_gate, FilterName::Robust),
         ];
         match owned
             .iter()
@@ -185,7 +191,7 @@ pub fn robust_params<T: Real>(t: &Tuning) -> Result<RobustParams<T>> {
         tau_acc_s: t.tau_acc_s.map_or(d.tau_acc_s, T::lit),
         tau_mag_s: t.tau_mag_s.map_or(d.tau_mag_s, T::lit),
         mag_delay_s: t.mag_delay_s.map_or(d.mag_delay_s, T::lit),
-        acc_gate: t.acc_gate || d.acc_gate,
+        acc_gate: t.acc_gate || (d.acc_gate && !t.no_acc_gate),
         common: t.common(),
         ..d
     })

@@ -381,7 +381,7 @@ static void bias_checks(void) {
         const T gyr[3] = {(T)0.2, (T)-0.1, (T)0.3}, acc[3] = {0, 0, (T)9.81};                     \
         const T mag[3] = {0, 20, -40};                                                            \
         CHECK_EQ(att_robust_##p##_default_settings(&s), ATT_OK);                                  \
-        CHECK(!s.acc_gate);                                                                       \
+        CHECK(s.acc_gate);                                                                        \
         memset(&f6, 0, sizeof f6);                                                                \
         CHECK_EQ(att_robust_##p##_get_sigma(&f6, &tilt, &heading), ATT_ERR_NOT_INITIALIZED);      \
         CHECK_EQ(att_robust_##p##_init(&f6, &s), ATT_OK);                                         \

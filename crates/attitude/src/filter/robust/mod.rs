@@ -82,13 +82,19 @@
 //!   recovery starts. A dropped sample in smooth motion costs nothing; a 0.25 s gap during a
 //!   turn converges at the recovery's rate.
 //! - A saturated accelerometer or magnetometer row is not used (`ACC_SATURATED`).
-//! - **Accelerometer gate** (`acc_gate`, off by default): a specific-force direction or norm
+//! - **Accelerometer gate** (`acc_gate`, on by default): a specific-force direction or norm
 //!   change that the gyro does not confirm is linear acceleration. The short-term mean of the
 //!   specific force in `I` (`acc_gate_tau_s`) is compared with the inclination low-pass's own
 //!   output `LP(f_I)` (gravity in `I` as the filter believes it; gravity stays put in `I` up to
-//!   the drift the gyro's bias and scale-factor uncertainty allow). A disagreement beyond
-//!   `acc_gate_angle_rad` (plus that drift, `σ_b·t + k_sf·∫|ω|dt`, and what a lever arm
-//!   `acc_gate_lever_arm_m` explains) that has lasted `acc_gate_min_time_s`, and whose velocity
+//!   the drift the gyro's bias and scale-factor uncertainty allow). Their angle `θ` (as the
+//!   chord `2·sin(θ/2)`) counts only above a **drift envelope** `e`, which follows `θ` down at
+//!   once and up at most at `ḃ_max + k_sf·|ω|` (`acc_gate_drift_rad_s`, the largest bias the
+//!   filter admits): a tilt error that an unlearned bias builds (the low-pass lags a frame that
+//!   drifts at `b`, by about `b·τ_acc`) grows no faster than the drift itself, so it is never
+//!   taken for a push, while a linear acceleration's onset (its jerk) moves the specific force
+//!   much faster. An excess `θ − e` beyond
+//!   `acc_gate_angle_rad` (plus the drift while gated, `σ_b·t + k_sf·∫|ω|dt`, and what a lever
+//!   arm `acc_gate_lever_arm_m` explains) that has lasted `acc_gate_min_time_s`, and whose velocity
 //!   change `Δv = ∫(f_I − LP(f_I)) dt` and displacement `∫Δv dt` since it began exceed a hand's
 //!   (`acc_gate_velocity_m_s`, `acc_gate_displacement_m`), one way (`|Δv|` at least 0.8 of the
 //!   path the short-term mean's velocity took: a push that has not turned), closes the gate:
@@ -101,9 +107,9 @@
 //!   linear acceleration out, and a gate must then reject a motion whole or not at all
 //!   (rejecting only its strong phases leaves a biased mean); a vehicle's velocity keeps
 //!   growing. The rewind removes what the burst put into the low-pass before the gate could
-//!   tell, so the estimate is right after the burst, not seconds later. Off by default: on
-//!   BROAD's vigorous hand-held trials it still costs accuracy (docs/robustness.md gives the
-//!   numbers).
+//!   tell, so the estimate is right after the burst, not seconds later. With the 2 m bound it
+//!   closes on none of BROAD's hand-held trials (their outputs are the gate-off ones, bit for
+//!   bit; docs/robustness.md gives the numbers).
 
 // `!(x > y)` is deliberate throughout: it is also true when `x` is NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -574,16 +580,37 @@ impl<T: Real> Robust<T> {
             let lp = s.acc_lp_i;
             let g = s.acc_gate_lp_i;
             let nl = norm(&lp);
-            let angle = norm(&lp.cross(&g)).atan2(lp.dot(&g));
-            let norm_ok = (norm(&g) - nl).abs() <= p.acc_gate_norm * nl + s.acc_gate_rot_m_s2;
+            let ng = norm(&g);
+            // The angle θ between the two as the chord of their directions, 2·sin(θ/2) =
+            // √(2 − 2·cos θ): monotonic on [0, π], within 0.3 % of θ below 15° (the bounds it
+            // meets are a few degrees), and no arctangent on the per-sample path.
+            let cos = lp.dot(&g) / (nl * ng);
+            let chord2 = T::lit(2.0) - T::lit(2.0) * cos;
+            let angle = if chord2 > T::zero() {
+                chord2.sqrt_ieee()
+            } else {
+                T::zero()
+            };
+            // What gyro drift explains: an unlearned bias tilts the estimate, and so moves the
+            // specific force away from the low-pass, at most at `acc_gate_drift_rad_s` plus the
+            // scale-factor share; the envelope follows the angle down at once and up at that
+            // rate, and only the excess counts as disagreement (a linear acceleration's onset
+            // is faster than any drift).
+            let rise =
+                (p.acc_gate_drift_rad_s + p.acc_gate_scale_factor * s.last_rate_rad_s) * dt_s;
+            let env = s.acc_gate_drift_env_rad + rise;
+            s.acc_gate_drift_env_rad = if angle < env { angle } else { env };
+            let angle = angle - s.acc_gate_drift_env_rad;
+            let norm_ok = (ng - nl).abs() <= p.acc_gate_norm * nl + s.acc_gate_rot_m_s2;
             if s.acc_gate_armed {
-                let p_max = s.bias_p[(0, 0)].max(s.bias_p[(1, 1)]).max(s.bias_p[(2, 2)]);
-                let allowed = p.acc_gate_angle_rad
-                    + s.acc_gate_rot_m_s2 / nl
-                    + p_max.sqrt_ieee() * s.acc_gated_s
-                    + p.acc_gate_scale_factor * s.acc_gated_rot_rad;
-                let disagree = !(angle <= allowed && norm_ok);
                 let was_gated = s.acc_gated_s > T::zero();
+                let mut allowed = p.acc_gate_angle_rad + s.acc_gate_rot_m_s2 / nl;
+                if was_gated {
+                    let p_max = s.bias_p[(0, 0)].max(s.bias_p[(1, 1)]).max(s.bias_p[(2, 2)]);
+                    allowed += p_max.sqrt_ieee() * s.acc_gated_s
+                        + p.acc_gate_scale_factor * s.acc_gated_rot_rad;
+                }
+                let disagree = !(angle <= allowed && norm_ok);
                 if disagree && !(s.acc_disagree_s > T::zero()) && !was_gated {
                     // A disagreement begins: remember the inclination as it is now.
                     s.acc_snap_q_e1_i = s.q_e1_i;
@@ -599,57 +626,59 @@ impl<T: Real> Robust<T> {
                     s.acc_disagree_s = (s.acc_disagree_s + dt_s).min(T::lit(TIME_MAX_S));
                     s.acc_dv_i += (acc_i - lp) * dt_s;
                     s.acc_dp_i += s.acc_dv_i * dt_s;
+                    let v2 = p.acc_gate_velocity_m_s * p.acc_gate_velocity_m_s;
+                    let dv2 = s.acc_dv_i.norm_squared();
+                    // Closes once the velocity change and the displacement since the disagreement
+                    // began are both beyond a hand's and the velocity change is one-way (at least
+                    // 0.8 of the path the short-term mean's velocity took: a push that has not
+                    // turned; a hand's shaking turns within the episode). Stays closed until the
+                    // velocity change is back within a quarter of the bound, plus what the held
+                    // estimate's own tilt error makes of it (2σ_tilt·g·t), and the means agree: a
+                    // motion that returns is then rejected whole, outward and return push alike,
+                    // so the samples that are taken still average its linear acceleration out (a
+                    // gate that reopened as soon as the means agreed took the return push alone
+                    // and tilted the estimate).
+                    let close = s.acc_disagree_s >= p.acc_gate_min_time_s
+                        && !(dv2 < v2)
+                        && !(norm(&s.acc_dp_i) < p.acc_gate_displacement_m)
+                        && !(dv2
+                            < T::lit(ACC_GATE_ONE_WAY * ACC_GATE_ONE_WAY)
+                                * s.acc_path_m_s
+                                * s.acc_path_m_s);
+                    let stay = was_gated && {
+                        let v_back = p.acc_gate_velocity_m_s * T::lit(0.25)
+                            + T::lit(2.0) * nl * s.unc.sigma_tilt_rad() * s.acc_disagree_s;
+                        disagree || !(dv2 < v_back * v_back)
+                    };
+                    if close || stay {
+                        if !(s.acc_gated_s > T::zero()) {
+                            // The gate closes: undo what the samples since the disagreement began
+                            // did to the inclination and the bias (they were this linear
+                            // acceleration).
+                            s.q_e1_i = s.acc_snap_q_e1_i;
+                            pre = None; // the gyro step's q_E'_I ⊗ q_I_B is no longer current
+                            s.acc_lp_i = s.acc_snap_lp_i;
+                            s.acc_lp_rate_i = s.acc_snap_lp_rate_i;
+                            s.bias_rad_s = s.acc_snap_bias_rad_s;
+                        }
+                        s.acc_gated_s = (s.acc_gated_s + dt_s).min(T::lit(TIME_MAX_S));
+                        s.acc_gated_rot_rad = (s.acc_gated_rot_rad + s.last_rate_rad_s * dt_s)
+                            .min(T::lit(TIME_MAX_S));
+                        if s.acc_gated_s < p.acc_gate_max_time_s {
+                            gated = true;
+                        } else {
+                            s.acc_gate_armed = false;
+                            s.acc_disagree_s = T::zero();
+                        }
+                    }
+                    if !gated {
+                        s.acc_gated_s = T::zero();
+                        s.acc_gated_rot_rad = T::zero();
+                    }
                 } else {
+                    // Agreement: no disagreement lasts (its velocity and displacement are
+                    // zeroed when the next one begins), and the gate is open.
                     s.acc_disagree_s = T::zero();
-                    s.acc_dv_i = Vec3::zeros();
-                    s.acc_dp_i = Vec3::zeros();
-                }
-                let v2 = p.acc_gate_velocity_m_s * p.acc_gate_velocity_m_s;
-                let dv2 = s.acc_dv_i.norm_squared();
-                // Closes once the velocity change and the displacement since the disagreement
-                // began are both beyond a hand's and the velocity change is one-way (at least
-                // 0.8 of the path the short-term mean's velocity took: a push that has not
-                // turned; a hand's shaking turns within the episode). Stays closed until the
-                // velocity change is back within a quarter of the bound, plus what the held
-                // estimate's own tilt error makes of it (2σ_tilt·g·t), and the means agree: a
-                // motion that returns is then rejected whole, outward and return push alike,
-                // so the samples that are taken still average its linear acceleration out (a
-                // gate that reopened as soon as the means agreed took the return push alone
-                // and tilted the estimate).
-                let close = s.acc_disagree_s >= p.acc_gate_min_time_s
-                    && !(dv2 < v2)
-                    && !(norm(&s.acc_dp_i) < p.acc_gate_displacement_m)
-                    && !(dv2
-                        < T::lit(ACC_GATE_ONE_WAY * ACC_GATE_ONE_WAY)
-                            * s.acc_path_m_s
-                            * s.acc_path_m_s);
-                let v_back = p.acc_gate_velocity_m_s * T::lit(0.25)
-                    + T::lit(2.0) * nl * s.unc.sigma_tilt_rad() * s.acc_disagree_s;
-                let stay = was_gated && (disagree || !(dv2 < v_back * v_back));
-                if close || stay {
-                    if !(s.acc_gated_s > T::zero()) {
-                        // The gate closes: undo what the samples since the disagreement began
-                        // did to the inclination and the bias (they were this linear
-                        // acceleration).
-                        s.q_e1_i = s.acc_snap_q_e1_i;
-                        pre = None; // the gyro step's q_E'_I ⊗ q_I_B is no longer current
-                        s.acc_lp_i = s.acc_snap_lp_i;
-                        s.acc_lp_rate_i = s.acc_snap_lp_rate_i;
-                        s.bias_rad_s = s.acc_snap_bias_rad_s;
-                    }
-                    s.acc_gated_s = (s.acc_gated_s + dt_s).min(T::lit(TIME_MAX_S));
-                    s.acc_gated_rot_rad =
-                        (s.acc_gated_rot_rad + s.last_rate_rad_s * dt_s).min(T::lit(TIME_MAX_S));
-                    if s.acc_gated_s < p.acc_gate_max_time_s {
-                        gated = true;
-                    } else {
-                        s.acc_gate_armed = false;
-                        s.acc_disagree_s = T::zero();
-                    }
-                }
-                if !gated {
-                    s.acc_gated_s = T::zero();
-                    s.acc_gated_rot_rad = T::zero();
                 }
             } else if angle <= p.acc_gate_angle_rad && norm_ok {
                 s.acc_gate_armed = true;

@@ -126,10 +126,11 @@ pub struct RobustParams<T> {
     /// inclination low-pass (linear acceleration the gyro does not confirm) for longer than
     /// `acc_gate_min_time_s`, with a velocity change and a displacement since it began beyond a
     /// hand's (`acc_gate_velocity_m_s`, `acc_gate_displacement_m`), rewinds the inclination to
-    /// the start of the disagreement and holds it until the velocity has come back. Default
-    /// `false` (with the 2 m displacement bound it closes on none of BROAD's hand-held trials;
-    /// docs/robustness.md gives the numbers); turn it on for vehicles, whose linear
-    /// accelerations last seconds.
+    /// the start of the disagreement and holds it until the velocity has come back. Only the
+    /// part of a disagreement that grew faster than gyro drift can (`acc_gate_drift_rad_s`)
+    /// counts, so a tilt error from an unlearned bias is never locked in. Default `true`: a
+    /// vehicle's linear accelerations last seconds, and with the 2 m displacement bound the gate
+    /// closes on none of BROAD's hand-held trials (docs/robustness.md gives the numbers).
     pub acc_gate: bool,
     /// Time constant of the short-term mean of the specific force (in the almost-inertial
     /// frame) that the accelerometer gate compares with the inclination low-pass, s.
@@ -177,6 +178,13 @@ pub struct RobustParams<T> {
     /// agree again), s.
     /// Default 6 s.
     pub acc_gate_max_time_s: T,
+    /// Accelerometer gate: the fastest the gyro's own drift can turn the almost-inertial frame,
+    /// rad/s (the largest bias the filter admits, `bias_clip_rad_s`'s default; the
+    /// scale-factor share `acc_gate_scale_factor·|ω|` is added). A tilt error that an unlearned
+    /// bias builds moves the specific force away from the low-pass no faster than this, and the
+    /// gate does not count that part of a disagreement (a linear acceleration's onset is faster:
+    /// its jerk, not the gyro, moves the specific force). Default 2 °/s.
+    pub acc_gate_drift_rad_s: T,
     /// Largest accepted time step, s; longer (and non-finite, or below 1 µs) are rejected as
     /// invalid. Default 1 s.
     pub max_dt_s: T,
@@ -238,7 +246,7 @@ impl<T: Real> Default for RobustParams<T> {
             tau_mag_recovery_s: T::lit(0.3),
             gap_factor: T::lit(1.5),
             gap_recovery_min_rad: T::lit(0.25 * deg),
-            acc_gate: false,
+            acc_gate: true,
             acc_gate_tau_s: T::lit(0.2),
             acc_gate_angle_rad: T::lit(3.0 * deg),
             acc_gate_scale_factor: T::lit(0.02),
@@ -249,6 +257,7 @@ impl<T: Real> Default for RobustParams<T> {
             acc_gate_velocity_m_s: T::lit(2.0),
             acc_gate_displacement_m: T::lit(2.0),
             acc_gate_max_time_s: T::lit(6.0),
+            acc_gate_drift_rad_s: T::lit(2.0 * deg),
             max_dt_s: T::lit(1.0),
             max_gyr_rad_s: T::lit(1000.0),
             max_acc_m_s2: T::lit(1e4),
@@ -314,6 +323,7 @@ impl<T: Real> RobustParams<T> {
             (self.acc_gate_velocity_m_s, "acc_gate_velocity_m_s"),
             (self.acc_gate_displacement_m, "acc_gate_displacement_m"),
             (self.acc_gate_max_time_s, "acc_gate_max_time_s"),
+            (self.acc_gate_drift_rad_s, "acc_gate_drift_rad_s"),
             (self.max_dt_s, "max_dt_s"),
             (self.max_gyr_rad_s, "max_gyr_rad_s"),
             (self.max_acc_m_s2, "max_acc_m_s2"),

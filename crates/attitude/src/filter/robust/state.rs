@@ -76,6 +76,9 @@ pub struct RobustState<T: Real> {
     pub acc_gate_rot_m_s2: T,
     /// The gate may reject (false after it timed out, until the means agree again).
     pub acc_gate_armed: bool,
+    /// The part of the gate's disagreement angle that gyro drift could have built since the
+    /// means last agreed: follows the angle down at once, up at most at the drift rate, rad.
+    pub acc_gate_drift_env_rad: T,
     /// Velocity change in `I` since the current disagreement began, `∫(f_I − LP(f_I)) dt`, m/s.
     pub acc_dv_i: Vec3<T>,
     /// Displacement in `I` since the current disagreement began, `∫ acc_dv_i dt`, m.
@@ -196,6 +199,7 @@ impl<T: Real> RobustState<T> {
             acc_gate_w_lp: z,
             acc_gate_rot_m_s2: T::zero(),
             acc_gate_armed: true,
+            acc_gate_drift_env_rad: T::zero(),
             acc_dv_i: z,
             acc_dp_i: z,
             acc_path_m_s: T::zero(),
@@ -234,6 +238,7 @@ impl<T: Real> RobustState<T> {
             && self.acc_gated_rot_rad.is_finite_val()
             && self.acc_disagree_s.is_finite_val()
             && self.acc_gate_rot_m_s2.is_finite_val()
+            && self.acc_gate_drift_env_rad.is_finite_val()
             && v(&self.acc_gate_w_lp)
             && v(&self.acc_dv_i)
             && v(&self.acc_dp_i)
