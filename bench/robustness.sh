@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Reproduces the table of docs/robustness.md: every fault scenario (attitude simulate faults) at
-# 100 and 400 Hz × mahony, madgwick, robust (9D, defaults) and the official VQF on the same files.
+# 100 and 400 Hz × mahony, madgwick, robust (9D, defaults; and with its accelerometer gate off) and
+# the official VQF on the same files.
 #
 #   bash bench/robustness.sh          # needs bench/peers/setup.sh for VQF
 #   SKIP_PY=1 bash bench/robustness.sh

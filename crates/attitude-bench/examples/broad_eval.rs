@@ -175,6 +175,7 @@ fn set_param(p: &mut RobustParams<f64>, kv: &str) {
         "acc_gate_max_time_s" => p.acc_gate_max_time_s = x,
         "acc_gate_angle_deg" => p.acc_gate_angle_rad = deg,
         "acc_gate_tau_s" => p.acc_gate_tau_s = x,
+        "acc_gate_drift_deg_s" => p.acc_gate_drift_rad_s = deg,
         _ => panic!("unknown parameter {k}"),
     }
 }

@@ -2,8 +2,8 @@
 //! results: every sample's status, attitude, 1σ, bias and bias covariance (their bit patterns)
 //! are hashed (FNV-1a 64) per workload, in `f32` and `f64`, 6D and 9D, with the default
 //! parameters and a few variants that reach the other paths (magnetometer bias, latency,
-//! declination, RK propagation, the accelerometer gate off), over the bench's seeded input, every fault scenario and
-//! (when present) the BROAD trials.
+//! declination, RK propagation, the accelerometer gate off), over the bench's seeded input,
+//! every fault scenario and (when present) the BROAD trials.
 //!
 //! ```text
 //! cargo run --release -p attitude-bench --example robust_digest > before.txt

@@ -288,4 +288,34 @@ mod tests {
             assert!(e.unwrap_or_default().contains("init_period_s"));
         }
     }
+
+    /// The accelerometer gate is on by default; `--no-acc-gate` turns it off, `--acc-gate`
+    /// (the default since the drift envelope) is still accepted, the two together are refused,
+    /// and both belong to robust.
+    #[test]
+    fn acc_gate_flags() {
+        assert!(robust_params::<f64>(&tuning(&[])).unwrap().acc_gate);
+        assert!(
+            robust_params::<f64>(&tuning(&["--acc-gate"]))
+                .unwrap()
+                .acc_gate
+        );
+        assert!(
+            !robust_params::<f64>(&tuning(&["--no-acc-gate"]))
+                .unwrap()
+                .acc_gate
+        );
+        #[derive(clap::Parser)]
+        struct Cli {
+            #[command(flatten)]
+            t: Tuning,
+        }
+        let both = ["t", "--acc-gate", "--no-acc-gate"];
+        assert!(<Cli as clap::Parser>::try_parse_from(both).is_err());
+        let e = build::<f64>(FilterName::Mahony, &tuning(&["--no-acc-gate"])).err();
+        assert!(e
+            .map(|e| e.to_string())
+            .unwrap_or_default()
+            .contains("--no-acc-gate"));
+    }
 }

@@ -1,6 +1,6 @@
 //! The table of docs/robustness.md: every fault scenario of `attitude::sim::faults` × filter
-//! (mahony, madgwick, robust, 9D, default parameters; robust also with its opt-in
-//! accelerometer gate) and, when given, the official VQF's
+//! (mahony, madgwick, robust, 9D, default parameters; robust also with its accelerometer gate
+//! off) and, when given, the official VQF's
 //! estimates on the same files (`bench/peers/robustness_vqf.py`).
 //!
 //! ```sh
@@ -95,9 +95,9 @@ fn main() -> Result<()> {
         ("robust", || {
             Box::new(Robust::new(RobustParams::default()).unwrap())
         }),
-        ("robust, acc_gate on", || {
+        ("robust, acc_gate off", || {
             let p = RobustParams {
-                acc_gate: true,
+                acc_gate: false,
                 ..Default::default()
             };
             Box::new(Robust::new(p).unwrap())

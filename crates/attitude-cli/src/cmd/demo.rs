@@ -125,15 +125,20 @@ pub fn evaluate(samples: &[FlightSample], cfg_bias: [f64; 3]) -> Result<Vec<Demo
             rows.push(row(label, samples, q, !nine_d));
         }
     }
-    // The robust filter's offline (forward-backward) estimate of the whole flight.
+    // The offline estimate of the whole flight, as `run --offline` makes it: the whole-log
+    // smoother (docs/offline.md) with the magnetometer latency measured from the log (9D only:
+    // the 6D input has no magnetometer).
     for nine_d in [true, false] {
         let input = imu_samples(samples, nine_d);
         let params = registry::robust_params::<f64>(&Tuning::default())?;
-        // As `run --offline`: the magnetometer latency measured from the log (9D only: the 6D
-        // input has no magnetometer).
-        let est = attitude::filter::robust::offline::smooth_log(params, &input, true)
-            .map_err(|e| anyhow::anyhow!("robust: {e}"))?
-            .estimate;
+        let est = attitude::filter::smoother::smooth_log(
+            &attitude::filter::smoother::SmootherParams::default(),
+            params,
+            &input,
+            true,
+        )
+        .map_err(|e| anyhow::anyhow!("robust: {e}"))?
+        .estimate;
         let label = format!("robust offline {}", if nine_d { "9d" } else { "6d" });
         rows.push(row(label, samples, est.attitude, !nine_d));
     }
