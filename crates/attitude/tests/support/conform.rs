@@ -270,8 +270,8 @@ pub fn madgwick<T: Real>(c: u8) -> Madgwick<T> {
 }
 
 /// The robust filter: `c mod 3` picks the optional estimators (defaults, all on with a
-/// magnetometer latency, all off); `c / 3` the shared options of [`common`] (the robust filter
-/// ignores the propagation).
+/// magnetometer latency, all off — the accelerometer gate too); `c / 3` the shared options of
+/// [`common`] (the robust filter ignores the propagation).
 pub fn robust<T: Real>(c: u8) -> Robust<T> {
     let d = RobustParams::<T> {
         common: common(c / 3 * 4),
@@ -288,6 +288,7 @@ pub fn robust<T: Real>(c: u8) -> Robust<T> {
             motion_bias_estimation: false,
             rest_bias_estimation: false,
             mag_dist_rejection: false,
+            acc_gate: false,
             ..d
         },
     };
