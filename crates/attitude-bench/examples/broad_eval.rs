@@ -16,7 +16,8 @@
 //! ```
 //! `--smoother` runs the whole-log smoother (`filter::smoother`, the pipeline of `attitude run
 //! --offline`) in the offline columns instead of the forward–backward estimator, prints its share
-//! of 9D samples within 2σ and its cost per sample; `--sset` sets one of its parameters.
+//! of 9D samples within 2σ, its cost per sample and the gyro scale-factor error it estimated per
+//! trial; `--sset` sets one of its parameters.
 //! `--f32` runs the online filter in `f32` (default parameters). `--est-dir DIR` evaluates
 //! estimates `DIR/<trial>.csv` (columns `t,q_w,q_x,q_y,q_z`) instead of running the filter (9D
 //! and 6D metrics). Data: `$ATTITUDE_DATA/broad`, else `../shared/data/broad` relative to the
@@ -332,6 +333,19 @@ fn main() {
             );
         }
     });
+    SCALE.with(|c| {
+        let v = c.borrow();
+        if !v.is_empty() {
+            let cells: Vec<String> = v
+                .iter()
+                .map(|(t, k, s)| format!("{t} {:+.2}±{:.2}", k * 100.0, s * 100.0))
+                .collect();
+            println!(
+                "smoother 9D: gyro scale-factor error estimated per trial, % ± 1σ: {}",
+                cells.join(", ")
+            );
+        }
+    });
     println!("(6D columns: total after removing one constant heading offset; head = heading error without that removal)");
 }
 
@@ -340,6 +354,7 @@ thread_local! {
     static SPARAMS: std::cell::RefCell<SmootherParams> = std::cell::RefCell::new(Default::default());
     static TIMING: std::cell::RefCell<(f64, usize)> = const { std::cell::RefCell::new((0.0, 0)) };
     static COVER: std::cell::RefCell<Vec<[f64; 2]>> = const { std::cell::RefCell::new(Vec::new()) };
+    static SCALE: std::cell::RefCell<Vec<(String, f64, f64)>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 fn set_sparam(p: &mut SmootherParams, kv: &str) {
@@ -358,6 +373,7 @@ fn set_sparam(p: &mut SmootherParams, kv: &str) {
         "mag_sigma_deg" => p.mag_sigma_rad = deg,
         "mag_tau_s" => p.mag_tau_s = x,
         "huber_k" => p.huber_k = x,
+        "gyr_scale_error_sigma" => p.gyr_scale_error_sigma = x,
         _ => panic!("unknown smoother parameter {k}"),
     }
 }
@@ -394,6 +410,13 @@ fn run_smoother(
         COVER.with(|c| {
             c.borrow_mut()
                 .push([inc as f64 / cnt as f64, hd as f64 / cnt as f64])
+        });
+        SCALE.with(|c| {
+            c.borrow_mut().push((
+                tr.name.chars().take(2).collect(),
+                e.gyr_scale_error,
+                e.gyr_scale_error_sigma,
+            ))
         });
     }
     (e.attitude, s.mag_delay_s)

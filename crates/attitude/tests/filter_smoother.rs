@@ -178,3 +178,81 @@ fn invalid_samples_are_carried_and_never_nan() {
     let empty = smooth(&SmootherParams::default(), RobustParams::default(), &[]).unwrap();
     assert!(empty.attitude.is_empty());
 }
+
+/// 5 s rest, then a turn about the vertical at 90 °/s with a ±20° tilt wobble at 0.25 Hz (60 s
+/// in all), 9D, seeded noise; the gyro reads `ω/(1 + k_true)` (a scale-factor error) plus a
+/// bias. The body rate is the numerical derivative of the closed-form attitude.
+fn turning_log(k_true: f64) -> (Vec<ImuSample<f64>>, Vec<Quat<f64>>) {
+    use attitude::rotation::{quat_from_rotvec, rotvec_from_quat};
+    let att = |t: f64| {
+        let tm = (t - 5.0).max(0.0);
+        let yaw = 90f64.to_radians() * tm;
+        let tilt = 20f64.to_radians() * (2.0 * std::f64::consts::PI * 0.25 * tm).sin();
+        quat_from_rotvec(&Vec3::new(0.0, 0.0, yaw)) * quat_from_rotvec(&Vec3::new(tilt, 0.0, 0.0))
+    };
+    let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+    let mut rnd = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let bias = Vec3::new(0.2, -0.1, 0.3).map(f64::to_radians);
+    let mag_nav = Vec3::new(0.0, 20.0, -40.0);
+    let (mut s, mut truth) = (vec![], vec![]);
+    for k in 0..12_000 {
+        let t = k as f64 * DT;
+        let q = att(t);
+        // Mean body rate over the sample interval (t − dt, t]: the increment the gyro integrates.
+        let w = rotvec_from_quat(&(att(t - DT).inverse() * q)) / DT;
+        let noise = |r: &mut dyn FnMut() -> f64, sd: f64| Vec3::new(r(), r(), r()) * sd;
+        s.push(ImuSample {
+            dt_s: DT,
+            gyr_rad_s: w / (1.0 + k_true) + bias + noise(&mut rnd, 0.004),
+            acc_m_s2: Some(
+                q.inverse_transform_vector(&Vec3::new(0.0, 0.0, 9.81)) + noise(&mut rnd, 0.04),
+            ),
+            mag: Some(q.inverse_transform_vector(&mag_nav) + noise(&mut rnd, 0.2)),
+        });
+        truth.push(q);
+    }
+    (s, truth)
+}
+
+#[test]
+fn smoother_estimates_the_gyro_scale_factor_and_removes_its_heading_drift() {
+    let heading_rms = |e: &attitude::filter::smoother::SmoothedEstimate, truth: &[Quat<f64>]| {
+        let h: Vec<f64> = e.attitude[1_000..]
+            .iter()
+            .zip(&truth[1_000..])
+            .map(|(a, b)| incl_head(a, b).1)
+            .collect();
+        rms(&h).to_degrees()
+    };
+    let (s, truth) = turning_log(0.005);
+    let e = smooth(&SmootherParams::default(), RobustParams::default(), &s).unwrap();
+    let (k, sk) = (e.gyr_scale_error, e.gyr_scale_error_sigma);
+    assert!(
+        (k - 0.005).abs() < 3.0 * sk && sk < 0.002,
+        "scale-factor error {k:.5} ± {sk:.5}, true 0.005"
+    );
+    let off = SmootherParams {
+        gyr_scale_error_sigma: 0.0,
+        ..SmootherParams::default()
+    };
+    let e0 = smooth(&off, RobustParams::default(), &s).unwrap();
+    assert_eq!(e0.gyr_scale_error, 0.0);
+    let (h, h0) = (heading_rms(&e, &truth), heading_rms(&e0, &truth));
+    assert!(
+        h < 0.5 * h0,
+        "heading RMS {h:.3}° with the scale-factor estimate, {h0:.3}° without"
+    );
+    // Without a scale-factor error the estimate stays at zero within its σ.
+    let (s, _) = turning_log(0.0);
+    let e = smooth(&SmootherParams::default(), RobustParams::default(), &s).unwrap();
+    let (k, sk) = (e.gyr_scale_error, e.gyr_scale_error_sigma);
+    assert!(
+        k.abs() < 3.0 * sk,
+        "scale-factor error {k:.5} ± {sk:.5}, true 0"
+    );
+}

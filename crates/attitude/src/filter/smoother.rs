@@ -1,19 +1,30 @@
 //! Offline estimation of a whole log: an error-state (multiplicative) Kalman filter with a
-//! Rauch–Tung–Striebel smoother over the attitude, the gyro bias and the inertial velocity.
+//! Rauch–Tung–Striebel smoother over the attitude, the gyro bias, the inertial velocity and the
+//! gyro scale factor.
 //! Feature `alloc`; `f64` (offline analysis). Model, equations and sources: `docs/offline.md`.
 //!
-//! **Nominal state** `x = (q_nav_body, b_gyr, v_nav)`; **error state** (9) `δx = (δθ, δb, δv)`
-//! with the *global* (navigation-frame) attitude error `q = exp(δθ) ⊗ q̂` (Markley, *Attitude
-//! error representations for Kalman filtering*, JGCD 26(2), 2003; Solà, *Quaternion kinematics
-//! for the error-state Kalman filter*, arXiv:1711.02508, Sec. 7.2 for the global error).
+//! **Nominal state** `x = (q_nav_body, b_gyr, v_nav, k)`; **error state** (10)
+//! `δx = (δθ, δb, δv, δk)` with the *global* (navigation-frame) attitude error
+//! `q = exp(δθ) ⊗ q̂` (Markley, *Attitude error representations for Kalman filtering*, JGCD
+//! 26(2), 2003; Solà, *Quaternion kinematics for the error-state Kalman filter*,
+//! arXiv:1711.02508, Sec. 7.2 for the global error) and `k` the gyro's scale-factor error, a
+//! constant (`ω_true = (1 + k)·(ω − b)`; the scale factor as an augmented state: Groves,
+//! *Principles of GNSS, Inertial, and Multisensor Integrated Navigation Systems*, 2nd ed. 2013,
+//! Ch. 4 for the sensor error model, Ch. 14 for estimating its terms as states).
 //!
 //! **Propagation** with gyro `ω` and specific force `f` (body) held over `dt`:
 //!
 //! ```text
-//! q ← q ⊗ exp((ω − b)·dt),  b ← b,  v ← v + (C f − g·ẑ)·dt          (strapdown, C = C(q))
-//! δθ ← δθ − C·dt·δb,  δb ← δb,  δv ← δv − [C f]×·dt·δθ              (F)
-//! Q = diag((σ_ω² + (s_ω·|ω|)²·τ_s)·dt·I,  σ_bw²·dt·I,  (σ_a² + (|ω × f|·δt_s)²·τ_a)·dt·I)
+//! q ← q ⊗ exp((1 + k)(ω − b)·dt),  b ← b,  v ← v + (C f − g·ẑ)·dt,  k ← k  (C = C(q))
+//! δθ ← δθ − (1 + k)·C·dt·δb + C (ω − b)·dt·δk,  δb ← δb,  δv ← δv − [C f]×·dt·δθ,  δk ← δk
+//! Q = diag((σ_ω² + (s_ω·|ω|)²·τ_s)·dt·I,  σ_bw²·dt·I,  (σ_a² + (|ω × f|·δt_s)²·τ_a)·dt·I,  0)
 //! ```
+//!
+//! The scale-factor error of a MEMS gyro is a fraction of a percent and constant over a log; a
+//! log that turns the same way for minutes (thousands of degrees) accumulates it into a heading
+//! drift that no bias can explain (the bias is pinned by the rest phases), and the
+//! white-equivalent `s_ω` term treats it as noise that averages out. On BROAD trial 01 the drift
+//! was 8° over 125 s (docs/offline.md, "Gyro scale factor").
 //!
 //! `|ω × f|·δt_s` is the acceleration error of a gyro–accelerometer timing error `δt_s` (the
 //! specific force rotated with an attitude off by `ω·δt_s`), white-equivalent over `τ_a`.
@@ -44,6 +55,10 @@
 //! ```
 //!
 //! with `⊖` the global attitude error `log(q_a ⊗ q_b⁻¹)` and plain differences for `b`, `v`.
+//! The constant `k` is not carried through the recursion: its smoothed value is the filter's
+//! at the end, `k_N`, and the nine other errors are smoothed conditioned on `k = k_N` (exact in
+//! the mean for a linear-Gaussian model; the covariance adds `J Jᵀ·P_kk,N`, `J = ∂xˢ/∂k`),
+//! so the backward pass stays a 9×9 one.
 //! Time and memory are linear in the log's length (one 9×9 Cholesky solve per sample).
 
 // The small matrix kernels below index rows and columns as the equations do (`P[i][j]`).
@@ -104,6 +119,9 @@ pub struct SmootherParams {
     pub tilt_sigma_init_rad: f64,
     /// Initial heading uncertainty with a magnetometer, rad.
     pub heading_sigma_init_rad: f64,
+    /// Prior 1σ of the gyro's common scale-factor error `k` (`ω = (1 + k)·(ω_m − b)`), a
+    /// constant estimated per log (dimensionless; 0 disables the estimate).
+    pub gyr_scale_error_sigma: f64,
 }
 
 impl Default for SmootherParams {
@@ -125,6 +143,7 @@ impl Default for SmootherParams {
             huber_k: 3.0,
             tilt_sigma_init_rad: 2.0 * DEG,
             heading_sigma_init_rad: 10.0 * DEG,
+            gyr_scale_error_sigma: 0.01,
         }
     }
 }
@@ -144,6 +163,12 @@ pub struct SmoothedEstimate {
     pub sigma_heading_rad: Vec<f64>,
     /// Status per sample (the online filter's flags, which select rest and usable magnetometer).
     pub status: Vec<Status>,
+    /// The gyro's common scale-factor error `k` estimated from the whole log
+    /// (`ω = (1 + k)·(ω_m − b)`; dimensionless, 0.004 = the gyro reads 0.4 % low).
+    pub gyr_scale_error: f64,
+    /// Its 1σ after the whole log (the prior `gyr_scale_error_sigma` where the log does not
+    /// inform it, e.g. without rotation).
+    pub gyr_scale_error_sigma: f64,
 }
 
 #[derive(Clone, Copy)]
@@ -151,6 +176,8 @@ struct Nominal {
     q: Quat<f64>,
     b: Vec3<f64>,
     v: Vec3<f64>,
+    /// The gyro's common scale-factor error (`ω = (1 + k)·(ω_m − b)`).
+    k: f64,
 }
 
 fn dt_ok(dt: f64) -> bool {
@@ -177,17 +204,6 @@ fn pack(p: &M9) -> Packed {
     o
 }
 
-fn unpack(s: &Packed, p: &mut M9) {
-    let mut n = 0;
-    for i in 0..9 {
-        for j in i..9 {
-            p[i][j] = s[n];
-            p[j][i] = s[n];
-            n += 1;
-        }
-    }
-}
-
 /// `(P + Pᵀ)/2`.
 fn symmetrize(p: &mut M9) {
     for i in 0..9 {
@@ -209,6 +225,8 @@ struct Step {
     b: M3,
     /// Process noise variances of `δθ`, `δb`, `δv` (per axis, for this `dt`).
     q: [f64; 3],
+    /// `a_k = C·(ω_m − b)·dt`, the attitude error from the scale-factor error `δk`.
+    ak: [f64; 3],
 }
 
 /// The strapdown step from `x` with sample `s` (gyro and specific force held over `s.dt_s`).
@@ -220,7 +238,8 @@ fn predict(x: &Nominal, s: &ImuSample<f64>, g: f64, has_mag: bool, p: &SmootherP
     // The specific force of sample k is measured at t_k: rotate it with the attitude at t_k
     // (after this step's rotation), not the one before it (at 95 Hz and 7 rad/s the difference
     // is 4°, a spurious 0.7 m/s² read as tilt).
-    let w = s.gyr_rad_s - x.b;
+    let w_m = s.gyr_rad_s - x.b;
+    let w = w_m * (1.0 + x.k);
     let q_new = x.q * quat_from_rotvec(&(w * dt));
     let c = q_new.to_rotation_matrix().into_inner();
     let f_n = s
@@ -229,16 +248,19 @@ fn predict(x: &Nominal, s: &ImuSample<f64>, g: f64, has_mag: bool, p: &SmootherP
         .map(|a| c * a)
         .unwrap_or(Vec3::new(0.0, 0.0, g));
     let mut a = [[0.0; 3]; 3];
+    let a_dt = -(1.0 + x.k) * dt;
     for (i, row) in a.iter_mut().enumerate() {
         for (j, e) in row.iter_mut().enumerate() {
-            *e = -c[(i, j)] * dt;
+            *e = c[(i, j)] * a_dt;
         }
     }
     let qth = (p.gyr_noise_rad_s_sqrt_hz.powi(2)
         + (p.gyr_scale_sigma * s.gyr_rad_s.norm()).powi(2) * p.gyr_scale_tau_s)
         * dt;
     let qb = p.bias_rw_rad_s_sqrt_s.powi(2) * dt;
-    let w_n = c * w;
+    let w_mn = c * w_m;
+    let w_n = w_mn * (1.0 + x.k);
+    let ak = [w_mn.x * dt, w_mn.y * dt, w_mn.z * dt];
     let qv = (p.acc_noise_m_s2_sqrt_hz.powi(2)
         + (w_n.cross(&f_n).norm() * p.acc_sync_sigma_s).powi(2) * p.acc_sync_tau_s)
         * dt;
@@ -247,10 +269,12 @@ fn predict(x: &Nominal, s: &ImuSample<f64>, g: f64, has_mag: bool, p: &SmootherP
             q: q_new,
             b: x.b,
             v: x.v + (f_n - Vec3::new(0.0, 0.0, g)) * dt,
+            k: x.k,
         },
         a,
         b: coupling(&f_n, dt, has_mag),
         q: [qth, qb, qv],
+        ak,
     }
 }
 
@@ -361,6 +385,43 @@ fn propagate_cov(p: &M9, st: &Step, x: &[[M3; 3]; 2], out: &mut M9) {
     put_sym(out, 2, 2, &vv);
 }
 
+/// The scale-factor part of the error state: `c = P_xk` (the covariance of the nine other errors
+/// with `δk`), `p = P_kk`, and the correction `δk` of this sample's measurements.
+#[derive(Clone, Copy)]
+struct ScaleCov {
+    c: V9,
+    p: f64,
+    dk: f64,
+}
+
+/// The propagation of the `δk` row and column, with `F_k = [a_k; 0; 0]` (rows of `δθ`, `δb`,
+/// `δv`) and `δk ← δk` (a constant): `c ← F c + a_k·P_kk`, and `P_xx` (already `F P Fᵀ + Q`)
+/// gets `F c a_kᵀ + a_k (F c)ᵀ + P_kk a_k a_kᵀ`; `F c` uses the block structure of `F`
+/// (`(F c)_θ = c_θ + A c_b`, `(F c)_v = c_v + B c_θ`).
+fn propagate_scale(st: &Step, k: &mut ScaleCov, out: &mut M9) {
+    let (a, b, c) = (&st.a, &st.b, &k.c);
+    let mut u = *c;
+    for i in 0..3 {
+        u[i] += a[i][0] * c[3] + a[i][1] * c[4] + a[i][2] * c[5];
+        u[6 + i] += b[i][0] * c[0] + b[i][1] * c[1] + b[i][2] * c[2];
+    }
+    let ak = &st.ak;
+    for i in 0..9 {
+        for j in 0..3 {
+            let e = u[i] * ak[j];
+            out[i][j] += e;
+            out[j][i] += e;
+        }
+    }
+    for i in 0..3 {
+        for j in 0..3 {
+            out[i][j] += k.p * ak[i] * ak[j];
+        }
+        u[i] += ak[i] * k.p;
+    }
+    k.c = u;
+}
+
 /// The Huber-weighted innovation variance: beyond `k` σ the residual's weight falls as
 /// `k/|r|`, i.e. its noise `r` grows by `|r|/k` (Huber 1964).
 fn huber_s(s0: f64, r: f64, innov: f64, huber_k: f64) -> Option<f64> {
@@ -376,8 +437,9 @@ fn huber_s(s0: f64, r: f64, innov: f64, huber_k: f64) -> Option<f64> {
     })
 }
 
-/// `δx += K·ν`, `P −= K·(P h)ᵀ` with `K = P h / s`.
-fn apply_gain(dx: &mut V9, p: &mut M9, ph: &V9, s: f64, innov: f64) {
+/// `δx += K·ν`, `P −= K·(P h)ᵀ` with `K = P h / s`, for the ten errors: `ph` is the part of
+/// `P h` of the nine, `phk = P_kx h` that of `δk` (`h` is zero on `δk`).
+fn apply_gain(dx: &mut V9, p: &mut M9, sc: &mut ScaleCov, ph: &V9, phk: f64, s: f64, innov: f64) {
     let inv = 1.0 / s;
     let k: V9 = core::array::from_fn(|i| ph[i] * inv);
     for i in 0..9 {
@@ -385,26 +447,40 @@ fn apply_gain(dx: &mut V9, p: &mut M9, ph: &V9, s: f64, innov: f64) {
         for j in 0..9 {
             p[i][j] -= k[i] * ph[j];
         }
+        sc.c[i] -= k[i] * phk;
     }
+    let kk = phk * inv;
+    sc.dk += kk * innov;
+    sc.p -= kk * phk;
 }
 
 /// [`scalar_update`] for `h = e_i` (a state measured directly): `P·h` is a column of `P`.
-fn unit_update(dx: &mut V9, p: &mut M9, i: usize, z: f64, r: f64, huber_k: f64) {
+fn unit_update(dx: &mut V9, p: &mut M9, sc: &mut ScaleCov, i: usize, z: f64, r: f64, huber_k: f64) {
     let ph: V9 = core::array::from_fn(|j| p[j][i]);
     let innov = z - dx[i];
     if let Some(s) = huber_s(ph[i], r, innov, huber_k) {
-        apply_gain(dx, p, &ph, s, innov);
+        let phk = sc.c[i];
+        apply_gain(dx, p, sc, &ph, phk, s, innov);
     }
 }
 
 /// One Huber-weighted scalar Kalman update `z = h·δx + n`, `n ~ N(0, r)`, of `(dx, p)`, for an
-/// `h` that is zero outside the attitude error (`h = (h_θ, 0, 0)`).
-fn scalar_update(dx: &mut V9, p: &mut M9, h: &[f64; 3], z: f64, r: f64, huber_k: f64) {
+/// `h` that is zero outside the attitude error (`h = (h_θ, 0, 0, 0)`).
+fn scalar_update(
+    dx: &mut V9,
+    p: &mut M9,
+    sc: &mut ScaleCov,
+    h: &[f64; 3],
+    z: f64,
+    r: f64,
+    huber_k: f64,
+) {
     let ph: V9 = core::array::from_fn(|i| p[i][0] * h[0] + p[i][1] * h[1] + p[i][2] * h[2]);
     let s0 = h[0] * ph[0] + h[1] * ph[1] + h[2] * ph[2];
     let innov = z - (h[0] * dx[0] + h[1] * dx[1] + h[2] * dx[2]);
     if let Some(s) = huber_s(s0, r, innov, huber_k) {
-        apply_gain(dx, p, &ph, s, innov);
+        let phk = sc.c[0] * h[0] + sc.c[1] * h[1] + sc.c[2] * h[2];
+        apply_gain(dx, p, sc, &ph, phk, s, innov);
     }
 }
 
@@ -496,9 +572,43 @@ fn v3(v: &V9, i: usize) -> Vec3<f64> {
     Vec3::new(v[i], v[i + 1], v[i + 2])
 }
 
-/// `√(P_xx + P_yy)` and `√P_zz`: the 1σ of inclination and heading.
-fn sigmas(p: &M9) -> (f64, f64) {
-    ((p[0][0] + p[1][1]).max(0.0).sqrt(), p[2][2].max(0.0).sqrt())
+/// `√(P_xx + P_yy)` and `√P_zz`: the 1σ of inclination and heading, of the joint covariance
+/// `P + J Jᵀ·P_kk` (`P` conditioned on the scale-factor error, `J = ∂xˢ/∂k`).
+fn sigmas(p: &M9, jac: &V9, p_kk: f64) -> (f64, f64) {
+    let tilt = p[0][0] + p[1][1] + (jac[0] * jac[0] + jac[1] * jac[1]) * p_kk;
+    let head = p[2][2] + jac[2] * jac[2] * p_kk;
+    (tilt.max(0.0).sqrt(), head.max(0.0).sqrt())
+}
+
+/// The filtered state of one sample conditioned on the scale-factor error `k = k_n`
+/// (Gaussian conditioning, e.g. Särkkä 2013, Lemma A.2): `x̂ ⊕ r·(k_n − k̂)` and
+/// `P − c cᵀ/P_kk` with `c = P_xk`, `r = c/P_kk`; `p_out` gets the conditioned covariance.
+/// Returns the state and `r = ∂x̂/∂k`.
+fn condition(x: &Nominal, s: &Packed, kc: &(V9, f64), k_n: f64, p_out: &mut M9) -> (Nominal, V9) {
+    let (c, p_kk) = kc;
+    let r: V9 = if *p_kk > 0.0 {
+        let inv = 1.0 / p_kk;
+        core::array::from_fn(|i| c[i] * inv)
+    } else {
+        [0.0; 9]
+    };
+    let mut n = 0;
+    for i in 0..9 {
+        for j in i..9 {
+            let e = s[n] - r[i] * c[j];
+            p_out[i][j] = e;
+            p_out[j][i] = e;
+            n += 1;
+        }
+    }
+    let d = k_n - x.k;
+    let x = Nominal {
+        q: quat_from_rotvec(&(v3(&r, 0) * d)) * x.q,
+        b: x.b + v3(&r, 3) * d,
+        v: x.v + v3(&r, 6) * d,
+        k: k_n,
+    };
+    (x, r)
 }
 
 /// What [`smooth_log`] returns.
@@ -534,9 +644,10 @@ pub fn smooth_log(
 /// an invalid `dt` or gyro are carried over (the estimate of the previous sample, flagged as
 /// online); invalid accelerometer or magnetometer values are skipped.
 ///
-/// Stored per sample for the backward pass: the filtered nominal state and the upper triangle
-/// of the filtered covariance (45 values), 440 bytes; the predicted state and covariance are
-/// recomputed from them (the same `predict` and `propagate_cov` steps).
+/// Stored per sample for the backward pass: the filtered nominal state (with the scale-factor
+/// estimate), the upper triangle of the filtered covariance (45 values) and the scale factor's
+/// covariance column (10 values), 528 bytes; the predicted state and covariance are recomputed
+/// from them (the same `predict` and `propagate_cov` steps).
 pub fn smooth(
     params: &SmootherParams,
     robust: RobustParams<f64>,
@@ -573,10 +684,17 @@ pub fn smooth(
     // Forward filter.
     let mut xf: Vec<Nominal> = Vec::with_capacity(n);
     let mut pf: Vec<Packed> = Vec::with_capacity(n);
+    let mut kf: Vec<(V9, f64)> = Vec::with_capacity(n);
     let mut x = Nominal {
         q: q_start.unwrap_or_else(Quat::identity),
         b: Vec3::zeros(),
         v: Vec3::zeros(),
+        k: 0.0,
+    };
+    let mut sc = ScaleCov {
+        c: [0.0; 9],
+        p: p.gyr_scale_error_sigma * p.gyr_scale_error_sigma,
+        dk: 0.0,
     };
     let mut pm: M9 = [[0.0; 9]; 9];
     let t2 = p.tilt_sigma_init_rad * p.tilt_sigma_init_rad;
@@ -602,6 +720,7 @@ pub fn smooth(
             let xr = f_rows(&pm, &st.a, &st.b);
             let p_prev = pm;
             propagate_cov(&p_prev, &st, &xr, &mut pm);
+            propagate_scale(&st, &mut sc, &mut pm);
             x = st.x;
         }
         started = true;
@@ -609,6 +728,7 @@ pub fn smooth(
         // Measurements.
         let dtm = if dt_ok(dt) { dt } else { 1e-2 };
         let mut dx: V9 = [0.0; 9];
+        sc.dk = 0.0;
         let rest = status[k].contains(Status::REST);
         let (sv, huber) = if rest {
             (p.rest_vel_sigma_m_s, f64::INFINITY)
@@ -617,19 +737,19 @@ pub fn smooth(
         };
         let rv = sv * sv * p.vel_tau_s / dtm;
         for i in 0..3 {
-            unit_update(&mut dx, &mut pm, 6 + i, -x.v[i], rv, huber);
+            unit_update(&mut dx, &mut pm, &mut sc, 6 + i, -x.v[i], rv, huber);
         }
         if rest && vec_ok(&s.gyr_rad_s) {
             let rg = p.gyr_noise_rad_s_sqrt_hz.powi(2) / dtm;
             let e = s.gyr_rad_s - x.b;
             for i in 0..3 {
-                unit_update(&mut dx, &mut pm, 3 + i, e[i], rg, f64::INFINITY);
+                unit_update(&mut dx, &mut pm, &mut sc, 3 + i, e[i], rg, f64::INFINITY);
             }
         }
         let mag_ok =
             status[k].contains(Status::MAG_USED) && !status[k].contains(Status::INITIALIZED);
         if let (true, Some(m)) = (mag_ok, s.mag.filter(vec_ok)) {
-            let w = s.gyr_rad_s - x.b;
+            let w = (s.gyr_rad_s - x.b) * (1.0 + x.k);
             let m = if mag_delay_s != 0.0 {
                 quat_from_rotvec(&(w * (-mag_delay_s))) * m
             } else {
@@ -645,16 +765,18 @@ pub fn smooth(
                 // Innovation relative to the error already in dx: z − h·dx is formed inside.
                 let z = -psi + (h[0] * dx[0] + h[1] * dx[1] + h[2] * dx[2]);
                 let rm = p.mag_sigma_rad * p.mag_sigma_rad * p.mag_tau_s / dtm;
-                scalar_update(&mut dx, &mut pm, &h, z, rm, p.huber_k);
+                scalar_update(&mut dx, &mut pm, &mut sc, &h, z, rm, p.huber_k);
             }
         }
         // Inject the error into the nominal state.
         x.q = quat_from_rotvec(&v3(&dx, 0)) * x.q;
         x.b += v3(&dx, 3);
         x.v += v3(&dx, 6);
+        x.k += sc.dk;
         symmetrize(&mut pm);
         xf.push(x);
         pf.push(pack(&pm));
+        kf.push((sc.c, sc.p));
     }
 
     // Backward (RTS) pass.
@@ -671,23 +793,34 @@ pub fn smooth(
             sigma_tilt_rad: s_tilt,
             sigma_heading_rad: s_head,
             status,
+            gyr_scale_error: 0.0,
+            gyr_scale_error_sigma: p.gyr_scale_error_sigma,
         });
     }
-    let mut xs = xf[n - 1];
+    // The scale-factor error is a constant: its smoothed value is the filter's at the end, `k_N`,
+    // with variance `P_kk,N`. The nine other errors are smoothed conditioned on `k = k_N`
+    // ([`condition`]): for a linear-Gaussian model the conditional smoother's mean at the
+    // posterior mean of a constant parameter is the joint smoother's mean (the conditional mean is
+    // affine in the parameter), and the joint covariance is the conditional one plus
+    // `J Jᵀ·P_kk,N` with `J = ∂xˢ/∂k`, propagated backward with the RTS gain
+    // (`J_k = r_k + G_k (J_{k+1} − F_k r_k − a_k)`, `r_k = P_xk/P_kk` at `k`).
+    let (k_n, pk_n) = (xf[n - 1].k, kf[n - 1].1.max(0.0));
+    let mut ps = [[0.0; 9]; 9];
+    let (mut xs, mut jac) = condition(&xf[n - 1], &pf[n - 1], &kf[n - 1], k_n, &mut ps);
     // Work matrices of the backward pass, reused for every sample (no per-sample allocation,
     // no 9×9 copies): Pᶠ_k, Pᵖ_{k+1}, Gᵀ (solved in place from F Pᶠ_k), (Pˢ − Pᵖ) Gᵀ, Pˢ.
     let zero: M9 = [[0.0; 9]; 9];
     let (mut pk, mut pp, mut m, mut l) = (zero, zero, zero, zero);
     let mut inv_d = [0.0; 9];
-    let mut ps = zero;
-    unpack(&pf[n - 1], &mut ps);
     attitude[n - 1] = xs.q;
     bias[n - 1] = xs.b;
     vel[n - 1] = xs.v;
-    (s_tilt[n - 1], s_head[n - 1]) = sigmas(&ps);
+    (s_tilt[n - 1], s_head[n - 1]) = sigmas(&ps, &jac, pk_n);
     for k in (0..n - 1).rev() {
         let s1 = &samples[k + 1];
-        let xk = &xf[k];
+        // x̂ᶠ_k and Pᶠ_k conditioned on k = k_N, and r_k = ∂x̂ᶠ_k/∂k.
+        let (xc, r) = condition(&xf[k], &pf[k], &kf[k], k_n, &mut pk);
+        let xk = &xc;
         let propagated = dt_ok(s1.dt_s) && vec_ok(&s1.gyr_rad_s);
         // x̂ᵖ_{k+1}: the forward pass's prediction, recomputed; without propagation, x̂ᶠ_k.
         let step = propagated.then(|| predict(xk, s1, g, has_mag, &p));
@@ -699,7 +832,6 @@ pub fn smooth(
         let mut dxs = [0.0; 9];
         match &step {
             Some(st) => {
-                unpack(&pf[k], &mut pk);
                 let xr = f_rows(&pk, &st.a, &st.b);
                 propagate_cov(&pk, st, &xr, &mut pp);
                 if cholesky(&pp, &mut l, &mut inv_d) {
@@ -715,10 +847,26 @@ pub fn smooth(
                             }
                         }
                         chol_solve(&l, &inv_d, &mut gt);
-                        // δxˢ = G d = (Gᵀ)ᵀ d.
+                        // J_k = r_k + G (J_{k+1} − F r_k − a_k): `u` = the bracket.
+                        let mut u = jac;
+                        for i in 0..3 {
+                            u[i] -= r[i]
+                                + st.a[i][0] * r[3]
+                                + st.a[i][1] * r[4]
+                                + st.a[i][2] * r[5]
+                                + st.ak[i];
+                            u[3 + i] -= r[3 + i];
+                            u[6 + i] -= r[6 + i]
+                                + st.b[i][0] * r[0]
+                                + st.b[i][1] * r[1]
+                                + st.b[i][2] * r[2];
+                        }
+                        jac = r;
+                        // δxˢ = G d = (Gᵀ)ᵀ d, and G u.
                         for (j, row) in gt.iter().enumerate() {
-                            for (e, &v) in dxs.iter_mut().zip(row) {
+                            for ((e, je), &v) in dxs.iter_mut().zip(jac.iter_mut()).zip(row) {
                                 *e += v * d[j];
+                                *je += v * u[j];
                             }
                         }
                         // Pˢ_k = Pᶠ_k + G (Pˢ_{k+1} − Pᵖ_{k+1}) Gᵀ.
@@ -732,20 +880,22 @@ pub fn smooth(
                     }
                 } else {
                     ps = pk;
+                    jac = r;
                 }
             }
-            // No propagation between k and k+1: x̂ᵖ_{k+1} = x̂ᶠ_k, and Pˢ_k = Pˢ_{k+1}.
+            // No propagation between k and k+1: x̂ᵖ_{k+1} = x̂ᶠ_k, Pˢ_k = Pˢ_{k+1}, J_k = J_{k+1}.
             None => dxs = d,
         }
         xs = Nominal {
             q: quat_from_rotvec(&v3(&dxs, 0)) * xk.q,
             b: xk.b + v3(&dxs, 3),
             v: xk.v + v3(&dxs, 6),
+            k: k_n,
         };
         attitude[k] = xs.q;
         bias[k] = xs.b;
         vel[k] = xs.v;
-        (s_tilt[k], s_head[k]) = sigmas(&ps);
+        (s_tilt[k], s_head[k]) = sigmas(&ps, &jac, pk_n);
     }
     Ok(SmoothedEstimate {
         attitude,
@@ -754,5 +904,7 @@ pub fn smooth(
         sigma_tilt_rad: s_tilt,
         sigma_heading_rad: s_head,
         status,
+        gyr_scale_error: k_n,
+        gyr_scale_error_sigma: pk_n.sqrt(),
     })
 }
