@@ -7,7 +7,9 @@ factor"). Uses the optical truth, so it is a diagnosis, not an estimator.
    rest; and the same after a hard-iron fit m = Cᵀ r + b over the whole trial (least squares in
    r and b): if the field differs between rest and movement after the fit, it is the place, not
    a calibration residual.
-2. Gyro-only integration q ← q ⊗ exp((1 + k)(ω − b_rest)·dt) from the true attitude at the start
+2. The rotation of the movement phase, ∫ C (ω − b_rest) dt in the reference frame (degrees; z is
+   the turn about the vertical, what a scale-factor error turns into heading).
+3. Gyro-only integration q ← q ⊗ exp((1 + k)(ω − b_rest)·dt) from the true attitude at the start
    of the movement (b_rest = mean gyro of the last 3000 initial-rest samples), for a few common
    scale-factor errors k: the attitude error vector e = log(q ⊗ q_gt⁻¹) (reference frame,
    degrees; z = heading) at the end of the movement phase, and its norm.
@@ -82,6 +84,12 @@ def main():
                 print(field_stats(lab2, psi, nrm, dip, sel))
         b = g[rest0][-3000:].mean(0)
         dt = t[1] - t[0]
+        qf = q.copy()
+        for i in range(1, len(qf)):
+            if not ok[i]:
+                qf[i] = qf[i - 1]
+        turn = np.degrees((rot(qf[i0:i1], g[i0:i1] - b) * dt).sum(0))
+        print(f" rotation in the movement phase, ∫ C (ω − b) dt in the reference frame (deg): x {turn[0]:+.0f}, y {turn[1]:+.0f}, z {turn[2]:+.0f}")
         print(" gyro-only from the truth at the movement start, error at its end (deg; x, y, z=heading | norm):")
         for k in (0.0, 0.002, 0.004, 0.006):
             w = (g[i0 + 1:i1 + 1] - b) * (1.0 + k) * dt
