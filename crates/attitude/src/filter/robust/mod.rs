@@ -151,6 +151,9 @@ const TIME_MAX_S: f64 = 1e6;
 /// The accelerometer gate closes only on a one-way velocity change: `|Δv|` at least this
 /// fraction of the path length `∫|ḡ − LP(f_I)| dt` since the disagreement began.
 const ACC_GATE_ONE_WAY: f64 = 0.8;
+/// The accelerometer gate's velocity counts a sample's linear acceleration up to this many g
+/// (a vehicle's push; beyond it an impact).
+const ACC_GATE_MAX_PUSH_G: f64 = 2.0;
 
 /// The robust orientation filter. See the [module documentation](self) for the design.
 ///
@@ -624,7 +627,19 @@ impl<T: Real> Robust<T> {
                 if disagree || was_gated {
                     s.acc_path_m_s += norm(&(g - lp)) * dt_s;
                     s.acc_disagree_s = (s.acc_disagree_s + dt_s).min(T::lit(TIME_MAX_S));
-                    s.acc_dv_i += (acc_i - lp) * dt_s;
+                    // A vehicle's linear acceleration stays within a few g; a sample beyond
+                    // `ACC_GATE_MAX_PUSH_G`·g is an impact (a tap, a bump), whose impulse is a
+                    // bounce, and, when the rate is too low to resolve it, one sample held
+                    // over the whole step inflates it: it counts with that norm at most.
+                    let d = acc_i - lp;
+                    let d2 = d.norm_squared();
+                    let cap = T::lit(ACC_GATE_MAX_PUSH_G) * nl;
+                    let d = if d2 > cap * cap {
+                        d * (cap / d2.sqrt_ieee())
+                    } else {
+                        d
+                    };
+                    s.acc_dv_i += d * dt_s;
                     s.acc_dp_i += s.acc_dv_i * dt_s;
                     let v2 = p.acc_gate_velocity_m_s * p.acc_gate_velocity_m_s;
                     let dv2 = s.acc_dv_i.norm_squared();
