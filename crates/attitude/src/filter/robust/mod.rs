@@ -95,7 +95,8 @@
 //!   much faster. An excess `θ − e` beyond
 //!   `acc_gate_angle_rad` (plus the drift while gated, `σ_b·t + k_sf·∫|ω|dt`, and what a lever
 //!   arm `acc_gate_lever_arm_m` explains) that has lasted `acc_gate_min_time_s`, and whose velocity
-//!   change `Δv = ∫(f_I − LP(f_I)) dt` and displacement `∫Δv dt` since it began exceed a hand's
+//!   change `Δv = ∫(f_I − LP(f_I)) dt` (each sample's share at most 2 g: beyond it an
+//!   impact) and displacement `∫Δv dt` since it began exceed a hand's
 //!   (`acc_gate_velocity_m_s`, `acc_gate_displacement_m`), one way (`|Δv|` at least 0.8 of the
 //!   path the short-term mean's velocity took: a push that has not turned), closes the gate:
 //!   the inclination (`q_E'_I` and the low-pass state) is **rewound** to its value when the
