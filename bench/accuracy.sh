@@ -31,7 +31,7 @@ for f in ${FILTERS:-robust madgwick mahony}; do
   $A run -f "$f" --no-mag "$BROAD" -o "$OUT/est/${f}_6d" 2>/dev/null
 done
 
-# The robust filter offline (forward-backward smoothing, magnetometer latency estimated per log).
+# The robust filter offline (the whole-log smoother of docs/offline.md, magnetometer latency estimated per log).
 $A run --offline "$BROAD" -o "$OUT/est/robust_offline_9d" 2>/dev/null
 $A run --offline --no-mag "$BROAD" -o "$OUT/est/robust_offline_6d" 2>/dev/null
 
