@@ -7,6 +7,15 @@ use attitude::filter::{ImuSample, OrientationFilter};
 use attitude::sim::{Coning, Motion};
 use attitude::{Quat, Vec3};
 
+/// A seeded xorshift64 generator of uniform values in [−0.5, 0.5).
+fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+    move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+}
 const DT: f64 = 0.005;
 
 /// Inclination and heading of the global error `e = q_est ⊗ q_true⁻¹` (BROAD's definitions), rad.
@@ -30,13 +39,7 @@ fn log(
         half_angle_rad: 15f64.to_radians(),
         freq_hz: 0.3,
     };
-    let mut seed = 0x2545_F491_4F6C_DD1Du64;
-    let mut rnd = move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
+    let mut rnd = uniform(0x2545_F491_4F6C_DD1D);
     let mag_nav = Vec3::new(0.0, 20.0, -40.0);
     let (mut s, mut truth) = (vec![], vec![]);
     for k in 0..n {
@@ -190,13 +193,7 @@ fn turning_log(k_true: f64) -> (Vec<ImuSample<f64>>, Vec<Quat<f64>>) {
         let tilt = 20f64.to_radians() * (2.0 * std::f64::consts::PI * 0.25 * tm).sin();
         quat_from_rotvec(&Vec3::new(0.0, 0.0, yaw)) * quat_from_rotvec(&Vec3::new(tilt, 0.0, 0.0))
     };
-    let mut seed = 0x9E37_79B9_7F4A_7C15u64;
-    let mut rnd = move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
+    let mut rnd = uniform(0x9E37_79B9_7F4A_7C15);
     let bias = Vec3::new(0.2, -0.1, 0.3).map(f64::to_radians);
     let mag_nav = Vec3::new(0.0, 20.0, -40.0);
     let (mut s, mut truth) = (vec![], vec![]);
