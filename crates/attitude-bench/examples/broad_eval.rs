@@ -435,8 +435,9 @@ fn run_offline(tr: &Trial, p: RobustParams<f64>, out_dir: Option<&Path>) -> Vec<
         } else {
             tr.samples_6d()
         };
-        // Offline, the magnetometer latency is estimated from the log itself (no ground truth),
-        // by the pipeline `attitude run --offline` uses.
+        // Offline, the magnetometer latency is estimated from the log itself (no ground truth).
+        // With `--smoother` the log goes through the whole-log smoother of `attitude run
+        // --offline`; without it, through the earlier forward–backward pipeline.
         let (att, delay) = if SMOOTHER.with(|c| c.get()) {
             run_smoother(tr, p, &samples, use_mag)
         } else {

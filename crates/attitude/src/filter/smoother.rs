@@ -204,14 +204,23 @@ fn pack(p: &M9) -> Packed {
     o
 }
 
-/// `(P + Pᵀ)/2`.
-fn symmetrize(p: &mut M9) {
+/// Copies the upper triangle of `p` onto the lower one (the measurement updates,
+/// [`apply_gain`], keep only the upper triangle).
+fn mirror_upper(p: &mut M9) {
     for i in 0..9 {
         for j in i + 1..9 {
-            let m = (p[i][j] + p[j][i]) * 0.5;
-            p[i][j] = m;
-            p[j][i] = m;
+            p[j][i] = p[i][j];
         }
+    }
+}
+
+/// `P_ij` of a symmetric `p` of which only the upper triangle is current.
+#[inline(always)]
+fn upper(p: &M9, i: usize, j: usize) -> f64 {
+    if i <= j {
+        p[i][j]
+    } else {
+        p[j][i]
     }
 }
 
@@ -438,13 +447,15 @@ fn huber_s(s0: f64, r: f64, innov: f64, huber_k: f64) -> Option<f64> {
 }
 
 /// `δx += K·ν`, `P −= K·(P h)ᵀ` with `K = P h / s`, for the ten errors: `ph` is the part of
-/// `P h` of the nine, `phk = P_kx h` that of `δk` (`h` is zero on `δk`).
+/// `P h` of the nine, `phk = P_kx h` that of `δk` (`h` is zero on `δk`). `P` is symmetric and
+/// so is the update: only its upper triangle is updated ([`upper`] reads it, [`mirror_upper`]
+/// completes it after the sample's last update).
 fn apply_gain(dx: &mut V9, p: &mut M9, sc: &mut ScaleCov, ph: &V9, phk: f64, s: f64, innov: f64) {
     let inv = 1.0 / s;
     let k: V9 = core::array::from_fn(|i| ph[i] * inv);
     for i in 0..9 {
         dx[i] += k[i] * innov;
-        for j in 0..9 {
+        for j in i..9 {
             p[i][j] -= k[i] * ph[j];
         }
         sc.c[i] -= k[i] * phk;
@@ -456,7 +467,7 @@ fn apply_gain(dx: &mut V9, p: &mut M9, sc: &mut ScaleCov, ph: &V9, phk: f64, s: 
 
 /// [`scalar_update`] for `h = e_i` (a state measured directly): `P·h` is a column of `P`.
 fn unit_update(dx: &mut V9, p: &mut M9, sc: &mut ScaleCov, i: usize, z: f64, r: f64, huber_k: f64) {
-    let ph: V9 = core::array::from_fn(|j| p[j][i]);
+    let ph: V9 = core::array::from_fn(|j| upper(p, j, i));
     let innov = z - dx[i];
     if let Some(s) = huber_s(ph[i], r, innov, huber_k) {
         let phk = sc.c[i];
@@ -475,7 +486,9 @@ fn scalar_update(
     r: f64,
     huber_k: f64,
 ) {
-    let ph: V9 = core::array::from_fn(|i| p[i][0] * h[0] + p[i][1] * h[1] + p[i][2] * h[2]);
+    let ph: V9 = core::array::from_fn(|i| {
+        upper(p, i, 0) * h[0] + upper(p, i, 1) * h[1] + upper(p, i, 2) * h[2]
+    });
     let s0 = h[0] * ph[0] + h[1] * ph[1] + h[2] * ph[2];
     let innov = z - (h[0] * dx[0] + h[1] * dx[1] + h[2] * dx[2]);
     if let Some(s) = huber_s(s0, r, innov, huber_k) {
@@ -621,12 +634,12 @@ pub struct SmoothedLog {
     pub mag_delay_s: Option<f64>,
 }
 
-/// The offline pipeline of `attitude run --offline` and Python's `robust_offline`: with
-/// `measure_mag_delay`, the magnetometer latency is measured from the log
+/// The offline pipeline of `attitude run --offline`, `attitude demo` and Python's
+/// `robust_offline`: with `measure_mag_delay`, the magnetometer latency is measured from the log
 /// ([`log_mag_delay_s`](crate::filter::robust::offline::log_mag_delay_s)) and replaces
 /// `robust.mag_delay_s` when found (the same first step as
-/// [`robust::offline::smooth_log`](crate::filter::robust::offline::smooth_log), the
-/// forward–backward pipeline of `attitude demo`); then the log is smoothed ([`smooth`]).
+/// [`robust::offline::smooth_log`](crate::filter::robust::offline::smooth_log), the earlier
+/// forward–backward pipeline, kept for comparison); then the log is smoothed ([`smooth`]).
 pub fn smooth_log(
     params: &SmootherParams,
     robust: RobustParams<f64>,
@@ -773,7 +786,7 @@ pub fn smooth(
         x.b += v3(&dx, 3);
         x.v += v3(&dx, 6);
         x.k += sc.dk;
-        symmetrize(&mut pm);
+        mirror_upper(&mut pm);
         xf.push(x);
         pf.push(pack(&pm));
         kf.push((sc.c, sc.p));
@@ -907,4 +920,113 @@ pub fn smooth(
         gyr_scale_error: k_n,
         gyr_scale_error_sigma: pk_n.sqrt(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::rng::SplitMix64;
+
+    /// A random symmetric positive definite 9×9 matrix `B Bᵀ + 0.1 I`, entries of `B` in ±1.
+    fn spd(rng: &mut SplitMix64) -> M9 {
+        let b: M9 = core::array::from_fn(|_| core::array::from_fn(|_| rng.uniform_pm1()));
+        let mut a = [[0.0; 9]; 9];
+        for i in 0..9 {
+            for j in 0..9 {
+                a[i][j] = (0..9).map(|k| b[i][k] * b[j][k]).sum::<f64>();
+            }
+            a[i][i] += 0.1;
+        }
+        a
+    }
+
+    #[test]
+    fn cholesky_solve_inverts_a_positive_definite_matrix() {
+        let mut rng = SplitMix64::new(7);
+        for _ in 0..20 {
+            let a = spd(&mut rng);
+            let x: M9 = core::array::from_fn(|_| core::array::from_fn(|_| 0.5 * rng.uniform_pm1()));
+            let mut b = [[0.0; 9]; 9];
+            mul(&a, &x, &mut b);
+            let (mut l, mut inv_d) = ([[0.0; 9]; 9], [0.0; 9]);
+            assert!(cholesky(&a, &mut l, &mut inv_d));
+            chol_solve(&l, &inv_d, &mut b);
+            for i in 0..9 {
+                for j in 0..9 {
+                    assert!(
+                        (b[i][j] - x[i][j]).abs() < 1e-9,
+                        "{i},{j}: {} vs {}",
+                        b[i][j],
+                        x[i][j]
+                    );
+                }
+            }
+        }
+        let mut not_pd = spd(&mut rng);
+        not_pd[4][4] = -1.0;
+        let (mut l, mut inv_d) = ([[0.0; 9]; 9], [0.0; 9]);
+        assert!(!cholesky(&not_pd, &mut l, &mut inv_d));
+    }
+
+    #[test]
+    fn mul_tn_sym_add_is_the_symmetric_product() {
+        let mut rng = SplitMix64::new(11);
+        let a: M9 = core::array::from_fn(|_| core::array::from_fn(|_| 0.5 * rng.uniform_pm1()));
+        let s = spd(&mut rng);
+        let c = spd(&mut rng);
+        // Aᵀ S A + C is symmetric: `mul_tn_sym_add(A, S A, C)`.
+        let mut sa = [[0.0; 9]; 9];
+        mul(&s, &a, &mut sa);
+        let mut o = [[0.0; 9]; 9];
+        mul_tn_sym_add(&a, &sa, &c, &mut o);
+        for i in 0..9 {
+            for j in 0..9 {
+                let want = (0..9).map(|k| a[k][i] * sa[k][j]).sum::<f64>() + c[i][j];
+                assert!((o[i][j] - want).abs() < 1e-12);
+                assert_eq!(o[i][j], o[j][i]);
+            }
+        }
+    }
+
+    #[test]
+    fn a_gain_on_the_upper_triangle_is_the_full_update() {
+        let mut rng = SplitMix64::new(3);
+        let p0 = spd(&mut rng);
+        let mut p = p0;
+        let mut dx = [0.0; 9];
+        let mut sc = ScaleCov {
+            c: core::array::from_fn(|_| 0.01 * (0.5 * rng.uniform_pm1())),
+            p: 1e-4,
+            dk: 0.0,
+        };
+        let h = [0.3, -0.7, 0.2];
+        scalar_update(&mut dx, &mut p, &mut sc, &h, 0.05, 0.5, f64::INFINITY);
+        unit_update(&mut dx, &mut p, &mut sc, 7, -0.02, 0.3, f64::INFINITY);
+        mirror_upper(&mut p);
+        // The same two updates on the full matrix, by the textbook formulas.
+        let mut q = p0;
+        for (hv, r) in [
+            ([h[0], h[1], h[2], 0., 0., 0., 0., 0., 0.], 0.5),
+            ([0., 0., 0., 0., 0., 0., 0., 1., 0.], 0.3),
+        ] {
+            let ph: V9 = core::array::from_fn(|i| (0..9).map(|j| q[i][j] * hv[j]).sum());
+            let s: f64 = (0..9).map(|i| hv[i] * ph[i]).sum::<f64>() + r;
+            for i in 0..9 {
+                for j in 0..9 {
+                    q[i][j] -= ph[i] * ph[j] / s;
+                }
+            }
+        }
+        for i in 0..9 {
+            for j in 0..9 {
+                assert_eq!(p[i][j], p[j][i]);
+                assert!(
+                    (p[i][j] - q[i][j]).abs() < 1e-12,
+                    "{i},{j}: {} vs {}",
+                    p[i][j],
+                    q[i][j]
+                );
+            }
+        }
+    }
 }

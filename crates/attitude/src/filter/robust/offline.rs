@@ -333,9 +333,10 @@ pub struct SmoothedLog<T: Real> {
     pub mag_delay_s: Option<T>,
 }
 
-/// The offline pipeline of a whole log, the one used by `attitude run --offline` and `attitude
-/// demo`: when `measure_mag_delay` and the log has magnetometer samples, the magnetometer's
-/// latency is measured from the log itself ([`estimate_mag_delay_s`] up to
+/// The forward–backward offline pipeline of a whole log (before the whole-log smoother,
+/// [`crate::filter::smoother::smooth_log`], took over `attitude run --offline` and `attitude
+/// demo`; kept for comparison): when `measure_mag_delay` and the log has magnetometer samples,
+/// the magnetometer's latency is measured from the log itself ([`estimate_mag_delay_s`] up to
 /// [`MAX_MAG_DELAY_S`], over the samples whose `dt_s` is finite, since a rejected row has no
 /// time) and replaces `params.mag_delay_s` when found; then the log is smoothed
 /// ([`estimate_offline`]).
