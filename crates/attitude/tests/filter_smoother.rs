@@ -7,14 +7,10 @@ use attitude::filter::{ImuSample, OrientationFilter};
 use attitude::sim::{Coning, Motion};
 use attitude::{Quat, Vec3};
 
-/// A seeded xorshift64 generator of uniform values in [−0.5, 0.5).
-fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
-    move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    }
+/// Seeded uniform values in [−0.5, 0.5), from the project's generator.
+fn uniform(seed: u64) -> impl FnMut() -> f64 {
+    let mut rng = attitude::sim::rng::SplitMix64::new(seed);
+    move || 0.5 * rng.uniform_pm1()
 }
 const DT: f64 = 0.005;
 
