@@ -23,14 +23,10 @@ import sys
 
 import numpy as np
 
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "peers"))
+from broad_peers import qmul  # noqa: E402  (the one numpy Hamilton product of the bench scripts)
+
 DATA = os.path.join(os.environ.get("ATTITUDE_DATA", os.path.join(os.path.dirname(__file__), "..", "..", "shared", "data")), "broad")
-
-
-def qmul(a, b):
-    w1, x1, y1, z1 = a.T
-    w2, x2, y2, z2 = b.T
-    return np.stack([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2], -1)
 
 
 def conj(q):
