@@ -403,17 +403,24 @@ struct ScaleCov {
     dk: f64,
 }
 
+/// `F v` for a vector `v` of the nine errors, by the block structure of
+/// `F = [I A 0; 0 I 0; B 0 I]` (blocks `δθ, δb, δv`): `(F v)_θ = v_θ + A v_b`, `(F v)_b = v_b`,
+/// `(F v)_v = v_v + B v_θ` (the vector form of [`f_rows`]).
+fn f_vec(st: &Step, v: &V9) -> V9 {
+    let (a, b) = (&st.a, &st.b);
+    let mut u = *v;
+    for i in 0..3 {
+        u[i] += a[i][0] * v[3] + a[i][1] * v[4] + a[i][2] * v[5];
+        u[6 + i] += b[i][0] * v[0] + b[i][1] * v[1] + b[i][2] * v[2];
+    }
+    u
+}
+
 /// The propagation of the `δk` row and column, with `F_k = [a_k; 0; 0]` (rows of `δθ`, `δb`,
 /// `δv`) and `δk ← δk` (a constant): `c ← F c + a_k·P_kk`, and `P_xx` (already `F P Fᵀ + Q`)
-/// gets `F c a_kᵀ + a_k (F c)ᵀ + P_kk a_k a_kᵀ`; `F c` uses the block structure of `F`
-/// (`(F c)_θ = c_θ + A c_b`, `(F c)_v = c_v + B c_θ`).
+/// gets `F c a_kᵀ + a_k (F c)ᵀ + P_kk a_k a_kᵀ` ([`f_vec`] for `F c`).
 fn propagate_scale(st: &Step, k: &mut ScaleCov, out: &mut M9) {
-    let (a, b, c) = (&st.a, &st.b, &k.c);
-    let mut u = *c;
-    for i in 0..3 {
-        u[i] += a[i][0] * c[3] + a[i][1] * c[4] + a[i][2] * c[5];
-        u[6 + i] += b[i][0] * c[0] + b[i][1] * c[1] + b[i][2] * c[2];
-    }
+    let mut u = f_vec(st, &k.c);
     let ak = &st.ak;
     for i in 0..9 {
         for j in 0..3 {
@@ -860,20 +867,12 @@ pub fn smooth(
                             }
                         }
                         chol_solve(&l, &inv_d, &mut gt);
-                        // J_k = r_k + G (J_{k+1} − F r_k − a_k): `u` = the bracket.
-                        let mut u = jac;
-                        for i in 0..3 {
-                            u[i] -= r[i]
-                                + st.a[i][0] * r[3]
-                                + st.a[i][1] * r[4]
-                                + st.a[i][2] * r[5]
-                                + st.ak[i];
-                            u[3 + i] -= r[3 + i];
-                            u[6 + i] -= r[6 + i]
-                                + st.b[i][0] * r[0]
-                                + st.b[i][1] * r[1]
-                                + st.b[i][2] * r[2];
-                        }
+                        // J_k = r_k + G (J_{k+1} − F r_k − a_k): `u` = the bracket (`a_k`
+                        // is on the rows of `δθ` only).
+                        let fr = f_vec(st, &r);
+                        let u: V9 = core::array::from_fn(|i| {
+                            jac[i] - if i < 3 { fr[i] + st.ak[i] } else { fr[i] }
+                        });
                         jac = r;
                         // δxˢ = G d = (Gᵀ)ᵀ d, and G u.
                         for (j, row) in gt.iter().enumerate() {
