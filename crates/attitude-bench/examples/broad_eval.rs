@@ -338,10 +338,18 @@ fn main() {
         if !v.is_empty() {
             let cells: Vec<String> = v
                 .iter()
-                .map(|(t, k, s)| format!("{t} {:+.2}±{:.2}", k * 100.0, s * 100.0))
+                .map(|(t, k, s, ..)| format!("{t} {:+.2}±{:.2}", k * 100.0, s * 100.0))
                 .collect();
             println!(
                 "smoother 9D: gyro scale-factor error estimated per trial, % ± 1σ: {}",
+                cells.join(", ")
+            );
+            let cells: Vec<String> = v
+                .iter()
+                .map(|(t, .., d, s)| format!("{t} {:+.1}±{:.1}", d * 1e3, s * 1e3))
+                .collect();
+            println!(
+                "smoother 9D: accelerometer latency estimated per trial, ms ± 1σ: {}",
                 cells.join(", ")
             );
         }
@@ -354,8 +362,11 @@ thread_local! {
     static SPARAMS: std::cell::RefCell<SmootherParams> = std::cell::RefCell::new(Default::default());
     static TIMING: std::cell::RefCell<(f64, usize)> = const { std::cell::RefCell::new((0.0, 0)) };
     static COVER: std::cell::RefCell<Vec<[f64; 2]>> = const { std::cell::RefCell::new(Vec::new()) };
-    static SCALE: std::cell::RefCell<Vec<(String, f64, f64)>> = const { std::cell::RefCell::new(Vec::new()) };
+    static SCALE: std::cell::RefCell<Vec<TrialConsts>> = const { std::cell::RefCell::new(Vec::new()) };
 }
+
+/// Per trial: its number, the scale-factor error and its σ, the accelerometer latency and its σ.
+type TrialConsts = (String, f64, f64, f64, f64);
 
 fn set_sparam(p: &mut SmootherParams, kv: &str) {
     let (k, v) = kv.split_once('=').expect("--sset NAME=VALUE");
@@ -374,6 +385,8 @@ fn set_sparam(p: &mut SmootherParams, kv: &str) {
         "mag_tau_s" => p.mag_tau_s = x,
         "huber_k" => p.huber_k = x,
         "gyr_scale_error_sigma" => p.gyr_scale_error_sigma = x,
+        "acc_delay_sigma_s" => p.acc_delay_sigma_s = x,
+        "acc_delay_s" => p.acc_delay_s = x,
         _ => panic!("unknown smoother parameter {k}"),
     }
 }
@@ -416,6 +429,8 @@ fn run_smoother(
                 tr.name.chars().take(2).collect(),
                 e.gyr_scale_error,
                 e.gyr_scale_error_sigma,
+                e.acc_delay_s,
+                e.acc_delay_sigma_s,
             ))
         });
     }

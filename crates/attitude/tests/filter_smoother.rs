@@ -249,3 +249,83 @@ fn smoother_estimates_the_gyro_scale_factor_and_removes_its_heading_drift() {
         "scale-factor error {k:.5} ± {sk:.5}, true 0"
     );
 }
+
+/// 5 s rest, then a roll at 2 rad/s about the body's x axis while that axis turns at 10 °/s
+/// about the vertical (40 s in all), 6D, seeded noise; the accelerometer lags the gyro by
+/// `d_true`: sample `k` holds the specific force of time `t_k − d_true` (gravity only). The
+/// latency turns gravity by `ω·d` about the rotation axis, a horizontal acceleration `ω g d`
+/// (0.16 m/s² for 8 ms) that turns with the axis: the velocity bound sees it, while a constant
+/// inclination error would not turn.
+fn tilting_log(d_true: f64) -> (Vec<ImuSample<f64>>, Vec<Quat<f64>>) {
+    use attitude::rotation::{quat_from_rotvec, rotvec_from_quat};
+    let att = |t: f64| {
+        let tm = (t - 5.0).max(0.0);
+        let yaw = 10f64.to_radians() * tm;
+        let tilt = 2.0 * tm;
+        quat_from_rotvec(&Vec3::new(0.0, 0.0, yaw)) * quat_from_rotvec(&Vec3::new(tilt, 0.0, 0.0))
+    };
+    let mut rnd = uniform(0xD1B5_4A32_D192_ED03);
+    let bias = Vec3::new(0.2, -0.1, 0.3).map(f64::to_radians);
+    let (mut s, mut truth) = (vec![], vec![]);
+    for k in 0..8_000 {
+        let t = k as f64 * DT;
+        let q = att(t);
+        let w = rotvec_from_quat(&(att(t - DT).inverse() * q)) / DT;
+        let noise = |r: &mut dyn FnMut() -> f64, sd: f64| Vec3::new(r(), r(), r()) * sd;
+        let f = att(t - d_true).inverse_transform_vector(&Vec3::new(0.0, 0.0, 9.81));
+        s.push(ImuSample {
+            dt_s: DT,
+            gyr_rad_s: w + bias + noise(&mut rnd, 0.004),
+            acc_m_s2: Some(f + noise(&mut rnd, 0.04)),
+            mag: None,
+        });
+        truth.push(q);
+    }
+    (s, truth)
+}
+
+#[test]
+fn smoother_estimates_the_accelerometer_latency_and_removes_its_tilt_error() {
+    let incl_rms = |e: &attitude::filter::smoother::SmoothedEstimate, truth: &[Quat<f64>]| {
+        let i: Vec<f64> = e.attitude[1_000..]
+            .iter()
+            .zip(&truth[1_000..])
+            .map(|(a, b)| incl_head(a, b).0)
+            .collect();
+        rms(&i).to_degrees()
+    };
+    let prior = SmootherParams {
+        acc_delay_sigma_s: 0.01,
+        ..SmootherParams::default()
+    };
+    let (s, truth) = tilting_log(0.008);
+    let e = smooth(&prior, RobustParams::default(), &s).unwrap();
+    let (d, sd) = (e.acc_delay_s, e.acc_delay_sigma_s);
+    assert!(
+        (d - 0.008).abs() < 3.0 * sd && sd < 0.003,
+        "accelerometer latency {:.2} ± {:.2} ms, true 8 ms",
+        d * 1e3,
+        sd * 1e3
+    );
+    let off = SmootherParams {
+        acc_delay_sigma_s: 0.0,
+        ..SmootherParams::default()
+    };
+    let e0 = smooth(&off, RobustParams::default(), &s).unwrap();
+    assert_eq!(e0.acc_delay_s, 0.0);
+    let (i, i0) = (incl_rms(&e, &truth), incl_rms(&e0, &truth));
+    assert!(
+        i < 0.5 * i0,
+        "inclination RMS {i:.3}° with the latency estimate, {i0:.3}° without"
+    );
+    // Without a latency the estimate stays at zero within its σ.
+    let (s, _) = tilting_log(0.0);
+    let e = smooth(&prior, RobustParams::default(), &s).unwrap();
+    let (d, sd) = (e.acc_delay_s, e.acc_delay_sigma_s);
+    assert!(
+        d.abs() < 3.0 * sd,
+        "accelerometer latency {:.2} ± {:.2} ms, true 0",
+        d * 1e3,
+        sd * 1e3
+    );
+}

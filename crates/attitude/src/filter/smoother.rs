@@ -122,6 +122,12 @@ pub struct SmootherParams {
     /// Prior 1σ of the gyro's common scale-factor error `k` (`ω = (1 + k)·(ω_m − b)`), a
     /// constant estimated per log (dimensionless; 0 disables the estimate).
     pub gyr_scale_error_sigma: f64,
+    /// Prior mean of the accelerometer's latency `d` relative to the gyro, s: the specific force
+    /// of sample `k` was measured at `t_k − d` and is rotated with the attitude of that time.
+    pub acc_delay_s: f64,
+    /// Prior 1σ of that latency, s: `d` is a constant estimated per log (as `k`); 0 disables the
+    /// estimate and keeps `acc_delay_s`.
+    pub acc_delay_sigma_s: f64,
 }
 
 impl Default for SmootherParams {
@@ -144,6 +150,8 @@ impl Default for SmootherParams {
             tilt_sigma_init_rad: 2.0 * DEG,
             heading_sigma_init_rad: 10.0 * DEG,
             gyr_scale_error_sigma: 0.01,
+            acc_delay_s: 0.0,
+            acc_delay_sigma_s: 0.002,
         }
     }
 }
@@ -169,6 +177,12 @@ pub struct SmoothedEstimate {
     /// Its 1σ after the whole log (the prior `gyr_scale_error_sigma` where the log does not
     /// inform it, e.g. without rotation).
     pub gyr_scale_error_sigma: f64,
+    /// The accelerometer's latency `d` relative to the gyro estimated from the whole log, s
+    /// (positive: the accelerometer lags).
+    pub acc_delay_s: f64,
+    /// Its 1σ after the whole log, s (the prior `acc_delay_sigma_s` where the log does not
+    /// inform it, e.g. without rotation under gravity).
+    pub acc_delay_sigma_s: f64,
 }
 
 #[derive(Clone, Copy)]
@@ -178,6 +192,8 @@ struct Nominal {
     v: Vec3<f64>,
     /// The gyro's common scale-factor error (`ω = (1 + k)·(ω_m − b)`).
     k: f64,
+    /// The accelerometer's latency, s.
+    d: f64,
 }
 
 fn dt_ok(dt: f64) -> bool {
@@ -236,6 +252,8 @@ struct Step {
     q: [f64; 3],
     /// `a_k = C·(ω_m − b)·dt`, the attitude error from the scale-factor error `δk`.
     ak: [f64; 3],
+    /// `−(ω_n × f_n)·dt`, the velocity error from the accelerometer latency error `δd`.
+    ad: [f64; 3],
 }
 
 /// The strapdown step from `x` with sample `s` (gyro and specific force held over `s.dt_s`).
@@ -251,11 +269,19 @@ fn predict(x: &Nominal, s: &ImuSample<f64>, g: f64, has_mag: bool, p: &SmootherP
     let w = w_m * (1.0 + x.k);
     let q_new = x.q * quat_from_rotvec(&(w * dt));
     let c = q_new.to_rotation_matrix().into_inner();
-    let f_n = s
-        .acc_m_s2
-        .filter(vec_ok)
-        .map(|a| c * a)
-        .unwrap_or(Vec3::new(0.0, 0.0, g));
+    // Measured at t_k − d: rotated with the attitude of that time, `q ⊗ exp(−ω·d)`, i.e.
+    // `C·exp(−[θ]×)·f` with `θ = ω·d` (a few milliradians), to second order in `θ`:
+    // `f − θ × f + ½ θ × (θ × f)` (the third-order term is below 10⁻⁵·|f| for |θ| < 0.05 rad).
+    let acc = s.acc_m_s2.filter(vec_ok);
+    let f_n = match acc {
+        Some(a) if x.d != 0.0 => {
+            let th = w * x.d;
+            let ta = th.cross(&a);
+            c * (a - ta + th.cross(&ta) * 0.5)
+        }
+        Some(a) => c * a,
+        None => Vec3::new(0.0, 0.0, g),
+    };
     let mut a = [[0.0; 3]; 3];
     let a_dt = -(1.0 + x.k) * dt;
     for (i, row) in a.iter_mut().enumerate() {
@@ -270,20 +296,29 @@ fn predict(x: &Nominal, s: &ImuSample<f64>, g: f64, has_mag: bool, p: &SmootherP
     let w_mn = c * w_m;
     let w_n = w_mn * (1.0 + x.k);
     let ak = [w_mn.x * dt, w_mn.y * dt, w_mn.z * dt];
+    let w_x_f = w_n.cross(&f_n);
     let qv = (p.acc_noise_m_s2_sqrt_hz.powi(2)
-        + (w_n.cross(&f_n).norm() * p.acc_sync_sigma_s).powi(2) * p.acc_sync_tau_s)
+        + (w_x_f.norm() * p.acc_sync_sigma_s).powi(2) * p.acc_sync_tau_s)
         * dt;
+    // ∂f_n/∂d = −ω_n × f_n (rotating back by ω·d), so δv ← δv − (ω_n × f_n)·dt·δd.
+    let ad = if acc.is_some() {
+        [-w_x_f.x * dt, -w_x_f.y * dt, -w_x_f.z * dt]
+    } else {
+        [0.0; 3]
+    };
     Step {
         x: Nominal {
             q: q_new,
             b: x.b,
             v: x.v + (f_n - Vec3::new(0.0, 0.0, g)) * dt,
             k: x.k,
+            d: x.d,
         },
         a,
         b: coupling(&f_n, dt, has_mag),
         q: [qth, qb, qv],
         ak,
+        ad,
     }
 }
 
@@ -394,13 +429,23 @@ fn propagate_cov(p: &M9, st: &Step, x: &[[M3; 3]; 2], out: &mut M9) {
     put_sym(out, 2, 2, &vv);
 }
 
-/// The scale-factor part of the error state: `c = P_xk` (the covariance of the nine other errors
-/// with `δk`), `p = P_kk`, and the correction `δk` of this sample's measurements.
+/// The constants of the log in the error state, `κ = (δk, δd)` (the gyro scale-factor error and
+/// the accelerometer latency): `c[j] = P_xκⱼ` (the covariance of the nine other errors with
+/// `κⱼ`), `p = P_κκ`, and the corrections `dk` of this sample's measurements.
 #[derive(Clone, Copy)]
-struct ScaleCov {
-    c: V9,
-    p: f64,
-    dk: f64,
+struct ConstCov {
+    c: [V9; 2],
+    p: [[f64; 2]; 2],
+    dk: [f64; 2],
+}
+
+/// The columns of `κ` in `F`: `δk` enters the rows of `δθ` (`a_k`), `δd` those of `δv`.
+fn const_cols(st: &Step) -> [V9; 2] {
+    let (a, d) = (&st.ak, &st.ad);
+    [
+        [a[0], a[1], a[2], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, d[0], d[1], d[2]],
+    ]
 }
 
 /// `F v` for a vector `v` of the nine errors, by the block structure of
@@ -416,24 +461,34 @@ fn f_vec(st: &Step, v: &V9) -> V9 {
     u
 }
 
-/// The propagation of the `δk` row and column, with `F_k = [a_k; 0; 0]` (rows of `δθ`, `δb`,
-/// `δv`) and `δk ← δk` (a constant): `c ← F c + a_k·P_kk`, and `P_xx` (already `F P Fᵀ + Q`)
-/// gets `F c a_kᵀ + a_k (F c)ᵀ + P_kk a_k a_kᵀ` ([`f_vec`] for `F c`).
-fn propagate_scale(st: &Step, k: &mut ScaleCov, out: &mut M9) {
-    let mut u = f_vec(st, &k.c);
-    let ak = &st.ak;
-    for i in 0..9 {
-        for j in 0..3 {
-            let e = u[i] * ak[j];
-            out[i][j] += e;
-            out[j][i] += e;
+/// The propagation of the rows and columns of the constants `κ`, with their columns `A_κ` in
+/// `F` ([`const_cols`]) and `κ ← κ`: `C ← F C + A_κ P_κκ`, and `P_xx` (already `F P Fᵀ + Q`)
+/// gets `F C A_κᵀ + A_κ (F C)ᵀ + A_κ P_κκ A_κᵀ` ([`f_vec`] for `F C`). `a_k` is non-zero on the
+/// rows of `δθ` only and `a_d` on those of `δv`, which the loops use.
+fn propagate_consts(st: &Step, k: &mut ConstCov, out: &mut M9) {
+    let mut u = [f_vec(st, &k.c[0]), f_vec(st, &k.c[1])];
+    // The non-zero part of each column and its first row: `a_k` on `δθ` (0..3), `a_d` on `δv`.
+    let cols = [(&st.ak, 0), (&st.ad, 6)];
+    for (m, &(col, r0)) in cols.iter().enumerate() {
+        for i in 0..9 {
+            for j in 0..3 {
+                let e = u[m][i] * col[j];
+                out[i][r0 + j] += e;
+                out[r0 + j][i] += e;
+            }
         }
     }
-    for i in 0..3 {
-        for j in 0..3 {
-            out[i][j] += k.p * ak[i] * ak[j];
+    for (m, &(cm, rm)) in cols.iter().enumerate() {
+        for (l, &(cl, rl)) in cols.iter().enumerate() {
+            let pml = k.p[m][l];
+            for i in 0..3 {
+                let e = cm[i] * pml;
+                for j in 0..3 {
+                    out[rm + i][rl + j] += e * cl[j];
+                }
+                u[l][rm + i] += e;
+            }
         }
-        u[i] += ak[i] * k.p;
     }
     k.c = u;
 }
@@ -453,11 +508,19 @@ fn huber_s(s0: f64, r: f64, innov: f64, huber_k: f64) -> Option<f64> {
     })
 }
 
-/// `δx += K·ν`, `P −= K·(P h)ᵀ` with `K = P h / s`, for the ten errors: `ph` is the part of
-/// `P h` of the nine, `phk = P_kx h` that of `δk` (`h` is zero on `δk`). `P` is symmetric and
-/// so is the update: only its upper triangle is updated ([`upper`] reads it, [`mirror_upper`]
-/// completes it after the sample's last update).
-fn apply_gain(dx: &mut V9, p: &mut M9, sc: &mut ScaleCov, ph: &V9, phk: f64, s: f64, innov: f64) {
+/// `δx += K·ν`, `P −= K·(P h)ᵀ` with `K = P h / s`, for the eleven errors: `ph` is the part of
+/// `P h` of the nine, `phk = P_κx h` that of the constants (`h` is zero on them). `P` is
+/// symmetric and so is the update: only its upper triangle is updated ([`upper`] reads it,
+/// [`mirror_upper`] completes it after the sample's last update).
+fn apply_gain(
+    dx: &mut V9,
+    p: &mut M9,
+    sc: &mut ConstCov,
+    ph: &V9,
+    phk: [f64; 2],
+    s: f64,
+    innov: f64,
+) {
     let inv = 1.0 / s;
     let k: V9 = core::array::from_fn(|i| ph[i] * inv);
     for i in 0..9 {
@@ -465,19 +528,24 @@ fn apply_gain(dx: &mut V9, p: &mut M9, sc: &mut ScaleCov, ph: &V9, phk: f64, s: 
         for j in i..9 {
             p[i][j] -= k[i] * ph[j];
         }
-        sc.c[i] -= k[i] * phk;
+        sc.c[0][i] -= k[i] * phk[0];
+        sc.c[1][i] -= k[i] * phk[1];
     }
-    let kk = phk * inv;
-    sc.dk += kk * innov;
-    sc.p -= kk * phk;
+    for m in 0..2 {
+        let kk = phk[m] * inv;
+        sc.dk[m] += kk * innov;
+        for l in 0..2 {
+            sc.p[m][l] -= kk * phk[l];
+        }
+    }
 }
 
 /// [`scalar_update`] for `h = e_i` (a state measured directly): `P·h` is a column of `P`.
-fn unit_update(dx: &mut V9, p: &mut M9, sc: &mut ScaleCov, i: usize, z: f64, r: f64, huber_k: f64) {
+fn unit_update(dx: &mut V9, p: &mut M9, sc: &mut ConstCov, i: usize, z: f64, r: f64, huber_k: f64) {
     let ph: V9 = core::array::from_fn(|j| upper(p, j, i));
     let innov = z - dx[i];
     if let Some(s) = huber_s(ph[i], r, innov, huber_k) {
-        let phk = sc.c[i];
+        let phk = [sc.c[0][i], sc.c[1][i]];
         apply_gain(dx, p, sc, &ph, phk, s, innov);
     }
 }
@@ -487,7 +555,7 @@ fn unit_update(dx: &mut V9, p: &mut M9, sc: &mut ScaleCov, i: usize, z: f64, r: 
 fn scalar_update(
     dx: &mut V9,
     p: &mut M9,
-    sc: &mut ScaleCov,
+    sc: &mut ConstCov,
     h: &[f64; 3],
     z: f64,
     r: f64,
@@ -499,7 +567,7 @@ fn scalar_update(
     let s0 = h[0] * ph[0] + h[1] * ph[1] + h[2] * ph[2];
     let innov = z - (h[0] * dx[0] + h[1] * dx[1] + h[2] * dx[2]);
     if let Some(s) = huber_s(s0, r, innov, huber_k) {
-        let phk = sc.c[0] * h[0] + sc.c[1] * h[1] + sc.c[2] * h[2];
+        let phk = sc.c.map(|c| c[0] * h[0] + c[1] * h[1] + c[2] * h[2]);
         apply_gain(dx, p, sc, &ph, phk, s, innov);
     }
 }
@@ -593,40 +661,73 @@ fn v3(v: &V9, i: usize) -> Vec3<f64> {
 }
 
 /// `√(P_xx + P_yy)` and `√P_zz`: the 1σ of inclination and heading, of the joint covariance
-/// `P + J Jᵀ·P_kk` (`P` conditioned on the scale-factor error, `J = ∂xˢ/∂k`).
-fn sigmas(p: &M9, jac: &V9, p_kk: f64) -> (f64, f64) {
-    let tilt = p[0][0] + p[1][1] + (jac[0] * jac[0] + jac[1] * jac[1]) * p_kk;
-    let head = p[2][2] + jac[2] * jac[2] * p_kk;
+/// `P + J P_κκ Jᵀ` (`P` conditioned on the constants, `J = ∂xˢ/∂κ`).
+fn sigmas(p: &M9, jac: &[V9; 2], p_cc: &[[f64; 2]; 2]) -> (f64, f64) {
+    let jpj = |i: usize| -> f64 {
+        let mut e = 0.0;
+        for m in 0..2 {
+            for l in 0..2 {
+                e += jac[m][i] * p_cc[m][l] * jac[l][i];
+            }
+        }
+        e
+    };
+    let tilt = p[0][0] + p[1][1] + jpj(0) + jpj(1);
+    let head = p[2][2] + jpj(2);
     (tilt.max(0.0).sqrt(), head.max(0.0).sqrt())
 }
 
-/// The filtered state of one sample conditioned on the scale-factor error `k = k_n`
-/// (Gaussian conditioning, e.g. Särkkä 2013, Lemma A.2): `x̂ ⊕ r·(k_n − k̂)` and
-/// `P − c cᵀ/P_kk` with `c = P_xk`, `r = c/P_kk`; `p_out` gets the conditioned covariance.
-/// Returns the state and `r = ∂x̂/∂k`.
-fn condition(x: &Nominal, s: &Packed, kc: &(V9, f64), k_n: f64, p_out: &mut M9) -> (Nominal, V9) {
-    let (c, p_kk) = kc;
-    let r: V9 = if *p_kk > 0.0 {
-        let inv = 1.0 / p_kk;
-        core::array::from_fn(|i| c[i] * inv)
+/// The inverse of the constants' covariance `P_κκ` on the constants that have a variance: a
+/// constant whose variance is zero (its estimate switched off) gets a zero row and column, and
+/// so does the second of two that the log has made indistinguishable.
+fn const_inverse(p: &[[f64; 2]; 2]) -> [[f64; 2]; 2] {
+    let (a, b, d) = (p[0][0], p[0][1], p[1][1]);
+    let det = a * d - b * b;
+    if a > 0.0 && d > 0.0 && det > 1e-9 * a * d {
+        let inv = 1.0 / det;
+        [[d * inv, -b * inv], [-b * inv, a * inv]]
+    } else if a > 0.0 {
+        [[1.0 / a, 0.0], [0.0, 0.0]]
+    } else if d > 0.0 {
+        [[0.0, 0.0], [0.0, 1.0 / d]]
     } else {
-        [0.0; 9]
-    };
+        [[0.0; 2]; 2]
+    }
+}
+
+/// The filtered state of one sample conditioned on the constants `κ = κ_n` (Gaussian
+/// conditioning, e.g. Särkkä 2013, Lemma A.2): `x̂ ⊕ R·(κ_n − κ̂)` and `P − R Cᵀ` with
+/// `C = P_xκ`, `R = C P_κκ⁻¹` ([`const_inverse`]); `p_out` gets the conditioned covariance.
+/// Returns the state and the columns of `R = ∂x̂/∂κ`.
+fn condition(
+    x: &Nominal,
+    s: &Packed,
+    kc: &([V9; 2], [[f64; 2]; 2]),
+    k_n: [f64; 2],
+    p_out: &mut M9,
+) -> (Nominal, [V9; 2]) {
+    let (c, p_cc) = kc;
+    let inv = const_inverse(p_cc);
+    let r: [V9; 2] = core::array::from_fn(|m| {
+        core::array::from_fn(|i| c[0][i] * inv[0][m] + c[1][i] * inv[1][m])
+    });
     let mut n = 0;
     for i in 0..9 {
         for j in i..9 {
-            let e = s[n] - r[i] * c[j];
+            let e = s[n] - r[0][i] * c[0][j] - r[1][i] * c[1][j];
             p_out[i][j] = e;
             p_out[j][i] = e;
             n += 1;
         }
     }
-    let d = k_n - x.k;
+    let (d0, d1) = (k_n[0] - x.k, k_n[1] - x.d);
+    let dx: V9 = core::array::from_fn(|i| r[0][i] * d0 + r[1][i] * d1);
     let x = Nominal {
-        q: quat_from_rotvec(&(v3(&r, 0) * d)) * x.q,
-        b: x.b + v3(&r, 3) * d,
-        v: x.v + v3(&r, 6) * d,
-        k: k_n,
+        q: quat_from_rotvec(&v3(&dx, 0)) * x.q,
+        b: x.b + v3(&dx, 3),
+        v: x.v + v3(&dx, 6),
+        k: k_n[0],
+        d: k_n[1],
     };
     (x, r)
 }
@@ -704,17 +805,21 @@ pub fn smooth(
     // Forward filter.
     let mut xf: Vec<Nominal> = Vec::with_capacity(n);
     let mut pf: Vec<Packed> = Vec::with_capacity(n);
-    let mut kf: Vec<(V9, f64)> = Vec::with_capacity(n);
+    let mut kf: Vec<([V9; 2], [[f64; 2]; 2])> = Vec::with_capacity(n);
     let mut x = Nominal {
         q: q_start.unwrap_or_else(Quat::identity),
         b: Vec3::zeros(),
         v: Vec3::zeros(),
         k: 0.0,
+        d: p.acc_delay_s,
     };
-    let mut sc = ScaleCov {
-        c: [0.0; 9],
-        p: p.gyr_scale_error_sigma * p.gyr_scale_error_sigma,
-        dk: 0.0,
+    let mut sc = ConstCov {
+        c: [[0.0; 9]; 2],
+        p: [
+            [p.gyr_scale_error_sigma * p.gyr_scale_error_sigma, 0.0],
+            [0.0, p.acc_delay_sigma_s * p.acc_delay_sigma_s],
+        ],
+        dk: [0.0; 2],
     };
     let mut pm: M9 = [[0.0; 9]; 9];
     let t2 = p.tilt_sigma_init_rad * p.tilt_sigma_init_rad;
@@ -740,7 +845,7 @@ pub fn smooth(
             let xr = f_rows(&pm, &st.a, &st.b);
             let p_prev = pm;
             propagate_cov(&p_prev, &st, &xr, &mut pm);
-            propagate_scale(&st, &mut sc, &mut pm);
+            propagate_consts(&st, &mut sc, &mut pm);
             x = st.x;
         }
         started = true;
@@ -748,7 +853,7 @@ pub fn smooth(
         // Measurements.
         let dtm = if dt_ok(dt) { dt } else { 1e-2 };
         let mut dx: V9 = [0.0; 9];
-        sc.dk = 0.0;
+        sc.dk = [0.0; 2];
         let rest = status[k].contains(Status::REST);
         let (sv, huber) = if rest {
             (p.rest_vel_sigma_m_s, f64::INFINITY)
@@ -792,7 +897,8 @@ pub fn smooth(
         x.q = quat_from_rotvec(&v3(&dx, 0)) * x.q;
         x.b += v3(&dx, 3);
         x.v += v3(&dx, 6);
-        x.k += sc.dk;
+        x.k += sc.dk[0];
+        x.d += sc.dk[1];
         mirror_upper(&mut pm);
         xf.push(x);
         pf.push(pack(&pm));
@@ -815,16 +921,22 @@ pub fn smooth(
             status,
             gyr_scale_error: 0.0,
             gyr_scale_error_sigma: p.gyr_scale_error_sigma,
+            acc_delay_s: p.acc_delay_s,
+            acc_delay_sigma_s: p.acc_delay_sigma_s,
         });
     }
-    // The scale-factor error is a constant: its smoothed value is the filter's at the end, `k_N`,
-    // with variance `P_kk,N`. The nine other errors are smoothed conditioned on `k = k_N`
-    // ([`condition`]): for a linear-Gaussian model the conditional smoother's mean at the
-    // posterior mean of a constant parameter is the joint smoother's mean (the conditional mean is
-    // affine in the parameter), and the joint covariance is the conditional one plus
-    // `J Jᵀ·P_kk,N` with `J = ∂xˢ/∂k`, propagated backward with the RTS gain
-    // (`J_k = r_k + G_k (J_{k+1} − F_k r_k − a_k)`, `r_k = P_xk/P_kk` at `k`).
-    let (k_n, pk_n) = (xf[n - 1].k, kf[n - 1].1.max(0.0));
+    // The constants κ = (k, d) (gyro scale-factor error, accelerometer latency): their smoothed
+    // value is the filter's at the end, `κ_N`, with covariance `P_κκ,N`. The nine other errors
+    // are smoothed conditioned on `κ = κ_N` ([`condition`]): for a linear-Gaussian model the
+    // conditional smoother's mean at the posterior mean of constant parameters is the joint
+    // smoother's mean (the conditional mean is affine in them), and the joint covariance is the
+    // conditional one plus `J P_κκ,N Jᵀ` with `J = ∂xˢ/∂κ`, propagated backward with the RTS gain
+    // (`J_k = R_k + G_k (J_{k+1} − F_k R_k − A_κ,k)`, `R_k = P_xκ P_κκ⁻¹` at `k`, `A_κ` the
+    // constants' columns in `F`, [`const_cols`]).
+    let k_n = [xf[n - 1].k, xf[n - 1].d];
+    let mut pk_n = kf[n - 1].1;
+    pk_n[0][0] = pk_n[0][0].max(0.0);
+    pk_n[1][1] = pk_n[1][1].max(0.0);
     let mut ps = [[0.0; 9]; 9];
     let (mut xs, mut jac) = condition(&xf[n - 1], &pf[n - 1], &kf[n - 1], k_n, &mut ps);
     // Work matrices of the backward pass, reused for every sample (no per-sample allocation,
@@ -835,7 +947,7 @@ pub fn smooth(
     attitude[n - 1] = xs.q;
     bias[n - 1] = xs.b;
     vel[n - 1] = xs.v;
-    (s_tilt[n - 1], s_head[n - 1]) = sigmas(&ps, &jac, pk_n);
+    (s_tilt[n - 1], s_head[n - 1]) = sigmas(&ps, &jac, &pk_n);
     for k in (0..n - 1).rev() {
         let s1 = &samples[k + 1];
         // x̂ᶠ_k and Pᶠ_k conditioned on k = k_N, and r_k = ∂x̂ᶠ_k/∂k.
@@ -867,18 +979,19 @@ pub fn smooth(
                             }
                         }
                         chol_solve(&l, &inv_d, &mut gt);
-                        // J_k = r_k + G (J_{k+1} − F r_k − a_k): `u` = the bracket (`a_k`
-                        // is on the rows of `δθ` only).
-                        let fr = f_vec(st, &r);
-                        let u: V9 = core::array::from_fn(|i| {
-                            jac[i] - if i < 3 { fr[i] + st.ak[i] } else { fr[i] }
+                        // J_k = R_k + G (J_{k+1} − F R_k − A_κ): `u` = the bracket, by columns.
+                        let cols = const_cols(st);
+                        let u: [V9; 2] = core::array::from_fn(|m| {
+                            let fr = f_vec(st, &r[m]);
+                            core::array::from_fn(|i| jac[m][i] - fr[i] - cols[m][i])
                         });
                         jac = r;
                         // δxˢ = G d = (Gᵀ)ᵀ d, and G u.
                         for (j, row) in gt.iter().enumerate() {
-                            for ((e, je), &v) in dxs.iter_mut().zip(jac.iter_mut()).zip(row) {
-                                *e += v * d[j];
-                                *je += v * u[j];
+                            for (e, &v) in row.iter().enumerate() {
+                                dxs[e] += v * d[j];
+                                jac[0][e] += v * u[0][j];
+                                jac[1][e] += v * u[1][j];
                             }
                         }
                         // Pˢ_k = Pᶠ_k + G (Pˢ_{k+1} − Pᵖ_{k+1}) Gᵀ.
@@ -902,12 +1015,13 @@ pub fn smooth(
             q: quat_from_rotvec(&v3(&dxs, 0)) * xk.q,
             b: xk.b + v3(&dxs, 3),
             v: xk.v + v3(&dxs, 6),
-            k: k_n,
+            k: k_n[0],
+            d: k_n[1],
         };
         attitude[k] = xs.q;
         bias[k] = xs.b;
         vel[k] = xs.v;
-        (s_tilt[k], s_head[k]) = sigmas(&ps, &jac, pk_n);
+        (s_tilt[k], s_head[k]) = sigmas(&ps, &jac, &pk_n);
     }
     Ok(SmoothedEstimate {
         attitude,
@@ -916,8 +1030,10 @@ pub fn smooth(
         sigma_tilt_rad: s_tilt,
         sigma_heading_rad: s_head,
         status,
-        gyr_scale_error: k_n,
-        gyr_scale_error_sigma: pk_n.sqrt(),
+        gyr_scale_error: k_n[0],
+        gyr_scale_error_sigma: pk_n[0][0].sqrt(),
+        acc_delay_s: k_n[1],
+        acc_delay_sigma_s: pk_n[1][1].sqrt(),
     })
 }
 
@@ -993,10 +1109,13 @@ mod tests {
         let p0 = spd(&mut rng);
         let mut p = p0;
         let mut dx = [0.0; 9];
-        let mut sc = ScaleCov {
-            c: core::array::from_fn(|_| 0.01 * (0.5 * rng.uniform_pm1())),
-            p: 1e-4,
-            dk: 0.0,
+        let mut sc = ConstCov {
+            c: [
+                core::array::from_fn(|_| 0.01 * (0.5 * rng.uniform_pm1())),
+                core::array::from_fn(|_| 0.001 * (0.5 * rng.uniform_pm1())),
+            ],
+            p: [[1e-4, 1e-7], [1e-7, 2.5e-5]],
+            dk: [0.0; 2],
         };
         let h = [0.3, -0.7, 0.2];
         scalar_update(&mut dx, &mut p, &mut sc, &h, 0.05, 0.5, f64::INFINITY);
