@@ -2,7 +2,7 @@
 //! closed-form truth: a coning motion with a known gyro bias, and a translation whose linear
 //! acceleration is known exactly.
 use attitude::filter::robust::{Robust, RobustParams};
-use attitude::filter::smoother::{smooth, SmootherParams};
+use attitude::filter::smoother::{smooth, SmoothedEstimate, SmootherParams};
 use attitude::filter::{ImuSample, OrientationFilter};
 use attitude::sim::{Coning, Motion};
 use attitude::{Quat, Vec3};
@@ -64,6 +64,16 @@ fn log(
 
 fn rms(x: &[f64]) -> f64 {
     (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt()
+}
+
+/// RMS inclination and heading error (degrees) from sample 1000 on (after the first 5 s).
+fn rms_after_1000_deg(e: &SmoothedEstimate, truth: &[Quat<f64>]) -> (f64, f64) {
+    let (i, h): (Vec<f64>, Vec<f64>) = e.attitude[1_000..]
+        .iter()
+        .zip(&truth[1_000..])
+        .map(|(a, b)| incl_head(a, b))
+        .unzip();
+    (rms(&i).to_degrees(), rms(&h).to_degrees())
 }
 
 #[test]
@@ -214,14 +224,7 @@ fn turning_log(k_true: f64) -> (Vec<ImuSample<f64>>, Vec<Quat<f64>>) {
 
 #[test]
 fn smoother_estimates_the_gyro_scale_factor_and_removes_its_heading_drift() {
-    let heading_rms = |e: &attitude::filter::smoother::SmoothedEstimate, truth: &[Quat<f64>]| {
-        let h: Vec<f64> = e.attitude[1_000..]
-            .iter()
-            .zip(&truth[1_000..])
-            .map(|(a, b)| incl_head(a, b).1)
-            .collect();
-        rms(&h).to_degrees()
-    };
+    let heading_rms = |e: &SmoothedEstimate, truth: &[Quat<f64>]| rms_after_1000_deg(e, truth).1;
     let (s, truth) = turning_log(0.005);
     let e = smooth(&SmootherParams::default(), RobustParams::default(), &s).unwrap();
     let (k, sk) = (e.gyr_scale_error, e.gyr_scale_error_sigma);
@@ -286,14 +289,7 @@ fn tilting_log(d_true: f64) -> (Vec<ImuSample<f64>>, Vec<Quat<f64>>) {
 
 #[test]
 fn smoother_estimates_the_accelerometer_latency_and_removes_its_tilt_error() {
-    let incl_rms = |e: &attitude::filter::smoother::SmoothedEstimate, truth: &[Quat<f64>]| {
-        let i: Vec<f64> = e.attitude[1_000..]
-            .iter()
-            .zip(&truth[1_000..])
-            .map(|(a, b)| incl_head(a, b).0)
-            .collect();
-        rms(&i).to_degrees()
-    };
+    let incl_rms = |e: &SmoothedEstimate, truth: &[Quat<f64>]| rms_after_1000_deg(e, truth).0;
     let prior = SmootherParams {
         acc_delay_sigma_s: 0.01,
         ..SmootherParams::default()
