@@ -1,23 +1,28 @@
 //! Offline estimation of a whole log: an error-state (multiplicative) Kalman filter with a
-//! Rauch–Tung–Striebel smoother over the attitude, the gyro bias, the inertial velocity and the
-//! gyro scale factor.
+//! Rauch–Tung–Striebel smoother over the attitude, the gyro bias, the inertial velocity, the
+//! gyro scale factor and the accelerometer's latency relative to the gyro.
 //! Feature `alloc`; `f64` (offline analysis). Model, equations and sources: `docs/offline.md`.
 //!
-//! **Nominal state** `x = (q_nav_body, b_gyr, v_nav, k)`; **error state** (10)
-//! `δx = (δθ, δb, δv, δk)` with the *global* (navigation-frame) attitude error
+//! **Nominal state** `x = (q_nav_body, b_gyr, v_nav, k, d)`; **error state** (11)
+//! `δx = (δθ, δb, δv, δk, δd)` with the *global* (navigation-frame) attitude error
 //! `q = exp(δθ) ⊗ q̂` (Markley, *Attitude error representations for Kalman filtering*, JGCD
 //! 26(2), 2003; Solà, *Quaternion kinematics for the error-state Kalman filter*,
 //! arXiv:1711.02508, Sec. 7.2 for the global error) and `k` the gyro's scale-factor error, a
 //! constant (`ω_true = (1 + k)·(ω − b)`; the scale factor as an augmented state: Groves,
 //! *Principles of GNSS, Inertial, and Multisensor Integrated Navigation Systems*, 2nd ed. 2013,
-//! Ch. 4 for the sensor error model, Ch. 14 for estimating its terms as states).
+//! Ch. 4 for the sensor error model, Ch. 14 for estimating its terms as states) and `d` the
+//! accelerometer's latency, a constant too (sample `k` holds the specific force of `t_k − d`;
+//! a sensor time offset as a state: Li & Mourikis, *Online temporal calibration for camera–IMU
+//! systems*, IJRR 33(7), 2014).
 //!
 //! **Propagation** with gyro `ω` and specific force `f` (body) held over `dt`:
 //!
 //! ```text
-//! q ← q ⊗ exp((1 + k)(ω − b)·dt),  b ← b,  v ← v + (C f − g·ẑ)·dt,  k ← k  (C = C(q))
-//! δθ ← δθ − (1 + k)·C·dt·δb + C (ω − b)·dt·δk,  δb ← δb,  δv ← δv − [C f]×·dt·δθ,  δk ← δk
-//! Q = diag((σ_ω² + (s_ω·|ω|)²·τ_s)·dt·I,  σ_bw²·dt·I,  (σ_a² + (|ω × f|·δt_s)²·τ_a)·dt·I,  0)
+//! q ← q ⊗ exp(ω̂·dt),  b ← b,  v ← v + (C(q ⊗ exp(−ω̂·d)) f − g·ẑ)·dt,  k ← k,  d ← d
+//! δθ ← δθ − (1 + k)·C·dt·δb + C (ω − b)·dt·δk,  δb ← δb
+//! δv ← δv − [C f]×·dt·δθ − (ω_n × C f)·dt·δd,  δk ← δk,  δd ← δd
+//! Q = diag((σ_ω² + (s_ω·|ω|)²·τ_s)·dt·I,  σ_bw²·dt·I,  (σ_a² + (|ω × f|·δt_s)²·τ_a)·dt·I,  0,  0)
+//! (ω̂ = (1 + k)(ω − b), ω_n = C ω̂, C = C(q))
 //! ```
 //!
 //! The scale-factor error of a MEMS gyro is a fraction of a percent and constant over a log; a
@@ -27,7 +32,8 @@
 //! was 8° over 125 s (docs/offline.md, "Gyro scale factor").
 //!
 //! `|ω × f|·δt_s` is the acceleration error of a gyro–accelerometer timing error `δt_s` (the
-//! specific force rotated with an attitude off by `ω·δt_s`), white-equivalent over `τ_a`.
+//! specific force rotated with an attitude off by `ω·δt_s`), white-equivalent over `τ_a`; `d`
+//! is its constant part, estimated (docs/offline.md, "Accelerometer latency").
 //!
 //! The accelerometer is an *input* of the velocity, not a measurement of gravity: linear
 //! acceleration is estimated (as `v̇`) instead of filtered out. What makes the inclination
@@ -55,10 +61,10 @@
 //! ```
 //!
 //! with `⊖` the global attitude error `log(q_a ⊗ q_b⁻¹)` and plain differences for `b`, `v`.
-//! The constant `k` is not carried through the recursion: its smoothed value is the filter's
-//! at the end, `k_N`, and the nine other errors are smoothed conditioned on `k = k_N` (exact in
-//! the mean for a linear-Gaussian model; the covariance adds `J Jᵀ·P_kk,N`, `J = ∂xˢ/∂k`),
-//! so the backward pass stays a 9×9 one.
+//! The constants `κ = (k, d)` are not carried through the recursion: their smoothed value is the
+//! filter's at the end, `κ_N`, and the nine other errors are smoothed conditioned on `κ = κ_N`
+//! (exact in the mean for a linear-Gaussian model; the covariance adds `J P_κκ,N Jᵀ`,
+//! `J = ∂xˢ/∂κ`), so the backward pass stays a 9×9 one.
 //! Time and memory are linear in the log's length (one 9×9 Cholesky solve per sample).
 
 // The small matrix kernels below index rows and columns as the equations do (`P[i][j]`).
@@ -765,10 +771,11 @@ pub fn smooth_log(
 /// an invalid `dt` or gyro are carried over (the estimate of the previous sample, flagged as
 /// online); invalid accelerometer or magnetometer values are skipped.
 ///
-/// Stored per sample for the backward pass: the filtered nominal state (with the scale-factor
-/// estimate), the upper triangle of the filtered covariance (45 values) and the scale factor's
-/// covariance column (10 values), 528 bytes; the predicted state and covariance are recomputed
-/// from them (the same `predict` and `propagate_cov` steps).
+/// Stored per sample for the backward pass: the filtered nominal state (with the estimates of
+/// the two constants, the gyro scale factor and the accelerometer latency), the upper triangle
+/// of the filtered covariance (45 values) and the constants' covariance columns and 2×2 block
+/// (22 values), 632 bytes; the predicted state and covariance are recomputed from them (the
+/// same `predict` and `propagate_cov` steps).
 pub fn smooth(
     params: &SmootherParams,
     robust: RobustParams<f64>,
