@@ -445,13 +445,10 @@ struct ConstCov {
     dk: [f64; 2],
 }
 
-/// The columns of `κ` in `F`: `δk` enters the rows of `δθ` (`a_k`), `δd` those of `δv`.
-fn const_cols(st: &Step) -> [V9; 2] {
-    let (a, d) = (&st.ak, &st.ad);
-    [
-        [a[0], a[1], a[2], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-        [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, d[0], d[1], d[2]],
-    ]
+/// The columns of `κ` in `F`, each as its non-zero part and that part's first row: `δk` enters
+/// the rows of `δθ` (`a_k`, rows 0..3), `δd` those of `δv` (`a_d`, rows 6..9).
+fn const_cols(st: &Step) -> [(&[f64; 3], usize); 2] {
+    [(&st.ak, 0), (&st.ad, 6)]
 }
 
 /// `F v` for a vector `v` of the nine errors, by the block structure of
@@ -473,8 +470,7 @@ fn f_vec(st: &Step, v: &V9) -> V9 {
 /// rows of `δθ` only and `a_d` on those of `δv`, which the loops use.
 fn propagate_consts(st: &Step, k: &mut ConstCov, out: &mut M9) {
     let mut u = [f_vec(st, &k.c[0]), f_vec(st, &k.c[1])];
-    // The non-zero part of each column and its first row: `a_k` on `δθ` (0..3), `a_d` on `δv`.
-    let cols = [(&st.ak, 0), (&st.ad, 6)];
+    let cols = const_cols(st);
     for (m, &(col, r0)) in cols.iter().enumerate() {
         for i in 0..9 {
             for j in 0..3 {
@@ -990,7 +986,12 @@ pub fn smooth(
                         let cols = const_cols(st);
                         let u: [V9; 2] = core::array::from_fn(|m| {
                             let fr = f_vec(st, &r[m]);
-                            core::array::from_fn(|i| jac[m][i] - fr[i] - cols[m][i])
+                            let mut um: V9 = core::array::from_fn(|i| jac[m][i] - fr[i]);
+                            let (col, r0) = cols[m];
+                            for (e, &a) in um[r0..r0 + 3].iter_mut().zip(col) {
+                                *e -= a;
+                            }
+                            um
                         });
                         jac = r;
                         // δxˢ = G d = (Gᵀ)ᵀ d, and G u.
