@@ -188,38 +188,52 @@ fn invalid_samples_are_carried_and_never_nan() {
     assert!(empty.attitude.is_empty());
 }
 
+/// `n` samples at `DT` of the closed-form attitude `att`, with seeded noise and a gyro bias: the
+/// gyro reads the mean body rate over the sample interval `(t − dt, t]` (the increment it
+/// integrates, the numerical derivative of `att`) divided by `1 + k_true` (a scale-factor
+/// error); the accelerometer the specific force of time `t − d_true` (a latency; gravity only);
+/// the magnetometer, when `mag`, a field of 20 north and 40 down.
+fn closed_form_log(
+    att: impl Fn(f64) -> Quat<f64>,
+    n: usize,
+    seed: u64,
+    k_true: f64,
+    d_true: f64,
+    mag: bool,
+) -> (Vec<ImuSample<f64>>, Vec<Quat<f64>>) {
+    use attitude::rotation::rotvec_from_quat;
+    let mut rnd = uniform(seed);
+    let bias = Vec3::new(0.2, -0.1, 0.3).map(f64::to_radians);
+    let mag_nav = Vec3::new(0.0, 20.0, -40.0);
+    let (mut s, mut truth) = (vec![], vec![]);
+    for k in 0..n {
+        let t = k as f64 * DT;
+        let q = att(t);
+        let w = rotvec_from_quat(&(att(t - DT).inverse() * q)) / DT;
+        let noise = |r: &mut dyn FnMut() -> f64, sd: f64| Vec3::new(r(), r(), r()) * sd;
+        let f = att(t - d_true).inverse_transform_vector(&Vec3::new(0.0, 0.0, 9.81));
+        s.push(ImuSample {
+            dt_s: DT,
+            gyr_rad_s: w / (1.0 + k_true) + bias + noise(&mut rnd, 0.004),
+            acc_m_s2: Some(f + noise(&mut rnd, 0.04)),
+            mag: mag.then(|| q.inverse_transform_vector(&mag_nav) + noise(&mut rnd, 0.2)),
+        });
+        truth.push(q);
+    }
+    (s, truth)
+}
+
 /// 5 s rest, then a turn about the vertical at 90 °/s with a ±20° tilt wobble at 0.25 Hz (60 s
-/// in all), 9D, seeded noise; the gyro reads `ω/(1 + k_true)` (a scale-factor error) plus a
-/// bias. The body rate is the numerical derivative of the closed-form attitude.
+/// in all), 9D, the gyro with a scale-factor error `k_true` ([`closed_form_log`]).
 fn turning_log(k_true: f64) -> (Vec<ImuSample<f64>>, Vec<Quat<f64>>) {
-    use attitude::rotation::{quat_from_rotvec, rotvec_from_quat};
+    use attitude::rotation::quat_from_rotvec;
     let att = |t: f64| {
         let tm = (t - 5.0).max(0.0);
         let yaw = 90f64.to_radians() * tm;
         let tilt = 20f64.to_radians() * (2.0 * std::f64::consts::PI * 0.25 * tm).sin();
         quat_from_rotvec(&Vec3::new(0.0, 0.0, yaw)) * quat_from_rotvec(&Vec3::new(tilt, 0.0, 0.0))
     };
-    let mut rnd = uniform(0x9E37_79B9_7F4A_7C15);
-    let bias = Vec3::new(0.2, -0.1, 0.3).map(f64::to_radians);
-    let mag_nav = Vec3::new(0.0, 20.0, -40.0);
-    let (mut s, mut truth) = (vec![], vec![]);
-    for k in 0..12_000 {
-        let t = k as f64 * DT;
-        let q = att(t);
-        // Mean body rate over the sample interval (t − dt, t]: the increment the gyro integrates.
-        let w = rotvec_from_quat(&(att(t - DT).inverse() * q)) / DT;
-        let noise = |r: &mut dyn FnMut() -> f64, sd: f64| Vec3::new(r(), r(), r()) * sd;
-        s.push(ImuSample {
-            dt_s: DT,
-            gyr_rad_s: w / (1.0 + k_true) + bias + noise(&mut rnd, 0.004),
-            acc_m_s2: Some(
-                q.inverse_transform_vector(&Vec3::new(0.0, 0.0, 9.81)) + noise(&mut rnd, 0.04),
-            ),
-            mag: Some(q.inverse_transform_vector(&mag_nav) + noise(&mut rnd, 0.2)),
-        });
-        truth.push(q);
-    }
-    (s, truth)
+    closed_form_log(att, 12_000, 0x9E37_79B9_7F4A_7C15, k_true, 0.0, true)
 }
 
 #[test]
@@ -254,37 +268,19 @@ fn smoother_estimates_the_gyro_scale_factor_and_removes_its_heading_drift() {
 }
 
 /// 5 s rest, then a roll at 2 rad/s about the body's x axis while that axis turns at 10 °/s
-/// about the vertical (40 s in all), 6D, seeded noise; the accelerometer lags the gyro by
-/// `d_true`: sample `k` holds the specific force of time `t_k − d_true` (gravity only). The
-/// latency turns gravity by `ω·d` about the rotation axis, a horizontal acceleration `ω g d`
-/// (0.16 m/s² for 8 ms) that turns with the axis: the velocity bound sees it, while a constant
-/// inclination error would not turn.
+/// about the vertical (40 s in all), 6D, the accelerometer lagging the gyro by `d_true`
+/// ([`closed_form_log`]). The latency turns gravity by `ω·d` about the rotation axis, a
+/// horizontal acceleration `ω g d` (0.16 m/s² for 8 ms) that turns with the axis: the velocity
+/// bound sees it, while a constant inclination error would not turn.
 fn tilting_log(d_true: f64) -> (Vec<ImuSample<f64>>, Vec<Quat<f64>>) {
-    use attitude::rotation::{quat_from_rotvec, rotvec_from_quat};
+    use attitude::rotation::quat_from_rotvec;
     let att = |t: f64| {
         let tm = (t - 5.0).max(0.0);
         let yaw = 10f64.to_radians() * tm;
         let tilt = 2.0 * tm;
         quat_from_rotvec(&Vec3::new(0.0, 0.0, yaw)) * quat_from_rotvec(&Vec3::new(tilt, 0.0, 0.0))
     };
-    let mut rnd = uniform(0xD1B5_4A32_D192_ED03);
-    let bias = Vec3::new(0.2, -0.1, 0.3).map(f64::to_radians);
-    let (mut s, mut truth) = (vec![], vec![]);
-    for k in 0..8_000 {
-        let t = k as f64 * DT;
-        let q = att(t);
-        let w = rotvec_from_quat(&(att(t - DT).inverse() * q)) / DT;
-        let noise = |r: &mut dyn FnMut() -> f64, sd: f64| Vec3::new(r(), r(), r()) * sd;
-        let f = att(t - d_true).inverse_transform_vector(&Vec3::new(0.0, 0.0, 9.81));
-        s.push(ImuSample {
-            dt_s: DT,
-            gyr_rad_s: w + bias + noise(&mut rnd, 0.004),
-            acc_m_s2: Some(f + noise(&mut rnd, 0.04)),
-            mag: None,
-        });
-        truth.push(q);
-    }
-    (s, truth)
+    closed_form_log(att, 8_000, 0xD1B5_4A32_D192_ED03, 0.0, d_true, false)
 }
 
 #[test]
