@@ -1,5 +1,5 @@
 //! Offline estimation of a whole log: an error-state (multiplicative) Kalman filter with a
-//! Rauch–Tung–Striebel smoother over the attitude, the gyro bias, the inertial velocity, the
+//! fixed-interval (Bryson–Frazier) smoother over the attitude, the gyro bias, the inertial velocity, the
 //! gyro scale factor and the accelerometer's latency relative to the gyro.
 //! Feature `alloc`; `f64` (offline analysis). Model, equations and sources: `docs/offline.md`.
 //!
@@ -50,22 +50,23 @@
 //! - magnetometer heading `0 = ψ(C m) + n` with `ψ = atan2(m_x, m_y)` (magnetic north = +y),
 //!   `R = σ_ψ²·τ_ψ/dt`, where the online filter judged the field undisturbed.
 //!
-//! **Smoother** (Rauch, Tung & Striebel, AIAA J. 3(8), 1965; Särkkä, *Bayesian Filtering and
-//! Smoothing*, 2013, Sec. 8.2 and Ch. 9 for the linearized/extended form): with `x̂ᶠ_k` the filtered
-//! and `x̂ᵖ_{k+1}` the predicted nominal state,
+//! **Smoother**: the fixed-interval smoother in the modified Bryson–Frazier form (Bierman,
+//! *Fixed interval smoothing with discrete measurements*, Int. J. Control 18(1), 1973; Bierman,
+//! *Factorization Methods for Discrete Sequential Estimation*, 1977, Ch. X), for a linear model
+//! the same estimate as Rauch–Tung–Striebel (AIAA J. 3(8), 1965; Särkkä, *Bayesian Filtering and
+//! Smoothing*, 2013, Sec. 8.2 and Ch. 9 for the extended/error-state form) without inverting the
+//! predicted covariance. An adjoint `(λ, Λ)` of the measurements still ahead runs backward (zero
+//! at the end) through each scalar update (`K = P⁻h/s`) and each propagation; after the updates
+//! of sample `k` it gives the smoothed state from the predicted one `x̂ᵖ_k`:
 //!
 //! ```text
-//! G_k = Pᶠ_k F_kᵀ (Pᵖ_{k+1})⁻¹
-//! δxˢ_k = G_k (xˢ_{k+1} ⊖ x̂ᵖ_{k+1}),      xˢ_k = x̂ᶠ_k ⊕ δxˢ_k
-//! Pˢ_k = Pᶠ_k + G_k (Pˢ_{k+1} − Pᵖ_{k+1}) G_kᵀ
+//! λ ← (I − K hᵀ)ᵀ λ − h ν/s,   Λ ← (I − K hᵀ)ᵀ Λ (I − K hᵀ) + h hᵀ/s,   λ ← Fᵀ λ,   Λ ← Fᵀ Λ F
+//! δxˢ_k = −Pᵖ_k λ,   xˢ_k = x̂ᵖ_k ⊕ δxˢ_k,   Pˢ_k = Pᵖ_k − Pᵖ_k Λ Pᵖ_k
 //! ```
 //!
-//! with `⊖` the global attitude error `log(q_a ⊗ q_b⁻¹)` and plain differences for `b`, `v`.
-//! The constants `κ = (k, d)` are not carried through the recursion: their smoothed value is the
-//! filter's at the end, `κ_N`, and the nine other errors are smoothed conditioned on `κ = κ_N`
-//! (exact in the mean for a linear-Gaussian model; the covariance adds `J P_κκ,N Jᵀ`,
-//! `J = ∂xˢ/∂κ`), so the backward pass stays a 9×9 one.
-//! Time and memory are linear in the log's length (one 9×9 Cholesky solve per sample).
+//! over all eleven errors, so the constants `κ = (k, d)` (smoothed value: the filter's at the
+//! end, `κ_N`) and their uncertainty are in the recursion; only the three attitude variances of
+//! `Pˢ` are formed. Time and memory are linear in the log's length.
 
 // The small matrix kernels below index rows and columns as the equations do (`P[i][j]`).
 #![allow(clippy::needless_range_loop)]
@@ -73,7 +74,7 @@
 use crate::filter::robust::offline::with_log_mag_delay;
 use crate::filter::robust::{Robust, RobustParams};
 use crate::filter::{ImuSample, OrientationFilter, Status};
-use crate::rotation::{quat_from_rotvec, rotvec_from_quat};
+use crate::rotation::quat_from_rotvec;
 use crate::{Quat, Vec3};
 use alloc::vec::Vec;
 
@@ -82,6 +83,9 @@ use alloc::vec::Vec;
 type M9 = [[f64; 9]; 9];
 type V9 = [f64; 9];
 type M3 = [[f64; 3]; 3];
+/// The eleven errors `(δθ, δb, δv, δk, δd)` of the backward pass.
+type V11 = [f64; 11];
+type M11 = [[f64; 11]; 11];
 
 const DEG: f64 = core::f64::consts::PI / 180.0;
 
@@ -543,13 +547,21 @@ fn apply_gain(
 }
 
 /// [`scalar_update`] for `h = e_i` (a state measured directly): `P·h` is a column of `P`.
-fn unit_update(dx: &mut V9, p: &mut M9, sc: &mut ConstCov, i: usize, z: f64, r: f64, huber_k: f64) {
+fn unit_update(
+    dx: &mut V9,
+    p: &mut M9,
+    sc: &mut ConstCov,
+    i: usize,
+    z: f64,
+    r: f64,
+    huber_k: f64,
+) -> Option<Update> {
     let ph: V9 = core::array::from_fn(|j| upper(p, j, i));
     let innov = z - dx[i];
-    if let Some(s) = huber_s(ph[i], r, innov, huber_k) {
-        let phk = [sc.c[0][i], sc.c[1][i]];
-        apply_gain(dx, p, sc, &ph, phk, s, innov);
-    }
+    let s = huber_s(ph[i], r, innov, huber_k)?;
+    let phk = [sc.c[0][i], sc.c[1][i]];
+    apply_gain(dx, p, sc, &ph, phk, s, innov);
+    Some(Update::new(&[1.0], i, s, innov))
 }
 
 /// One Huber-weighted scalar Kalman update `z = h·δx + n`, `n ~ N(0, r)`, of `(dx, p)`, for an
@@ -562,176 +574,207 @@ fn scalar_update(
     z: f64,
     r: f64,
     huber_k: f64,
-) {
+) -> Option<Update> {
     let ph: V9 = core::array::from_fn(|i| {
         upper(p, i, 0) * h[0] + upper(p, i, 1) * h[1] + upper(p, i, 2) * h[2]
     });
     let s0 = h[0] * ph[0] + h[1] * ph[1] + h[2] * ph[2];
     let innov = z - (h[0] * dx[0] + h[1] * dx[1] + h[2] * dx[2]);
-    if let Some(s) = huber_s(s0, r, innov, huber_k) {
-        let phk = sc.c.map(|c| c[0] * h[0] + c[1] * h[1] + c[2] * h[2]);
-        apply_gain(dx, p, sc, &ph, phk, s, innov);
+    let s = huber_s(s0, r, innov, huber_k)?;
+    let phk = sc.c.map(|c| c[0] * h[0] + c[1] * h[1] + c[2] * h[2]);
+    apply_gain(dx, p, sc, &ph, phk, s, innov);
+    Some(Update::new(h, 0, s, innov))
+}
+
+/// One scalar measurement update of the forward filter, as the backward pass needs it: `h`
+/// (its `hn` non-zero entries, on the errors from `h0` on: one for a state measured directly,
+/// three for the attitude), the innovation variance `s` (Huber-weighted, as used) and the
+/// innovation `ν`. `P⁻h` is recomputed from the sample's prior covariance ([`update_gains`]).
+#[derive(Clone, Copy)]
+struct Update {
+    h: [f64; 3],
+    hn: u8,
+    h0: u8,
+    s: f64,
+    innov: f64,
+}
+
+/// The most scalar updates in one sample: three velocity bounds, three rest gyro axes, one
+/// magnetometer heading.
+const MAX_UPDATES: usize = 7;
+
+impl Update {
+    fn new(h: &[f64], h0: usize, s: f64, innov: f64) -> Self {
+        let mut h3 = [0.0; 3];
+        h3[..h.len()].copy_from_slice(h);
+        Self {
+            h: h3,
+            hn: h.len() as u8,
+            h0: h0 as u8,
+            s,
+            innov,
+        }
+    }
+
+    /// The non-zero entries of `h` and their first index.
+    fn h(&self) -> (&[f64], usize) {
+        (&self.h[..self.hn as usize], self.h0 as usize)
     }
 }
 
-/// Cholesky factor `L` (lower; the strict upper triangle is not touched) of a symmetric
-/// positive definite `A = L Lᵀ`, with the reciprocals of its diagonal; `false` if `A` is not
-/// positive definite.
-fn cholesky(a: &M9, l: &mut M9, inv_d: &mut V9) -> bool {
-    for j in 0..9 {
-        let mut d = a[j][j];
-        for k in 0..j {
-            d -= l[j][k] * l[j][k];
-        }
-        if !(d > 0.0 && d.is_finite()) {
-            return false;
-        }
-        let ljj = d.sqrt();
-        let inv = 1.0 / ljj;
-        l[j][j] = ljj;
-        inv_d[j] = inv;
-        for i in j + 1..9 {
-            let mut s = a[i][j];
-            for k in 0..j {
-                s -= l[i][k] * l[j][k];
-            }
-            l[i][j] = s * inv;
-        }
-    }
-    true
-}
-
-/// `B ← A⁻¹ B` from the Cholesky factor of `A` (forward then back substitution on the rows of
-/// `B`, all nine columns at once).
-fn chol_solve(l: &M9, inv_d: &V9, y: &mut M9) {
-    for i in 0..9 {
-        for k in 0..i {
-            let lik = l[i][k];
-            let yk = y[k];
-            for (e, &v) in y[i].iter_mut().zip(&yk) {
-                *e -= lik * v;
-            }
-        }
-        for e in &mut y[i] {
-            *e *= inv_d[i];
+/// The adjoint `(λ, Λ)` of the modified Bryson–Frazier smoother back through one scalar
+/// update (Bierman, *Factorization Methods for Discrete Sequential Estimation*, 1977, Ch. X;
+/// Bierman, *Fixed interval smoothing with discrete measurements*, Int. J. Control 18(1), 1973):
+/// with `K = P⁻h/s`,
+///
+/// ```text
+/// λ⁻ = (I − K hᵀ)ᵀ λ⁺ − h ν/s,    Λ⁻ = (I − K hᵀ)ᵀ Λ⁺ (I − K hᵀ) + h hᵀ/s
+/// ```
+///
+/// `Λ⁺ − h uᵀ − u hᵀ + (Kᵀu + 1/s) h hᵀ` with `u = Λ⁺K`: only the rows and columns where `h` is
+/// non-zero change.
+fn adjoint_update(lam: &mut V11, big: &mut M11, up: &Update, ph: &V11) {
+    let inv = 1.0 / up.s;
+    let k: V11 = core::array::from_fn(|i| ph[i] * inv);
+    let u = sym_mul(big, &k);
+    let kl = dot11(&k, lam) + up.innov * inv;
+    let c = dot11(&k, &u) + inv;
+    let (h, h0) = up.h();
+    for (a, &ha) in h.iter().enumerate() {
+        lam[h0 + a] -= ha * kl;
+        for (e, &v) in big[h0 + a].iter_mut().zip(&u) {
+            *e -= ha * v;
         }
     }
-    for i in (0..9).rev() {
-        for k in i + 1..9 {
-            let lki = l[k][i];
-            let yk = y[k];
-            for (e, &v) in y[i].iter_mut().zip(&yk) {
-                *e -= lki * v;
-            }
+    for (row, &v) in big.iter_mut().zip(&u) {
+        for (a, &ha) in h.iter().enumerate() {
+            row[h0 + a] -= v * ha;
         }
-        for e in &mut y[i] {
-            *e *= inv_d[i];
+    }
+    for (a, &ha) in h.iter().enumerate() {
+        for (b, &hb) in h.iter().enumerate() {
+            big[h0 + a][h0 + b] += c * ha * hb;
         }
     }
 }
 
-/// `o = A B` (9×9), row by row.
-fn mul(a: &M9, b: &M9, o: &mut M9) {
-    for i in 0..9 {
-        o[i] = [0.0; 9];
-        for k in 0..9 {
-            let aik = a[i][k];
-            for (e, &v) in o[i].iter_mut().zip(&b[k]) {
-                *e += aik * v;
-            }
+/// The adjoint back through the propagation `δx_{k+1} = F δx_k + w`: `λ ← Fᵀλ`, `Λ ← Fᵀ Λ F`,
+/// with `F = I + E` and `E`'s blocks `A` (`δθ` from `δb`), `a_k` (`δθ` from `δk`), `B` (`δv`
+/// from `δθ`) and `a_d` (`δv` from `δd`): `Λ F = Λ + Λ E` changes the columns of `δb`, `δk`,
+/// `δd` and `δθ`, `Fᵀ(Λ F)` the same rows (each from the columns or rows of `δθ` and `δv`, so
+/// those of `δθ` last).
+fn adjoint_step(st: &Step, lam: &mut V11, big: &mut M11) {
+    let (a, b, ak, ad) = (&st.a, &st.b, &st.ak, &st.ad);
+    let fv = |v: &mut V11| {
+        for j in 0..3 {
+            v[3 + j] += a[0][j] * v[0] + a[1][j] * v[1] + a[2][j] * v[2];
+        }
+        v[9] += ak[0] * v[0] + ak[1] * v[1] + ak[2] * v[2];
+        v[10] += ad[0] * v[6] + ad[1] * v[7] + ad[2] * v[8];
+        for j in 0..3 {
+            v[j] += b[0][j] * v[6] + b[1][j] * v[7] + b[2][j] * v[8];
+        }
+    };
+    fv(lam);
+    for row in big.iter_mut() {
+        fv(row);
+    }
+    for j in 0..3 {
+        for c in 0..11 {
+            big[3 + j][c] += a[0][j] * big[0][c] + a[1][j] * big[1][c] + a[2][j] * big[2][c];
+        }
+    }
+    for c in 0..11 {
+        big[9][c] += ak[0] * big[0][c] + ak[1] * big[1][c] + ak[2] * big[2][c];
+        big[10][c] += ad[0] * big[6][c] + ad[1] * big[7][c] + ad[2] * big[8][c];
+    }
+    for j in 0..3 {
+        for c in 0..11 {
+            big[j][c] += b[0][j] * big[6][c] + b[1][j] * big[7][c] + b[2][j] * big[8][c];
         }
     }
 }
 
-/// `o = Aᵀ B + C` for a result known to be symmetric: the upper triangle, mirrored.
-fn mul_tn_sym_add(a: &M9, b: &M9, c: &M9, o: &mut M9) {
+/// `P⁻h` of each of a sample's sequential updates from the covariance `P` before the first:
+/// the `j`-th sees `P − Σ_{i<j} (P⁻h)_i (P⁻h)_iᵀ / s_i`, so
+/// `(P⁻h)_j = P h_j − Σ_{i<j} (P⁻h)_i ((P⁻h)_i·h_j) / s_i` (a few dozen operations instead of
+/// storing eleven values per update).
+fn update_gains(p: &M11, ups: &[Update], out: &mut [V11; MAX_UPDATES]) {
+    for j in 0..ups.len() {
+        let (h, h0) = ups[j].h();
+        let mut v = [0.0; 11];
+        for (a, &ha) in h.iter().enumerate() {
+            for (e, &pv) in v.iter_mut().zip(&p[h0 + a]) {
+                *e += ha * pv;
+            }
+        }
+        for i in 0..j {
+            let c = h
+                .iter()
+                .enumerate()
+                .map(|(a, &ha)| out[i][h0 + a] * ha)
+                .sum::<f64>()
+                / ups[i].s;
+            for (e, &o) in v.iter_mut().zip(&out[i]) {
+                *e -= c * o;
+            }
+        }
+        out[j] = v;
+    }
+}
+
+/// `m x` for a symmetric `m`, as `Σ_j x_j·m_j·` (whole rows: independent lanes that the compiler
+/// vectorizes, instead of eleven dependent sums).
+fn sym_mul(m: &M11, x: &V11) -> V11 {
+    let mut o = [0.0; 11];
+    for (row, &xj) in m.iter().zip(x) {
+        for (e, &v) in o.iter_mut().zip(row) {
+            *e += xj * v;
+        }
+    }
+    o
+}
+
+/// The smoothed variances of the three attitude errors, `Pˢ_ii = P_ii − p_iᵀ Λ p_i` (`p_i` the
+/// row `i` of `P`, the covariance the adjoint `Λ` goes with).
+fn attitude_variances(p: &M11, big: &M11) -> [f64; 3] {
+    core::array::from_fn(|i| p[i][i] - dot11(&p[i], &sym_mul(big, &p[i])))
+}
+
+fn dot11(a: &V11, b: &V11) -> f64 {
+    let mut s = 0.0;
+    for i in 0..11 {
+        s += a[i] * b[i];
+    }
+    s
+}
+
+/// The covariance of the eleven errors from what is stored per sample (the prior, before the
+/// sample's updates): the upper triangle of the nine (`Packed`), their covariance with the
+/// constants and `P_κκ`.
+fn full_cov(s: &Packed, kc: &([V9; 2], [[f64; 2]; 2])) -> M11 {
+    let (c, p_cc) = kc;
+    let mut o = [[0.0; 11]; 11];
+    let mut n = 0;
     for i in 0..9 {
         for j in i..9 {
-            let mut s = 0.0;
-            for k in 0..9 {
-                s += a[k][i] * b[k][j];
-            }
-            let s = s + c[i][j];
-            o[i][j] = s;
-            o[j][i] = s;
+            o[i][j] = s[n];
+            o[j][i] = s[n];
+            n += 1;
+        }
+        for m in 0..2 {
+            o[i][9 + m] = c[m][i];
+            o[9 + m][i] = c[m][i];
         }
     }
+    for m in 0..2 {
+        o[9 + m][9..].copy_from_slice(&p_cc[m]);
+    }
+    o
 }
 
 fn v3(v: &V9, i: usize) -> Vec3<f64> {
     Vec3::new(v[i], v[i + 1], v[i + 2])
-}
-
-/// `√(P_xx + P_yy)` and `√P_zz`: the 1σ of inclination and heading, of the joint covariance
-/// `P + J P_κκ Jᵀ` (`P` conditioned on the constants, `J = ∂xˢ/∂κ`).
-fn sigmas(p: &M9, jac: &[V9; 2], p_cc: &[[f64; 2]; 2]) -> (f64, f64) {
-    let jpj = |i: usize| -> f64 {
-        let mut e = 0.0;
-        for m in 0..2 {
-            for l in 0..2 {
-                e += jac[m][i] * p_cc[m][l] * jac[l][i];
-            }
-        }
-        e
-    };
-    let tilt = p[0][0] + p[1][1] + jpj(0) + jpj(1);
-    let head = p[2][2] + jpj(2);
-    (tilt.max(0.0).sqrt(), head.max(0.0).sqrt())
-}
-
-/// The inverse of the constants' covariance `P_κκ` on the constants that have a variance: a
-/// constant whose variance is zero (its estimate switched off) gets a zero row and column, and
-/// so does the second of two that the log has made indistinguishable.
-fn const_inverse(p: &[[f64; 2]; 2]) -> [[f64; 2]; 2] {
-    let (a, b, d) = (p[0][0], p[0][1], p[1][1]);
-    let det = a * d - b * b;
-    if a > 0.0 && d > 0.0 && det > 1e-9 * a * d {
-        let inv = 1.0 / det;
-        [[d * inv, -b * inv], [-b * inv, a * inv]]
-    } else if a > 0.0 {
-        [[1.0 / a, 0.0], [0.0, 0.0]]
-    } else if d > 0.0 {
-        [[0.0, 0.0], [0.0, 1.0 / d]]
-    } else {
-        [[0.0; 2]; 2]
-    }
-}
-
-/// The filtered state of one sample conditioned on the constants `κ = κ_n` (Gaussian
-/// conditioning, e.g. Särkkä 2013, Lemma A.2): `x̂ ⊕ R·(κ_n − κ̂)` and `P − R Cᵀ` with
-/// `C = P_xκ`, `R = C P_κκ⁻¹` ([`const_inverse`]); `p_out` gets the conditioned covariance.
-/// Returns the state and the columns of `R = ∂x̂/∂κ`.
-fn condition(
-    x: &Nominal,
-    s: &Packed,
-    kc: &([V9; 2], [[f64; 2]; 2]),
-    k_n: [f64; 2],
-    p_out: &mut M9,
-) -> (Nominal, [V9; 2]) {
-    let (c, p_cc) = kc;
-    let inv = const_inverse(p_cc);
-    let r: [V9; 2] = core::array::from_fn(|m| {
-        core::array::from_fn(|i| c[0][i] * inv[0][m] + c[1][i] * inv[1][m])
-    });
-    let mut n = 0;
-    for i in 0..9 {
-        for j in i..9 {
-            let e = s[n] - r[0][i] * c[0][j] - r[1][i] * c[1][j];
-            p_out[i][j] = e;
-            p_out[j][i] = e;
-            n += 1;
-        }
-    }
-    let (d0, d1) = (k_n[0] - x.k, k_n[1] - x.d);
-    let dx: V9 = core::array::from_fn(|i| r[0][i] * d0 + r[1][i] * d1);
-    let x = Nominal {
-        q: quat_from_rotvec(&v3(&dx, 0)) * x.q,
-        b: x.b + v3(&dx, 3),
-        v: x.v + v3(&dx, 6),
-        k: k_n[0],
-        d: k_n[1],
-    };
-    (x, r)
 }
 
 /// What [`smooth_log`] returns.
@@ -769,9 +812,10 @@ pub fn smooth_log(
 ///
 /// Stored per sample for the backward pass: the filtered nominal state (with the estimates of
 /// the two constants, the gyro scale factor and the accelerometer latency), the upper triangle
-/// of the filtered covariance (45 values) and the constants' covariance columns and 2×2 block
-/// (22 values), 632 bytes; the predicted state and covariance are recomputed from them (the
-/// same `predict` and `propagate_cov` steps).
+/// of the predicted covariance (45 values) and the constants' covariance columns and 2×2 block
+/// (22 values), 632 bytes, and per scalar measurement update `h`, `s` and `ν` (48 bytes; four
+/// updates per sample in motion, seven at rest); the predicted state and `F` are recomputed from
+/// them (the same `predict` step).
 pub fn smooth(
     params: &SmootherParams,
     robust: RobustParams<f64>,
@@ -807,8 +851,17 @@ pub fn smooth(
 
     // Forward filter.
     let mut xf: Vec<Nominal> = Vec::with_capacity(n);
-    let mut pf: Vec<Packed> = Vec::with_capacity(n);
-    let mut kf: Vec<([V9; 2], [[f64; 2]; 2])> = Vec::with_capacity(n);
+    let mut p_prior: Vec<Packed> = Vec::with_capacity(n);
+    let mut kc_prior: Vec<([V9; 2], [[f64; 2]; 2])> = Vec::with_capacity(n);
+    // The scalar updates of every sample and where each sample's updates begin in `ups`; reserved at
+    // their most (three velocity bounds, three rest gyro, one magnetometer), so never moved.
+    let mag_ok = |st: Status| st.contains(Status::MAG_USED) && !st.contains(Status::INITIALIZED);
+    let most = status
+        .iter()
+        .map(|&st| 3 + 3 * usize::from(st.contains(Status::REST)) + usize::from(mag_ok(st)))
+        .sum();
+    let mut ups: Vec<Update> = Vec::with_capacity(most);
+    let mut ups_start: Vec<usize> = Vec::with_capacity(n);
     let mut x = Nominal {
         q: q_start.unwrap_or_else(Quat::identity),
         b: Vec3::zeros(),
@@ -816,6 +869,7 @@ pub fn smooth(
         k: 0.0,
         d: p.acc_delay_s,
     };
+    let x0 = x;
     let mut sc = ConstCov {
         c: [[0.0; 9]; 2],
         p: [
@@ -853,8 +907,12 @@ pub fn smooth(
         }
         started = true;
 
+        // The prior of this sample, for the backward pass.
+        p_prior.push(pack(&pm));
+        kc_prior.push((sc.c, sc.p));
         // Measurements.
         let dtm = if dt_ok(dt) { dt } else { 1e-2 };
+        ups_start.push(ups.len());
         let mut dx: V9 = [0.0; 9];
         sc.dk = [0.0; 2];
         let rest = status[k].contains(Status::REST);
@@ -865,18 +923,18 @@ pub fn smooth(
         };
         let rv = sv * sv * p.vel_tau_s / dtm;
         for i in 0..3 {
-            unit_update(&mut dx, &mut pm, &mut sc, 6 + i, -x.v[i], rv, huber);
+            let up = unit_update(&mut dx, &mut pm, &mut sc, 6 + i, -x.v[i], rv, huber);
+            ups.extend(up);
         }
         if rest && vec_ok(&s.gyr_rad_s) {
             let rg = p.gyr_noise_rad_s_sqrt_hz.powi(2) / dtm;
             let e = s.gyr_rad_s - x.b;
             for i in 0..3 {
-                unit_update(&mut dx, &mut pm, &mut sc, 3 + i, e[i], rg, f64::INFINITY);
+                let up = unit_update(&mut dx, &mut pm, &mut sc, 3 + i, e[i], rg, f64::INFINITY);
+                ups.extend(up);
             }
         }
-        let mag_ok =
-            status[k].contains(Status::MAG_USED) && !status[k].contains(Status::INITIALIZED);
-        if let (true, Some(m)) = (mag_ok, s.mag.filter(vec_ok)) {
+        if let (true, Some(m)) = (mag_ok(status[k]), s.mag.filter(vec_ok)) {
             let w = (s.gyr_rad_s - x.b) * (1.0 + x.k);
             let m = if mag_delay_s != 0.0 {
                 quat_from_rotvec(&(w * (-mag_delay_s))) * m
@@ -893,7 +951,8 @@ pub fn smooth(
                 // Innovation relative to the error already in dx: z − h·dx is formed inside.
                 let z = -psi + (h[0] * dx[0] + h[1] * dx[1] + h[2] * dx[2]);
                 let rm = p.mag_sigma_rad * p.mag_sigma_rad * p.mag_tau_s / dtm;
-                scalar_update(&mut dx, &mut pm, &mut sc, &h, z, rm, p.huber_k);
+                let up = scalar_update(&mut dx, &mut pm, &mut sc, &h, z, rm, p.huber_k);
+                ups.extend(up);
             }
         }
         // Inject the error into the nominal state.
@@ -904,11 +963,9 @@ pub fn smooth(
         x.d += sc.dk[1];
         mirror_upper(&mut pm);
         xf.push(x);
-        pf.push(pack(&pm));
-        kf.push((sc.c, sc.p));
     }
 
-    // Backward (RTS) pass.
+    // Backward pass.
     let mut attitude = alloc::vec![Quat::identity(); n];
     let mut bias = alloc::vec![Vec3::zeros(); n];
     let mut vel = alloc::vec![Vec3::zeros(); n];
@@ -929,107 +986,50 @@ pub fn smooth(
         });
     }
     // The constants κ = (k, d) (gyro scale-factor error, accelerometer latency): their smoothed
-    // value is the filter's at the end, `κ_N`, with covariance `P_κκ,N`. The nine other errors
-    // are smoothed conditioned on `κ = κ_N` ([`condition`]): for a linear-Gaussian model the
-    // conditional smoother's mean at the posterior mean of constant parameters is the joint
-    // smoother's mean (the conditional mean is affine in them), and the joint covariance is the
-    // conditional one plus `J P_κκ,N Jᵀ` with `J = ∂xˢ/∂κ`, propagated backward with the RTS gain
-    // (`J_k = R_k + G_k (J_{k+1} − F_k R_k − A_κ,k)`, `R_k = P_xκ P_κκ⁻¹` at `k`, `A_κ` the
-    // constants' columns in `F`, [`const_cols`]).
+    // value is the filter's at the end, `κ_N`, with covariance `P_κκ,N`.
     let k_n = [xf[n - 1].k, xf[n - 1].d];
-    let mut pk_n = kf[n - 1].1;
+    let mut pk_n = sc.p;
     pk_n[0][0] = pk_n[0][0].max(0.0);
     pk_n[1][1] = pk_n[1][1].max(0.0);
-    let mut ps = [[0.0; 9]; 9];
-    let (mut xs, mut jac) = condition(&xf[n - 1], &pf[n - 1], &kf[n - 1], k_n, &mut ps);
-    // Work matrices of the backward pass, reused for every sample (no per-sample allocation,
-    // no 9×9 copies): Pᶠ_k, Pᵖ_{k+1}, Gᵀ (solved in place from F Pᶠ_k), (Pˢ − Pᵖ) Gᵀ, Pˢ.
-    let zero: M9 = [[0.0; 9]; 9];
-    let (mut pk, mut pp, mut m, mut l) = (zero, zero, zero, zero);
-    let mut inv_d = [0.0; 9];
-    attitude[n - 1] = xs.q;
-    bias[n - 1] = xs.b;
-    vel[n - 1] = xs.v;
-    (s_tilt[n - 1], s_head[n - 1]) = sigmas(&ps, &jac, &pk_n);
-    for k in (0..n - 1).rev() {
-        let s1 = &samples[k + 1];
-        // x̂ᶠ_k and Pᶠ_k conditioned on k = k_N, and r_k = ∂x̂ᶠ_k/∂k.
-        let (xc, r) = condition(&xf[k], &pf[k], &kf[k], k_n, &mut pk);
-        let xk = &xc;
-        let propagated = dt_ok(s1.dt_s) && vec_ok(&s1.gyr_rad_s);
-        // x̂ᵖ_{k+1}: the forward pass's prediction, recomputed; without propagation, x̂ᶠ_k.
-        let step = propagated.then(|| predict(xk, s1, g, has_mag, &p));
-        let xp1 = step.as_ref().map_or(*xk, |st| st.x);
-        // xˢ_{k+1} ⊖ x̂ᵖ_{k+1}.
-        let dq = rotvec_from_quat(&(xs.q * xp1.q.inverse()));
-        let (db, dv) = (xs.b - xp1.b, xs.v - xp1.v);
-        let d: V9 = [dq.x, dq.y, dq.z, db.x, db.y, db.z, dv.x, dv.y, dv.z];
-        let mut dxs = [0.0; 9];
-        match &step {
-            Some(st) => {
-                let xr = f_rows(&pk, &st.a, &st.b);
-                propagate_cov(&pk, st, &xr, &mut pp);
-                if cholesky(&pp, &mut l, &mut inv_d) {
-                    {
-                        // G = Pᶠ Fᵀ (Pᵖ)⁻¹  ⇔  Pᵖ Gᵀ = F Pᶠ: the rows of F Pᶠ are those of
-                        // Pᶠ with the rows of δθ and δv from `xr`.
-                        let mut gt = pk;
-                        for (r, row) in [(0, &xr[0]), (2, &xr[1])] {
-                            for (c, blk3) in row.iter().enumerate() {
-                                for i in 0..3 {
-                                    gt[3 * r + i][3 * c..3 * c + 3].copy_from_slice(&blk3[i]);
-                                }
-                            }
-                        }
-                        chol_solve(&l, &inv_d, &mut gt);
-                        // J_k = R_k + G (J_{k+1} − F R_k − A_κ): `u` = the bracket, by columns.
-                        let cols = const_cols(st);
-                        let u: [V9; 2] = core::array::from_fn(|m| {
-                            let fr = f_vec(st, &r[m]);
-                            let mut um: V9 = core::array::from_fn(|i| jac[m][i] - fr[i]);
-                            let (col, r0) = cols[m];
-                            for (e, &a) in um[r0..r0 + 3].iter_mut().zip(col) {
-                                *e -= a;
-                            }
-                            um
-                        });
-                        jac = r;
-                        // δxˢ = G d = (Gᵀ)ᵀ d, and G u.
-                        for (j, row) in gt.iter().enumerate() {
-                            for (e, &v) in row.iter().enumerate() {
-                                dxs[e] += v * d[j];
-                                jac[0][e] += v * u[0][j];
-                                jac[1][e] += v * u[1][j];
-                            }
-                        }
-                        // Pˢ_k = Pᶠ_k + G (Pˢ_{k+1} − Pᵖ_{k+1}) Gᵀ.
-                        for (r, q) in ps.iter_mut().zip(&pp) {
-                            for (e, &v) in r.iter_mut().zip(q) {
-                                *e -= v;
-                            }
-                        }
-                        mul(&ps, &gt, &mut m);
-                        mul_tn_sym_add(&gt, &m, &pk, &mut ps);
-                    }
-                } else {
-                    ps = pk;
-                    jac = r;
-                }
-            }
-            // No propagation between k and k+1: x̂ᵖ_{k+1} = x̂ᶠ_k, Pˢ_k = Pˢ_{k+1}, J_k = J_{k+1}.
-            None => dxs = d,
+    // Modified Bryson–Frazier smoother (Bierman 1973; 1977, Ch. X): the adjoint `λ`, `Λ` of
+    // the measurements after sample `k` (zero after the last), back through the updates of
+    // sample `k` ([`adjoint_update`]; their `P⁻h` from the stored prior, [`update_gains`]),
+    // which gives the smoothed error relative to the predicted state, `δxˢ_k = −Pᵖ_k λ` with
+    // covariance `Pˢ_k = Pᵖ_k − Pᵖ_k Λ Pᵖ_k` (the same as Rauch–Tung–Striebel for a linear model,
+    // without inverting `Pᵖ`), then back through the propagation from `k − 1`
+    // ([`adjoint_step`]). The eleven errors, the constants with them.
+    let mut lam: V11 = [0.0; 11];
+    let mut big: M11 = [[0.0; 11]; 11];
+    let mut ph = [[0.0; 11]; MAX_UPDATES];
+    let mut ups_end = ups.len();
+    for k in (0..n).rev() {
+        let pk = full_cov(&p_prior[k], &kc_prior[k]);
+        let sample_ups = &ups[ups_start[k]..ups_end];
+        update_gains(&pk, sample_ups, &mut ph);
+        for (up, phj) in sample_ups.iter().zip(&ph).rev() {
+            adjoint_update(&mut lam, &mut big, up, phj);
         }
-        xs = Nominal {
-            q: quat_from_rotvec(&v3(&dxs, 0)) * xk.q,
-            b: xk.b + v3(&dxs, 3),
-            v: xk.v + v3(&dxs, 6),
-            k: k_n[0],
-            d: k_n[1],
+        ups_end = ups_start[k];
+        // x̂ᵖ_k: the forward pass's prediction, recomputed; without propagation the state
+        // carried from the sample before.
+        let s = &samples[k];
+        let step = (k > 0 && dt_ok(s.dt_s) && vec_ok(&s.gyr_rad_s))
+            .then(|| predict(&xf[k - 1], s, g, has_mag, &p));
+        let xp = match (&step, k) {
+            (Some(st), _) => st.x,
+            (None, 0) => x0,
+            (None, _) => xf[k - 1],
         };
-        attitude[k] = xs.q;
-        bias[k] = xs.b;
-        vel[k] = xs.v;
-        (s_tilt[k], s_head[k]) = sigmas(&ps, &jac, &pk_n);
+        let dxs = sym_mul(&pk, &lam).map(|e| -e);
+        attitude[k] = quat_from_rotvec(&Vec3::new(dxs[0], dxs[1], dxs[2])) * xp.q;
+        bias[k] = xp.b + Vec3::new(dxs[3], dxs[4], dxs[5]);
+        vel[k] = xp.v + Vec3::new(dxs[6], dxs[7], dxs[8]);
+        let var = attitude_variances(&pk, &big);
+        s_tilt[k] = (var[0] + var[1]).max(0.0).sqrt();
+        s_head[k] = var[2].max(0.0).sqrt();
+        if let Some(st) = &step {
+            adjoint_step(st, &mut lam, &mut big);
+        }
     }
     Ok(SmoothedEstimate {
         attitude,
@@ -1063,52 +1063,136 @@ mod tests {
         a
     }
 
+    /// The modified Bryson–Frazier backward pass ([`adjoint_update`], [`adjoint_step`]) against
+    /// the textbook Rauch–Tung–Striebel smoother on a random linear-Gaussian model with the
+    /// structure of `F` (`A`, `B`, `a_k`, `a_d`), unit and attitude measurements: the same
+    /// smoothed mean and covariance (they are two forms of the same smoother).
     #[test]
-    fn cholesky_solve_inverts_a_positive_definite_matrix() {
-        let mut rng = SplitMix64::new(7);
-        for _ in 0..20 {
-            let a = spd(&mut rng);
-            let x: M9 = core::array::from_fn(|_| core::array::from_fn(|_| 0.5 * rng.uniform_pm1()));
-            let mut b = [[0.0; 9]; 9];
-            mul(&a, &x, &mut b);
-            let (mut l, mut inv_d) = ([[0.0; 9]; 9], [0.0; 9]);
-            assert!(cholesky(&a, &mut l, &mut inv_d));
-            chol_solve(&l, &inv_d, &mut b);
-            for i in 0..9 {
-                for j in 0..9 {
-                    assert!(
-                        (b[i][j] - x[i][j]).abs() < 1e-9,
-                        "{i},{j}: {} vs {}",
-                        b[i][j],
-                        x[i][j]
-                    );
+    fn bryson_frazier_backward_pass_equals_rts() {
+        use nalgebra::{SMatrix, SVector};
+        type Mx = SMatrix<f64, 11, 11>;
+        type Vx = SVector<f64, 11>;
+        let mut rng = SplitMix64::new(5);
+        let n = 40;
+        let steps: Vec<Step> = (0..n)
+            .map(|_| {
+                let m3 = |rng: &mut SplitMix64, sc: f64| -> M3 {
+                    core::array::from_fn(|_| core::array::from_fn(|_| sc * rng.uniform_pm1()))
+                };
+                Step {
+                    x: Nominal {
+                        q: Quat::identity(),
+                        b: Vec3::zeros(),
+                        v: Vec3::zeros(),
+                        k: 0.0,
+                        d: 0.0,
+                    },
+                    a: m3(&mut rng, 0.3),
+                    b: m3(&mut rng, 0.3),
+                    q: [0.01, 0.002, 0.03],
+                    ak: core::array::from_fn(|_| 0.5 * rng.uniform_pm1()),
+                    ad: core::array::from_fn(|_| 0.5 * rng.uniform_pm1()),
                 }
+            })
+            .collect();
+        let dense_f = |st: &Step| -> Mx {
+            let mut f = Mx::identity();
+            for i in 0..3 {
+                for j in 0..3 {
+                    f[(i, 3 + j)] = st.a[i][j];
+                    f[(6 + i, j)] = st.b[i][j];
+                }
+                f[(i, 9)] = st.ak[i];
+                f[(6 + i, 10)] = st.ad[i];
+            }
+            f
+        };
+        let dense_q = |st: &Step| -> Mx {
+            let mut q = Mx::zeros();
+            for i in 0..9 {
+                q[(i, i)] = st.q[i / 3];
+            }
+            q
+        };
+        // Forward: the textbook filter, with the updates recorded as `smooth` records them.
+        let mut p = Mx::identity() * 0.1;
+        let mut x = Vx::zeros();
+        let (mut xf, mut pf, mut xp, mut pp) = (vec![], vec![], vec![], vec![]);
+        let mut ups: Vec<Vec<Update>> = vec![];
+        let mut phs: Vec<Vec<Vx>> = vec![];
+        for (k, st) in steps.iter().enumerate() {
+            if k > 0 {
+                let f = dense_f(st);
+                x = f * x;
+                p = f * p * f.transpose() + dense_q(st);
+            }
+            xp.push(x);
+            pp.push(p);
+            let (mut u, mut phk) = (vec![], vec![]);
+            for m in 0..3 {
+                let (h, h0): (Vec<f64>, usize) = if m == 2 {
+                    ((0..3).map(|_| rng.uniform_pm1()).collect(), 0)
+                } else {
+                    (vec![1.0], (rng.next_u64() % 11) as usize)
+                };
+                let mut hv = Vx::zeros();
+                for (a, &e) in h.iter().enumerate() {
+                    hv[h0 + a] = e;
+                }
+                let ph = p * hv;
+                let s = hv.dot(&ph) + 0.05 + 0.1 * rng.uniform();
+                let innov = 0.3 * rng.uniform_pm1() - hv.dot(&x);
+                x += ph * (innov / s);
+                p -= ph * ph.transpose() / s;
+                u.push(Update::new(&h, h0, s, innov));
+                phk.push(ph);
+            }
+            ups.push(u);
+            phs.push(phk);
+            xf.push(x);
+            pf.push(p);
+        }
+        // Backward, RTS.
+        let mut xs = vec![Vx::zeros(); n];
+        let mut ps = vec![Mx::zeros(); n];
+        xs[n - 1] = xf[n - 1];
+        ps[n - 1] = pf[n - 1];
+        for k in (0..n - 1).rev() {
+            let f = dense_f(&steps[k + 1]);
+            let g = pf[k] * f.transpose() * pp[k + 1].try_inverse().unwrap();
+            xs[k] = xf[k] + g * (xs[k + 1] - xp[k + 1]);
+            ps[k] = pf[k] + g * (ps[k + 1] - pp[k + 1]) * g.transpose();
+        }
+        // Backward, modified Bryson–Frazier, as `smooth` runs it: from the prior of each sample.
+        let mut lam: V11 = [0.0; 11];
+        let mut big: M11 = [[0.0; 11]; 11];
+        let mut ph = [[0.0; 11]; MAX_UPDATES];
+        let mut worst = 0.0f64;
+        for k in (0..n).rev() {
+            let pk: M11 = core::array::from_fn(|i| core::array::from_fn(|j| pp[k][(i, j)]));
+            update_gains(&pk, &ups[k], &mut ph);
+            for (j, want) in phs[k].iter().enumerate() {
+                let got = Vx::from_column_slice(&ph[j]);
+                worst = worst.max((got - want).amax() / want.amax());
+            }
+            for (up, phj) in ups[k].iter().zip(&ph).rev() {
+                adjoint_update(&mut lam, &mut big, up, phj);
+            }
+            let lv = Vx::from_column_slice(&lam);
+            let bm = Mx::from_fn(|i, j| big[i][j]);
+            let x_mbf = xp[k] - pp[k] * lv;
+            let p_mbf = pp[k] - pp[k] * bm * pp[k];
+            worst = worst
+                .max((x_mbf - xs[k]).amax() / xs[k].amax())
+                .max((p_mbf - ps[k]).amax() / ps[k].amax());
+            for (i, v) in attitude_variances(&pk, &big).iter().enumerate() {
+                assert!((v - ps[k][(i, i)]).abs() < 1e-9 * ps[k].amax());
+            }
+            if k > 0 {
+                adjoint_step(&steps[k], &mut lam, &mut big);
             }
         }
-        let mut not_pd = spd(&mut rng);
-        not_pd[4][4] = -1.0;
-        let (mut l, mut inv_d) = ([[0.0; 9]; 9], [0.0; 9]);
-        assert!(!cholesky(&not_pd, &mut l, &mut inv_d));
-    }
-
-    #[test]
-    fn mul_tn_sym_add_is_the_symmetric_product() {
-        let mut rng = SplitMix64::new(11);
-        let a: M9 = core::array::from_fn(|_| core::array::from_fn(|_| 0.5 * rng.uniform_pm1()));
-        let s = spd(&mut rng);
-        let c = spd(&mut rng);
-        // Aᵀ S A + C is symmetric: `mul_tn_sym_add(A, S A, C)`.
-        let mut sa = [[0.0; 9]; 9];
-        mul(&s, &a, &mut sa);
-        let mut o = [[0.0; 9]; 9];
-        mul_tn_sym_add(&a, &sa, &c, &mut o);
-        for i in 0..9 {
-            for j in 0..9 {
-                let want = (0..9).map(|k| a[k][i] * sa[k][j]).sum::<f64>() + c[i][j];
-                assert!((o[i][j] - want).abs() < 1e-12);
-                assert_eq!(o[i][j], o[j][i]);
-            }
-        }
+        assert!(worst < 1e-9, "largest relative difference {worst:e}");
     }
 
     #[test]
@@ -1126,8 +1210,8 @@ mod tests {
             dk: [0.0; 2],
         };
         let h = [0.3, -0.7, 0.2];
-        scalar_update(&mut dx, &mut p, &mut sc, &h, 0.05, 0.5, f64::INFINITY);
-        unit_update(&mut dx, &mut p, &mut sc, 7, -0.02, 0.3, f64::INFINITY);
+        assert!(scalar_update(&mut dx, &mut p, &mut sc, &h, 0.05, 0.5, f64::INFINITY).is_some());
+        assert!(unit_update(&mut dx, &mut p, &mut sc, 7, -0.02, 0.3, f64::INFINITY).is_some());
         mirror_upper(&mut p);
         // The same two updates on the full matrix, by the textbook formulas.
         let mut q = p0;
