@@ -17,7 +17,7 @@ use pyo3::types::{PyDict, PyTuple};
 /// --
 ///
 /// The offline estimator over a whole log, as `attitude run --offline`: the error-state
-/// Rauch–Tung–Striebel smoother of docs/offline.md (`attitude::filter::smoother`) with its
+/// whole-log smoother of docs/offline.md (`attitude::filter::smoother`) with its
 /// default parameters, the robust filter's `params` for its online pass. Returns
 /// `(quat, status)`, `quat` (N, 4) `q_nav_body` w, x, y, z (ENU), `status` (N,) uint16 (the
 /// online pass's flags). With `return_sigma=True`: `(quat, status, sigma_tilt_deg,

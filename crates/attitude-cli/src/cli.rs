@@ -113,11 +113,12 @@ pub struct RunArgs {
     /// Navigation frame of the output attitude.
     #[arg(long, value_enum, default_value = "enu")]
     pub nav: NavArg,
-    /// Offline (whole-log) estimation: a Rauch–Tung–Striebel smoother over attitude, gyro bias
+    /// Offline (whole-log) estimation: a fixed-interval smoother over attitude, gyro bias
     /// and velocity (docs/offline.md), with the robust filter's rest and magnetic-disturbance
     /// flags and the magnetometer latency estimated from the log (printed; `--mag-delay-s`
-    /// overrides it). Keeps the whole log in memory (about 1.6 kB per row). On a flight log the
-    /// magnetometer goes with the next IMU row (docs/cli.md, flight logs).
+    /// overrides it). Keeps the whole log in memory (about 1.3 kB per row: 71 MB for a 56 000-row
+    /// log). On a flight log the magnetometer goes with the next IMU row (docs/cli.md, flight
+    /// logs).
     #[arg(long)]
     pub offline: bool,
     /// Input IMU log (`.csv`, `.csv.gz`, or a flight log: ULog, DataFlash, ROS 2 bag), or a
