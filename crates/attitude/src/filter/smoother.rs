@@ -700,6 +700,7 @@ fn adjoint_step(st: &Step, lam: &mut V11, big: &mut M11) {
 /// `(P⁻h)_j = P h_j − Σ_{i<j} (P⁻h)_i ((P⁻h)_i·h_j) / s_i` (a few dozen operations instead of
 /// storing eleven values per update).
 fn update_gains(p: &M11, ups: &[Update], out: &mut [V11; MAX_UPDATES]) {
+    debug_assert!(ups.len() <= MAX_UPDATES, "more updates than MAX_UPDATES");
     for j in 0..ups.len() {
         let (h, h0) = ups[j].h();
         let mut v = [0.0; 11];
