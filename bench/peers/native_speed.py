@@ -30,12 +30,13 @@ def load(path):
     return c["t"], g("gyr"), g("acc"), g("mag")
 
 
-def best(fn, n):
+def best(fn, n, repeats=3, clock=time.perf_counter):
+    """The best of `repeats` runs of `fn` by `clock`, in ns per each of `n` samples."""
     times = []
-    for _ in range(3):
-        t0 = time.perf_counter()
+    for _ in range(repeats):
+        t0 = clock()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return min(times) / n * 1e9
 
 

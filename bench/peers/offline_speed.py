@@ -15,16 +15,11 @@ import time
 
 import numpy as np
 
-from native_speed import load
+from native_speed import best as best_of, load
 
 
-def best(fn, n, repeats=5):
-    times = []
-    for _ in range(repeats):
-        t0 = time.process_time()
-        fn()
-        times.append(time.process_time() - t0)
-    return min(times) / n * 1e9
+def best(fn, n):
+    return best_of(fn, n, repeats=5, clock=time.process_time)
 
 
 def main():
