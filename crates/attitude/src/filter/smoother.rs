@@ -206,6 +206,19 @@ struct Nominal {
     d: f64,
 }
 
+impl Nominal {
+    /// `x ⊕ δx` on the attitude, bias and velocity (the first nine errors of `dx`):
+    /// `q ← exp(δθ) ⊗ q` (the global error), `b ← b + δb`, `v ← v + δv`; `k` and `d` unchanged.
+    fn plus(&self, dx: &[f64]) -> Self {
+        Self {
+            q: quat_from_rotvec(&v3(dx, 0)) * self.q,
+            b: self.b + v3(dx, 3),
+            v: self.v + v3(dx, 6),
+            ..*self
+        }
+    }
+}
+
 fn dt_ok(dt: f64) -> bool {
     dt.is_finite() && (1e-6..=1.0).contains(&dt)
 }
@@ -774,7 +787,7 @@ fn full_cov(s: &Packed, kc: &([V9; 2], [[f64; 2]; 2])) -> M11 {
     o
 }
 
-fn v3(v: &V9, i: usize) -> Vec3<f64> {
+fn v3(v: &[f64], i: usize) -> Vec3<f64> {
     Vec3::new(v[i], v[i + 1], v[i + 2])
 }
 
@@ -943,7 +956,7 @@ pub fn smooth(
                 m
             };
             // The field in the navigation frame, corrected by the errors estimated so far.
-            let q = quat_from_rotvec(&v3(&dx, 0)) * x.q;
+            let q = x.plus(&dx).q;
             let mn = q * m;
             let h2 = mn.x * mn.x + mn.y * mn.y;
             if h2 > 1e-6 * mn.norm_squared() {
@@ -957,9 +970,7 @@ pub fn smooth(
             }
         }
         // Inject the error into the nominal state.
-        x.q = quat_from_rotvec(&v3(&dx, 0)) * x.q;
-        x.b += v3(&dx, 3);
-        x.v += v3(&dx, 6);
+        x = x.plus(&dx);
         x.k += sc.dk[0];
         x.d += sc.dk[1];
         mirror_upper(&mut pm);
@@ -1022,9 +1033,8 @@ pub fn smooth(
             (None, _) => xf[k - 1],
         };
         let dxs = sym_mul(&pk, &lam).map(|e| -e);
-        attitude[k] = quat_from_rotvec(&Vec3::new(dxs[0], dxs[1], dxs[2])) * xp.q;
-        bias[k] = xp.b + Vec3::new(dxs[3], dxs[4], dxs[5]);
-        vel[k] = xp.v + Vec3::new(dxs[6], dxs[7], dxs[8]);
+        let xs = xp.plus(&dxs);
+        (attitude[k], bias[k], vel[k]) = (xs.q, xs.b, xs.v);
         let var = attitude_variances(&pk, &big);
         s_tilt[k] = (var[0] + var[1]).max(0.0).sqrt();
         s_head[k] = var[2].max(0.0).sqrt();
