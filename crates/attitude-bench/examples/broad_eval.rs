@@ -387,6 +387,7 @@ fn set_sparam(p: &mut SmootherParams, kv: &str) {
         "gyr_scale_error_sigma" => p.gyr_scale_error_sigma = x,
         "acc_delay_sigma_s" => p.acc_delay_sigma_s = x,
         "acc_delay_s" => p.acc_delay_s = x,
+        "cov_step_s" => p.cov_step_s = x,
         _ => panic!("unknown smoother parameter {k}"),
     }
 }

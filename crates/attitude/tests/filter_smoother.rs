@@ -321,3 +321,95 @@ fn smoother_estimates_the_accelerometer_latency_and_removes_its_tilt_error() {
         sd * 1e3
     );
 }
+
+/// Mean of `x` over the samples from 1000 on.
+fn mean_after_1000(x: &[f64]) -> f64 {
+    x[1_000..].iter().sum::<f64>() / (x.len() - 1_000) as f64
+}
+
+#[test]
+fn covariance_steps_of_several_samples_lose_no_accuracy_against_the_truth() {
+    // The coning log with linear acceleration at 200 Hz: the default combines four samples per
+    // covariance step (20 ms); `cov_step_s = 0` runs a step per sample. Both against the truth.
+    let bias = Vec3::new(0.3, -0.2, 0.1).map(f64::to_radians);
+    for nine_d in [true, false] {
+        let (s, truth) = log(10_000, bias, nine_d, 0.3);
+        let per_sample = SmootherParams {
+            cov_step_s: 0.0,
+            ..SmootherParams::default()
+        };
+        let e1 = smooth(&per_sample, RobustParams::default(), &s).unwrap();
+        let e4 = smooth(&SmootherParams::default(), RobustParams::default(), &s).unwrap();
+        assert_eq!(e4.attitude.len(), s.len());
+        let (i1, h1) = rms_after_1000_deg(&e1, &truth);
+        let (i4, h4) = rms_after_1000_deg(&e4, &truth);
+        assert!(
+            i4 < 1.02 * i1 + 0.002,
+            "{nine_d}: inclination RMS {i4:.4}° in 20 ms steps, {i1:.4}° per sample"
+        );
+        if nine_d {
+            assert!(
+                h4 < 1.02 * h1 + 0.002,
+                "heading RMS {h4:.4}° in 20 ms steps, {h1:.4}° per sample"
+            );
+        }
+        // The same uncertainty (the information per second does not depend on the step).
+        let (t1, t4) = (
+            mean_after_1000(&e1.sigma_tilt_rad),
+            mean_after_1000(&e4.sigma_tilt_rad),
+        );
+        assert!(
+            (t4 / t1 - 1.0).abs() < 0.02,
+            "{nine_d}: mean σ_tilt {t4:.6} in 20 ms steps, {t1:.6} rad per sample"
+        );
+        // The samples inside a step get the smoothed error of its end on their own nominal
+        // state, and are as close to the truth as its last.
+        let incl: Vec<f64> = (1_000..s.len())
+            .map(|k| incl_head(&e4.attitude[k], &truth[k]).0.to_degrees())
+            .collect();
+        let at = |r: usize| {
+            let v: Vec<f64> = incl.iter().skip(r).step_by(4).copied().collect();
+            rms(&v)
+        };
+        let worst = (0..4).map(at).fold(0.0, f64::max);
+        let best = (0..4).map(at).fold(f64::INFINITY, f64::min);
+        assert!(
+            worst < 1.02 * best + 0.001,
+            "{nine_d}: inclination RMS by position in the step {best:.4}° … {worst:.4}°"
+        );
+    }
+}
+
+#[test]
+fn a_magnetometer_at_a_lower_rate_than_the_imu_carries_the_same_information_per_second() {
+    // The turning log (9D, 200 Hz) with the field on every sample, and on every 40th (5 Hz,
+    // as flight logs record it): each field stands for the time since the one before, so the
+    // heading σ and error stay those of the full rate, instead of growing by √40.
+    let (s, truth) = turning_log(0.0);
+    let mut sparse = s.clone();
+    for (k, x) in sparse.iter_mut().enumerate() {
+        if k % 40 != 0 {
+            x.mag = None;
+        }
+    }
+    let full = smooth(&SmootherParams::default(), RobustParams::default(), &s).unwrap();
+    let few = smooth(&SmootherParams::default(), RobustParams::default(), &sparse).unwrap();
+    let (sf, ss) = (
+        mean_after_1000(&full.sigma_heading_rad),
+        mean_after_1000(&few.sigma_heading_rad),
+    );
+    assert!(
+        ss < 1.5 * sf,
+        "mean heading σ {:.3}° with the field at 5 Hz, {:.3}° at 200 Hz",
+        ss.to_degrees(),
+        sf.to_degrees()
+    );
+    let (hf, hs) = (
+        rms_after_1000_deg(&full, &truth).1,
+        rms_after_1000_deg(&few, &truth).1,
+    );
+    assert!(
+        hs < 2.0 * hf + 0.05,
+        "heading RMS {hs:.3}° with the field at 5 Hz, {hf:.3}° at 200 Hz"
+    );
+}

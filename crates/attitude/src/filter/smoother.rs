@@ -67,6 +67,12 @@
 //! over all eleven errors, so the constants `κ = (k, d)` (smoothed value: the filter's at the
 //! end, `κ_N`) and their uncertainty are in the recursion; only the three attitude variances of
 //! `Pˢ` are formed. Time and memory are linear in the log's length.
+//!
+//! **Covariance steps**: consecutive samples (same rest flag, valid `dt` and gyro, up to
+//! `cov_step_s`, 20 ms) share one step of the error-state model, `F = I + Σ E_j`, `Q = Σ Q_j`
+//! (first order in `dt`, as the per-sample `F`), with the measurements at its last sample and the
+//! noise of its duration; the strapdown integration stays per sample. This divides the matrix
+//! work per sample by the samples per step (five at 286 Hz); below 100 Hz each sample is a step.
 
 // The small matrix kernels below index rows and columns as the equations do (`P[i][j]`).
 #![allow(clippy::needless_range_loop)]
@@ -138,6 +144,16 @@ pub struct SmootherParams {
     /// Prior 1σ of that latency, s: `d` is a constant estimated per log (as `k`); 0 disables the
     /// estimate and keeps `acc_delay_s`.
     pub acc_delay_sigma_s: f64,
+    /// Longest interval of one covariance step, s. Consecutive samples (same rest flag, valid
+    /// `dt` and gyro) are combined into one step of the error-state model, `F = I + Σ E_j`,
+    /// `Q = Σ Q_j` (first order in `dt`, the order of the per-sample `F`), and the measurements
+    /// are applied once at the step's last sample with the noise of its duration (`R = σ²τ/Δt`,
+    /// the same information per second); the nominal state is still integrated at every
+    /// sample, and the samples inside a step get the smoothed error and σ of its end (applied to
+    /// their own nominal state). 0 = a step per sample. Default 20 ms (the error model's time
+    /// constants are 1 s and longer): five samples at 286 Hz, four at 200 Hz, two at 100 Hz,
+    /// every sample below 100 Hz.
+    pub cov_step_s: f64,
 }
 
 impl Default for SmootherParams {
@@ -162,6 +178,7 @@ impl Default for SmootherParams {
             gyr_scale_error_sigma: 0.01,
             acc_delay_s: 0.0,
             acc_delay_sigma_s: 0.002,
+            cov_step_s: 0.02,
         }
     }
 }
@@ -263,7 +280,9 @@ fn upper(p: &M9, i: usize, j: usize) -> f64 {
     }
 }
 
-/// One propagation step of the nominal state and what the covariance step needs.
+/// One propagation step of the nominal state and what the covariance step needs (of one sample,
+/// or of several combined by [`Step::then`]).
+#[derive(Clone, Copy)]
 struct Step {
     /// The predicted nominal state `x̂ᵖ_{k+1}`.
     x: Nominal,
@@ -277,6 +296,24 @@ struct Step {
     ak: [f64; 3],
     /// `−(ω_n × f_n)·dt`, the velocity error from the accelerometer latency error `δd`.
     ad: [f64; 3],
+}
+
+impl Step {
+    /// This step followed by `next` as one step: `F_next·F = I + E + E_next` to first order in
+    /// `dt` (the neglected products, e.g. `B_next·A`, are of second order, as in the per-sample
+    /// `F` itself), `Q = Q + Q_next`, the nominal state `next`'s.
+    fn then(&mut self, next: &Step) {
+        self.x = next.x;
+        for i in 0..3 {
+            for j in 0..3 {
+                self.a[i][j] += next.a[i][j];
+                self.b[i][j] += next.b[i][j];
+            }
+            self.q[i] += next.q[i];
+            self.ak[i] += next.ak[i];
+            self.ad[i] += next.ad[i];
+        }
+    }
 }
 
 /// The strapdown step from `x` with sample `s` (gyro and specific force held over `s.dt_s`).
@@ -787,6 +824,39 @@ fn full_cov(s: &Packed, kc: &([V9; 2], [[f64; 2]; 2])) -> M11 {
     o
 }
 
+/// Whether sample `k` propagates the state from sample `k − 1`: not the first, nor one with an
+/// invalid `dt` or gyro (those carry the state of the sample before).
+fn propagates(samples: &[ImuSample<f64>], k: usize) -> bool {
+    k > 0 && dt_ok(samples[k].dt_s) && vec_ok(&samples[k].gyr_rad_s)
+}
+
+/// The last sample of each covariance step, ascending: a step combines consecutive samples that
+/// propagate and share the rest flag, whose `dt` add up to at most `cov_step_s` (with a
+/// tolerance of 10⁻⁶ of it, so that e.g. four samples of 5 ms make a step of 20 ms); a sample
+/// that does not propagate is a step of its own. A step ends at sample `k` unless `k + 1` can
+/// join it.
+fn step_ends(samples: &[ImuSample<f64>], status: &[Status], cov_step_s: f64) -> Vec<usize> {
+    let n = samples.len();
+    let rest = |k: usize| status[k].contains(Status::REST);
+    let mut ends = Vec::new();
+    let mut span = 0.0;
+    for k in 0..n {
+        if propagates(samples, k) {
+            span += samples[k].dt_s;
+        }
+        let joins = k + 1 < n
+            && propagates(samples, k)
+            && propagates(samples, k + 1)
+            && rest(k) == rest(k + 1)
+            && span + samples[k + 1].dt_s <= cov_step_s * (1.0 + 1e-6);
+        if !joins {
+            ends.push(k);
+            span = 0.0;
+        }
+    }
+    ends
+}
+
 fn v3(v: &[f64], i: usize) -> Vec3<f64> {
     Vec3::new(v[i], v[i + 1], v[i + 2])
 }
@@ -824,12 +894,14 @@ pub fn smooth_log(
 /// an invalid `dt` or gyro are carried over (the estimate of the previous sample, flagged as
 /// online); invalid accelerometer or magnetometer values are skipped.
 ///
-/// Stored per sample for the backward pass: the filtered nominal state (with the estimates of
-/// the two constants, the gyro scale factor and the accelerometer latency), the upper triangle
-/// of the predicted covariance (45 values) and the constants' covariance columns and 2×2 block
-/// (22 values), 632 bytes, and per scalar measurement update `h`, `s` and `ν` (48 bytes; four
-/// updates per sample in motion, seven at rest); the predicted state and `F` are recomputed from
-/// them (the same `predict` step).
+/// The covariance, the measurements and the backward recursion go in steps of up to
+/// `params.cov_step_s` ([`SmootherParams::cov_step_s`]; the nominal state at every sample).
+/// Stored for the backward pass, per sample: the nominal state (with the estimates of the two
+/// constants, the gyro scale factor and the accelerometer latency), 96 bytes; per step: the
+/// upper triangle of the predicted covariance (45 values) and the constants' covariance columns
+/// and 2×2 block (22 values), 544 bytes; per scalar measurement update `h`, `s` and `ν` (48
+/// bytes; four updates per step in motion, seven at rest). The predicted state and `F` are
+/// recomputed from them (the same `predict` steps, in the same order).
 pub fn smooth(
     params: &SmootherParams,
     robust: RobustParams<f64>,
@@ -863,10 +935,12 @@ pub fn smooth(
     };
     let has_mag = status.iter().any(|s| s.contains(Status::MAG_USED));
 
-    // Forward filter.
+    // Forward filter, one covariance step per block of samples ([`step_ends`]).
+    let block_end = step_ends(samples, &status, p.cov_step_s);
+    let nb = block_end.len();
     let mut xf: Vec<Nominal> = Vec::with_capacity(n);
-    let mut p_prior: Vec<Packed> = Vec::with_capacity(n);
-    let mut kc_prior: Vec<([V9; 2], [[f64; 2]; 2])> = Vec::with_capacity(n);
+    let mut p_prior: Vec<Packed> = Vec::with_capacity(nb);
+    let mut kc_prior: Vec<([V9; 2], [[f64; 2]; 2])> = Vec::with_capacity(nb);
     // The scalar updates of every sample and where each sample's updates begin in `ups`; reserved at
     // their most (three velocity bounds, three rest gyro, one magnetometer), so never moved.
     let mag_ok = |st: Status| st.contains(Status::MAG_USED) && !st.contains(Status::INITIALIZED);
@@ -875,7 +949,7 @@ pub fn smooth(
         .map(|&st| 3 + 3 * usize::from(st.contains(Status::REST)) + usize::from(mag_ok(st)))
         .sum();
     let mut ups: Vec<Update> = Vec::with_capacity(most);
-    let mut ups_start: Vec<usize> = Vec::with_capacity(n);
+    let mut ups_start: Vec<usize> = Vec::with_capacity(nb);
     let mut x = Nominal {
         q: q_start.unwrap_or_else(Quat::identity),
         b: Vec3::zeros(),
@@ -908,63 +982,104 @@ pub fn smooth(
     for i in 6..9 {
         pm[i][i] = p.rest_vel_sigma_m_s * p.rest_vel_sigma_m_s;
     }
-    let mut started = false;
+    // A covariance step combines its samples' steps (`Step::then`); its measurements are applied
+    // at its last sample.
+    let propagates = |k: usize| propagates(samples, k);
+    let rest_at = |k: usize| status[k].contains(Status::REST);
+    let mut next_end = block_end.iter();
+    let mut end_at = next_end.next();
+    let mut acc: Option<Step> = None;
+    let mut dtm_sum = 0.0;
+    let (mut gyr_sum, mut gyr_n, mut gyr_dt) = (Vec3::zeros(), 0usize, 0.0);
+    // The last usable field of the step: the attitude it was seen with and the body-frame field;
+    // the time since the field before (`mag_gap`), summed over the step's usable fields
+    // (`mag_span`): the interval each measurement stands for.
+    let mut mag_last: Option<(Quat<f64>, Vec3<f64>)> = None;
+    let (mut mag_gap, mut mag_span) = (0.0, 0.0);
     for (k, s) in samples.iter().enumerate() {
         let dt = s.dt_s;
-        if started && dt_ok(dt) && vec_ok(&s.gyr_rad_s) {
+        if propagates(k) {
             let st = predict(&x, s, g, has_mag, &p);
+            x = st.x;
+            match &mut acc {
+                Some(a) => a.then(&st),
+                None => acc = Some(st),
+            }
+        }
+        let dtm = if dt_ok(dt) { dt } else { 1e-2 };
+        dtm_sum += dtm;
+        if vec_ok(&s.gyr_rad_s) {
+            gyr_sum += s.gyr_rad_s;
+            gyr_n += 1;
+            gyr_dt += dtm;
+        }
+        mag_gap += dtm;
+        if let Some(m) = s.mag.filter(vec_ok) {
+            if mag_ok(status[k]) {
+                let w = (s.gyr_rad_s - x.b) * (1.0 + x.k);
+                let m = if mag_delay_s != 0.0 {
+                    quat_from_rotvec(&(w * (-mag_delay_s))) * m
+                } else {
+                    m
+                };
+                mag_last = Some((x.q, m));
+                mag_span += mag_gap;
+            }
+            mag_gap = 0.0;
+        }
+        if end_at != Some(&k) {
+            xf.push(x);
+            continue;
+        }
+        end_at = next_end.next();
+        if let Some(st) = acc.take() {
             let xr = f_rows(&pm, &st.a, &st.b);
             let p_prev = pm;
             propagate_cov(&p_prev, &st, &xr, &mut pm);
             propagate_consts(&st, &mut sc, &mut pm);
-            x = st.x;
         }
-        started = true;
 
-        // The prior of this sample, for the backward pass.
+        // The prior of this step, for the backward pass.
         p_prior.push(pack(&pm));
         kc_prior.push((sc.c, sc.p));
-        // Measurements.
-        let dtm = if dt_ok(dt) { dt } else { 1e-2 };
+        // Measurements, with the noise of the step's duration.
         ups_start.push(ups.len());
         let mut dx: V9 = [0.0; 9];
         sc.dk = [0.0; 2];
-        let rest = status[k].contains(Status::REST);
+        let rest = rest_at(k);
         let (sv, huber) = if rest {
             (p.rest_vel_sigma_m_s, f64::INFINITY)
         } else {
             (p.vel_sigma_m_s, p.huber_k)
         };
-        let rv = sv * sv * p.vel_tau_s / dtm;
+        let rv = sv * sv * p.vel_tau_s / dtm_sum;
         for i in 0..3 {
             let up = unit_update(&mut dx, &mut pm, &mut sc, 6 + i, -x.v[i], rv, huber);
             ups.extend(up);
         }
-        if rest && vec_ok(&s.gyr_rad_s) {
-            let rg = p.gyr_noise_rad_s_sqrt_hz.powi(2) / dtm;
-            let e = s.gyr_rad_s - x.b;
+        if rest && gyr_n > 0 {
+            let rg = p.gyr_noise_rad_s_sqrt_hz.powi(2) / gyr_dt;
+            let e = gyr_sum / gyr_n as f64 - x.b;
             for i in 0..3 {
                 let up = unit_update(&mut dx, &mut pm, &mut sc, 3 + i, e[i], rg, f64::INFINITY);
                 ups.extend(up);
             }
         }
-        if let (true, Some(m)) = (mag_ok(status[k]), s.mag.filter(vec_ok)) {
-            let w = (s.gyr_rad_s - x.b) * (1.0 + x.k);
-            let m = if mag_delay_s != 0.0 {
-                quat_from_rotvec(&(w * (-mag_delay_s))) * m
-            } else {
-                m
-            };
-            // The field in the navigation frame, corrected by the errors estimated so far.
-            let q = x.plus(&dx).q;
-            let mn = q * m;
+        if let Some((q, m)) = mag_last {
+            // The field in the navigation frame, corrected by the errors estimated so far (the
+            // global attitude error is the same at every sample of the step, to first order).
+            let mn = (quat_from_rotvec(&v3(&dx, 0)) * q) * m;
             let h2 = mn.x * mn.x + mn.y * mn.y;
             if h2 > 1e-6 * mn.norm_squared() {
                 let psi = mn.x.atan2(mn.y);
                 let h = [mn.x * mn.z / h2, mn.y * mn.z / h2, -1.0];
                 // Innovation relative to the error already in dx: z − h·dx is formed inside.
                 let z = -psi + (h[0] * dx[0] + h[1] * dx[1] + h[2] * dx[2]);
-                let rm = p.mag_sigma_rad * p.mag_sigma_rad * p.mag_tau_s / dtm;
+                // The information of the interval the field stands for (the step, or the
+                // time since the field before when it comes at a lower rate), at most one
+                // independent heading per correlation time.
+                let rm =
+                    p.mag_sigma_rad * p.mag_sigma_rad * p.mag_tau_s / mag_span.min(p.mag_tau_s);
                 let up = scalar_update(&mut dx, &mut pm, &mut sc, &h, z, rm, p.huber_k);
                 ups.extend(up);
             }
@@ -975,6 +1090,9 @@ pub fn smooth(
         x.d += sc.dk[1];
         mirror_upper(&mut pm);
         xf.push(x);
+        (dtm_sum, mag_span) = (0.0, 0.0);
+        (gyr_sum, gyr_n, gyr_dt) = (Vec3::zeros(), 0, 0.0);
+        mag_last = None;
     }
 
     // Backward pass.
@@ -1014,30 +1132,55 @@ pub fn smooth(
     let mut big: M11 = [[0.0; 11]; 11];
     let mut ph = [[0.0; 11]; MAX_UPDATES];
     let mut ups_end = ups.len();
-    for k in (0..n).rev() {
-        let pk = full_cov(&p_prior[k], &kc_prior[k]);
-        let sample_ups = &ups[ups_start[k]..ups_end];
-        update_gains(&pk, sample_ups, &mut ph);
-        for (up, phj) in sample_ups.iter().zip(&ph).rev() {
+    let mut steps: Vec<Step> = Vec::new();
+    for (blk_i, &e) in block_end.iter().enumerate().rev() {
+        let first = if blk_i == 0 {
+            0
+        } else {
+            block_end[blk_i - 1] + 1
+        };
+        let pk = full_cov(&p_prior[blk_i], &kc_prior[blk_i]);
+        let block_ups = &ups[ups_start[blk_i]..ups_end];
+        update_gains(&pk, block_ups, &mut ph);
+        for (up, phj) in block_ups.iter().zip(&ph).rev() {
             adjoint_update(&mut lam, &mut big, up, phj);
         }
-        ups_end = ups_start[k];
-        // x̂ᵖ_k: the forward pass's prediction, recomputed; without propagation the state
+        ups_end = ups_start[blk_i];
+        // The step's samples recomputed in the forward pass's order (the same arithmetic: the
+        // same values): x̂ᵖ at its end and its combined `F`; without propagation the state
         // carried from the sample before.
-        let s = &samples[k];
-        let step = (k > 0 && dt_ok(s.dt_s) && vec_ok(&s.gyr_rad_s))
-            .then(|| predict(&xf[k - 1], s, g, has_mag, &p));
-        let xp = match (&step, k) {
+        steps.clear();
+        steps.extend(
+            (first..=e)
+                .filter(|&j| propagates(j))
+                .map(|j| predict(&xf[j - 1], &samples[j], g, has_mag, &p)),
+        );
+        let mut step = steps.first().copied();
+        if let Some(st) = &mut step {
+            for next in &steps[1..] {
+                st.then(next);
+            }
+        }
+        let xp = match (&step, e) {
             (Some(st), _) => st.x,
             (None, 0) => x0,
-            (None, _) => xf[k - 1],
+            (None, _) => xf[e - 1],
         };
-        let dxs = sym_mul(&pk, &lam).map(|e| -e);
-        let xs = xp.plus(&dxs);
-        (attitude[k], bias[k], vel[k]) = (xs.q, xs.b, xs.v);
+        let dxs = sym_mul(&pk, &lam).map(|v| -v);
         let var = attitude_variances(&pk, &big);
-        s_tilt[k] = (var[0] + var[1]).max(0.0).sqrt();
-        s_head[k] = var[2].max(0.0).sqrt();
+        let (st_e, sh_e) = ((var[0] + var[1]).max(0.0).sqrt(), var[2].max(0.0).sqrt());
+        let xs = xp.plus(&dxs);
+        (attitude[e], bias[e], vel[e]) = (xs.q, xs.b, xs.v);
+        (s_tilt[e], s_head[e]) = (st_e, sh_e);
+        // The samples before the end of the step (predicted from the step's start, with no
+        // update in between) get its smoothed error and σ: from one sample to the next the error
+        // changes by `E δx` (`A δb`, `a_k δk` on the attitude: under 10⁻⁵ rad at 5 ms) and the
+        // σ by the process noise of under `cov_step_s`.
+        for j in first..e {
+            let xs = xf[j].plus(&dxs);
+            (attitude[j], bias[j], vel[j]) = (xs.q, xs.b, xs.v);
+            (s_tilt[j], s_head[j]) = (st_e, sh_e);
+        }
         if let Some(st) = &step {
             adjoint_step(st, &mut lam, &mut big);
         }
@@ -1249,5 +1392,32 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn covariance_steps_join_samples_up_to_the_interval_and_break_at_rest_changes_and_gaps() {
+        let sample = |dt_s: f64| ImuSample {
+            dt_s,
+            gyr_rad_s: Vec3::new(0.1, 0.0, 0.0),
+            acc_m_s2: None,
+            mag: None,
+        };
+        let mut s: Vec<_> = (0..12).map(|_| sample(0.005)).collect();
+        let moving = alloc::vec![Status::empty(); 12];
+        // The first sample does not propagate; then four of 5 ms (20 ms, within the rounding
+        // tolerance), four more, and what is left at the end.
+        assert_eq!(step_ends(&s, &moving, 0.02), [0, 4, 8, 11]);
+        assert_eq!(step_ends(&s, &moving, 0.0), (0..12).collect::<Vec<_>>());
+        assert_eq!(step_ends(&s, &moving, 0.012), [0, 2, 4, 6, 8, 10, 11]);
+        // A change of the rest flag ends a step, and so does a sample that does not propagate
+        // (an invalid dt or gyro), which is a step of its own.
+        let mut rest = moving.clone();
+        for st in &mut rest[6..] {
+            *st = Status::REST;
+        }
+        assert_eq!(step_ends(&s, &rest, 0.02), [0, 4, 5, 9, 11]);
+        s[3].dt_s = f64::NAN;
+        s[9].gyr_rad_s.y = f64::INFINITY;
+        assert_eq!(step_ends(&s, &moving, 0.02), [0, 2, 3, 7, 8, 9, 11]);
     }
 }
