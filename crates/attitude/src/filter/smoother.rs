@@ -935,12 +935,12 @@ pub fn smooth(
     };
     let has_mag = status.iter().any(|s| s.contains(Status::MAG_USED));
 
-    // Forward filter, one covariance step per block of samples ([`step_ends`]).
-    let block_end = step_ends(samples, &status, p.cov_step_s);
-    let nb = block_end.len();
+    // Forward filter, in covariance steps of one or more samples ([`step_ends`]).
+    let step_end = step_ends(samples, &status, p.cov_step_s);
+    let n_steps = step_end.len();
     let mut xf: Vec<Nominal> = Vec::with_capacity(n);
-    let mut p_prior: Vec<Packed> = Vec::with_capacity(nb);
-    let mut kc_prior: Vec<([V9; 2], [[f64; 2]; 2])> = Vec::with_capacity(nb);
+    let mut p_prior: Vec<Packed> = Vec::with_capacity(n_steps);
+    let mut kc_prior: Vec<([V9; 2], [[f64; 2]; 2])> = Vec::with_capacity(n_steps);
     // The scalar updates of every sample and where each sample's updates begin in `ups`; reserved at
     // their most (three velocity bounds, three rest gyro, one magnetometer), so never moved.
     let mag_ok = |st: Status| st.contains(Status::MAG_USED) && !st.contains(Status::INITIALIZED);
@@ -949,7 +949,7 @@ pub fn smooth(
         .map(|&st| 3 + 3 * usize::from(st.contains(Status::REST)) + usize::from(mag_ok(st)))
         .sum();
     let mut ups: Vec<Update> = Vec::with_capacity(most);
-    let mut ups_start: Vec<usize> = Vec::with_capacity(nb);
+    let mut ups_start: Vec<usize> = Vec::with_capacity(n_steps);
     let mut x = Nominal {
         q: q_start.unwrap_or_else(Quat::identity),
         b: Vec3::zeros(),
@@ -986,9 +986,9 @@ pub fn smooth(
     // at its last sample.
     let propagates = |k: usize| propagates(samples, k);
     let rest_at = |k: usize| status[k].contains(Status::REST);
-    let mut next_end = block_end.iter();
+    let mut next_end = step_end.iter();
     let mut end_at = next_end.next();
-    let mut acc: Option<Step> = None;
+    let mut combined: Option<Step> = None;
     let mut dtm_sum = 0.0;
     let (mut gyr_sum, mut gyr_n, mut gyr_dt) = (Vec3::zeros(), 0usize, 0.0);
     // The last usable field of the step: the attitude it was seen with and the body-frame field;
@@ -1001,9 +1001,9 @@ pub fn smooth(
         if propagates(k) {
             let st = predict(&x, s, g, has_mag, &p);
             x = st.x;
-            match &mut acc {
-                Some(a) => a.then(&st),
-                None => acc = Some(st),
+            match &mut combined {
+                Some(c) => c.then(&st),
+                None => combined = Some(st),
             }
         }
         let dtm = if dt_ok(dt) { dt } else { 1e-2 };
@@ -1032,7 +1032,7 @@ pub fn smooth(
             continue;
         }
         end_at = next_end.next();
-        if let Some(st) = acc.take() {
+        if let Some(st) = combined.take() {
             let xr = f_rows(&pm, &st.a, &st.b);
             let p_prev = pm;
             propagate_cov(&p_prev, &st, &xr, &mut pm);
@@ -1132,32 +1132,28 @@ pub fn smooth(
     let mut big: M11 = [[0.0; 11]; 11];
     let mut ph = [[0.0; 11]; MAX_UPDATES];
     let mut ups_end = ups.len();
-    let mut steps: Vec<Step> = Vec::new();
-    for (blk_i, &e) in block_end.iter().enumerate().rev() {
-        let first = if blk_i == 0 {
-            0
-        } else {
-            block_end[blk_i - 1] + 1
-        };
-        let pk = full_cov(&p_prior[blk_i], &kc_prior[blk_i]);
-        let block_ups = &ups[ups_start[blk_i]..ups_end];
-        update_gains(&pk, block_ups, &mut ph);
-        for (up, phj) in block_ups.iter().zip(&ph).rev() {
+    let mut sample_steps: Vec<Step> = Vec::new();
+    for (si, &e) in step_end.iter().enumerate().rev() {
+        let first = if si == 0 { 0 } else { step_end[si - 1] + 1 };
+        let pk = full_cov(&p_prior[si], &kc_prior[si]);
+        let step_ups = &ups[ups_start[si]..ups_end];
+        update_gains(&pk, step_ups, &mut ph);
+        for (up, phj) in step_ups.iter().zip(&ph).rev() {
             adjoint_update(&mut lam, &mut big, up, phj);
         }
-        ups_end = ups_start[blk_i];
+        ups_end = ups_start[si];
         // The step's samples recomputed in the forward pass's order (the same arithmetic: the
         // same values): x̂ᵖ at its end and its combined `F`; without propagation the state
         // carried from the sample before.
-        steps.clear();
-        steps.extend(
+        sample_steps.clear();
+        sample_steps.extend(
             (first..=e)
                 .filter(|&j| propagates(j))
                 .map(|j| predict(&xf[j - 1], &samples[j], g, has_mag, &p)),
         );
-        let mut step = steps.first().copied();
+        let mut step = sample_steps.first().copied();
         if let Some(st) = &mut step {
-            for next in &steps[1..] {
+            for next in &sample_steps[1..] {
                 st.then(next);
             }
         }
