@@ -116,8 +116,8 @@ pub struct RunArgs {
     /// Offline (whole-log) estimation: a fixed-interval smoother over attitude, gyro bias
     /// and velocity (docs/offline.md), with the robust filter's rest and magnetic-disturbance
     /// flags and the magnetometer latency estimated from the log (printed; `--mag-delay-s`
-    /// overrides it). Keeps the whole log in memory (about 1.3 kB per row: 71 MB for a 56 000-row
-    /// log). On a flight log the magnetometer goes with the next IMU row (docs/cli.md, flight
+    /// overrides it). Keeps the whole log in memory (about 0.65 kB per row: 36 MB for a 56 000-row
+    /// log at 286 Hz). On a flight log the magnetometer goes with the next IMU row (docs/cli.md, flight
     /// logs).
     #[arg(long)]
     pub offline: bool,
