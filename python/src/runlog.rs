@@ -25,7 +25,7 @@ use std::path::PathBuf;
 /// separate updates at its own time stamps (`update_mag(m, dt_mag)`), Mahony and Madgwick take
 /// each magnetometer sample with the next IMU row; `offline=True` (robust only) runs the
 /// whole-log smoother as `attitude run LOG --offline` (the magnetometer on the next IMU row,
-/// its weight scaled to its own rate; the latency measured from the log unless `mag_delay_s`
+/// each weighing for the time since the one before; the latency measured from the log unless `mag_delay_s`
 /// is given).
 ///
 /// Returns a dict with one (N,) array per column of the CLI's output, N = the IMU samples:

@@ -156,30 +156,11 @@ pub fn estimate_per_row(
     out
 }
 
-/// The smoother's parameters for flight-log rows where only some rows carry the magnetometer
-/// ([`samples_on_imu_rows`]). The smoother weighs a magnetometer row as the average over the
-/// row's interval: measurement variance `R = σ_m²·τ_m / dt_row` (`mag_sigma_rad`, `mag_tau_s`,
-/// docs/offline.md). A magnetometer sample stands for the interval since the previous one,
-/// `dt_mag ≈ dt_row · N_rows / N_mag`, so `R = σ_m²·τ_m / dt_mag` is had with
-/// `τ_m' = τ_m · N_mag / N_rows`; without it a 98 Hz magnetometer on 248 Hz rows would weigh
-/// 0.4× and a 2 Hz one on 197 Hz rows 0.01× what the same field weighs on a CSV log with the
-/// magnetometer on every row. With the magnetometer on every row (or on none) this is the
-/// default.
-pub fn smoother_params_for_rows(
-    samples: &[ImuSample<f64>],
-) -> attitude::filter::smoother::SmootherParams {
-    let mut p = attitude::filter::smoother::SmootherParams::default();
-    let n_mag = samples.iter().filter(|s| s.mag.is_some()).count();
-    if n_mag > 0 && n_mag < samples.len() {
-        p.mag_tau_s *= n_mag as f64 / samples.len() as f64;
-    }
-    p
-}
-
 /// The whole-log smoother of `attitude run LOG --offline` over a flight log
 /// ([`attitude::filter::smoother::smooth_log`], docs/offline.md): the rows of
-/// [`samples_on_imu_rows`] (each magnetometer sample on the next IMU row), the parameters of
-/// [`smoother_params_for_rows`], `robust` for its online pass; with `measure_mag_delay` the
+/// [`samples_on_imu_rows`] (each magnetometer sample on the next IMU row; the smoother weighs
+/// each by the time since the one before, its own rate), the default parameters, `robust` for
+/// its online pass; with `measure_mag_delay` the
 /// magnetometer latency is measured from the log (returned; it includes the wait for the next
 /// IMU row). Every row gets the smoother's σ; [`LogEstimate::mag_status`] stays empty (the
 /// smoother reports per row only).
@@ -191,7 +172,7 @@ pub fn estimate_offline(
 ) -> Result<(LogEstimate, Option<f64>), String> {
     let samples = samples_on_imu_rows(log, use_mag);
     let smoothed = attitude::filter::smoother::smooth_log(
-        &smoother_params_for_rows(&samples),
+        &attitude::filter::smoother::SmootherParams::default(),
         robust,
         &samples,
         measure_mag_delay,
