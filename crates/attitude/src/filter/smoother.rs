@@ -984,8 +984,6 @@ pub fn smooth(
     }
     // A covariance step combines its samples' steps (`Step::then`); its measurements are applied
     // at its last sample.
-    let propagates = |k: usize| propagates(samples, k);
-    let rest_at = |k: usize| status[k].contains(Status::REST);
     let mut next_end = step_end.iter();
     let mut end_at = next_end.next();
     let mut combined: Option<Step> = None;
@@ -998,7 +996,7 @@ pub fn smooth(
     let (mut mag_gap, mut mag_span) = (0.0, 0.0);
     for (k, s) in samples.iter().enumerate() {
         let dt = s.dt_s;
-        if propagates(k) {
+        if propagates(samples, k) {
             let st = predict(&x, s, g, has_mag, &p);
             x = st.x;
             match &mut combined {
@@ -1046,7 +1044,7 @@ pub fn smooth(
         ups_start.push(ups.len());
         let mut dx: V9 = [0.0; 9];
         sc.dk = [0.0; 2];
-        let rest = rest_at(k);
+        let rest = status[k].contains(Status::REST);
         let (sv, huber) = if rest {
             (p.rest_vel_sigma_m_s, f64::INFINITY)
         } else {
@@ -1148,7 +1146,7 @@ pub fn smooth(
         sample_steps.clear();
         sample_steps.extend(
             (first..=e)
-                .filter(|&j| propagates(j))
+                .filter(|&j| propagates(samples, j))
                 .map(|j| predict(&xf[j - 1], &samples[j], g, has_mag, &p)),
         );
         let mut step = sample_steps.first().copied();
