@@ -290,7 +290,7 @@ struct Step {
     a: M3,
     /// `B = −[C f]×·dt`, the velocity error from the attitude error ([`coupling`]).
     b: M3,
-    /// Process noise variances of `δθ`, `δb`, `δv` (per axis, for this `dt`).
+    /// Process noise variances of `δθ`, `δb`, `δv` (per axis, for this `dt` or step).
     q: [f64; 3],
     /// `a_k = C·(ω_m − b)·dt`, the attitude error from the scale-factor error `δk`.
     ak: [f64; 3],
@@ -299,6 +299,16 @@ struct Step {
 }
 
 impl Step {
+    /// `acc` followed by `next` as one step ([`Step::then`]; `next` alone when `acc` is empty):
+    /// the one way both passes combine a covariance step's samples, so that the backward pass
+    /// rebuilds the forward pass's `F` with the same arithmetic.
+    fn chain(acc: &mut Option<Step>, next: &Step) {
+        match acc {
+            Some(a) => a.then(next),
+            None => *acc = Some(*next),
+        }
+    }
+
     /// This step followed by `next` as one step: `F_next·F = I + E + E_next` to first order in
     /// `dt` (the neglected products, e.g. `B_next·A`, are of second order, as in the per-sample
     /// `F` itself), `Q = Q + Q_next`, the nominal state `next`'s.
@@ -649,8 +659,8 @@ struct Update {
     innov: f64,
 }
 
-/// The most scalar updates in one sample: three velocity bounds, three rest gyro axes, one
-/// magnetometer heading.
+/// The most scalar updates in one covariance step: three velocity bounds, three rest gyro axes,
+/// one magnetometer heading.
 const MAX_UPDATES: usize = 7;
 
 impl Update {
@@ -941,12 +951,13 @@ pub fn smooth(
     let mut xf: Vec<Nominal> = Vec::with_capacity(n);
     let mut p_prior: Vec<Packed> = Vec::with_capacity(n_steps);
     let mut kc_prior: Vec<([V9; 2], [[f64; 2]; 2])> = Vec::with_capacity(n_steps);
-    // The scalar updates of every sample and where each sample's updates begin in `ups`; reserved at
-    // their most (three velocity bounds, three rest gyro, one magnetometer), so never moved.
+    // The scalar updates of every covariance step and where each step's updates begin in `ups`;
+    // reserved at their most (three velocity bounds, three rest gyro at rest, one magnetometer),
+    // so never moved.
     let mag_ok = |st: Status| st.contains(Status::MAG_USED) && !st.contains(Status::INITIALIZED);
-    let most = status
+    let most = step_end
         .iter()
-        .map(|&st| 3 + 3 * usize::from(st.contains(Status::REST)) + usize::from(mag_ok(st)))
+        .map(|&e| 3 + 3 * usize::from(status[e].contains(Status::REST)) + usize::from(has_mag))
         .sum();
     let mut ups: Vec<Update> = Vec::with_capacity(most);
     let mut ups_start: Vec<usize> = Vec::with_capacity(n_steps);
@@ -999,10 +1010,7 @@ pub fn smooth(
         if propagates(samples, k) {
             let st = predict(&x, s, g, has_mag, &p);
             x = st.x;
-            match &mut combined {
-                Some(c) => c.then(&st),
-                None => combined = Some(st),
-            }
+            Step::chain(&mut combined, &st);
         }
         let dtm = if dt_ok(dt) { dt } else { 1e-2 };
         dtm_sum += dtm;
@@ -1120,12 +1128,12 @@ pub fn smooth(
     pk_n[0][0] = pk_n[0][0].max(0.0);
     pk_n[1][1] = pk_n[1][1].max(0.0);
     // Modified Bryson–Frazier smoother (Bierman 1973; 1977, Ch. X): the adjoint `λ`, `Λ` of
-    // the measurements after sample `k` (zero after the last), back through the updates of
-    // sample `k` ([`adjoint_update`]; their `P⁻h` from the stored prior, [`update_gains`]),
-    // which gives the smoothed error relative to the predicted state, `δxˢ_k = −Pᵖ_k λ` with
-    // covariance `Pˢ_k = Pᵖ_k − Pᵖ_k Λ Pᵖ_k` (the same as Rauch–Tung–Striebel for a linear model,
-    // without inverting `Pᵖ`), then back through the propagation from `k − 1`
-    // ([`adjoint_step`]). The eleven errors, the constants with them.
+    // the measurements after covariance step `k` (zero after the last), back through the
+    // updates of step `k` ([`adjoint_update`]; their `P⁻h` from the stored prior,
+    // [`update_gains`]), which gives the smoothed error relative to the predicted state,
+    // `δxˢ_k = −Pᵖ_k λ` with covariance `Pˢ_k = Pᵖ_k − Pᵖ_k Λ Pᵖ_k` (the same as
+    // Rauch–Tung–Striebel for a linear model, without inverting `Pᵖ`), then back through the
+    // propagation from `k − 1` ([`adjoint_step`]). The eleven errors, the constants with them.
     let mut lam: V11 = [0.0; 11];
     let mut big: M11 = [[0.0; 11]; 11];
     let mut ph = [[0.0; 11]; MAX_UPDATES];
@@ -1149,11 +1157,9 @@ pub fn smooth(
                 .filter(|&j| propagates(samples, j))
                 .map(|j| predict(&xf[j - 1], &samples[j], g, has_mag, &p)),
         );
-        let mut step = sample_steps.first().copied();
-        if let Some(st) = &mut step {
-            for next in &sample_steps[1..] {
-                st.then(next);
-            }
+        let mut step = None;
+        for st in &sample_steps {
+            Step::chain(&mut step, st);
         }
         let xp = match (&step, e) {
             (Some(st), _) => st.x,
