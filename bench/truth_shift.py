@@ -4,22 +4,22 @@
 BROAD's README (shared/data/broad/README.md) measures the IMU gyro lagging the optical rate by
 about 1.2 samples (4.3 ms). An estimator cannot know the truth's clock, so every estimate scores
 that offset as error on the fast trials. This script scores the estimates of `bash
-bench/accuracy.sh` (out/accuracy/est/<name>/<trial>.csv[.gz]) by BROAD's inclination (the angle
-between the estimated and the true vertical in the body frame, = 2·acos√(e_w² + e_z²) of
-e = q_est ⊗ q_gt⁻¹; the movement samples with truth) against the truth `s` samples earlier, for
-s = 0, 0.25, …, 2 (the true vertical interpolated linearly between samples and normalized): the
-mean over the trials of the per-trial RMSE, degrees. A diagnostic of the data, not a metric to
-tune to.
+bench/accuracy.sh` (out/accuracy/est/<name>/<trial>.csv[.gz]) by BROAD's inclination
+(`calibration.errors`: 2·acos√(e_w² + e_z²) of e = q_est ⊗ q_gt⁻¹; the movement samples with
+truth) against the truth `s` samples earlier, for s = 0, 0.25, …, 2 (the true attitude
+interpolated linearly between samples, sign-aligned; `errors` normalizes): the mean over the
+trials of the per-trial RMSE, degrees. A diagnostic of the data, not a metric to tune to.
 
 Usage: python3 bench/truth_shift.py [--est out/accuracy/est] [--truth ../shared/data/broad]
            [--names robust_offline_6d,vqf_offline_6d,robust_6d,vqf_online_6d]
 """
 import argparse
-import csv
 import glob
-import gzip
-import math
 import os
+
+import numpy as np
+
+from calibration import errors, read_csv
 
 p = argparse.ArgumentParser()
 p.add_argument("--est", default="out/accuracy/est")
@@ -27,55 +27,40 @@ p.add_argument("--truth", default=os.environ.get("ATTITUDE_DATA", "../shared/dat
 p.add_argument("--names", default="robust_offline_6d,vqf_offline_6d,robust_6d,vqf_online_6d")
 a = p.parse_args()
 SHIFTS = [i / 4 for i in range(9)]
+Q = ("q_w", "q_x", "q_y", "q_z")
 
 
-def rows(path, cols):
-    with (gzip.open(path, "rt") if path.endswith(".gz") else open(path)) as f:
-        r = csv.reader(f)
-        head = next(r)
-        idx = [head.index(c) for c in cols]
-        return [[float(row[i]) if row[i] != "" else math.nan for i in idx] for row in r]
+def truth_earlier(gt, s):
+    """The truth `s` samples before each sample (NaN where there is none): a linear
+    interpolation of the quaternions of samples k − ⌊s⌋ and k − ⌊s⌋ − 1, the second sign-aligned."""
+    q = np.stack([gt[c] for c in Q], 1)
+    k0, fr = int(s), s - int(s)
+    q0 = np.full_like(q, np.nan)
+    q1 = np.full_like(q, np.nan)
+    q0[k0:] = q[: len(q) - k0]
+    q1[k0 + 1 :] = q[: len(q) - k0 - 1]
+    q1 *= np.sign(np.sum(q0 * q1, 1))[:, None]
+    qi = q0 if fr == 0 else (1 - fr) * q0 + fr * q1
+    return dict(zip(Q, qi.T))
 
 
-def up_in_body(q):
-    # The navigation frame's z axis in the body frame: the third row of R(q) (Hamilton, w first).
-    w, x, y, z = q
-    return (2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y))
-
-
-Q = ["q_w", "q_x", "q_y", "q_z"]
 trials = sorted(glob.glob(os.path.join(a.truth, "*.csv.gz")))
 if not trials:
     raise SystemExit(f"no BROAD trials in {a.truth}")
-truth = {}
-for f in trials:
-    t = rows(f, Q + ["movement"])
-    truth[os.path.basename(f)] = ([up_in_body(r[:4]) for r in t], [r[4] == 1 for r in t])
+truth = {os.path.basename(f)[: -len(".csv.gz")]: read_csv(f) for f in trials}
 print("estimator," + ",".join(f"truth_{s:g}_samples_earlier_deg" for s in SHIFTS))
 for name in a.names.split(","):
     per_shift = [[] for _ in SHIFTS]
-    for t, (ug, moving) in truth.items():
-        # Ours write .csv.gz, the Python peers .csv.
-        cands = [os.path.join(a.est, name, t), os.path.join(a.est, name, t[: -len(".gz")])]
-        path = next((c for c in cands if os.path.exists(c)), None)
-        if path is None:
+    for t, gt in truth.items():
+        # Ours write .csv.gz, the Python peers .csv (as calibration.py finds them).
+        ef = glob.glob(os.path.join(a.est, name, t + ".*"))
+        if not ef:
             continue
-        ue = [up_in_body(r) for r in rows(path, Q)]
-        n = min(len(ue), len(ug))
+        est = read_csv(ef[0])
         for i, s in enumerate(SHIFTS):
-            k0, fr = int(s), s - int(s)
-            sq = []
-            for k in range(k0 + 1, n):
-                if not moving[k]:
-                    continue
-                g0, g1, e = ug[k - k0], ug[k - k0 - 1], ue[k]
-                g = [(1 - fr) * u + fr * v for u, v in zip(g0, g1)]
-                ng = math.sqrt(sum(c * c for c in g))
-                if not (ng > 0) or math.isnan(e[0]):
-                    continue
-                c = sum(u * v for u, v in zip(g, e)) / ng
-                sq.append(math.degrees(math.acos(max(-1.0, min(1.0, c)))) ** 2)
-            per_shift[i].append(math.sqrt(sum(sq) / len(sq)))
+            incl, _ = errors(est, truth_earlier(gt, s))
+            m = (gt["movement"] == 1) & np.isfinite(incl)
+            per_shift[i].append(np.degrees(np.sqrt(np.mean(incl[m] ** 2))))
     if per_shift[0]:
         n = len(per_shift[0])
-        print(name + "," + ",".join(f"{sum(v) / n:.3f}" for v in per_shift) + f"  # {n} trials")
+        print(name + "," + ",".join(f"{np.mean(v):.3f}" for v in per_shift) + f"  # {n} trials")
