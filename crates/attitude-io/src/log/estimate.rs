@@ -160,9 +160,8 @@ pub fn estimate_per_row(
 /// ([`attitude::filter::smoother::smooth_log`], docs/offline.md): the rows of
 /// [`samples_on_imu_rows`] (each magnetometer sample on the next IMU row; the smoother weighs
 /// each by the time since the one before, its own rate), the default parameters, `robust` for
-/// its online pass; with `measure_mag_delay` the
-/// magnetometer latency is measured from the log (returned; it includes the wait for the next
-/// IMU row). Every row gets the smoother's σ; [`LogEstimate::mag_status`] stays empty (the
+/// its online pass; with `measure_mag_delay` the magnetometer latency is measured from the log
+/// (returned; it includes the wait for the next IMU row). Every row gets the smoother's σ; [`LogEstimate::mag_status`] stays empty (the
 /// smoother reports per row only).
 pub fn estimate_offline(
     log: &FlightLog,
