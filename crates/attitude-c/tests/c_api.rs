@@ -161,10 +161,13 @@ fn profile_dir() -> PathBuf {
 pub fn compile_c(sources: &[&Path], out: &Path) -> PathBuf {
     let crate_dir = Path::new(env!("CARGO_MANIFEST_DIR"));
     // `cargo build` puts the library in target/<profile>; `cargo test` alone leaves it in deps/.
+    // The newer of the two: a `cargo build` before a change leaves a stale copy in the first.
     let lib = [profile_dir(), profile_dir().join("deps")]
         .into_iter()
         .map(|d| d.join("libattitude_c.a"))
-        .find(|p| p.exists())
+        .filter_map(|p| Some((std::fs::metadata(&p).ok()?.modified().ok()?, p)))
+        .max()
+        .map(|(_, p)| p)
         .unwrap_or_else(|| profile_dir().join("libattitude_c.a"));
     assert!(
         lib.exists(),
