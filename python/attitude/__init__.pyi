@@ -81,6 +81,9 @@ class Robust(_Filter):
     @property
     def bias_covariance(self) -> FloatArray:
         """Bias covariance, (rad/s)², (3, 3)."""
+    @property
+    def gyr_scale_error(self) -> tuple[FloatArray, FloatArray]:
+        """The gyro's scale-factor error per body axis and its 1σ, dimensionless, (3,) each."""
 
 class Status(enum.IntFlag):
     GYR_USED = 1 << 0

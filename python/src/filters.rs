@@ -519,6 +519,18 @@ filter_class!(
         on!(&self.inner, f => Array1::from_vec(f.bias_std_rad_s().iter().copied().collect()).into_pyarray(py).into_any())
     }
 
+    /// The gyro's scale-factor error per body axis and its 1σ, two arrays of shape (3,)
+    /// (dimensionless; `ω_i = (1 + k_i)·(ω_m − b)_i`, estimated in motion; the prior
+    /// `gyr_scale_error_sigma`, 0 = off).
+    #[getter]
+    fn gyr_scale_error<'py>(&self, py: Python<'py>) -> (Bound<'py, PyAny>, Bound<'py, PyAny>) {
+        on!(&self.inner, f => {
+            let (k, sd) = f.gyr_scale_error();
+            let v = |x: attitude::Vec3<_>| Array1::from_vec(x.iter().copied().collect()).into_pyarray(py).into_any();
+            (v(k), v(sd))
+        })
+    }
+
     /// The covariance of the bias estimate, (rad/s)², shape (3, 3).
     #[getter]
     fn bias_covariance<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {

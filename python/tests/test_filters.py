@@ -165,6 +165,20 @@ def test_robust_bias_and_std():
     assert np.allclose(f.bias_std, np.sqrt(np.diag(f.bias_covariance)))
 
 
+def test_robust_gyr_scale_error():
+    gyr, acc, mag, dt = synthetic(n=6000)
+    f = attitude.Robust()
+    k0, sd0 = f.gyr_scale_error
+    assert np.all(k0 == 0) and np.allclose(sd0, 0.002)  # the prior
+    f.update_batch(gyr, acc, mag, dt=dt)
+    k, sd = f.gyr_scale_error
+    assert k.shape == (3,) and sd.shape == (3,)
+    assert np.all(np.abs(k) <= 5 * 0.002) and np.all(sd <= sd0 + 1e-12)
+    off = attitude.Robust(gyr_scale_error_sigma=0.0)
+    off.update_batch(gyr, acc, mag, dt=dt)
+    assert np.all(off.gyr_scale_error[0] == 0) and np.all(off.gyr_scale_error[1] == 0)
+
+
 def test_status_names():
     S = attitude.Status
     assert S.GYR_USED == 1 and S.RECOVERING == 1 << 15

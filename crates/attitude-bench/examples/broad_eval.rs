@@ -158,6 +158,7 @@ fn set_param(p: &mut RobustParams<f64>, kv: &str) {
         "bias_sigma_motion_dps" => p.bias_sigma_motion_rad_s = deg,
         "bias_sigma_mag_dps" => p.bias_sigma_mag_rad_s = deg,
         "bias_sigma_rest_dps" => p.bias_sigma_rest_rad_s = deg,
+        "gyr_scale_error_sigma" => p.gyr_scale_error_sigma = x,
         "rest_th_gyr_dps" => p.rest_th_gyr_rad_s = deg,
         "rest_th_acc_m_s2" => p.rest_th_acc_m_s2 = x,
         "rest_min_time_s" => p.rest_min_time_s = x,

@@ -108,13 +108,13 @@
 #define ATT_OBJECT_ALIGN 8
 
 // Version of the saved-state byte format (bytes 4-5 of a saved state, little-endian).
-#define ATT_STATE_VERSION 4
+#define ATT_STATE_VERSION 5
 
 // Size of `AttRobustF32`, bytes.
-#define ATT_ROBUST_F32_SIZE 896
+#define ATT_ROBUST_F32_SIZE 1152
 
 // Size of `AttRobustF64`, bytes.
-#define ATT_ROBUST_F64_SIZE 1792
+#define ATT_ROBUST_F64_SIZE 2240
 
 // Size of `AttMahonyF32`, bytes.
 #define ATT_MAHONY_F32_SIZE 192
@@ -135,10 +135,10 @@
 #define ATT_INTEGRATOR_F64_SIZE 256
 
 // Bytes of a saved `AttRobustF32` state.
-#define ATT_ROBUST_F32_STATE_SIZE 460
+#define ATT_ROBUST_F32_STATE_SIZE 753
 
 // Bytes of a saved `AttRobustF64` state.
-#define ATT_ROBUST_F64_STATE_SIZE 876
+#define ATT_ROBUST_F64_STATE_SIZE 1449
 
 // Bytes of a saved `AttMahonyF32` state.
 #define ATT_MAHONY_F32_STATE_SIZE 58
@@ -247,6 +247,9 @@ typedef struct AttRobustSettings_f32 {
   bool mag_dist_rejection;
   // Initial standard deviation of the gyro bias, rad/s. Default 0.5 °/s.
   float bias_sigma_init_rad_s;
+  // Prior 1σ of the gyro's scale-factor error per axis, estimated in motion (0: off).
+  // Default 0.002.
+  float gyr_scale_error_sigma;
   // Rest detection: gyro deviation threshold, rad/s. Default 2 °/s.
   float rest_th_gyr_rad_s;
   // Rest detection: accelerometer deviation threshold, m/s². Default 0.5.
@@ -269,7 +272,7 @@ typedef struct AttRobustSettings_f32 AttRobustSettingsF32;
 // The robust filter, single precision (caller-allocated; initialize with `att_robust_f32_init`).
 typedef struct AttRobustF32 {
   // Opaque storage.
-  uint64_t opaque[112];
+  uint64_t opaque[144];
 } AttRobustF32;
 
 // Full-scale ranges of the sensors, per axis; a reading at or beyond 0.999 × full scale counts
@@ -327,6 +330,9 @@ typedef struct AttRobustSettings_f64 {
   bool mag_dist_rejection;
   // Initial standard deviation of the gyro bias, rad/s. Default 0.5 °/s.
   double bias_sigma_init_rad_s;
+  // Prior 1σ of the gyro's scale-factor error per axis, estimated in motion (0: off).
+  // Default 0.002.
+  double gyr_scale_error_sigma;
   // Rest detection: gyro deviation threshold, rad/s. Default 2 °/s.
   double rest_th_gyr_rad_s;
   // Rest detection: accelerometer deviation threshold, m/s². Default 0.5.
@@ -349,7 +355,7 @@ typedef struct AttRobustSettings_f64 AttRobustSettingsF64;
 // The robust filter, double precision.
 typedef struct AttRobustF64 {
   // Opaque storage.
-  uint64_t opaque[224];
+  uint64_t opaque[280];
 } AttRobustF64;
 
 // Settings of Mahony's PI complementary filter (the seed's).

@@ -81,6 +81,9 @@ pub struct AttRobustSettings<T> {
     pub mag_dist_rejection: bool,
     /// Initial standard deviation of the gyro bias, rad/s. Default 0.5 °/s.
     pub bias_sigma_init_rad_s: T,
+    /// Prior 1σ of the gyro's scale-factor error per axis, estimated in motion (0: off).
+    /// Default 0.002.
+    pub gyr_scale_error_sigma: T,
     /// Rest detection: gyro deviation threshold, rad/s. Default 2 °/s.
     pub rest_th_gyr_rad_s: T,
     /// Rest detection: accelerometer deviation threshold, m/s². Default 0.5.
@@ -222,6 +225,7 @@ pub(crate) fn default_robust<T: Real>() -> AttRobustSettings<T> {
         rest_bias_estimation: p.rest_bias_estimation,
         mag_dist_rejection: p.mag_dist_rejection,
         bias_sigma_init_rad_s: p.bias_sigma_init_rad_s,
+        gyr_scale_error_sigma: p.gyr_scale_error_sigma,
         rest_th_gyr_rad_s: p.rest_th_gyr_rad_s,
         rest_th_acc_m_s2: p.rest_th_acc_m_s2,
         max_dt_s: p.max_dt_s,
@@ -241,6 +245,7 @@ pub(crate) fn robust_params<T: Real>(s: &AttRobustSettings<T>) -> Option<RobustP
         rest_bias_estimation: s.rest_bias_estimation,
         mag_dist_rejection: s.mag_dist_rejection,
         bias_sigma_init_rad_s: s.bias_sigma_init_rad_s,
+        gyr_scale_error_sigma: s.gyr_scale_error_sigma,
         rest_th_gyr_rad_s: s.rest_th_gyr_rad_s,
         rest_th_acc_m_s2: s.rest_th_acc_m_s2,
         max_dt_s: s.max_dt_s,

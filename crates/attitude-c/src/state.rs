@@ -128,6 +128,20 @@ impl<T: Real> SavedState<T> for RobustState<T> {
             acc_initialized,
             bias_rad_s,
             bias_p,
+            gyr_scale_error,
+            gyr_scale_p,
+            gyr_scale_bias_cov,
+            cw_lp,
+            cw_lp_rate,
+            last_w_m_rad_s,
+            blk_t_s,
+            blk_n,
+            blk_acc_n,
+            blk_mode,
+            blk_motion,
+            blk_c,
+            blk_cw,
+            blk_z,
             rest_gyr_lp,
             rest_acc_lp,
             rest_gyr_n,
@@ -157,6 +171,7 @@ impl<T: Real> SavedState<T> for RobustState<T> {
             acc_snap_lp_i,
             acc_snap_lp_rate_i,
             acc_snap_bias_rad_s,
+            acc_snap_gyr_scale_error,
             mag,
             unc,
         } = self;
@@ -172,6 +187,20 @@ impl<T: Real> SavedState<T> for RobustState<T> {
         v.flag(acc_initialized);
         vec3(v, bias_rad_s);
         mat3(v, bias_p);
+        vec3(v, gyr_scale_error);
+        mat3(v, gyr_scale_p);
+        mat3(v, gyr_scale_bias_cov);
+        mat3(v, cw_lp);
+        mat3(v, cw_lp_rate);
+        vec3(v, last_w_m_rad_s);
+        v.real(blk_t_s);
+        v.count(blk_n);
+        v.count(blk_acc_n);
+        v.count(blk_mode);
+        v.flag(blk_motion);
+        mat3(v, blk_c);
+        mat3(v, blk_cw);
+        vec3(v, blk_z);
         vec3(v, rest_gyr_lp);
         vec3(v, rest_acc_lp);
         v.count(rest_gyr_n);
@@ -201,6 +230,7 @@ impl<T: Real> SavedState<T> for RobustState<T> {
         vec3(v, acc_snap_lp_i);
         vec3(v, acc_snap_lp_rate_i);
         vec3(v, acc_snap_bias_rad_s);
+        vec3(v, acc_snap_gyr_scale_error);
         let MagState {
             heading_initialized,
             cur_n,
@@ -237,6 +267,7 @@ impl<T: Real> SavedState<T> for RobustState<T> {
         v.real(&mut unc.heading_var_rad2);
         v.real(&mut unc.heading_bias_rad);
         v.real(&mut unc.tilt_bias_var_rad2);
+        vec3(v, &mut unc.heading_k_sens);
     }
 }
 

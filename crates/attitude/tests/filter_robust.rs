@@ -101,6 +101,130 @@ fn bias_converges_in_motion() {
     assert!(err < 0.1 * DEG);
 }
 
+/// A gyro whose axes read `1/(1 + k_i)` of the true rate, on a motion that turns every body
+/// axis while it is horizontal: the filter estimates `k` per axis from the inclination alone, and
+/// the inclination is then better than without the estimate.
+#[test]
+fn gyro_scale_factor_is_estimated_per_axis_in_motion() {
+    let k_true = Vec3::new(0.003, -0.002, 0.0025);
+    let run = |sigma: f64| {
+        let mut f = Robust::new(RobustParams {
+            gyr_scale_error_sigma: sigma,
+            ..RobustParams::default()
+        })
+        .unwrap();
+        let dt = 0.005;
+        let mut q = Quat::identity();
+        let (mut se, mut n) = (0.0, 0);
+        for k in 0..(300.0 / dt) as usize {
+            let t = k as f64 * dt;
+            let w = Vec3::new(
+                1.8 * (0.5 * t).sin(),
+                1.5 * (0.3 * t).cos(),
+                0.9 * (0.2 * t).sin(),
+            );
+            q *= quat_from_rotvec(&(w * dt));
+            let (acc, _) = readings(&q);
+            f.update(&ImuSample {
+                dt_s: dt,
+                gyr_rad_s: w.component_div(&k_true.add_scalar(1.0)),
+                acc_m_s2: Some(acc),
+                mag: None,
+            });
+            if t > 200.0 {
+                let tilt = up_in_body(&f.attitude()).angle(&up_in_body(&q));
+                se += tilt * tilt;
+                n += 1;
+            }
+        }
+        ((se / n as f64).sqrt(), f.gyr_scale_error())
+    };
+    let (rms_off, (k_off, _)) = run(0.0);
+    let (rms_on, (k_est, k_sd)) = run(0.002);
+    println!(
+        "scale factor: true {:?} %, estimated {:?} ± {:?} %; tilt RMS over the last 100 s {:.3}° (off: {:.3}°)",
+        k_true * 100.0,
+        k_est * 100.0,
+        k_sd * 100.0,
+        rms_on / DEG,
+        rms_off / DEG
+    );
+    assert_eq!(k_off, Vec3::zeros(), "σ_k = 0 switches the estimate off");
+    for i in 0..3 {
+        assert!(
+            (k_est[i] - k_true[i]).abs() < 0.0006,
+            "axis {i}: {} vs {}",
+            k_est[i],
+            k_true[i]
+        );
+        assert!(k_sd[i] < 0.001, "axis {i}: σ {} not informed", k_sd[i]);
+    }
+    assert!(rms_on < 0.5 * rms_off, "{rms_on} vs {rms_off}");
+}
+
+/// The heading σ's scale-factor term `√(Jᵀ·P_kk·J)`, `J = ∫ u_B∘(ω_m − b) dt`: a yaw about the
+/// body's vertical axis leaves `k_z` unobserved (the inclination sees only the horizontal rows), so
+/// after `θ` rad of turning the term is `θ·σ_k`; a yaw back and forth returns `J` to about zero.
+/// 6D, level, after a rest that learns the bias; the rest of the σ (noise, bias) is read from the
+/// state without the term and removed in quadrature.
+#[test]
+fn heading_sigma_counts_the_scale_factor_for_turns_not_for_oscillation() {
+    let sigma_k = 0.002;
+    let run = |rate: &dyn Fn(f64) -> f64| {
+        let mut f = Robust::new(RobustParams {
+            gyr_scale_error_sigma: sigma_k,
+            ..RobustParams::default()
+        })
+        .unwrap();
+        let dt = 0.01;
+        let (acc, _) = readings(&Quat::identity());
+        let (mut yaw, mut turned) = (0.0f64, 0.0f64);
+        for k in 0..(70.0 / dt) as usize {
+            let t = k as f64 * dt;
+            let w = if t < 10.0 { 0.0 } else { rate(t - 10.0) };
+            yaw += w * dt;
+            turned += w * dt;
+            let q = quat_from_rotvec(&Vec3::new(0.0, 0.0, yaw));
+            f.update(&ImuSample {
+                dt_s: dt,
+                gyr_rad_s: Vec3::new(0.0, 0.0, w),
+                acc_m_s2: Some(q.inverse() * acc),
+                mag: None,
+            });
+        }
+        let st = f.state();
+        let total = f.sigma_tilt_heading_rad().1;
+        let rest = st.unc.sigma_heading_rad();
+        (
+            (total * total - rest * rest).max(0.0).sqrt(),
+            turned,
+            st.gyr_scale_p[(2, 2)].sqrt(),
+        )
+    };
+    let (term, turned, sd_z) = run(&|_| 1.0);
+    println!(
+        "turn: {turned:.1} rad, scale term {:.3}°, σ_kz {sd_z:.5}",
+        term / DEG
+    );
+    assert!(
+        (sd_z - sigma_k).abs() < 1e-4 * sigma_k,
+        "k_z observed in a level yaw: {sd_z}"
+    );
+    assert!(
+        (term - turned * sigma_k).abs() < 1e-3 * turned * sigma_k,
+        "{term} vs {}",
+        turned * sigma_k
+    );
+    // Six periods of ±1 rad/s: 38 rad of path, none of it net.
+    let (term, turned, _) = run(&|t| (std::f64::consts::TAU * t / 10.0).sin());
+    println!(
+        "oscillation: net {turned:.4} rad, scale term {:.4}°",
+        term / DEG
+    );
+    assert!(turned.abs() < 0.02, "{turned}");
+    assert!(term < 0.05 * 38.0 * sigma_k, "{term}");
+}
+
 fn to64<T: Real>(q: &Quat<T>) -> Quat<f64> {
     attitude::rotation::quat_from_wxyz(attitude::rotation::quat_to_wxyz(q).map(|c| c.to_f64()))
 }

@@ -74,6 +74,12 @@ pub struct Coefficients<T> {
     pub acc_rec_phi: [T; 4],
     /// Gain of the accelerometer gate's short-term mean.
     pub k_acc_gate: T,
+    /// Duration of the motion block `blk_phi` is for, s.
+    pub blk_dt_s: T,
+    /// Time constant `blk_phi` is for, s.
+    pub blk_tau_s: T,
+    /// Butterworth transition of the last motion block (`[Φ₁₁ − 1, Φ₁₂, Φ₂₁, Φ₂₂ − 1]`).
+    pub blk_phi: [T; 4],
 
     /// Heading-correction gain during a recovery.
     pub k_mag_rec: T,
@@ -108,6 +114,9 @@ impl<T: Real> Default for Coefficients<T> {
             acc_rec_dt_s: z,
             acc_rec_phi: [z; 4],
             k_acc_gate: z,
+            blk_dt_s: z,
+            blk_tau_s: z,
+            blk_phi: [z; 4],
             k_mag_rec: z,
             mag_dt_s: z,
             k_mag: z,
@@ -161,6 +170,17 @@ impl<T: Real> Coefficients<T> {
             let phi = butterworth_phi(dt_s.to_f64(), p.tau_acc_recovery_s.to_f64());
             self.acc_rec_phi = phi.map(T::lit);
         }
+    }
+
+    /// The Butterworth transition of a motion block of `dt_s` with time constant `tau_s`
+    /// (cached while both repeat).
+    pub fn block_phi(&mut self, dt_s: T, tau_s: T) -> [T; 4] {
+        if self.blk_dt_s != dt_s || self.blk_tau_s != tau_s {
+            self.blk_dt_s = dt_s;
+            self.blk_tau_s = tau_s;
+            self.blk_phi = butterworth_phi(dt_s.to_f64(), tau_s.to_f64()).map(T::lit);
+        }
+        self.blk_phi
     }
 
     /// Makes the magnetometer gains match `dt_s`.

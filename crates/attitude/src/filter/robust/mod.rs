@@ -132,6 +132,9 @@ use crate::real::{norm, normalize_quat};
 use crate::rotation::quat_from_rotvec;
 use crate::{Mat3, ParamError, Quat, Real, Vec3};
 
+type Vec6<T> = nalgebra::Vector6<T>;
+type Mat6<T> = nalgebra::Matrix6<T>;
+
 /// Smallest accepted time step, s (no IMU samples at more than 1 MHz).
 const MIN_DT_S: f64 = 1e-6;
 /// Accelerometer norms below this are "zero", m/s² (about 0.01 g).
@@ -142,6 +145,19 @@ const MAG_MIN_HORIZONTAL: f64 = 0.052;
 /// The motion bias loop is kept at least this many `τ_acc` slow (a PI loop around a delay `τ`
 /// is well damped when its integral time is ≳ 4τ).
 const MOTION_LOOP_RATIO: f64 = 4.0;
+/// The scale-factor estimate is clipped to this many prior σ (a larger error is a fault of the
+/// calibration, not an error to track).
+const GYR_SCALE_CLIP_SIGMAS: f64 = 5.0;
+/// Longest motion block, s: the motion-bias measurement and the low-passes of `C_E'B` it uses
+/// run once per block of accelerometer samples (their time constants are `τ_acc` and the
+/// bias loop's `MOTION_LOOP_RATIO·τ_acc`, 150 and 600 times longer), the inclination itself
+/// at every sample.
+const MOTION_BLOCK_S: f64 = 0.02;
+/// Low-pass modes of a motion block.
+const BLOCK_STARTUP: u32 = 0;
+const BLOCK_MOTION: u32 = 1;
+const BLOCK_REST: u32 = 2;
+const BLOCK_RECOVERY: u32 = 3;
 /// Saturation of the sample counters and of `acc_time_s` (only the start-up uses them).
 const COUNT_MAX: u32 = 1 << 30;
 /// A recovery lasts at least this long after its residuals fell below `recovery_end_rad`, s.
@@ -300,7 +316,7 @@ impl<T: Real> Robust<T> {
         Ok(Self {
             params,
             coeffs: Coefficients::default(),
-            state: RobustState::initial(params.bias_sigma_init_rad_s),
+            state: RobustState::initial(params.bias_sigma_init_rad_s, params.gyr_scale_error_sigma),
         })
     }
 
@@ -338,9 +354,16 @@ impl<T: Real> Robust<T> {
                 s.q_e1_i = q_e1_i;
                 let clip = self.params.bias_clip_rad_s;
                 s.bias_rad_s = s.bias_rad_s.map(|x| x.max(-clip).min(clip));
+                let k_clip = self.params.gyr_scale_error_sigma * T::lit(GYR_SCALE_CLIP_SIGMAS);
+                s.gyr_scale_error = s.gyr_scale_error.map(|x| x.max(-k_clip).min(k_clip));
                 self.state = s;
             }
-            _ => self.state = RobustState::initial(self.params.bias_sigma_init_rad_s),
+            _ => {
+                self.state = RobustState::initial(
+                    self.params.bias_sigma_init_rad_s,
+                    self.params.gyr_scale_error_sigma,
+                )
+            }
         }
     }
 
@@ -366,7 +389,17 @@ impl<T: Real> Robust<T> {
         if vec_ok(bias_rad_s) && covariance.iter().all(|c| c.is_finite_val()) {
             self.state.bias_rad_s = *bias_rad_s;
             self.state.bias_p = (covariance + covariance.transpose()) * T::lit(0.5);
+            self.state.gyr_scale_bias_cov = Mat3::zeros();
         }
+    }
+
+    /// The gyro's scale-factor error per body axis `k` (`ω_i = (1 + k_i)·(ω_m − b)_i`; 0.004:
+    /// that axis reads 0.4 % low) and its 1σ, dimensionless.
+    pub fn gyr_scale_error(&self) -> (Vec3<T>, Vec3<T>) {
+        let s = &self.state;
+        let p = &s.gyr_scale_p;
+        let sd = |i: usize| p[(i, i)].max(T::zero()).sqrt_ieee();
+        (s.gyr_scale_error, Vec3::new(sd(0), sd(1), sd(2)))
     }
 
     /// Rest is currently detected.
@@ -384,7 +417,9 @@ impl<T: Real> Robust<T> {
     pub fn sigma_tilt_heading_rad(&self) -> (T, T) {
         (
             self.state.unc.sigma_tilt_rad(),
-            self.state.unc.sigma_heading_rad(),
+            self.state
+                .unc
+                .sigma_heading_with_scale_rad(&self.state.gyr_scale_p),
         )
     }
 
@@ -407,9 +442,8 @@ impl<T: Real> Robust<T> {
     }
 
     /// [`Self::update_gyr`] after its `dt` check; also returns `q_E'_B = q_E'_I ⊗ q_I_B` after
-    /// the step and the vertical bias variance `u_Bᵀ·P·u_B` when it formed them (a valid gyro
-    /// row), for the accelerometer step to reuse.
-    fn gyr_step(&mut self, gyr_rad_s: &Vec3<T>, dt_s: T) -> (Status, Option<(Quat<T>, T)>) {
+    /// the step when it formed it (a valid gyro row), for the accelerometer step to reuse.
+    fn gyr_step(&mut self, gyr_rad_s: &Vec3<T>, dt_s: T) -> (Status, Option<Quat<T>>) {
         let p = &self.params;
         let s = &mut self.state;
         // Data gap: a step well above the nominal one (a running mean of the other steps).
@@ -468,20 +502,26 @@ impl<T: Real> Robust<T> {
         }
         limit_covariance(
             &mut s.bias_p,
+            &mut s.gyr_scale_bias_cov,
             p.bias_sigma_init_rad_s * p.bias_sigma_init_rad_s,
         );
+        let k_clip = p.gyr_scale_error_sigma * T::lit(GYR_SCALE_CLIP_SIGMAS);
         if s.rest && p.rest_bias_estimation {
             let r = p.bias_sigma_rest_rad_s * p.bias_sigma_rest_rad_s / dt_s;
             let e = s.rest_gyr_lp - s.bias_rad_s;
-            let hs = [Vec3::x(), Vec3::y(), Vec3::z()];
-            bias_update(s, &hs, &[e.x, e.y, e.z], r, p.bias_clip_rad_s, None, None);
+            let z = T::zero();
+            let hs = [Vec3::x(), Vec3::y(), Vec3::z()].map(|h| Vec6::new(h.x, h.y, h.z, z, z, z));
+            let clip = (p.bias_clip_rad_s, k_clip);
+            bias_update(s, &hs, &[e.x, e.y, e.z], r, clip, None, None);
         }
 
         // Strapdown integration in the almost-inertial frame I. Over a gap the rate is known
         // only at its ends: integrate their mean (trapezoidal rule). Its error is at most
         // |ω_after − ω_before|·dt/2 for a rate that moves monotonically between them; above
         // `gap_recovery_min_rad` the attitude counts as uncertain and a recovery starts.
-        let w = gyr_rad_s - s.bias_rad_s;
+        // The scale-factor error applies to the bias-corrected rate: ω = (1 + k)·(ω_m − b).
+        let w_m = gyr_rad_s - s.bias_rad_s;
+        let w = w_m.component_mul(&s.gyr_scale_error.add_scalar(T::one()));
         let w_step = if gap && s.has_rate {
             if norm(&(w - s.last_w_rad_s)) * dt_s * T::lit(0.5) > p.gap_recovery_min_rad {
                 start_recovery(s, p);
@@ -501,14 +541,16 @@ impl<T: Real> Robust<T> {
         s.acc_gate_rot_m_s2 += (a_rot - s.acc_gate_rot_m_s2) * c.k_gate_gyr;
         s.last_rate_rad_s = norm(&w);
         s.last_w_rad_s = w;
+        s.last_w_m_rad_s = w_m;
         s.has_rate = true;
         propagate_i_b(s, &w_step, dt_s, p.common.propagation);
         let q_e1_b = s.q_e1_i * s.q_i_b;
-        let up_b = up_in_body(&q_e1_b);
-        let p_up = up_b.dot(&(s.bias_p * up_b));
+        let u = up_in_body(&q_e1_b);
+        let p_up = u.dot(&(s.bias_p * u));
         s.unc
             .predict_with_vertical_var(s.last_rate_rad_s, dt_s, p_up);
-        (status | recovery_tick(s, dt_s), Some((q_e1_b, p_up)))
+        s.unc.predict_scale(&(u.component_mul(&w_m) * dt_s));
+        (status | recovery_tick(s, dt_s), Some(q_e1_b))
     }
 
     /// Corrects the inclination with one accelerometer sample (specific force, m/s², body
@@ -520,10 +562,9 @@ impl<T: Real> Robust<T> {
         self.acc_step(acc_m_s2, dt_s, None)
     }
 
-    /// [`Self::update_acc`] after its `dt` check. `pre`: `q_E'_I ⊗ q_I_B` and `u_Bᵀ·P·u_B` of
-    /// the current state if the caller has them (the same products, so the same bits), else
-    /// formed here.
-    fn acc_step(&mut self, acc_m_s2: &Vec3<T>, dt_s: T, mut pre: Option<(Quat<T>, T)>) -> Status {
+    /// [`Self::update_acc`] after its `dt` check. `pre`: `q_E'_I ⊗ q_I_B` of the current state
+    /// if the caller has it (the same product, so the same bits), else formed here.
+    fn acc_step(&mut self, acc_m_s2: &Vec3<T>, dt_s: T, mut pre: Option<Quat<T>>) -> Status {
         if !vec_ok(acc_m_s2) || norm(acc_m_s2) > self.params.max_acc_m_s2 {
             return Status::ACC_INVALID;
         }
@@ -621,6 +662,7 @@ impl<T: Real> Robust<T> {
                     s.acc_snap_lp_i = s.acc_lp_i;
                     s.acc_snap_lp_rate_i = s.acc_lp_rate_i;
                     s.acc_snap_bias_rad_s = s.bias_rad_s;
+                    s.acc_snap_gyr_scale_error = s.gyr_scale_error;
                     s.acc_dv_i = Vec3::zeros();
                     s.acc_dp_i = Vec3::zeros();
                     s.acc_path_m_s = T::zero();
@@ -676,6 +718,7 @@ impl<T: Real> Robust<T> {
                             s.acc_lp_i = s.acc_snap_lp_i;
                             s.acc_lp_rate_i = s.acc_snap_lp_rate_i;
                             s.bias_rad_s = s.acc_snap_bias_rad_s;
+                            s.gyr_scale_error = s.acc_snap_gyr_scale_error;
                         }
                         s.acc_gated_s = (s.acc_gated_s + dt_s).min(T::lit(TIME_MAX_S));
                         s.acc_gated_rot_rad = (s.acc_gated_rot_rad + s.last_rate_rad_s * dt_s)
@@ -715,18 +758,22 @@ impl<T: Real> Robust<T> {
         // Low-pass the specific force in the almost-inertial frame.
         s.acc_n = sat_inc(s.acc_n);
         s.acc_time_s = (s.acc_time_s + dt_s).min(T::lit(TIME_MAX_S));
-        let (q_e1_b, p_up) = pre.unwrap_or_else(|| {
-            let q = s.q_e1_i * s.q_i_b;
-            let u = up_in_body(&q);
-            (q, u.dot(&(s.bias_p * u)))
-        });
-        let c_e1_b = q_e1_b.to_rotation_matrix().into_inner();
-        if T::lit_u32(s.acc_n) * dt_s < p.tau_acc_s.max(p.common.init_period_s) {
+        let q_e1_b = pre.unwrap_or_else(|| s.q_e1_i * s.q_i_b);
+        let startup = T::lit_u32(s.acc_n) * dt_s < p.tau_acc_s.max(p.common.init_period_s);
+        let mode = if startup {
+            BLOCK_STARTUP
+        } else if recovering {
+            BLOCK_RECOVERY
+        } else if s.rest {
+            BLOCK_REST
+        } else {
+            BLOCK_MOTION
+        };
+        if startup {
             // Start-up (the fast-convergence phase): the running mean of the samples so far,
             // no lag to speak of.
             let inv_n = T::one() / T::lit_u32(s.acc_n);
             s.acc_lp_i += (acc_i - s.acc_lp_i) * inv_n;
-            s.c_lp += (c_e1_b - s.c_lp) * inv_n;
         } else {
             let phi = if recovering {
                 c.acc_rec_phi
@@ -739,12 +786,6 @@ impl<T: Real> Robust<T> {
                 s.acc_lp_i.as_mut_slice(),
                 s.acc_lp_rate_i.as_mut_slice(),
                 acc_i.as_slice(),
-                &phi,
-            );
-            butterworth_step(
-                s.c_lp.as_mut_slice(),
-                s.c_lp_rate.as_mut_slice(),
-                c_e1_b.as_slice(),
                 &phi,
             );
         }
@@ -774,44 +815,132 @@ impl<T: Real> Robust<T> {
         };
         let k = ramp(dt_s / tau, s.acc_n);
         let resid = norm(&(acc_i - s.acc_lp_i));
-        // Horizontal bias variance in E': rows x, y of C·P·Cᵀ's diagonal, tr P − u_Bᵀ·P·u_B.
-        let p_h = uncertainty::horizontal_bias_var(&s.bias_p, p_up);
-        s.unc.correct_tilt(k, resid, dt_s, p_h, p.tau_acc_s);
+        s.unc.correct_tilt(k, resid, dt_s);
 
+        // Motion bias measurement, once the low-pass has settled (not during a recovery: its
+        // corrections remove an attitude error, not a bias), in blocks of `MOTION_BLOCK_S`.
+        let motion = p.motion_bias_estimation
+            && s.acc_initialized
+            && !s.rest
+            && !recovering
+            && s.acc_time_s > p.tau_acc_s;
+        if s.blk_n > 0 && (mode != s.blk_mode || motion != s.blk_motion) {
+            self.flush_block();
+        }
+        let s = &mut self.state;
+        s.blk_mode = mode;
+        s.blk_motion = motion;
+        s.blk_n = sat_inc(s.blk_n);
+        s.blk_acc_n = s.acc_n;
+        s.blk_t_s += dt_s;
+        // Σ dt·C_E'B and Σ dt·C_E'B·diag(ω_m − b) (k's columns).
+        let c_e1_b = q_e1_b.to_rotation_matrix().into_inner();
+        let w_dt = s.last_w_m_rad_s * dt_s;
+        for j in 0..3 {
+            for i in 0..3 {
+                let cij = c_e1_b[(i, j)];
+                s.blk_c[(i, j)] += cij * dt_s;
+                s.blk_cw[(i, j)] += cij * w_dt[j];
+            }
+        }
+        s.blk_z.x -= corr.x;
+        s.blk_z.y -= corr.y;
+        if !(s.blk_t_s < T::lit(MOTION_BLOCK_S)) {
+            self.flush_block();
+        }
+        let s = &mut self.state;
         if !s.acc_initialized {
             s.acc_initialized = true;
             return status | Status::INITIALIZED;
         }
-        // Motion bias measurement: −c = dt·[LP{C_E'B}]_xy·e_b, once the low-pass has settled.
-        // (Not during a recovery: its corrections remove an attitude error, not a bias.)
-        if p.motion_bias_estimation && !s.rest && !recovering && s.acc_time_s > p.tau_acc_s {
-            let h0 = s.c_lp.row(0).transpose() * dt_s;
-            let h1 = s.c_lp.row(1).transpose() * dt_s;
+        status
+    }
+
+    /// Ends the motion block: the low-passes `LP{C_E'B}` and `LP{C_E'B·diag(ω_m − b)}` take
+    /// its mean inputs over its duration `T` (in the block's mode, as the specific force's
+    /// low-pass did per sample), then, for a block of motion samples, one update of the bias
+    /// and scale-factor errors with the block's summed corrections:
+    /// `Σ(−c) ≈ T·[LP{C_E'B}]_xy·e_b − T·[LP{C_E'B·diag(ω_m − b)}]_xy·e_k`, the sum over its
+    /// samples of the per-sample measurement (first order: the low-passes move by
+    /// `T/τ_acc` ≪ 1 within a block), with the noise of its duration (`σ²·T`, the information
+    /// per second of the per-sample form).
+    fn flush_block(&mut self) {
+        let p = &self.params;
+        let s = &mut self.state;
+        let t = s.blk_t_s;
+        let n = s.blk_n;
+        if n == 0 || !(t > T::zero()) {
+            return;
+        }
+        let inv_t = T::one() / t;
+        let c_mean = s.blk_c * inv_t;
+        let cw_mean = s.blk_cw * inv_t;
+        if s.blk_mode == BLOCK_STARTUP {
+            // The running mean of the samples so far (`blk_acc_n` of them at the block's end).
+            let f = T::lit_u32(n) / T::lit_u32(s.blk_acc_n.max(n));
+            s.c_lp += (c_mean - s.c_lp) * f;
+            s.cw_lp += (cw_mean - s.cw_lp) * f;
+        } else {
+            let tau = match s.blk_mode {
+                BLOCK_RECOVERY => p.tau_acc_recovery_s,
+                BLOCK_REST => p.tau_acc_rest_s,
+                _ => p.tau_acc_s,
+            };
+            let phi = self.coeffs.block_phi(t, tau);
+            butterworth_step(
+                s.c_lp.as_mut_slice(),
+                s.c_lp_rate.as_mut_slice(),
+                c_mean.as_slice(),
+                &phi,
+            );
+            butterworth_step(
+                s.cw_lp.as_mut_slice(),
+                s.cw_lp_rate.as_mut_slice(),
+                cw_mean.as_slice(),
+                &phi,
+            );
+        }
+        let row = |i: usize| {
+            let (c, w) = (s.c_lp.row(i), s.cw_lp.row(i));
+            Vec6::new(c[0], c[1], c[2], -w[0], -w[1], -w[2])
+        };
+        let g = [row(0), row(1)];
+        if s.blk_motion {
+            let (h0, h1) = (g[0] * t, g[1] * t);
             let sig = p.bias_sigma_motion_rad_s;
             // Loop-stability floor: the correction sees the drift through the low-pass (mean
             // delay τ_acc), so the bias loop must be slower than MOTION_LOOP_RATIO·τ_acc.
-            let ph0 = s.bias_p * h0;
-            let pmax = h0.dot(&ph0).max(h1.dot(&(s.bias_p * h1))) / (dt_s * dt_s);
-            let r_floor = dt_s * pmax * T::lit(MOTION_LOOP_RATIO) * p.tau_acc_s;
+            let p6 = joint_cov(s);
+            let ph0 = p6 * h0;
+            let pmax = h0.dot(&ph0).max(h1.dot(&(p6 * h1))) * inv_t * inv_t;
+            let r_floor = t * pmax * T::lit(MOTION_LOOP_RATIO) * p.tau_acc_s;
             // Both finite and ≥ 0: a comparison is `max` without its NaN handling.
-            let r_white = sig * sig * dt_s;
+            let r_white = sig * sig * t;
             let r = if r_floor > r_white { r_floor } else { r_white };
             // The measurement says nothing about the bias along the (low-passed) vertical; do
             // not let cross-covariances move that component (it is what drifts the 6D heading).
             let up = s.c_lp.row(2).transpose();
-            let n = norm(&up);
-            let keep = if n > T::lit(0.5) { Some(up / n) } else { None };
-            bias_update(
-                s,
-                &[h0, h1],
-                &[-corr.x, -corr.y],
-                r,
+            let nu = norm(&up);
+            let keep = if nu > T::lit(0.5) {
+                Some(up / nu)
+            } else {
+                None
+            };
+            let clip = (
                 p.bias_clip_rad_s,
-                keep,
-                Some(ph0),
+                p.gyr_scale_error_sigma * T::lit(GYR_SCALE_CLIP_SIGMAS),
             );
+            let z = [s.blk_z.x, s.blk_z.y];
+            bias_update(s, &[h0, h1], &z, r, clip, keep, Some(ph0));
         }
-        status
+        // The inclination's share of the rate error, with the covariance after the update.
+        let p6 = joint_cov(s);
+        s.unc.set_tilt_rate_error(&g, &p6, p.tau_acc_s);
+        s.blk_t_s = T::zero();
+        s.blk_n = 0;
+        s.blk_c = Mat3::zeros();
+        s.blk_cw = Mat3::zeros();
+        s.blk_z = Vec3::zeros();
     }
 
     /// Corrects the heading with one magnetometer sample (body frame, any unit); `dt_s` is the
@@ -967,45 +1096,59 @@ impl<T: Real> Robust<T> {
         if p.mag_bias_estimation && !s.rest && !recovering {
             // −Δδ = dt·[C_E'B]_z·e_b (the vertical row is heading-independent).
             let r_e1_b = (s.q_e1_i * s.q_i_b).to_rotation_matrix().into_inner();
-            let h = r_e1_b.row(2).transpose() * dt_s;
+            let c2 = r_e1_b.row(2).transpose();
+            let cw = c2.component_mul(&s.last_w_m_rad_s);
+            let h = Vec6::new(c2.x, c2.y, c2.z, -cw.x, -cw.y, -cw.z) * dt_s;
             let sig = p.bias_sigma_mag_rad_s;
-            bias_update(
-                s,
-                &[h],
-                &[-step],
-                sig * sig * dt_s,
+            let clip = (
                 p.bias_clip_rad_s,
-                None,
-                None,
+                p.gyr_scale_error_sigma * T::lit(GYR_SCALE_CLIP_SIGMAS),
             );
+            bias_update(s, &[h], &[-step], sig * sig * dt_s, clip, None, None);
         }
         status
     }
 }
 
-/// Sequential scalar Kalman updates of the bias with measurements `z_i = h_iᵀ·e_b + v`,
-/// `v ~ N(0, r)`, where `e_b` is the error of the bias estimate *before* this call. With
-/// `keep_axis = Some(u)` (unit) the gain is projected so that the component along `u` is not
-/// changed (in the spirit of observability-constrained filters, e.g. Hesch et al., *Consistency analysis and
-/// improvement of vision-aided inertial navigation*, IEEE T-RO 30(1), 2014, for the unobservable
-/// yaw of VINS), and the covariance follows by the Joseph form. `ph0`: `P·h₀` if the caller has
-/// formed it with the current `P` (the same product, so the same bits). Each call site has its
-/// own `N`, so inlining it duplicates no code.
+/// The joint covariance of the bias error and the scale-factor errors `(e_b, e_k)`.
+fn joint_cov<T: Real>(s: &RobustState<T>) -> Mat6<T> {
+    let mut m = Mat6::zeros();
+    m.fixed_view_mut::<3, 3>(0, 0).copy_from(&s.bias_p);
+    m.fixed_view_mut::<3, 3>(0, 3)
+        .copy_from(&s.gyr_scale_bias_cov);
+    m.fixed_view_mut::<3, 3>(3, 0)
+        .copy_from(&s.gyr_scale_bias_cov.transpose());
+    m.fixed_view_mut::<3, 3>(3, 3).copy_from(&s.gyr_scale_p);
+    m
+}
+
+/// Sequential scalar Kalman updates of the bias and the scale-factor error with measurements
+/// `z_i = h_iᵀ·(e_b, e_k) + v`, `v ~ N(0, r)`, where `(e_b, e_k)` is the error of the estimate
+/// *before* this call (`h_i = (h_b, 0)` for a measurement of the bias alone; with the
+/// scale-factor variance 0 the bias update is the 3-state one). With `keep_axis = Some(u)`
+/// (unit) the bias part of the gain is projected so that the bias component along `u` is not
+/// changed (in the spirit of observability-constrained filters, e.g. Hesch et al., *Consistency
+/// analysis and improvement of vision-aided inertial navigation*, IEEE T-RO 30(1), 2014, for the
+/// unobservable yaw of VINS), and the covariance follows by the Joseph form. `ph0`: `P·h₀` if
+/// the caller has formed it with the current `P` (the same product, so the same bits). `clip`:
+/// the bias's and `k`'s bounds. Each call site has its own `N`, so inlining it duplicates no
+/// code.
 #[inline(always)]
 fn bias_update<T: Real, const N: usize>(
     s: &mut RobustState<T>,
-    hs: &[Vec3<T>; N],
+    hs: &[Vec6<T>; N],
     zs: &[T; N],
     r: T,
-    clip: T,
+    clip: (T, T),
     keep_axis: Option<Vec3<T>>,
-    ph0: Option<Vec3<T>>,
+    ph0: Option<Vec6<T>>,
 ) {
-    let mut delta = Vec3::zeros();
+    let mut p = joint_cov(s);
+    let mut delta = Vec6::zeros();
     for (i, (h, z)) in hs.iter().zip(zs).enumerate() {
         let ph = match ph0 {
             Some(ph) if i == 0 => ph,
-            _ => s.bias_p * h,
+            _ => p * h,
         };
         let sv = h.dot(&ph) + r;
         if !(sv > T::zero() && sv.is_finite_val()) {
@@ -1016,57 +1159,86 @@ fn bias_update<T: Real, const N: usize>(
             None => {
                 let k = ph / sv;
                 delta += k * innov;
-                s.bias_p -= k * ph.transpose();
+                // The upper triangle of `P −= k·phᵀ` (symmetric; mirrored below).
+                for j in 0..6 {
+                    for i in 0..=j {
+                        p[(i, j)] -= k[i] * ph[j];
+                    }
+                }
             }
             Some(u) => {
-                // Gain projected off `u`; Joseph form, valid for any gain, expanded for the
-                // symmetric P (hᵀP = phᵀ) into a rank-2 update, three outer products instead of
-                // two 3×3 matrix products:
+                // Gain projected off `u` (its bias part); Joseph form, valid for any gain,
+                // expanded for the symmetric P (hᵀP = phᵀ) into a rank-2 update, three outer
+                // products instead of two matrix products:
                 // (I − k hᵀ) P (I − k hᵀ)ᵀ + r k kᵀ = P − k phᵀ − ph kᵀ + (hᵀph + r) k kᵀ.
-                let k0 = ph / sv;
-                let k = k0 - u * u.dot(&k0);
-                delta += k * innov;
-                // Entry by entry in the order of `P += k·kᵀ·sv − k·phᵀ − (k·phᵀ)ᵀ`.
+                let mut k = ph / sv;
+                let along = u.x * k[0] + u.y * k[1] + u.z * k[2];
                 for j in 0..3 {
-                    for i in 0..3 {
-                        s.bias_p[(i, j)] += k[i] * k[j] * sv - k[i] * ph[j] - k[j] * ph[i];
+                    k[j] -= u[j] * along;
+                }
+                delta += k * innov;
+                // Entry by entry in the order of `P += k·kᵀ·sv − k·phᵀ − (k·phᵀ)ᵀ`, the upper
+                // triangle (symmetric; mirrored below).
+                for j in 0..6 {
+                    for i in 0..=j {
+                        p[(i, j)] += k[i] * k[j] * sv - k[i] * ph[j] - k[j] * ph[i];
                     }
                 }
             }
         }
-    }
-    // P ← (P + Pᵀ)/2, the upper triangle mirrored.
-    for j in 0..3 {
-        for i in 0..=j {
-            let v = (s.bias_p[(i, j)] + s.bias_p[(j, i)]) * T::lit(0.5);
-            s.bias_p[(i, j)] = v;
-            s.bias_p[(j, i)] = v;
+        // The upper triangle mirrored (the updates keep only it; the next row's `P·h` reads
+        // the whole matrix).
+        for j in 0..6 {
+            for i in 0..j {
+                p[(j, i)] = p[(i, j)];
+            }
         }
     }
     for i in 0..3 {
-        if !(s.bias_p[(i, i)] > T::zero()) {
-            s.bias_p[(i, i)] = T::eps() * T::eps();
+        if !(p[(i, i)] > T::zero()) {
+            p[(i, i)] = T::eps() * T::eps();
         }
     }
-    let b = s.bias_rad_s + delta;
-    if vec_ok(&b) {
-        // `b` is finite and `clip > 0` (validated): plain comparisons give `max(−clip).min(clip)`
-        // without the NaN handling of `max`/`min`.
-        s.bias_rad_s = b.map(|x| {
-            if x < -clip {
-                -clip
-            } else if x > clip {
-                clip
-            } else {
-                x
+    for i in 3..6 {
+        if !(p[(i, i)] > T::zero()) {
+            // No scale-factor estimate (σ_k = 0), or its variance used up: nothing to move.
+            for j in 0..6 {
+                p[(i, j)] = T::zero();
+                p[(j, i)] = T::zero();
             }
-        });
+        }
+    }
+    s.bias_p = p.fixed_view::<3, 3>(0, 0).into_owned();
+    s.gyr_scale_bias_cov = p.fixed_view::<3, 3>(0, 3).into_owned();
+    s.gyr_scale_p = p.fixed_view::<3, 3>(3, 3).into_owned();
+    let (b_clip, k_clip) = clip;
+    let b = s.bias_rad_s + Vec3::new(delta[0], delta[1], delta[2]);
+    if vec_ok(&b) {
+        s.bias_rad_s = b.map(|x| clamp(x, b_clip));
+    }
+    let k = s.gyr_scale_error + Vec3::new(delta[3], delta[4], delta[5]);
+    if vec_ok(&k) {
+        s.gyr_scale_error = k.map(|x| clamp(x, k_clip));
     }
 }
 
-/// Keeps each variance at most `max` by scaling its row and column (`D·P·D` with `D` diagonal
-/// stays positive semi-definite).
-fn limit_covariance<T: Real>(p: &mut Mat3<T>, max: T) {
+/// `x` limited to `[−m, m]` for a finite `x` and `m ≥ 0` (validated): plain comparisons give
+/// `max(−m).min(m)` without the NaN handling of `max`/`min`.
+#[inline(always)]
+fn clamp<T: Real>(x: T, m: T) -> T {
+    if x < -m {
+        -m
+    } else if x > m {
+        m
+    } else {
+        x
+    }
+}
+
+/// Keeps each bias variance at most `max` by scaling its row and column, and the bias's
+/// covariance with the scale-factor error `cross` with it (`D·P·D` with `D` diagonal stays
+/// positive semi-definite).
+fn limit_covariance<T: Real>(p: &mut Mat3<T>, cross: &mut Mat3<T>, max: T) {
     for i in 0..3 {
         let v = p[(i, i)];
         if v > max {
@@ -1074,6 +1246,9 @@ fn limit_covariance<T: Real>(p: &mut Mat3<T>, max: T) {
             for j in 0..3 {
                 p[(i, j)] *= f;
                 p[(j, i)] *= f;
+            }
+            for j in 0..3 {
+                cross[(i, j)] *= f;
             }
         }
     }
@@ -1109,7 +1284,7 @@ impl<T: Real> OrientationFilter<T> for Robust<T> {
             return Status::DT_INVALID;
         }
         // One `dt` check for the three steps; the accelerometer step reuses the gyro step's
-        // `q_E'_B` and `u_Bᵀ·P·u_B` (nothing changes the attitude or `P` between them).
+        // `q_E'_B` (nothing changes the attitude or `P` between them).
         let (mut st, pre) = self.gyr_step(&sample.gyr_rad_s, sample.dt_s);
         if let Some(a) = &sample.acc_m_s2 {
             st |= self.acc_step(a, sample.dt_s, pre);
@@ -1159,6 +1334,9 @@ impl<T: Real> OrientationFilter<T> for Robust<T> {
 
     fn reset(&mut self) {
         self.coeffs = Coefficients::default();
-        self.state = RobustState::initial(self.params.bias_sigma_init_rad_s);
+        self.state = RobustState::initial(
+            self.params.bias_sigma_init_rad_s,
+            self.params.gyr_scale_error_sigma,
+        );
     }
 }

@@ -50,6 +50,13 @@ pub struct RobustParams<T> {
     /// Noise of the motion bias measurement (the inclination-correction rate averaged over 1 s),
     /// rad/s. Default 0.1°/s.
     pub bias_sigma_motion_rad_s: T,
+    /// Prior 1σ of the gyro's scale-factor error per body axis `k` (`ω_i = (1 + k_i)·(ω_m − b)_i`),
+    /// dimensionless, estimated in motion with the bias from the inclination correction (a rate
+    /// error proportional to the rate tilts the estimate as a bias does); each estimate is
+    /// clipped to ±5σ. 0 disables it (the filter before it). Default 0.002 (0.2 %, the
+    /// rate-proportional error of a calibrated MEMS gyro that the smoother's `gyr_scale_sigma`
+    /// assumes; docs/robust_filter.md compares 0.5 % and 1 %).
+    pub gyr_scale_error_sigma: T,
     /// Noise of the heading-based bias measurement (see `mag_bias_estimation`), rad/s.
     /// Default 0.2°/s.
     pub bias_sigma_mag_rad_s: T,
@@ -223,6 +230,7 @@ impl<T: Real> Default for RobustParams<T> {
             bias_rw_rad_s_sqrt_s: T::lit(0.003 * deg),
             bias_clip_rad_s: T::lit(2.0 * deg),
             bias_sigma_motion_rad_s: T::lit(0.1 * deg),
+            gyr_scale_error_sigma: T::lit(0.002),
             bias_sigma_mag_rad_s: T::lit(0.2 * deg),
             bias_sigma_rest_rad_s: T::lit(0.03 * deg),
             rest_th_gyr_rad_s: T::lit(2.0 * deg),
@@ -337,6 +345,14 @@ impl<T: Real> RobustParams<T> {
         }
         for (v, name) in fields {
             check_gt(name, v, 0.0, "finite and > 0")?;
+        }
+        let k = self.gyr_scale_error_sigma;
+        if !(k.is_finite_val() && k >= T::zero() && k <= T::lit(0.1)) {
+            return Err(ParamError::new(
+                "gyr_scale_error_sigma",
+                k.to_f64(),
+                "finite and within [0, 0.1]",
+            ));
         }
         Ok(())
     }

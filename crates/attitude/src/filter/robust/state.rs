@@ -34,6 +34,36 @@ pub struct RobustState<T: Real> {
     pub bias_rad_s: Vec3<T>,
     /// Covariance of the gyro bias estimate, (rad/s)².
     pub bias_p: Mat3<T>,
+    /// The gyro's scale-factor errors per body axis `k` (`ω_i = (1 + k_i)·(ω_m − b)_i`).
+    pub gyr_scale_error: Vec3<T>,
+    /// Covariance of `k`.
+    pub gyr_scale_p: Mat3<T>,
+    /// Covariance of the bias (rows) and `k` (columns), rad/s.
+    pub gyr_scale_bias_cov: Mat3<T>,
+    /// `LP{C_E'B·diag(ω_m − b)}`, low-passed as `c_lp` (the motion measurement's columns for
+    /// `k`), rad/s.
+    pub cw_lp: Mat3<T>,
+    /// Rate state of that low-pass.
+    pub cw_lp_rate: Mat3<T>,
+    /// The bias-corrected, unscaled rate of the last valid gyro sample `ω_m − b`, rad/s.
+    pub last_w_m_rad_s: Vec3<T>,
+    /// Motion block (the accelerometer samples since the last motion update, see
+    /// `MOTION_BLOCK_S`): its duration, s.
+    pub blk_t_s: T,
+    /// Its number of samples.
+    pub blk_n: u32,
+    /// `acc_n` at its last sample.
+    pub blk_acc_n: u32,
+    /// Its low-pass mode (0 start-up running mean, 1 motion, 2 rest, 3 recovery).
+    pub blk_mode: u32,
+    /// Its samples are motion-bias measurements.
+    pub blk_motion: bool,
+    /// `Σ dt·C_E'B` over the block, s.
+    pub blk_c: Mat3<T>,
+    /// `Σ dt·C_E'B·diag(ω_m − b)` over the block, rad.
+    pub blk_cw: Mat3<T>,
+    /// `Σ −c` over the block (x, y; the inclination corrections), rad.
+    pub blk_z: Vec3<T>,
     /// Low-pass gyro for rest detection, rad/s.
     pub rest_gyr_lp: Vec3<T>,
     /// Low-pass accelerometer for rest detection, m/s².
@@ -94,6 +124,8 @@ pub struct RobustState<T: Real> {
     pub acc_snap_lp_rate_i: Vec3<T>,
     /// The bias estimate when the current disagreement began, rad/s.
     pub acc_snap_bias_rad_s: Vec3<T>,
+    /// `k` at that time.
+    pub acc_snap_gyr_scale_error: Vec3<T>,
     /// Magnetometer part.
     pub mag: MagState<T>,
     /// Error variances of inclination and heading (the reported 1σ).
@@ -162,8 +194,8 @@ impl<T: Real> Default for MagState<T> {
 
 impl<T: Real> RobustState<T> {
     /// The state right after construction: identity attitude, zero bias with covariance
-    /// `σ_init²·I`, nothing initialized.
-    pub fn initial(bias_sigma_init_rad_s: T) -> Self {
+    /// `σ_init²·I`, zero scale-factor error with variance `σ_k²`, nothing initialized.
+    pub fn initial(bias_sigma_init_rad_s: T, gyr_scale_error_sigma: T) -> Self {
         let z = Vec3::zeros();
         Self {
             q_i_b: Quat::identity(),
@@ -178,6 +210,20 @@ impl<T: Real> RobustState<T> {
             acc_initialized: false,
             bias_rad_s: z,
             bias_p: Mat3::identity() * (bias_sigma_init_rad_s * bias_sigma_init_rad_s),
+            gyr_scale_error: z,
+            gyr_scale_p: Mat3::identity() * (gyr_scale_error_sigma * gyr_scale_error_sigma),
+            gyr_scale_bias_cov: Mat3::zeros(),
+            cw_lp: Mat3::zeros(),
+            cw_lp_rate: Mat3::zeros(),
+            last_w_m_rad_s: z,
+            blk_t_s: T::zero(),
+            blk_n: 0,
+            blk_acc_n: 0,
+            blk_mode: 0,
+            blk_motion: false,
+            blk_c: Mat3::zeros(),
+            blk_cw: Mat3::zeros(),
+            blk_z: z,
             rest_gyr_lp: z,
             rest_acc_lp: z,
             rest_gyr_n: 0,
@@ -207,6 +253,7 @@ impl<T: Real> RobustState<T> {
             acc_snap_lp_i: z,
             acc_snap_lp_rate_i: z,
             acc_snap_bias_rad_s: z,
+            acc_snap_gyr_scale_error: z,
             mag: MagState::default(),
             unc: super::uncertainty::Uncertainty::initial(),
         }
@@ -226,6 +273,17 @@ impl<T: Real> RobustState<T> {
             && self.c_lp_rate.iter().all(|c| c.is_finite_val())
             && v(&self.bias_rad_s)
             && self.bias_p.iter().all(|c| c.is_finite_val())
+            && v(&self.gyr_scale_error)
+            && self.gyr_scale_p.iter().all(|c| c.is_finite_val())
+            && self.gyr_scale_bias_cov.iter().all(|c| c.is_finite_val())
+            && self.cw_lp.iter().all(|c| c.is_finite_val())
+            && self.cw_lp_rate.iter().all(|c| c.is_finite_val())
+            && v(&self.last_w_m_rad_s)
+            && self.blk_t_s.is_finite_val()
+            && self.blk_c.iter().all(|c| c.is_finite_val())
+            && self.blk_cw.iter().all(|c| c.is_finite_val())
+            && v(&self.blk_z)
+            && v(&self.acc_snap_gyr_scale_error)
             && v(&self.rest_gyr_lp)
             && v(&self.rest_acc_lp)
             && self.rest_time_s.is_finite_val()

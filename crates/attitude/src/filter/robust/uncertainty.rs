@@ -15,18 +15,30 @@
 //! (scale factor, misalignment), `k = dt/τ_acc` (the low-pass's DC delay; `τ_acc_rest` at rest) and
 //! `r = (|f_I − LP(f_I)|/g)²·2τ_c/dt`, the linear acceleration left in the specific force, seen as a
 //! disturbance of correlation time `τ_c` (white-equivalent density `2σ²τ_c`, so `r·dt` does not
-//! depend on the rate). A residual gyro bias `e_b` tilts the estimate by `τ_acc·e_b` in steady
-//! state, so the reported variance adds `τ_acc²·(P_b,x + P_b,y)` (the horizontal bias variance in
-//! `E'`) and a floor for the accelerometer's own misalignment.
+//! depend on the rate). A residual rate error `e_ω = e_b − diag(ω_m − b)·e_k` (the bias error
+//! `e_b` and the scale-factor error `e_k` of the filter's estimates) tilts the estimate by
+//! `τ_acc·LP{C_E'B·e_ω}` in steady state, the same low-pass of the rotated rate error that the
+//! motion bias measurement sees; its variance is `τ_acc²·Σ_i g_iᵀ·P₆·g_i` over the two horizontal
+//! rows `g_i = (LP{C_E'B}_i, −LP{C_E'B·diag(ω_m − b)}_i)` (`P₆` the joint covariance of
+//! `(e_b, e_k)`), formed once per motion block. At rest (`ω = 0`, `LP{C}` the rotation) this is
+//! `τ_acc²·(P_b,x + P_b,y)` in `E'`; in rotation the low-pass averages the rotated bias error
+//! down, and a back-and-forth rotation averages the scale-factor term out. A floor adds the
+//! accelerometer's own misalignment.
 //!
 //! Heading: the same random walk (`q`), and the vertical bias error, which turns the heading at
 //! `e_b,z` (its 1σ effect grows linearly in time, `σ_h,b += σ_b,z·dt`, so without a magnetometer the
 //! heading σ grows without bound); an accepted magnetometer sample corrects both with the
-//! heading gain `k = 1 − exp(−dt/τ_mag)` against the noise `r = σ_ψ²·2τ_ψ/dt`.
+//! heading gain `k = 1 − exp(−dt/τ_mag)` against the noise `r = σ_ψ²·2τ_ψ/dt`. The scale-factor
+//! error turns the heading by `u_Bᵀ·diag(ω_m − b)·e_k` per second: its effect is `J·e_k` with the
+//! signed sensitivity `J = ∫ u_B∘(ω_m − b) dt` (rad per unit of `e_k`; a turn and its return
+//! cancel, a full turn about one axis adds 2π), decayed by the magnetometer gain like the rest,
+//! and its variance `Jᵀ·P_kk·J` ([`Uncertainty::sigma_heading_with_scale_rad`]; the bias–scale
+//! cross-covariance is left out of the heading, which keeps the two terms separately bounded).
 //!
 //! The constants below are properties of the sensors and of the motion, one set for every log;
 //! their calibration on BROAD is in `docs/accuracy.md`.
 
+use super::{Mat6, Vec6};
 use crate::{Mat3, Real, Vec3};
 
 /// Gyro white noise used by the uncertainty model, rad/s/√Hz (0.05 °/s/√Hz: MEMS noise plus the
@@ -50,15 +62,19 @@ const G_M_S2: f64 = 9.81;
 /// Error variances of the inclination and heading (see the [module documentation](self)).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct Uncertainty<T> {
+pub struct Uncertainty<T: Real> {
     /// Variance of the inclination error from noise, sum of both horizontal axes, rad².
     pub tilt_var_rad2: T,
     /// Variance of the heading error from noise, rad².
     pub heading_var_rad2: T,
     /// 1σ of the heading error from the vertical bias error, rad.
     pub heading_bias_rad: T,
-    /// Horizontal bias variance in `E'` times `τ_acc²`, rad² (updated with the accelerometer).
+    /// Variance of the inclination error from the bias and scale-factor errors,
+    /// `τ_acc²·Σ_i g_iᵀ·P₆·g_i`, rad² (updated once per motion block).
     pub tilt_bias_var_rad2: T,
+    /// Sensitivity of the heading error to the gyro's scale-factor error per body axis,
+    /// `J = ∫ u_B∘(ω_m − b) dt`, rad per unit (decayed by the magnetometer's corrections).
+    pub heading_k_sens: Vec3<T>,
 }
 
 /// `x.min(m)` for a non-NaN `m` (also for a NaN `x`: then `m`), by one comparison instead of
@@ -72,20 +88,6 @@ fn cap<T: Real>(x: T, m: T) -> T {
     }
 }
 
-/// The horizontal bias variance in `E'`, `P_b,x + P_b,y` of `C·P·Cᵀ` (`C = C_E'B`), (rad/s)²,
-/// from the vertical one: the rows `c₀, c₁, c₂` of `C` are orthonormal, so
-/// `c₀c₀ᵀ + c₁c₁ᵀ = I − c₂c₂ᵀ` and `c₀ᵀPc₀ + c₁ᵀPc₁ = tr P − c₂ᵀPc₂`, with `c₂ = u_B` the vertical
-/// in the body frame (one quadratic form instead of three). Not below zero (rounding).
-#[inline]
-pub fn horizontal_bias_var<T: Real>(bias_p: &Mat3<T>, vertical_var: T) -> T {
-    let h = bias_p[(0, 0)] + bias_p[(1, 1)] + bias_p[(2, 2)] - vertical_var;
-    if h > T::zero() {
-        h
-    } else {
-        T::zero()
-    }
-}
-
 impl<T: Real> Uncertainty<T> {
     /// Before any sample: the inclination is unknown (1 rad², replaced by the first
     /// accelerometer sample's); the heading is measured from the start heading until a
@@ -96,6 +98,7 @@ impl<T: Real> Uncertainty<T> {
             heading_var_rad2: T::zero(),
             heading_bias_rad: T::zero(),
             tilt_bias_var_rad2: T::zero(),
+            heading_k_sens: Vec3::zeros(),
         }
     }
 
@@ -106,8 +109,7 @@ impl<T: Real> Uncertainty<T> {
     }
 
     /// [`Self::predict`] with the vertical bias variance `u_Bᵀ·P·u_B` ((rad/s)², `u_B` the
-    /// vertical in the body frame) already formed (the filter reuses it for
-    /// [`horizontal_bias_var`]).
+    /// vertical in the body frame) already formed.
     pub fn predict_with_vertical_var(&mut self, rate_rad_s: T, dt_s: T, vertical_var: T) {
         let sr = T::lit(GYR_SCALE_SIGMA) * rate_rad_s;
         let s2 = T::lit(GYR_NOISE_RAD_S_SQRT_HZ * GYR_NOISE_RAD_S_SQRT_HZ);
@@ -118,16 +120,32 @@ impl<T: Real> Uncertainty<T> {
         self.heading_bias_rad = cap(self.heading_bias_rad + bz * dt_s, T::lit(100.0));
     }
 
-    /// Accelerometer step with gain `k = dt/τ`, the linear-acceleration residual `resid_m_s2`
-    /// (`|f_I − LP(f_I)|`), the horizontal bias variance in `E'` (`P_b,x + P_b,y` of
-    /// `C_E'B·P·C_E'Bᵀ`, (rad/s)²) and `τ_acc`.
-    pub fn correct_tilt(&mut self, k: T, resid_m_s2: T, dt_s: T, bias_var_h: T, tau_s: T) {
+    /// Gyro step of the scale-factor sensitivity of the heading: `J += u_B∘(ω_m − b)·dt`
+    /// (`uw_dt_rad`, rad). Finite without a clamp: each step is below `max_gyr_rad_s·max_dt_s`
+    /// (the filter's input checks), so `J` and `Jᵀ·P_kk·J` stay finite for more than 10¹⁵
+    /// samples even in `f32`.
+    pub fn predict_scale(&mut self, uw_dt_rad: &Vec3<T>) {
+        self.heading_k_sens += uw_dt_rad;
+    }
+
+    /// Accelerometer step with gain `k = dt/τ` and the linear-acceleration residual
+    /// `resid_m_s2` (`|f_I − LP(f_I)|`).
+    pub fn correct_tilt(&mut self, k: T, resid_m_s2: T, dt_s: T) {
         let a = resid_m_s2 / T::lit(G_M_S2);
         let r = a * a * T::lit(2.0 * ACC_DISTURBANCE_TAU_S) / dt_s;
         let k = k.min(T::one());
         let one_k = T::one() - k;
         self.tilt_var_rad2 = one_k * one_k * self.tilt_var_rad2 + k * k * r;
-        self.tilt_bias_var_rad2 = bias_var_h * tau_s * tau_s;
+    }
+
+    /// The inclination variance of the rate error, from the horizontal rows `g` of the motion
+    /// measurement (`(LP{C_E'B}_i, −LP{C_E'B·diag(ω_m − b)}_i)`, per unit time), the joint
+    /// covariance `p6` of the bias and scale-factor errors and `τ_acc`:
+    /// `τ_acc²·Σ_i g_iᵀ·P₆·g_i`.
+    pub fn set_tilt_rate_error(&mut self, g: &[Vec6<T>; 2], p6: &Mat6<T>, tau_s: T) {
+        let v = g[0].dot(&(p6 * g[0])) + g[1].dot(&(p6 * g[1]));
+        let v = if v > T::zero() { v } else { T::zero() };
+        self.tilt_bias_var_rad2 = cap(v * tau_s * tau_s, T::lit(10.0));
     }
 
     /// Magnetometer step with the heading gain `k`.
@@ -138,12 +156,14 @@ impl<T: Real> Uncertainty<T> {
         let one_k = T::one() - k;
         self.heading_var_rad2 = one_k * one_k * self.heading_var_rad2 + k * k * r;
         self.heading_bias_rad *= one_k;
+        self.heading_k_sens *= one_k;
     }
 
     /// The heading was set from the magnetometer (start-up): its error is the magnetometer's.
     pub fn init_heading(&mut self) {
         self.heading_var_rad2 = T::lit(MAG_HEADING_SIGMA_RAD * MAG_HEADING_SIGMA_RAD);
         self.heading_bias_rad = T::zero();
+        self.heading_k_sens = Vec3::zeros();
     }
 
     /// 1σ of the inclination error (RMS of the horizontal error), rad.
@@ -152,9 +172,19 @@ impl<T: Real> Uncertainty<T> {
             .sqrt_ieee()
     }
 
-    /// 1σ of the heading error, rad.
+    /// 1σ of the heading error from noise and the bias error, rad (without the scale factor's
+    /// term: see [`Self::sigma_heading_with_scale_rad`]).
     pub fn sigma_heading_rad(&self) -> T {
         (self.heading_var_rad2 + self.heading_bias_rad * self.heading_bias_rad).sqrt_ieee()
+    }
+
+    /// 1σ of the heading error, rad, with the scale-factor term `Jᵀ·P_kk·J` (`p_kk` the
+    /// covariance of the scale-factor error).
+    pub fn sigma_heading_with_scale_rad(&self, p_kk: &Mat3<T>) -> T {
+        let j = &self.heading_k_sens;
+        let v = j.dot(&(p_kk * j));
+        let v = if v > T::zero() { v } else { T::zero() };
+        (self.heading_var_rad2 + self.heading_bias_rad * self.heading_bias_rad + v).sqrt_ieee()
     }
 
     /// All values finite.
@@ -163,5 +193,6 @@ impl<T: Real> Uncertainty<T> {
             && self.heading_var_rad2.is_finite_val()
             && self.heading_bias_rad.is_finite_val()
             && self.tilt_bias_var_rad2.is_finite_val()
+            && self.heading_k_sens.iter().all(|x| x.is_finite_val())
     }
 }
