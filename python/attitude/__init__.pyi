@@ -84,6 +84,9 @@ class Robust(_Filter):
     @property
     def gyr_scale_error(self) -> tuple[FloatArray, FloatArray]:
         """The gyro's scale-factor error per body axis and its 1σ, dimensionless, (3,) each."""
+    @property
+    def mag_delay_s(self) -> float:
+        """The magnetometer latency in use, s (online estimate; mag_delay_sigma_s=0: mag_delay_s)."""
 
 class Status(enum.IntFlag):
     GYR_USED = 1 << 0

@@ -495,7 +495,8 @@ filter_class!(
         "accelerometer low-pass in an almost-inertial frame, heading-only magnetometer correction\n",
         "with disturbance rejection (docs/robust_filter.md). Attitude q_nav_body (ENU).\n\n",
         "Keywords (the Rust names and units of attitude::filter::robust::RobustParams), e.g.\n",
-        "tau_acc_s (s, default 3.0), tau_mag_s (s, 9.0), mag_delay_s (s, 0.0),\n",
+        "tau_acc_s (s, default 3.0), tau_mag_s (s, 9.0), mag_delay_s (s, 0.0: the prior of the online\n",
+        "latency estimate), mag_delay_sigma_s (s, 0.01; 0 keeps mag_delay_s fixed),\n",
         "bias_sigma_init_rad_s, rest_th_gyr_rad_s, mag_dist_rejection (True), max_dt_s (s, 1.0).\n",
         "Common keywords (attitude::filter::CommonParams, shared by every filter): use_mag (True),\n",
         "declination_rad (0.0), gravity_m_s2 (9.81), acc_rejection_m_s2 (None: off),\n",
@@ -529,6 +530,14 @@ filter_class!(
             let v = |x: attitude::Vec3<_>| Array1::from_vec(x.iter().copied().collect()).into_pyarray(py).into_any();
             (v(k), v(sd))
         })
+    }
+
+    /// The magnetometer latency that the compensation uses, s: the online estimate
+    /// (`mag_delay_sigma_s > 0`, the default; the prior `mag_delay_s` until the first one), else
+    /// `mag_delay_s`.
+    #[getter]
+    fn mag_delay_s(&self) -> f64 {
+        on!(&self.inner, f => attitude::Real::to_f64(f.mag_delay_s()))
     }
 
     /// The covariance of the bias estimate, (rad/s)², shape (3, 3).

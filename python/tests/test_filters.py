@@ -179,6 +179,30 @@ def test_robust_gyr_scale_error():
     assert np.all(off.gyr_scale_error[0] == 0) and np.all(off.gyr_scale_error[1] == 0)
 
 
+def test_robust_mag_delay_estimate():
+    # A one-way turn about a tilted axis with the field 12 ms late: the online estimate finds it.
+    n, dt, d = 24000, 0.005, 0.012
+    t = np.arange(n) * dt
+    axis = np.array([0.3, -0.2, 0.93]) / np.linalg.norm([0.3, -0.2, 0.93])
+    theta = lambda s: 0.8 * s + 2.0 * np.sin(0.7 * s) + 1.5 * np.sin(0.31 * s)
+    rate = 0.8 + 1.4 * np.cos(0.7 * t) + 0.465 * np.cos(0.31 * t)
+
+    def body(v, ang):  # R(axis, ang)ᵀ·v (Rodrigues), the nav vector in the body frame
+        c, s = np.cos(ang)[:, None], np.sin(ang)[:, None]
+        return v * c - np.cross(axis, v) * s + np.outer(1 - c[:, 0], axis) * (axis @ v)
+
+    gyr = np.outer(rate, axis)
+    acc = body(np.array([0.0, 0.0, 9.81]), theta(t))
+    mag = body(np.array([0.0, 20.0, -40.0]), theta(t - d))
+    f = attitude.Robust()
+    assert f.mag_delay_s == 0.0  # the prior until the first estimate
+    f.update_batch(gyr, acc, mag, dt=dt)
+    assert abs(f.mag_delay_s - d) < 0.5e-3, f.mag_delay_s
+    fixed = attitude.Robust(mag_delay_sigma_s=0.0, mag_delay_s=0.004)
+    fixed.update_batch(gyr, acc, mag, dt=dt)
+    assert fixed.mag_delay_s == 0.004
+
+
 def test_status_names():
     S = attitude.Status
     assert S.GYR_USED == 1 and S.RECOVERING == 1 << 15

@@ -108,7 +108,7 @@ fn metric(tr: &Trial, est: &[Quat<f64>]) -> [f64; 4] {
 fn run_online<T: Real>(samples: &[ImuSample<f64>], p: RobustParams<T>) -> Vec<Quat<f64>> {
     let mut f = Robust::<T>::new(p).expect("params");
     let c = |v: &Vec3<f64>| v.map(T::lit);
-    samples
+    let out = samples
         .iter()
         .map(|s| {
             f.update(&ImuSample {
@@ -120,7 +120,17 @@ fn run_online<T: Real>(samples: &[ImuSample<f64>], p: RobustParams<T>) -> Vec<Qu
             let q = f.attitude();
             attitude::rotation::quat_from_wxyz([q.w, q.i, q.j, q.k].map(|x| x.to_f64()))
         })
-        .collect()
+        .collect();
+    let st = f.state();
+    if samples.iter().any(|s| s.mag.is_some()) && st.mag_delay.n > T::zero() {
+        ONLINE_MAG_DELAYS.with(|v| v.borrow_mut().push(st.mag_delay.delay_s.to_f64()));
+    }
+    out
+}
+
+thread_local! {
+    /// The online filter's final magnetometer-latency estimate per 9D trial, s.
+    static ONLINE_MAG_DELAYS: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 /// An estimate file's attitudes (identity where a row has none).
@@ -164,6 +174,7 @@ fn set_param(p: &mut RobustParams<f64>, kv: &str) {
         "rest_min_time_s" => p.rest_min_time_s = x,
         "mag_dist_rejection" => p.mag_dist_rejection = b,
         "mag_delay_s" => p.mag_delay_s = x,
+        "mag_delay_sigma_s" => p.mag_delay_sigma_s = x,
         "mag_norm_th" => p.mag_norm_th = x,
         "mag_dip_th_deg" => p.mag_dip_th_rad = deg,
         "mag_new_time_s" => p.mag_new_time_s = x,
@@ -302,18 +313,20 @@ fn main() {
         );
     }
     println!();
-    MAG_DELAYS.with(|v| {
+    let print_delays = |label: &str, v: &std::cell::RefCell<Vec<f64>>| {
         let mut v = v.borrow().clone();
         if !v.is_empty() {
             v.sort_by(f64::total_cmp);
             println!(
-                "offline: magnetometer latency estimated per trial from the IMU data: median {:.2} ms (min {:.2}, max {:.2})",
+                "{label}: magnetometer latency estimated per trial from the IMU data: median {:.2} ms (min {:.2}, max {:.2})",
                 v[v.len() / 2] * 1e3,
                 v[0] * 1e3,
                 v[v.len() - 1] * 1e3
             );
         }
-    });
+    };
+    ONLINE_MAG_DELAYS.with(|v| print_delays("online (at each trial's end)", v));
+    MAG_DELAYS.with(|v| print_delays("offline", v));
     TIMING.with(|c| {
         let c = c.borrow();
         if c.1 > 0 {

@@ -108,13 +108,13 @@
 #define ATT_OBJECT_ALIGN 8
 
 // Version of the saved-state byte format (bytes 4-5 of a saved state, little-endian).
-#define ATT_STATE_VERSION 5
+#define ATT_STATE_VERSION 6
 
 // Size of `AttRobustF32`, bytes.
-#define ATT_ROBUST_F32_SIZE 1152
+#define ATT_ROBUST_F32_SIZE 1280
 
 // Size of `AttRobustF64`, bytes.
-#define ATT_ROBUST_F64_SIZE 2240
+#define ATT_ROBUST_F64_SIZE 2432
 
 // Size of `AttMahonyF32`, bytes.
 #define ATT_MAHONY_F32_SIZE 192
@@ -135,10 +135,10 @@
 #define ATT_INTEGRATOR_F64_SIZE 256
 
 // Bytes of a saved `AttRobustF32` state.
-#define ATT_ROBUST_F32_STATE_SIZE 753
+#define ATT_ROBUST_F32_STATE_SIZE 865
 
 // Bytes of a saved `AttRobustF64` state.
-#define ATT_ROBUST_F64_STATE_SIZE 1449
+#define ATT_ROBUST_F64_STATE_SIZE 1665
 
 // Bytes of a saved `AttMahonyF32` state.
 #define ATT_MAHONY_F32_STATE_SIZE 58
@@ -239,6 +239,9 @@ typedef struct AttRobustSettings_f32 {
   float tau_mag_s;
   // Magnetometer latency behind the gyro, s (|d| ≤ 1). Default 0.
   float mag_delay_s;
+  // Prior 1σ of the magnetometer latency, s: > 0 estimates the latency online with
+  // `mag_delay_s` as the prior mean; 0 keeps `mag_delay_s` fixed. Default 0.01.
+  float mag_delay_sigma_s;
   // Estimate the gyro bias while moving (from the accelerometer). Default `true`.
   bool motion_bias_estimation;
   // Estimate the gyro bias at rest. Default `true`.
@@ -272,7 +275,7 @@ typedef struct AttRobustSettings_f32 AttRobustSettingsF32;
 // The robust filter, single precision (caller-allocated; initialize with `att_robust_f32_init`).
 typedef struct AttRobustF32 {
   // Opaque storage.
-  uint64_t opaque[144];
+  uint64_t opaque[160];
 } AttRobustF32;
 
 // Full-scale ranges of the sensors, per axis; a reading at or beyond 0.999 × full scale counts
@@ -322,6 +325,9 @@ typedef struct AttRobustSettings_f64 {
   double tau_mag_s;
   // Magnetometer latency behind the gyro, s (|d| ≤ 1). Default 0.
   double mag_delay_s;
+  // Prior 1σ of the magnetometer latency, s: > 0 estimates the latency online with
+  // `mag_delay_s` as the prior mean; 0 keeps `mag_delay_s` fixed. Default 0.01.
+  double mag_delay_sigma_s;
   // Estimate the gyro bias while moving (from the accelerometer). Default `true`.
   bool motion_bias_estimation;
   // Estimate the gyro bias at rest. Default `true`.
@@ -355,7 +361,7 @@ typedef struct AttRobustSettings_f64 AttRobustSettingsF64;
 // The robust filter, double precision.
 typedef struct AttRobustF64 {
   // Opaque storage.
-  uint64_t opaque[280];
+  uint64_t opaque[304];
 } AttRobustF64;
 
 // Settings of Mahony's PI complementary filter (the seed's).

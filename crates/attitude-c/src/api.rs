@@ -91,12 +91,12 @@ const _: () = {
 /// Alignment of every object type, bytes (they are arrays of `uint64_t`).
 pub const ATT_OBJECT_ALIGN: usize = 8;
 /// Version of the saved-state byte format (bytes 4-5 of a saved state, little-endian).
-pub const ATT_STATE_VERSION: u16 = 5;
+pub const ATT_STATE_VERSION: u16 = 6;
 
 /// Size of `AttRobustF32`, bytes.
-pub const ATT_ROBUST_F32_SIZE: usize = 1152;
+pub const ATT_ROBUST_F32_SIZE: usize = 1280;
 /// Size of `AttRobustF64`, bytes.
-pub const ATT_ROBUST_F64_SIZE: usize = 2240;
+pub const ATT_ROBUST_F64_SIZE: usize = 2432;
 /// Size of `AttMahonyF32`, bytes.
 pub const ATT_MAHONY_F32_SIZE: usize = 192;
 /// Size of `AttMahonyF64`, bytes.
@@ -111,9 +111,9 @@ pub const ATT_INTEGRATOR_F32_SIZE: usize = 256;
 pub const ATT_INTEGRATOR_F64_SIZE: usize = 256;
 
 /// Bytes of a saved `AttRobustF32` state.
-pub const ATT_ROBUST_F32_STATE_SIZE: usize = 753;
+pub const ATT_ROBUST_F32_STATE_SIZE: usize = 865;
 /// Bytes of a saved `AttRobustF64` state.
-pub const ATT_ROBUST_F64_STATE_SIZE: usize = 1449;
+pub const ATT_ROBUST_F64_STATE_SIZE: usize = 1665;
 /// Bytes of a saved `AttMahonyF32` state.
 pub const ATT_MAHONY_F32_STATE_SIZE: usize = 58;
 /// Bytes of a saved `AttMahonyF64` state.
@@ -127,13 +127,13 @@ pub const ATT_MADGWICK_F64_STATE_SIZE: usize = 82;
 #[repr(C)]
 pub struct AttRobustF32 {
     /// Opaque storage.
-    pub opaque: [u64; 144],
+    pub opaque: [u64; 160],
 }
 /// The robust filter, double precision.
 #[repr(C)]
 pub struct AttRobustF64 {
     /// Opaque storage.
-    pub opaque: [u64; 280],
+    pub opaque: [u64; 304],
 }
 /// Mahony's filter, single precision.
 #[repr(C)]

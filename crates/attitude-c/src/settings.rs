@@ -73,6 +73,9 @@ pub struct AttRobustSettings<T> {
     pub tau_mag_s: T,
     /// Magnetometer latency behind the gyro, s (|d| ≤ 1). Default 0.
     pub mag_delay_s: T,
+    /// Prior 1σ of the magnetometer latency, s: > 0 estimates the latency online with
+    /// `mag_delay_s` as the prior mean; 0 keeps `mag_delay_s` fixed. Default 0.01.
+    pub mag_delay_sigma_s: T,
     /// Estimate the gyro bias while moving (from the accelerometer). Default `true`.
     pub motion_bias_estimation: bool,
     /// Estimate the gyro bias at rest. Default `true`.
@@ -221,6 +224,7 @@ pub(crate) fn default_robust<T: Real>() -> AttRobustSettings<T> {
         tau_acc_s: p.tau_acc_s,
         tau_mag_s: p.tau_mag_s,
         mag_delay_s: p.mag_delay_s,
+        mag_delay_sigma_s: p.mag_delay_sigma_s,
         motion_bias_estimation: p.motion_bias_estimation,
         rest_bias_estimation: p.rest_bias_estimation,
         mag_dist_rejection: p.mag_dist_rejection,
@@ -241,6 +245,7 @@ pub(crate) fn robust_params<T: Real>(s: &AttRobustSettings<T>) -> Option<RobustP
         tau_acc_s: s.tau_acc_s,
         tau_mag_s: s.tau_mag_s,
         mag_delay_s: s.mag_delay_s,
+        mag_delay_sigma_s: s.mag_delay_sigma_s,
         motion_bias_estimation: s.motion_bias_estimation,
         rest_bias_estimation: s.rest_bias_estimation,
         mag_dist_rejection: s.mag_dist_rejection,

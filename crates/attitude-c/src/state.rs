@@ -174,6 +174,7 @@ impl<T: Real> SavedState<T> for RobustState<T> {
             acc_snap_gyr_scale_error,
             mag,
             unc,
+            mag_delay,
         } = self;
         v.quat(q_i_b);
         v.quat(q_e1_i);
@@ -268,6 +269,37 @@ impl<T: Real> SavedState<T> for RobustState<T> {
         v.real(&mut unc.heading_bias_rad);
         v.real(&mut unc.tilt_bias_var_rad2);
         vec3(v, &mut unc.heading_k_sens);
+        let attitude::filter::robust::mag_delay::MagDelay {
+            delay_s,
+            blk_t_s,
+            blk_m,
+            blk_w,
+            prev_m,
+            prev_w,
+            prev_t_s,
+            prev_n,
+            sxy,
+            sxx,
+            syy,
+            n,
+            blocks,
+        } = mag_delay;
+        v.real(delay_s);
+        v.real(blk_t_s);
+        vec3(v, blk_m);
+        vec3(v, blk_w);
+        for x in prev_m.iter_mut().chain(prev_w.iter_mut()) {
+            vec3(v, x);
+        }
+        for x in prev_t_s.iter_mut() {
+            v.real(x);
+        }
+        v.count(prev_n);
+        v.real(sxy);
+        v.real(sxx);
+        v.real(syy);
+        v.real(n);
+        v.count(blocks);
     }
 }
 

@@ -225,6 +225,86 @@ fn heading_sigma_counts_the_scale_factor_for_turns_not_for_oscillation() {
     assert!(term < 0.05 * 38.0 * sigma_k, "{term}");
 }
 
+/// The magnetometer latency estimated online (`mag_delay_sigma_s > 0`, the default) from a
+/// field that lags the gyro by exactly `d`: a rotation about one fixed, tilted axis with an
+/// angle `θ(t)` of a steady turn and two sines, so the gyro's sample `θ̇(t)·a` and the delayed field
+/// `q(t − d)⁻¹·m_N` are closed-form at every time stamp. The estimate must find `d` and, against
+/// the latency left uncompensated (`mag_delay_sigma_s = 0`), cut the attitude error.
+#[test]
+fn mag_latency_is_estimated_online() {
+    let d_true = 0.012;
+    let axis = Vec3::new(0.3, -0.2, 0.93).normalize();
+    // A one-way turn with two sines on it (a back-and-forth turn would average the lag out).
+    let theta = |t: f64| 0.8 * t + 2.0 * (0.7 * t).sin() + 1.5 * (0.31 * t).sin();
+    let theta_dot = |t: f64| 0.8 + 1.4 * (0.7 * t).cos() + 0.465 * (0.31 * t).cos();
+    let q_at = |t: f64| quat_from_rotvec(&(axis * theta(t)));
+    let run = |sigma: f64| {
+        let mut f = Robust::new(RobustParams {
+            mag_delay_sigma_s: sigma,
+            ..RobustParams::default()
+        })
+        .unwrap();
+        let dt = 0.005;
+        let (mut se, mut n) = (0.0, 0);
+        for k in 0..(120.0 / dt) as usize {
+            let t = k as f64 * dt;
+            let q = q_at(t);
+            let (acc, _) = readings(&q);
+            let (_, mag) = readings(&q_at(t - d_true));
+            f.update(&ImuSample {
+                dt_s: dt,
+                gyr_rad_s: axis * theta_dot(t),
+                acc_m_s2: Some(acc),
+                mag: Some(mag),
+            });
+            if t > 60.0 {
+                let e = error_angle(&f.attitude(), &q);
+                se += e * e;
+                n += 1;
+            }
+        }
+        ((se / n as f64).sqrt(), f.mag_delay_s(), f.state())
+    };
+    let (rms_on, d_est, st) = run(0.01);
+    let (rms_off, d_off, _) = run(0.0);
+    println!(
+        "latency: true {:.2} ms, estimated {:.3} ms ({:.0} blocks); attitude RMS after 60 s {:.3}° (fixed at 0: {:.3}°)",
+        d_true * 1e3,
+        d_est * 1e3,
+        st.mag_delay.n,
+        rms_on / DEG,
+        rms_off / DEG
+    );
+    assert_eq!(d_off, 0.0, "σ = 0 keeps mag_delay_s");
+    assert!((d_est - d_true).abs() < 0.5e-3, "{d_est} vs {d_true}");
+    assert!(rms_on < 0.5 * rms_off, "{rms_on} vs {rms_off}");
+}
+
+/// A field that turns with the body (a magnet on the board: `ṁ = 0`, the model's `ṁ = −ω × m`
+/// fails everywhere) and a spin faster than the central differences allow: the estimate stays
+/// finite and within its clip `d₀ ± 5σ₀`.
+#[test]
+fn mag_latency_estimate_stays_bounded_on_a_body_fixed_field() {
+    let mut f = Robust::new(RobustParams::default()).unwrap();
+    let dt = 0.01;
+    let axis = Vec3::new(0.0, 0.6, 0.8);
+    for k in 0..(60.0 / dt) as usize {
+        let t = k as f64 * dt;
+        let rate = 3.0 * (0.5 * t).sin() + if t > 40.0 { 30.0 } else { 0.0 };
+        let q = quat_from_rotvec(&(axis * (6.0 * (1.0 - (0.5 * t).cos()))));
+        let (acc, _) = readings(&q);
+        f.update(&ImuSample {
+            dt_s: dt,
+            gyr_rad_s: axis * rate,
+            acc_m_s2: Some(acc),
+            mag: Some(Vec3::new(0.2, 0.1, -0.4)),
+        });
+        let d = f.mag_delay_s();
+        assert!(d.is_finite() && d.abs() <= 0.05 + 1e-12, "t = {t}: {d}");
+    }
+    assert!(f.state().is_finite());
+}
+
 fn to64<T: Real>(q: &Quat<T>) -> Quat<f64> {
     attitude::rotation::quat_from_wxyz(attitude::rotation::quat_to_wxyz(q).map(|c| c.to_f64()))
 }
@@ -747,6 +827,7 @@ fn magnetometer_latency_is_estimated_and_compensated() {
     let heading_rms = |delay: f64| {
         let p = RobustParams {
             mag_delay_s: delay,
+            mag_delay_sigma_s: 0.0, // the fixed compensation (the online estimate has its test)
             ..RobustParams::default()
         };
         let mut f = Robust::new(p).unwrap();

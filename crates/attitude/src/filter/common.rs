@@ -527,6 +527,20 @@ pub(crate) fn check_ge<T: Real>(
     }
 }
 
+/// Checks that a parameter is finite and within `[lo, hi]`.
+pub(crate) fn check_within<T: Real>(
+    name: &'static str,
+    v: T,
+    (lo, hi): (f64, f64),
+    requirement: &'static str,
+) -> Result<(), crate::ParamError> {
+    if v.is_finite_val() && v >= T::lit(lo) && v <= T::lit(hi) {
+        Ok(())
+    } else {
+        Err(crate::ParamError::new(name, v.to_f64(), requirement))
+    }
+}
+
 /// Checks that a parameter is finite and `> min`.
 pub(crate) fn check_gt<T: Real>(
     name: &'static str,

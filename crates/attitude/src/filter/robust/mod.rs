@@ -56,7 +56,9 @@
 //!
 //! **Magnetometer latency** (`mag_delay_s`): each magnetometer sample is rotated forward by the
 //! bias-corrected rate over the latency, `m ← exp(−ω̂·d)·m`; the latency can be measured from a
-//! log without ground truth ([`offline::estimate_mag_delay_s`], feature `alloc`).
+//! log without ground truth ([`offline::estimate_mag_delay_s`], feature `alloc`), and by default
+//! it is estimated online ([`mag_delay`]: `ṁ = −ω(t − d) × m` as a regression, `mag_delay_s`
+//! its prior mean, `mag_delay_sigma_s` its prior 1σ).
 //!
 //! **Start-up**: every low-pass starts as a running mean (gain `max(k, 1/n)`), so the first
 //! accelerometer sample sets the inclination and the first magnetometer samples the heading.
@@ -116,6 +118,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod coeffs;
+pub mod mag_delay;
 #[cfg(feature = "alloc")]
 pub mod offline;
 pub mod params;
@@ -390,6 +393,17 @@ impl<T: Real> Robust<T> {
             self.state.bias_rad_s = *bias_rad_s;
             self.state.bias_p = (covariance + covariance.transpose()) * T::lit(0.5);
             self.state.gyr_scale_bias_cov = Mat3::zeros();
+        }
+    }
+
+    /// The magnetometer latency that the compensation uses, s: the online estimate of
+    /// [`mag_delay`] (`mag_delay_sigma_s > 0`; the prior `mag_delay_s` until the first one), else
+    /// `mag_delay_s`.
+    pub fn mag_delay_s(&self) -> T {
+        if self.params.mag_delay_sigma_s > T::zero() {
+            self.state.mag_delay.delay_or(self.params.mag_delay_s)
+        } else {
+            self.params.mag_delay_s
         }
     }
 
@@ -967,14 +981,17 @@ impl<T: Real> Robust<T> {
         if !self.state.acc_initialized {
             return Status::empty();
         }
+        let delay_s = self.mag_delay_s();
         let p = &self.params;
         self.coeffs.for_mag(p, dt_s);
         let c = &self.coeffs;
         let s = &mut self.state;
 
         // Latency compensation, then the field in E' (heading-free): norm, dip, azimuth.
-        let mag = if p.mag_delay_s != T::zero() {
-            quat_from_rotvec(&(s.last_w_rad_s * (-p.mag_delay_s))) * mag
+        let estimate_delay = p.mag_delay_sigma_s > T::zero();
+        let raw_mag = *mag;
+        let mag = if delay_s != T::zero() {
+            rotate_by_small_rotvec(&(s.last_w_rad_s * (-delay_s)), mag)
         } else {
             *mag
         };
@@ -1069,6 +1086,7 @@ impl<T: Real> Robust<T> {
 
             if ms.disturbed {
                 ms.rejection_time_s = (ms.rejection_time_s + dt_s).min(T::lit(TIME_MAX_S));
+                s.mag_delay.break_chain();
                 return Status::MAG_REJECTED;
             }
             ms.ref_n = sat_inc(ms.ref_n);
@@ -1092,6 +1110,15 @@ impl<T: Real> Robust<T> {
         s.delta_rad = wrap_pi(s.delta_rad + step);
         s.unc.correct_heading(gain, dt_s);
         status |= Status::MAG_USED;
+        if estimate_delay {
+            // An undisturbed field in motion (at rest `ω̇ × m` carries no information).
+            if !s.rest && !recovering && !s.mag.disturbed {
+                let prior = (p.mag_delay_s, p.mag_delay_sigma_s);
+                s.mag_delay.add(&raw_mag, &s.last_w_rad_s, dt_s, prior);
+            } else {
+                s.mag_delay.break_chain();
+            }
+        }
 
         if p.mag_bias_estimation && !s.rest && !recovering {
             // −Δδ = dt·[C_E'B]_z·e_b (the vertical row is heading-independent).
@@ -1120,6 +1147,21 @@ fn joint_cov<T: Real>(s: &RobustState<T>) -> Mat6<T> {
         .copy_from(&s.gyr_scale_bias_cov.transpose());
     m.fixed_view_mut::<3, 3>(3, 3).copy_from(&s.gyr_scale_p);
     m
+}
+
+/// `v` rotated by the rotation vector `φ` (`exp(φ)·v`) for the latency compensation: to first
+/// order, `v + φ×v`, for `θ = |φ| < 0.1` rad, else exactly through the quaternion. The first
+/// order turns `v` by `atan θ` instead of `θ` (an error below `θ³/3`, 3·10⁻⁴ rad = 0.02°, against
+/// a magnetometer's degree of heading noise) and lengthens it by `√(1 + θ²)`, which nothing
+/// downstream sees (the field's norm is taken before, its dip and azimuth are ratios). The
+/// compensation's angles are `|ω|·d`, a few hundredths of a radian: one cross product instead of
+/// a sine, a square root and a quaternion product.
+fn rotate_by_small_rotvec<T: Real>(phi: &Vec3<T>, v: &Vec3<T>) -> Vec3<T> {
+    if phi.norm_squared() < T::lit(0.01) {
+        v + phi.cross(v)
+    } else {
+        quat_from_rotvec(phi) * v
+    }
 }
 
 /// Sequential scalar Kalman updates of the bias and the scale-factor error with measurements

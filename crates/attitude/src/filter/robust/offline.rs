@@ -354,8 +354,9 @@ pub fn smooth_log<T: Real>(
 
 /// The first step of both offline pipelines ([`smooth_log`] and
 /// [`crate::filter::smoother::smooth_log`]): with `measure_mag_delay`, the magnetometer latency
-/// measured from the log ([`log_mag_delay_s`]) replaces `params.mag_delay_s` when found.
-/// Returns the parameters to use and the measured latency.
+/// measured from the log ([`log_mag_delay_s`]) replaces `params.mag_delay_s` when found, and is
+/// then kept fixed (`mag_delay_sigma_s = 0`: the whole log's estimate instead of the online
+/// filter's running one). Returns the parameters to use and the measured latency.
 pub(crate) fn with_log_mag_delay<T: Real>(
     params: RobustParams<T>,
     samples: &[ImuSample<T>],
@@ -369,6 +370,7 @@ pub(crate) fn with_log_mag_delay<T: Real>(
     };
     if let Some(d) = mag_delay_s {
         params.mag_delay_s = d;
+        params.mag_delay_sigma_s = T::zero();
     }
     (params, mag_delay_s)
 }

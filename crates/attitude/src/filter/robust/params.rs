@@ -1,7 +1,7 @@
 //! Tuning of [`Robust`](super::Robust): physical time constants and sensor-noise levels,
 //! independent of the sampling rate.
 
-use crate::filter::common::check_gt;
+use crate::filter::common::{check_gt, check_within};
 use crate::filter::CommonParams;
 use crate::{ParamError, Real};
 
@@ -81,7 +81,14 @@ pub struct RobustParams<T> {
     /// forward by the bias-corrected rate over this time, `m ← exp(−ω·d)·m`. Negative values
     /// (a lead) are allowed; the offline smoother uses them for its backward pass. Measure it with
     /// [`offline::estimate_mag_delay_s`](super::offline::estimate_mag_delay_s). Default 0 s.
+    /// With `mag_delay_sigma_s > 0` this is the prior of the online estimate that replaces it.
     pub mag_delay_s: T,
+    /// Prior 1σ of the magnetometer latency, s: > 0 estimates the latency online from the
+    /// magnetometer and the gyro ([`mag_delay`](super::mag_delay), `ṁ = −ω(t − d) × m`), with
+    /// `mag_delay_s` as the prior mean; 0 keeps `mag_delay_s` fixed. Within [0, 0.1] s.
+    /// Default 0.01 s (MEMS magnetometers' output filters and data-rate delays are a few to
+    /// ~20 ms).
+    pub mag_delay_sigma_s: T,
     /// Reject the magnetometer when the field's norm or dip leaves the learned reference.
     /// Default `true`.
     pub mag_dist_rejection: bool,
@@ -238,6 +245,7 @@ impl<T: Real> Default for RobustParams<T> {
             rest_min_time_s: T::lit(1.5),
             rest_filter_tau_s: T::lit(0.5),
             mag_delay_s: T::zero(),
+            mag_delay_sigma_s: T::lit(0.01),
             mag_dist_rejection: true,
             mag_current_tau_s: T::lit(0.05),
             mag_ref_tau_s: T::lit(20.0),
@@ -276,14 +284,17 @@ impl<T: Real> Default for RobustParams<T> {
 
 impl<T: Real> RobustParams<T> {
     /// Checks the common block ([`CommonParams::validate`]), then that every time constant,
-    /// threshold and noise level is finite and positive, and that `mag_delay_s` is finite with
-    /// `|mag_delay_s| ≤ 1 s` (negative delays, a lead, are allowed).
+    /// threshold and noise level is finite and positive, that `mag_delay_s` is finite with
+    /// `|mag_delay_s| ≤ 1 s` (negative delays, a lead, are allowed), and that the priors
+    /// `mag_delay_sigma_s` (s) and `gyr_scale_error_sigma` are within `[0, 0.1]`.
     ///
     /// ```
     /// use attitude::filter::robust::RobustParams;
     /// assert!(RobustParams::<f64> { mag_delay_s: -0.02, ..Default::default() }.validate().is_ok());
     /// let e = RobustParams::<f64> { mag_delay_s: 2.0, ..Default::default() }.validate().unwrap_err();
     /// assert_eq!((e.name, e.requirement), ("mag_delay_s", "finite and within [-1, 1] s"));
+    /// let e = RobustParams::<f64> { mag_delay_sigma_s: -0.01, ..Default::default() }.validate().unwrap_err();
+    /// assert_eq!(e.name, "mag_delay_sigma_s");
     /// let e = RobustParams::<f64> { tau_acc_s: 0.0, ..Default::default() }.validate().unwrap_err();
     /// assert_eq!(e.name, "tau_acc_s");
     /// ```
@@ -336,24 +347,27 @@ impl<T: Real> RobustParams<T> {
             (self.max_gyr_rad_s, "max_gyr_rad_s"),
             (self.max_acc_m_s2, "max_acc_m_s2"),
         ];
-        if !(self.mag_delay_s.is_finite_val() && self.mag_delay_s.abs() <= T::one()) {
-            return Err(ParamError::new(
-                "mag_delay_s",
-                self.mag_delay_s.to_f64(),
-                "finite and within [-1, 1] s",
-            ));
-        }
+        check_within(
+            "mag_delay_s",
+            self.mag_delay_s,
+            (-1.0, 1.0),
+            "finite and within [-1, 1] s",
+        )?;
         for (v, name) in fields {
             check_gt(name, v, 0.0, "finite and > 0")?;
         }
-        let k = self.gyr_scale_error_sigma;
-        if !(k.is_finite_val() && k >= T::zero() && k <= T::lit(0.1)) {
-            return Err(ParamError::new(
-                "gyr_scale_error_sigma",
-                k.to_f64(),
-                "finite and within [0, 0.1]",
-            ));
-        }
+        check_within(
+            "mag_delay_sigma_s",
+            self.mag_delay_sigma_s,
+            (0.0, 0.1),
+            "finite and within [0, 0.1] s",
+        )?;
+        check_within(
+            "gyr_scale_error_sigma",
+            self.gyr_scale_error_sigma,
+            (0.0, 0.1),
+            "finite and within [0, 0.1]",
+        )?;
         Ok(())
     }
 }

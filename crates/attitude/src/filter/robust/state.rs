@@ -130,6 +130,8 @@ pub struct RobustState<T: Real> {
     pub mag: MagState<T>,
     /// Error variances of inclination and heading (the reported 1σ).
     pub unc: super::uncertainty::Uncertainty<T>,
+    /// Online estimate of the magnetometer's latency.
+    pub mag_delay: super::mag_delay::MagDelay<T>,
 }
 
 /// The magnetometer part of [`RobustState`]: heading initialization and disturbance detection.
@@ -256,6 +258,7 @@ impl<T: Real> RobustState<T> {
             acc_snap_gyr_scale_error: z,
             mag: MagState::default(),
             unc: super::uncertainty::Uncertainty::initial(),
+            mag_delay: super::mag_delay::MagDelay::new(),
         }
     }
 
@@ -306,6 +309,7 @@ impl<T: Real> RobustState<T> {
             && v(&self.acc_snap_lp_rate_i)
             && v(&self.acc_snap_bias_rad_s)
             && self.unc.is_finite()
+            && self.mag_delay.is_finite()
             && [
                 m.cur_norm,
                 m.cur_dip_rad,
