@@ -873,3 +873,50 @@ fn recovery_length_is_the_common_parameter() {
     assert!(short >= 10 && long >= 200, "{short} {long}");
     assert!(short < long, "{short} {long}");
 }
+
+/// An uncalibrated magnetometer (a hard-iron offset of 10 % of the field, in the body frame) breaks
+/// the model `ṁ = −ω × m` by `ω × h`, which the regression partly reads as latency: the estimate
+/// is biased (a few ms where the true latency is 0) but must cost little next to the error the
+/// offset itself makes (docs/robust_filter.md, "Online latency estimate").
+#[test]
+fn mag_latency_estimate_costs_little_on_an_uncalibrated_magnetometer() {
+    let axis = Vec3::new(0.3, -0.2, 0.93).normalize();
+    let theta = |t: f64| 0.8 * t + 2.0 * (0.7 * t).sin() + 1.5 * (0.31 * t).sin();
+    let theta_dot = |t: f64| 0.8 + 1.4 * (0.7 * t).cos() + 0.465 * (0.31 * t).cos();
+    let h = Vec3::new(0.6, -0.8, 0.0) * (0.1 * mag_nav().norm());
+    let run = |sigma: f64| {
+        let mut f = Robust::new(RobustParams {
+            mag_delay_sigma_s: sigma,
+            ..RobustParams::default()
+        })
+        .unwrap();
+        let dt = 0.005;
+        let (mut se, mut n) = (0.0, 0);
+        for k in 0..(120.0 / dt) as usize {
+            let t = k as f64 * dt;
+            let q = quat_from_rotvec(&(axis * theta(t)));
+            let (acc, mag) = readings(&q);
+            f.update(&ImuSample {
+                dt_s: dt,
+                gyr_rad_s: axis * theta_dot(t),
+                acc_m_s2: Some(acc),
+                mag: Some(mag + h),
+            });
+            if t > 60.0 {
+                let e = error_angle(&f.attitude(), &q);
+                se += e * e;
+                n += 1;
+            }
+        }
+        ((se / n as f64).sqrt(), f.mag_delay_s())
+    };
+    let ((rms_on, d), (rms_off, _)) = (run(0.01), run(0.0));
+    println!(
+        "hard iron 10 %: latency estimate {:.2} ms (true 0); attitude RMS {:.3}° (latency fixed at 0: {:.3}°)",
+        d * 1e3,
+        rms_on / DEG,
+        rms_off / DEG
+    );
+    assert!(d.abs() <= 0.05, "{d}");
+    assert!(rms_on < rms_off + 0.3 * DEG, "{rms_on} vs {rms_off}");
+}
