@@ -225,45 +225,55 @@ fn heading_sigma_counts_the_scale_factor_for_turns_not_for_oscillation() {
     assert!(term < 0.05 * 38.0 * sigma_k, "{term}");
 }
 
+/// The latency tests' motion: a rotation about one fixed, tilted axis by `θ(t)`, a one-way turn
+/// with two sines on it (a back-and-forth turn would average a lag out), closed-form at every
+/// time.
+fn one_way_turn(t: f64) -> (Quat<f64>, Vec3<f64>) {
+    let axis = Vec3::new(0.3, -0.2, 0.93).normalize();
+    let theta = 0.8 * t + 2.0 * (0.7 * t).sin() + 1.5 * (0.31 * t).sin();
+    let theta_dot = 0.8 + 1.4 * (0.7 * t).cos() + 0.465 * (0.31 * t).cos();
+    (quat_from_rotvec(&(axis * theta)), axis * theta_dot)
+}
+
+/// The default filter with `mag_delay_sigma_s = sigma` over 120 s of [`one_way_turn`] at 200 Hz,
+/// the gyro exact, the field `mag_at(t)`: the attitude RMS after 60 s and the filter.
+fn run_one_way_turn(sigma: f64, mag_at: &dyn Fn(f64) -> Vec3<f64>) -> (f64, Robust<f64>) {
+    let mut f = Robust::new(RobustParams {
+        mag_delay_sigma_s: sigma,
+        ..RobustParams::default()
+    })
+    .unwrap();
+    let dt = 0.005;
+    let (mut se, mut n) = (0.0, 0);
+    for k in 0..(120.0 / dt) as usize {
+        let t = k as f64 * dt;
+        let (q, w) = one_way_turn(t);
+        let (acc, _) = readings(&q);
+        f.update(&ImuSample {
+            dt_s: dt,
+            gyr_rad_s: w,
+            acc_m_s2: Some(acc),
+            mag: Some(mag_at(t)),
+        });
+        if t > 60.0 {
+            let e = error_angle(&f.attitude(), &q);
+            se += e * e;
+            n += 1;
+        }
+    }
+    ((se / n as f64).sqrt(), f)
+}
+
 /// The magnetometer latency estimated online (`mag_delay_sigma_s > 0`, the default) from a
-/// field that lags the gyro by exactly `d`: a rotation about one fixed, tilted axis with an
-/// angle `θ(t)` of a steady turn and two sines, so the gyro's sample `θ̇(t)·a` and the delayed field
-/// `q(t − d)⁻¹·m_N` are closed-form at every time stamp. The estimate must find `d` and, against
-/// the latency left uncompensated (`mag_delay_sigma_s = 0`), cut the attitude error.
+/// field that lags the gyro by exactly `d` on [`one_way_turn`], where the gyro's sample and the
+/// delayed field `q(t − d)⁻¹·m_N` are closed-form at every time stamp. The estimate must find `d`
+/// and, against the latency left uncompensated (`mag_delay_sigma_s = 0`), cut the attitude error.
 #[test]
 fn mag_latency_is_estimated_online() {
     let d_true = 0.012;
-    let axis = Vec3::new(0.3, -0.2, 0.93).normalize();
-    // A one-way turn with two sines on it (a back-and-forth turn would average the lag out).
-    let theta = |t: f64| 0.8 * t + 2.0 * (0.7 * t).sin() + 1.5 * (0.31 * t).sin();
-    let theta_dot = |t: f64| 0.8 + 1.4 * (0.7 * t).cos() + 0.465 * (0.31 * t).cos();
-    let q_at = |t: f64| quat_from_rotvec(&(axis * theta(t)));
     let run = |sigma: f64| {
-        let mut f = Robust::new(RobustParams {
-            mag_delay_sigma_s: sigma,
-            ..RobustParams::default()
-        })
-        .unwrap();
-        let dt = 0.005;
-        let (mut se, mut n) = (0.0, 0);
-        for k in 0..(120.0 / dt) as usize {
-            let t = k as f64 * dt;
-            let q = q_at(t);
-            let (acc, _) = readings(&q);
-            let (_, mag) = readings(&q_at(t - d_true));
-            f.update(&ImuSample {
-                dt_s: dt,
-                gyr_rad_s: axis * theta_dot(t),
-                acc_m_s2: Some(acc),
-                mag: Some(mag),
-            });
-            if t > 60.0 {
-                let e = error_angle(&f.attitude(), &q);
-                se += e * e;
-                n += 1;
-            }
-        }
-        ((se / n as f64).sqrt(), f.mag_delay_s(), f.state())
+        let (rms, f) = run_one_way_turn(sigma, &|t| readings(&one_way_turn(t - d_true).0).1);
+        (rms, f.mag_delay_s(), f.state())
     };
     let (rms_on, d_est, st) = run(0.01);
     let (rms_off, d_off, _) = run(0.0);
@@ -880,35 +890,10 @@ fn recovery_length_is_the_common_parameter() {
 /// offset itself makes (docs/robust_filter.md, "Online latency estimate").
 #[test]
 fn mag_latency_estimate_costs_little_on_an_uncalibrated_magnetometer() {
-    let axis = Vec3::new(0.3, -0.2, 0.93).normalize();
-    let theta = |t: f64| 0.8 * t + 2.0 * (0.7 * t).sin() + 1.5 * (0.31 * t).sin();
-    let theta_dot = |t: f64| 0.8 + 1.4 * (0.7 * t).cos() + 0.465 * (0.31 * t).cos();
     let h = Vec3::new(0.6, -0.8, 0.0) * (0.1 * mag_nav().norm());
     let run = |sigma: f64| {
-        let mut f = Robust::new(RobustParams {
-            mag_delay_sigma_s: sigma,
-            ..RobustParams::default()
-        })
-        .unwrap();
-        let dt = 0.005;
-        let (mut se, mut n) = (0.0, 0);
-        for k in 0..(120.0 / dt) as usize {
-            let t = k as f64 * dt;
-            let q = quat_from_rotvec(&(axis * theta(t)));
-            let (acc, mag) = readings(&q);
-            f.update(&ImuSample {
-                dt_s: dt,
-                gyr_rad_s: axis * theta_dot(t),
-                acc_m_s2: Some(acc),
-                mag: Some(mag + h),
-            });
-            if t > 60.0 {
-                let e = error_angle(&f.attitude(), &q);
-                se += e * e;
-                n += 1;
-            }
-        }
-        ((se / n as f64).sqrt(), f.mag_delay_s())
+        let (rms, f) = run_one_way_turn(sigma, &|t| readings(&one_way_turn(t).0).1 + h);
+        (rms, f.mag_delay_s())
     };
     let ((rms_on, d), (rms_off, _)) = (run(0.01), run(0.0));
     println!(

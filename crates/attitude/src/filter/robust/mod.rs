@@ -319,7 +319,7 @@ impl<T: Real> Robust<T> {
         Ok(Self {
             params,
             coeffs: Coefficients::default(),
-            state: RobustState::initial(params.bias_sigma_init_rad_s, params.gyr_scale_error_sigma),
+            state: initial_state(&params),
         })
     }
 
@@ -355,18 +355,12 @@ impl<T: Real> Robust<T> {
             (true, (Some(q_i_b), Some(q_e1_i))) => {
                 s.q_i_b = q_i_b;
                 s.q_e1_i = q_e1_i;
-                let clip = self.params.bias_clip_rad_s;
+                let (clip, k_clip) = clip_limits(&self.params);
                 s.bias_rad_s = s.bias_rad_s.map(|x| x.max(-clip).min(clip));
-                let k_clip = self.params.gyr_scale_error_sigma * T::lit(GYR_SCALE_CLIP_SIGMAS);
                 s.gyr_scale_error = s.gyr_scale_error.map(|x| x.max(-k_clip).min(k_clip));
                 self.state = s;
             }
-            _ => {
-                self.state = RobustState::initial(
-                    self.params.bias_sigma_init_rad_s,
-                    self.params.gyr_scale_error_sigma,
-                )
-            }
+            _ => self.state = initial_state(&self.params),
         }
     }
 
@@ -519,14 +513,12 @@ impl<T: Real> Robust<T> {
             &mut s.gyr_scale_bias_cov,
             p.bias_sigma_init_rad_s * p.bias_sigma_init_rad_s,
         );
-        let k_clip = p.gyr_scale_error_sigma * T::lit(GYR_SCALE_CLIP_SIGMAS);
         if s.rest && p.rest_bias_estimation {
             let r = p.bias_sigma_rest_rad_s * p.bias_sigma_rest_rad_s / dt_s;
             let e = s.rest_gyr_lp - s.bias_rad_s;
             let z = T::zero();
             let hs = [Vec3::x(), Vec3::y(), Vec3::z()].map(|h| Vec6::new(h.x, h.y, h.z, z, z, z));
-            let clip = (p.bias_clip_rad_s, k_clip);
-            bias_update(s, &hs, &[e.x, e.y, e.z], r, clip, None, None);
+            bias_update(s, p, &hs, &[e.x, e.y, e.z], r, None, None);
         }
 
         // Strapdown integration in the almost-inertial frame I. Over a gap the rate is known
@@ -940,12 +932,8 @@ impl<T: Real> Robust<T> {
             } else {
                 None
             };
-            let clip = (
-                p.bias_clip_rad_s,
-                p.gyr_scale_error_sigma * T::lit(GYR_SCALE_CLIP_SIGMAS),
-            );
             let z = [s.blk_z.x, s.blk_z.y];
-            bias_update(s, &[h0, h1], &z, r, clip, keep, Some(ph0));
+            bias_update(s, p, &[h0, h1], &z, r, keep, Some(ph0));
         }
         // The inclination's share of the rate error, with the covariance after the update.
         let p6 = joint_cov(s);
@@ -1127,14 +1115,24 @@ impl<T: Real> Robust<T> {
             let cw = c2.component_mul(&s.last_w_m_rad_s);
             let h = Vec6::new(c2.x, c2.y, c2.z, -cw.x, -cw.y, -cw.z) * dt_s;
             let sig = p.bias_sigma_mag_rad_s;
-            let clip = (
-                p.bias_clip_rad_s,
-                p.gyr_scale_error_sigma * T::lit(GYR_SCALE_CLIP_SIGMAS),
-            );
-            bias_update(s, &[h], &[-step], sig * sig * dt_s, clip, None, None);
+            bias_update(s, p, &[h], &[-step], sig * sig * dt_s, None, None);
         }
         status
     }
+}
+
+/// The state right after construction for `p` (its bias and scale-factor priors).
+fn initial_state<T: Real>(p: &RobustParams<T>) -> RobustState<T> {
+    RobustState::initial(p.bias_sigma_init_rad_s, p.gyr_scale_error_sigma)
+}
+
+/// The bounds of the bias estimate (`bias_clip_rad_s`) and of the scale-factor estimate
+/// (`GYR_SCALE_CLIP_SIGMAS` prior σ).
+fn clip_limits<T: Real>(p: &RobustParams<T>) -> (T, T) {
+    (
+        p.bias_clip_rad_s,
+        p.gyr_scale_error_sigma * T::lit(GYR_SCALE_CLIP_SIGMAS),
+    )
 }
 
 /// The joint covariance of the bias error and the scale-factor errors `(e_b, e_k)`.
@@ -1172,16 +1170,16 @@ fn rotate_by_small_rotvec<T: Real>(phi: &Vec3<T>, v: &Vec3<T>) -> Vec3<T> {
 /// changed (in the spirit of observability-constrained filters, e.g. Hesch et al., *Consistency
 /// analysis and improvement of vision-aided inertial navigation*, IEEE T-RO 30(1), 2014, for the
 /// unobservable yaw of VINS), and the covariance follows by the Joseph form. `ph0`: `P·h₀` if
-/// the caller has formed it with the current `P` (the same product, so the same bits). `clip`:
-/// the bias's and `k`'s bounds. Each call site has its own `N`, so inlining it duplicates no
-/// code.
+/// the caller has formed it with the current `P` (the same product, so the same bits). The
+/// estimates are kept within [`clip_limits`] of `params`. Each call site has its own `N`, so inlining
+/// it duplicates no code.
 #[inline(always)]
 fn bias_update<T: Real, const N: usize>(
     s: &mut RobustState<T>,
+    params: &RobustParams<T>,
     hs: &[Vec6<T>; N],
     zs: &[T; N],
     r: T,
-    clip: (T, T),
     keep_axis: Option<Vec3<T>>,
     ph0: Option<Vec6<T>>,
 ) {
@@ -1253,7 +1251,7 @@ fn bias_update<T: Real, const N: usize>(
     s.bias_p = p.fixed_view::<3, 3>(0, 0).into_owned();
     s.gyr_scale_bias_cov = p.fixed_view::<3, 3>(0, 3).into_owned();
     s.gyr_scale_p = p.fixed_view::<3, 3>(3, 3).into_owned();
-    let (b_clip, k_clip) = clip;
+    let (b_clip, k_clip) = clip_limits(params);
     let b = s.bias_rad_s + Vec3::new(delta[0], delta[1], delta[2]);
     if vec_ok(&b) {
         s.bias_rad_s = b.map(|x| clamp(x, b_clip));
@@ -1376,9 +1374,6 @@ impl<T: Real> OrientationFilter<T> for Robust<T> {
 
     fn reset(&mut self) {
         self.coeffs = Coefficients::default();
-        self.state = RobustState::initial(
-            self.params.bias_sigma_init_rad_s,
-            self.params.gyr_scale_error_sigma,
-        );
+        self.state = initial_state(&self.params);
     }
 }
