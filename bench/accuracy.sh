@@ -35,7 +35,7 @@ done
 $A run --offline "$BROAD" -o "$OUT/est/robust_offline_9d" 2>/dev/null
 $A run --offline --no-mag "$BROAD" -o "$OUT/est/robust_offline_6d" 2>/dev/null
 
-# The seed's Mahony with an almost-zero integral gain, for the comparison with the issue's
+# The tutorial's Mahony with an almost-zero integral gain, for the comparison with the issue's
 # reference configuration of the `ahrs` crate (Kp 2, Ki 0.001).
 $A run -f mahony --ki 0.001 "$BROAD" -o "$OUT/est/mahony_ki0.001_9d" 2>/dev/null
 $A run -f mahony --ki 0.001 --no-mag "$BROAD" -o "$OUT/est/mahony_ki0.001_6d" 2>/dev/null

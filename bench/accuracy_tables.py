@@ -16,7 +16,7 @@ ROWS = [
     ("robust", "attitude `robust` (online)"),
     ("robust_offline", "attitude `robust --offline`"),
     ("madgwick", "attitude `madgwick` (β 0.1)"),
-    ("mahony", "attitude `mahony` (the seed's: Kp 2, Ki 0.1)"),
+    ("mahony", "attitude `mahony` (the tutorial's: Kp 2, Ki 0.1)"),
     ("mahony_ki0.001", "attitude `mahony --ki 0.001`"),
     ("vqf_online", "official VQF 2.1.2, online (Python `vqf`)"),
     ("vqf_offline", "official VQF 2.1.2, offline (Python `vqf`)"),

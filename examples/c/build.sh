@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the C API's static library and the C examples into examples/c/build/:
 #   run_csv      run_csv IN.csv OUT.csv [--filter robust|mahony|madgwick] [--double]
-#   flight_loop  the seed's fixed-rate IMUupdate loop (1 kHz) with the library inside, simulated sensor
+#   flight_loop  the tutorial's fixed-rate IMUupdate loop (1 kHz) with the library inside, simulated sensor
 # Usage: bash examples/c/build.sh        (CC overrides the C compiler, default cc)
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"

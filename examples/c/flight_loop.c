@@ -1,19 +1,19 @@
 /*
- * flight_loop: the seed's flight-controller loop with this library inside.
+ * flight_loop: the tutorial's flight-controller loop with this library inside.
  *
- * The seed (a quadcopter tutorial) runs, at a fixed rate, "read the sensors, IMUupdate, use the
- * attitude": IMUupdate normalizes the accelerometer, takes gravity in the body frame from the
+ * The tutorial (quadcopter attitude solving with quaternions) runs, at a fixed rate, "read the
+ * sensors, IMUupdate, use the attitude": IMUupdate normalizes the accelerometer, takes gravity in the body frame from the
  * quaternion, forms the cross-product error, integrates it (Ki), corrects the gyro (Kp) and
  * integrates the quaternion with first-order Runge-Kutta. Here IMUupdate calls the library: the
- * default (robust) filter, and beside it the library's Mahony filter (the seed's algorithm, Kp 2,
- * Ki 0.1 s^-2 = the seed's 0.001 per sample at 100 Hz).
+ * default (robust) filter, and beside it the library's Mahony filter (the tutorial's algorithm, Kp 2,
+ * Ki 0.1 s^-2 = the tutorial's 0.001 per sample at 100 Hz).
  *
  * The loop runs at 1 kHz for 60 s against a simulated MPU-style sensor: a hovering, wobbling
  * attitude in closed form (ZYX Euler angles, sums of sines), its exact body rates, a gyro bias of
  * (1.15, -0.57, 0.86) deg/s, white noise on both sensors and motor vibration on the
  * accelerometer. It prints the attitude every second and, at the end, each filter's tilt error
  * (angle between the true and the estimated up direction; heading is not observable without a
- * magnetometer, as in the seed) after a 5 s settling time.
+ * magnetometer, as in the tutorial) after a 5 s settling time.
  */
 #include "attitude.h"
 
@@ -76,7 +76,7 @@ static void sensor_read(double t, float gyr[3], float acc[3]) {
     }
 }
 
-/* ---- the seed's loop, with the library inside IMUupdate ---- */
+/* ---- the tutorial's loop, with the library inside IMUupdate ---- */
 
 static AttRobustF32 robust; /* statically allocated: no heap on the MCU */
 static AttMahonyF32 mahony;
@@ -91,7 +91,7 @@ static double tilt_error_deg(const float q[4], double t) {
     double e[3], de[3], up[3];
     truth(t, e, de);
     up_from_euler(e, up);
-    /* the seed's vector_gravity: the body-frame up direction from q (w, x, y, z) */
+    /* the tutorial's vector_gravity: the body-frame up direction from q (w, x, y, z) */
     const double w = q[0], x = q[1], y = q[2], z = q[3];
     const double est[3] = {2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)};
     double dot = up[0] * est[0] + up[1] * est[1] + up[2] * est[2];

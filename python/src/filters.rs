@@ -454,7 +454,7 @@ filter_class!(
     Mahony,
     concat!(
         "Mahony's PI complementary filter (Mahony, Hamel & Pflimlin, IEEE TAC 53(5), 2008), the\n",
-        "seed's: attitude q_nav_body (ENU) from gyro, accelerometer and optional magnetometer.\n\n",
+        "tutorial's: attitude q_nav_body (ENU) from gyro, accelerometer and optional magnetometer.\n\n",
         "Keywords (the Rust names and units of attitude::filter::MahonyParams): kp (1/s, default\n",
         "2.0), ki (1/s², 0.1), mag_weight (1.0), bias_limit_rad_s (0.1745), init_kp (1/s, 10.0).\n",
         "Common keywords (attitude::filter::CommonParams, shared by every filter): use_mag (True),\n",

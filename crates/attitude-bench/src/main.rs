@@ -8,7 +8,7 @@
 //!
 //! | name | crate | configuration |
 //! |---|---|---|
-//! | `ahrs_mahony_{9d,6d}` | `ahrs` 0.8 `Mahony` | `--kp`, `--ki` (default: the seed's gains as our Mahony's defaults) |
+//! | `ahrs_mahony_{9d,6d}` | `ahrs` 0.8 `Mahony` | `--kp`, `--ki` (default: the tutorial's gains as our Mahony's defaults) |
 //! | `ahrs_madgwick_{9d,6d}` | `ahrs` 0.8 `Madgwick` | `--beta` (default 0.1) |
 //! | `vqf_rs_6d` | `vqf` 0.4 `Vqf` | default parameters; the crate has no magnetometer update |
 //! | `imu_fusion_{9d,6d}` | `imu-fusion` 0.2 | ENU, gain 0.5, gyro range 2000 °/s, rejection 10°/10°, recovery 5 s, gyro offset estimator |
@@ -232,6 +232,6 @@ fn main() -> Result<()> {
 
 /// The Ki of attitude's Mahony defaults, so the `ahrs` crate's Mahony runs with the same gains.
 fn attitude_default_ki() -> f64 {
-    // The seed's per-sample Ki = 0.001 at 100 Hz, in 1/s (see attitude::filter::mahony).
+    // The tutorial's per-sample Ki = 0.001 at 100 Hz, in 1/s (see attitude::filter::mahony).
     0.1
 }

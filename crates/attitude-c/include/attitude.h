@@ -152,7 +152,7 @@
 // Bytes of a saved `AttMadgwickF64` state.
 #define ATT_MADGWICK_F64_STATE_SIZE 82
 
-// `att_integrator_*_init` method: first-order Runge-Kutta, not normalized (the seed's update).
+// `att_integrator_*_init` method: first-order Runge-Kutta, not normalized (the tutorial's update).
 #define ATT_METHOD_RK1 0
 
 // Method: first-order Runge-Kutta, normalized after every step.
@@ -180,7 +180,7 @@
 // Method: rotation vector, polynomial-fit coefficients (`samples` 3 or 4).
 #define ATT_METHOD_ROTVEC_POLY 8
 
-// `AttCommonSettings.propagation`: first-order Runge-Kutta (the seed's update).
+// `AttCommonSettings.propagation`: first-order Runge-Kutta (the tutorial's update).
 #define ATT_PROPAGATION_RK1 0
 
 // `AttCommonSettings.propagation`: second-order Runge-Kutta (Heun).
@@ -364,13 +364,13 @@ typedef struct AttRobustF64 {
   uint64_t opaque[304];
 } AttRobustF64;
 
-// Settings of Mahony's PI complementary filter (the seed's).
+// Settings of Mahony's PI complementary filter (the tutorial's).
 typedef struct AttMahonySettings_f32 {
   // The options every filter has.
   struct AttCommonSettings_f32 common;
-  // Proportional gain Kp, 1/s. Default 2.0 (the seed's).
+  // Proportional gain Kp, 1/s. Default 2.0 (the tutorial's).
   float kp;
-  // Integral gain Ki, 1/s² (the seed's 0.001 per sample at 100 Hz = 0.1). Default 0.1.
+  // Integral gain Ki, 1/s² (the tutorial's 0.001 per sample at 100 Hz = 0.1). Default 0.1.
   float ki;
   // Weight of the heading error relative to the tilt error. Default 1.0.
   float mag_weight;
@@ -389,13 +389,13 @@ typedef struct AttMahonyF32 {
   uint64_t opaque[24];
 } AttMahonyF32;
 
-// Settings of Mahony's PI complementary filter (the seed's).
+// Settings of Mahony's PI complementary filter (the tutorial's).
 typedef struct AttMahonySettings_f64 {
   // The options every filter has.
   struct AttCommonSettings_f64 common;
-  // Proportional gain Kp, 1/s. Default 2.0 (the seed's).
+  // Proportional gain Kp, 1/s. Default 2.0 (the tutorial's).
   double kp;
-  // Integral gain Ki, 1/s² (the seed's 0.001 per sample at 100 Hz = 0.1). Default 0.1.
+  // Integral gain Ki, 1/s² (the tutorial's 0.001 per sample at 100 Hz = 0.1). Default 0.1.
   double ki;
   // Weight of the heading error relative to the tilt error. Default 1.0.
   double mag_weight;

@@ -856,7 +856,7 @@ pub unsafe extern "C" fn att_mahony_f64_get_bias(
     code(get(filter).map(|s| write_n(bias_rad_s, s.filter().gyr_bias_rad_s().into())))
 }
 
-/// `att_integrator_*_init` method: first-order Runge-Kutta, not normalized (the seed's update).
+/// `att_integrator_*_init` method: first-order Runge-Kutta, not normalized (the tutorial's update).
 pub const ATT_METHOD_RK1: u32 = 0;
 /// Method: first-order Runge-Kutta, normalized after every step.
 pub const ATT_METHOD_RK1_NORMALIZED: u32 = 1;

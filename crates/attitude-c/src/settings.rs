@@ -11,7 +11,7 @@ use attitude::filter::robust::RobustParams;
 use attitude::filter::{CommonParams, SensorLimits};
 use attitude::Real;
 
-/// `AttCommonSettings.propagation`: first-order Runge-Kutta (the seed's update).
+/// `AttCommonSettings.propagation`: first-order Runge-Kutta (the tutorial's update).
 pub const ATT_PROPAGATION_RK1: u32 = 0;
 /// `AttCommonSettings.propagation`: second-order Runge-Kutta (Heun).
 pub const ATT_PROPAGATION_RK2: u32 = 1;
@@ -103,15 +103,15 @@ pub struct AttRobustSettings<T> {
     pub acc_gate: bool,
 }
 
-/// Settings of Mahony's PI complementary filter (the seed's).
+/// Settings of Mahony's PI complementary filter (the tutorial's).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AttMahonySettings<T> {
     /// The options every filter has.
     pub common: AttCommonSettings<T>,
-    /// Proportional gain Kp, 1/s. Default 2.0 (the seed's).
+    /// Proportional gain Kp, 1/s. Default 2.0 (the tutorial's).
     pub kp: T,
-    /// Integral gain Ki, 1/s² (the seed's 0.001 per sample at 100 Hz = 0.1). Default 0.1.
+    /// Integral gain Ki, 1/s² (the tutorial's 0.001 per sample at 100 Hz = 0.1). Default 0.1.
     pub ki: T,
     /// Weight of the heading error relative to the tilt error. Default 1.0.
     pub mag_weight: T,

@@ -15,7 +15,7 @@ use clap::ValueEnum;
 pub enum FilterName {
     /// The most accurate online filter of the project (see [`FilterName::resolve`]).
     Default,
-    /// Mahony's PI complementary filter, the seed's (Kp 2, Ki = the seed's 0.001 per sample at 100 Hz).
+    /// Mahony's PI complementary filter, the tutorial's (Kp 2, Ki = the tutorial's 0.001 per sample at 100 Hz).
     Mahony,
     /// Madgwick's gradient-descent filter (β 0.1 rad/s).
     Madgwick,
@@ -50,7 +50,7 @@ impl FilterName {
 /// Propagation method of the filters (`--method`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
 pub enum PropagationArg {
-    /// First-order Runge-Kutta (the seed's).
+    /// First-order Runge-Kutta (the tutorial's).
     Rk1,
     /// Second-order Runge-Kutta (Heun).
     Rk2,
@@ -83,7 +83,7 @@ pub struct Tuning {
     /// Mahony: proportional gain Kp, 1/s [default: 2.0].
     #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub kp: Option<f64>,
-    /// Mahony: integral gain Ki, 1/s² [default: 0.1 = the seed's 0.001 per sample at 100 Hz].
+    /// Mahony: integral gain Ki, 1/s² [default: 0.1 = the tutorial's 0.001 per sample at 100 Hz].
     #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub ki: Option<f64>,
     /// Madgwick: gain β, rad/s [default: 0.1].

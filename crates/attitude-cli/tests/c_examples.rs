@@ -2,7 +2,7 @@
 //! `attitude run` with the same filter (double: within 1e-12, float: within 1e-5 per component) on
 //! a simulated log with gaps, NaN cells and a magnetometer at a quarter of the rate, and on a
 //! BROAD trial when the data is present (`../shared/data/broad` or `$ATTITUDE_DATA/broad`;
-//! skipped with a printed line otherwise); `flight_loop` runs the seed's 1 kHz loop and its tilt
+//! skipped with a printed line otherwise); `flight_loop` runs the tutorial's 1 kHz loop and its tilt
 //! errors are those of a working filter (a gyro with its simulated bias alone drifts by tens of
 //! degrees in the 60 s).
 
@@ -197,7 +197,7 @@ fn flight_loop_tracks_the_tilt() {
             .unwrap();
         assert!(
             rms.is_finite() && rms < 3.0,
-            "{filter}: tilt RMS {rms}° in the seed's loop"
+            "{filter}: tilt RMS {rms}° in the tutorial's loop"
         );
     }
 }

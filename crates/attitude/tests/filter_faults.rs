@@ -75,7 +75,7 @@ fn robust_without_the_accelerometer_gate_meets_every_target_but_the_bursts() {
     );
 }
 
-/// The seed's flight-controller loop (`examples/c/flight_loop.c`): 1 kHz, a hovering, wobbling
+/// The tutorial's flight-controller loop (`examples/c/flight_loop.c`): 1 kHz, a hovering, wobbling
 /// attitude (sums of sines), a gyro bias of (1.15, −0.57, 0.86) °/s that the filter has not
 /// learned, white noise and motor vibration. The unlearned bias makes the inclination low-pass
 /// lag the drifting frame by a few degrees for tens of seconds, which looks like a one-way push

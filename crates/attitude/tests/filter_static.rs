@@ -169,16 +169,16 @@ fn mahony_integral_learns_gyro_bias_9d_and_tilt_bias_6d() {
 
 #[test]
 fn seed_ki_conversion_at_rate() {
-    // The seed adds 0.001·e per sample; the ∫Ki·e dt form with Ki = 0.001·f_s does the same.
+    // The tutorial adds 0.001·e per sample; the ∫Ki·e dt form with Ki = 0.001·f_s does the same.
     let f_s = 250.0;
-    let p = MahonyParams::<f64>::from_seed(f_s);
+    let p = MahonyParams::<f64>::from_tutorial(f_s);
     let truth = EulerZyx::new(5.0 * DEG, 0.0, 0.0).to_quat();
     let mut f = mahony(MahonyParams { kp: 0.0, ..p });
     f.set_attitude(&Quat::identity());
     f.update(&sample(&truth, Vec3::zeros(), 1.0 / f_s, false));
-    let e_seed = up_in_body(&truth).cross(&Vec3::z()); // â × v̂ at identity
-    let b_seed = e_seed * 0.001; // seed's integral after one sample (V_error_I)
-    assert!((f.gyr_bias_rad_s() + b_seed).norm() < 1e-15); // b̂ = −V_error_I
+    let e_tutorial = up_in_body(&truth).cross(&Vec3::z()); // â × v̂ at identity
+    let b_tutorial = e_tutorial * 0.001; // tutorial's integral after one sample (V_error_I)
+    assert!((f.gyr_bias_rad_s() + b_tutorial).norm() < 1e-15); // b̂ = −V_error_I
 }
 
 #[test]

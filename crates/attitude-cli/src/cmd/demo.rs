@@ -143,7 +143,7 @@ pub fn evaluate(samples: &[FlightSample], cfg_bias: [f64; 3]) -> Result<Vec<Demo
         rows.push(row(label, samples, est.attitude, !nine_d));
     }
     // Gyro-only propagation from the true initial attitude: the attitude-update methods of the
-    // seed without any correction. Once with the measured (biased) gyro, to show the drift the
+    // tutorial without any correction. Once with the measured (biased) gyro, to show the drift the
     // filters remove; then every method with the true bias subtracted, so the differences
     // between the methods (noise, vibration, coning) are what remains.
     rows.push(gyro_only(
@@ -229,7 +229,7 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         t_s: samples.iter().map(|s| s.t_s).collect(),
         q_nav_body: samples.iter().map(|s| s.q_nav_body_true).collect(),
     };
-    // The 9D filters and the seed's gyro-only quaternion update, to keep the plot readable.
+    // The 9D filters and the tutorial's gyro-only quaternion update, to keep the plot readable.
     let shown: Vec<Track> = rows
         .iter()
         .filter(|r| r.name.ends_with("9d") || r.name == "gyro-only exp (biased gyro)")

@@ -389,7 +389,7 @@ pub fn attitude_from_acc_mag<T: Real>(
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
 pub enum Propagation {
-    /// First-order Runge-Kutta (the seed's method, as a simultaneous update).
+    /// First-order Runge-Kutta (the tutorial's method, as a simultaneous update).
     Rk1,
     /// Second-order Runge-Kutta (Heun).
     Rk2,

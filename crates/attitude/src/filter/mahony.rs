@@ -3,18 +3,18 @@
 //! R. Mahony, T. Hamel, J.-M. Pflimlin, *Nonlinear complementary filters on the special
 //! orthogonal group*, IEEE Trans. Automatic Control 53(5):1203–1218, 2008,
 //! doi:10.1109/TAC.2008.923738 — the "explicit complementary filter with bias correction",
-//! eq. (32)–(33) (there with `R̂ = C_nav_body`, `v̂ᵢ = R̂ᵀv₀ᵢ`). It is the seed's filter
-//! (`shared/seed/`, Kp = 2.0, Ki = 0.001 per sample), with its slips fixed.
+//! eq. (32)–(33) (there with `R̂ = C_nav_body`, `v̂ᵢ = R̂ᵀv₀ᵢ`). It is the tutorial's filter
+//! (quadcopter attitude solving with quaternions, Kp = 2.0, Ki = 0.001 per sample), with its slips fixed.
 //!
 //! # Update law (one sample, `T = dt_s`)
 //!
 //! ```text
 //! â   = a / ‖a‖                                  measured up direction, body frame
 //! v̂   = up_in_body(q) = (2(xz − wy), 2(yz + wx), w² − x² − y² + z²)   (third row of C_nav_body)
-//! e_a = â × v̂                                    (seed step 3; Mahony eq. (32) ω_mes term)
+//! e_a = â × v̂                                    (tutorial step 3; Mahony eq. (32) ω_mes term)
 //! e_m = |m_h|²·sin α · v̂                        heading only (9D, see below)
 //! e   = e_a + k_m·e_m
-//! ω_c = ω − b̂ₖ + Kp·e                           (seed step 5, with b_seed = −b̂)
+//! ω_c = ω − b̂ₖ + Kp·e                           (tutorial step 5, with b_tutorial = −b̂)
 //! q   ← normalize(propagate(q, ω_c, T))          Exp by default (exact for constant ω_c)
 //! b̂ₖ₊₁ = clamp(b̂ₖ − Ki·e·T, ±b_max)              gyro-bias estimate (Mahony eq. (33)), anti-windup box
 //! ```
@@ -26,16 +26,16 @@
 //! predicted rate plus `Kp·e`. Using `b̂ₖ₊₁` would move part of the integral action into this
 //! step, an `O(Ki·T²)` difference that vanishes as `T → 0`.
 //!
-//! The integral is `∫ Ki·e dt` (CONVENTIONS.md, slip 4): the seed adds `Ki_seed·e` per sample,
-//! which is `Ki = Ki_seed · f_s` in this form (`f_s` the sample rate in Hz). The seed's
-//! `Ki_seed = 0.001` is `Ki = 0.1 s⁻²` at 100 Hz (the default here), `0.2857 s⁻²` at BROAD's
-//! 285.714 Hz, `0.5 s⁻²` at 500 Hz; [`MahonyParams::from_seed`] does the conversion.
+//! The integral is `∫ Ki·e dt` (CONVENTIONS.md, slip 4): the tutorial adds `Ki_tutorial·e` per sample,
+//! which is `Ki = Ki_tutorial · f_s` in this form (`f_s` the sample rate in Hz). The tutorial's
+//! `Ki_tutorial = 0.001` is `Ki = 0.1 s⁻²` at 100 Hz (the default here), `0.2857 s⁻²` at BROAD's
+//! 285.714 Hz, `0.5 s⁻²` at 500 Hz; [`MahonyParams::from_tutorial`] does the conversion.
 //!
 //! # Discretization
 //!
 //! `v̂` and the heading error are evaluated at the gyro prediction `q⁻ = propagate(q_{k−1}, ω − b̂, T)`,
 //! the attitude at the time the accelerometer and magnetometer sample was taken; then
-//! `q_k = propagate(q_{k−1}, ω_c, T)`. The seed (and the usual C implementations) evaluate them
+//! `q_k = propagate(q_{k−1}, ω_c, T)`. The tutorial (and the usual C implementations) evaluate them
 //! at `q_{k−1}`, which compares the estimate with a measurement one sample newer: the filter then
 //! settles about one sample behind the truth (measured during development on a 0.94 rad/s
 //! constant-rate rotation at 100 Hz, 9D, default gains: 0.55° steady error; with the prediction
@@ -80,10 +80,10 @@ use crate::{ParamError, Real, Vec3};
 pub struct MahonyParams<T> {
     /// Proportional gain `Kp`, s⁻¹ (rad/s of correction per unit vector error `‖e‖ = sin(angle)`).
     /// Larger: faster convergence to the accelerometer, more noise and acceleration leak-through.
-    /// Default 2.0 (the seed's). `≥ 0`.
+    /// Default 2.0 (the tutorial's). `≥ 0`.
     pub kp: T,
     /// Integral gain `Ki`, s⁻² (bias rate of change per unit error). 0 turns bias learning off.
-    /// Default 0.1 = the seed's 0.001 per sample at 100 Hz (`Ki = Ki_seed · f_s`). `≥ 0`.
+    /// Default 0.1 = the tutorial's 0.001 per sample at 100 Hz (`Ki = Ki_tutorial · f_s`). `≥ 0`.
     pub ki: T,
     /// Weight `k_m` of the heading (magnetometer) error relative to the tilt error (Mahony's
     /// `k_i` weights). Dimensionless, default 1.0. `≥ 0`.
@@ -101,15 +101,15 @@ pub struct MahonyParams<T> {
 }
 
 impl<T: Real> MahonyParams<T> {
-    /// The seed's tuning at a sample rate: `Kp = 2.0 s⁻¹`, `Ki = 0.001 · rate_hz s⁻²`
-    /// (the seed adds `0.001·e` per sample), everything else default.
+    /// The tutorial's tuning at a sample rate: `Kp = 2.0 s⁻¹`, `Ki = 0.001 · rate_hz s⁻²`
+    /// (the tutorial adds `0.001·e` per sample), everything else default.
     ///
     /// ```
     /// use attitude::filter::mahony::MahonyParams;
-    /// let p = MahonyParams::<f64>::from_seed(285.714);
+    /// let p = MahonyParams::<f64>::from_tutorial(285.714);
     /// assert!((p.ki - 0.285714).abs() < 1e-12 && p.kp == 2.0);
     /// ```
-    pub fn from_seed(rate_hz: T) -> Self {
+    pub fn from_tutorial(rate_hz: T) -> Self {
         Self {
             kp: T::lit(2.0),
             ki: Self::ki_from_per_sample(T::lit(0.001), rate_hz),
@@ -117,8 +117,14 @@ impl<T: Real> MahonyParams<T> {
         }
     }
 
-    /// Converts a per-sample integral gain (`b += Ki_seed·e` each sample) to `Ki` in s⁻²:
-    /// `Ki = Ki_seed · rate_hz`.
+    /// The former name of [`Self::from_tutorial`], kept for existing callers.
+    #[deprecated(note = "renamed to `from_tutorial`")]
+    pub fn from_seed(rate_hz: T) -> Self {
+        Self::from_tutorial(rate_hz)
+    }
+
+    /// Converts a per-sample integral gain (`b += Ki_tutorial·e` each sample) to `Ki` in s⁻²:
+    /// `Ki = Ki_tutorial · rate_hz`.
     pub fn ki_from_per_sample(ki_per_sample: T, rate_hz: T) -> T {
         ki_per_sample * rate_hz
     }

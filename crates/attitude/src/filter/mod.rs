@@ -6,7 +6,7 @@
 //!
 //! | filter | module | params | sensors |
 //! |---|---|---|---|
-//! | Mahony PI complementary filter (the seed's), bias learning | [`mahony`] | [`MahonyParams`] | 6D / 9D |
+//! | Mahony PI complementary filter (the tutorial's), bias learning | [`mahony`] | [`MahonyParams`] | 6D / 9D |
 //! | Madgwick gradient descent | [`madgwick`] | [`MadgwickParams`] | 6D / 9D |
 //! | many Mahony filters at once (structure of arrays, SIMD) | [`multi`] | [`MahonyParams`] | 6D / 9D |
 //! | Robust: gyro-bias Kalman filter, rest detection, inertial-frame accelerometer low-pass, magnetic-disturbance rejection (the CLI's default) | [`robust`] | [`RobustParams`] | 6D / 9D |

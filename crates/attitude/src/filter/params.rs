@@ -56,7 +56,7 @@ pub struct CommonParams<T> {
     pub gravity_m_s2: T,
     /// Acceleration-rejection gate: the accelerometer is ignored (`ACC_REJECTED`) when
     /// `|‖a‖ − g| >` this, m/s² (e.g. `Some(2.0)`, ≈ 0.2 g). `> 0` when set. Default `None`
-    /// (never rejected, as in the seed and the papers; see the [module docs](self)).
+    /// (never rejected, as in the tutorial and the papers; see the [module docs](self)).
     pub acc_rejection_m_s2: Option<T>,
     /// Length of the initial fast-convergence phase after initialization, s. Default 0.0 (off:
     /// the attitude is already initialized from the first accelerometer sample). `≥ 0`.

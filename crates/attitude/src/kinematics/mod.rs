@@ -152,8 +152,8 @@ pub fn quat_derivative<T: Real>(
     q * nalgebra::Quaternion::from_parts(T::zero(), *w_body_rad_s) * half
 }
 
-/// First-order Runge-Kutta (explicit Euler) step, the seed's update as a *simultaneous* update
-/// from the old `q` (the seed's C code updates in place; CONVENTIONS.md, slip 2):
+/// First-order Runge-Kutta (explicit Euler) step, the tutorial's update as a *simultaneous* update
+/// from the old `q` (the tutorial's C code updates in place; CONVENTIONS.md, slip 2):
 ///
 /// ```text
 /// q(t+T) = q(t) + T·Ω_b(ω(t))·q(t)          local error O(T²), global O(T)
@@ -292,7 +292,7 @@ pub(crate) fn finite_raw<T: Real>(
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Method {
-    /// [`Rk1`] without normalization (the seed's update).
+    /// [`Rk1`] without normalization (the tutorial's update).
     Rk1,
     /// [`Rk1`] normalized after every step.
     Rk1Normalized,

@@ -1,6 +1,6 @@
 //! Runge-Kutta integration of the quaternion ODE `dq/dt = ½ q ⊗ [0, ω]` on rate samples.
 //!
-//! Source: the seed tutorial (first-order update, CONVENTIONS.md slips 1 and 2 corrected);
+//! Source: the tutorial (first-order update, CONVENTIONS.md slips 1 and 2 corrected);
 //! Titterton & Weston, *Strapdown Inertial Navigation Technology*, 2nd ed., sec. 11.2.5; any
 //! numerical-analysis text for the Runge-Kutta schemes. All three use the rates
 //! (`w_start_rad_s`, `w_end_rad_s`) of the intervals, not the increments.
@@ -9,7 +9,7 @@ use super::{checked, rk1_step, rk2_step, rk4_step, AttitudeUpdate, GyroInterval,
 use crate::{Quat, Real};
 use nalgebra::Quaternion;
 
-/// First-order Runge-Kutta (explicit Euler), the seed's update, *simultaneous* from the old `q`:
+/// First-order Runge-Kutta (explicit Euler), the tutorial's update, *simultaneous* from the old `q`:
 ///
 /// ```text
 /// q(t+T) = q(t) + T·½ q(t) ⊗ [0, ω(t)]       (ω = w_start of the interval)

@@ -10,7 +10,7 @@ use nalgebra::Rotation3;
 /// ⎢ 2(xy + wz)    w²−x²+y²−z²   2(yz − wx)  ⎥
 /// ⎣ 2(xz − wy)    2(yz + wx)    w²−x²−y²+z² ⎦
 /// ```
-/// (the seed's `M_q`; Kuipers, *Quaternions and Rotation Sequences*, 1999, eq. 7.8).
+/// (the tutorial's `M_q`; Kuipers, *Quaternions and Rotation Sequences*, 1999, eq. 7.8).
 pub fn dcm_from_quat<T: Real>(q_nav_body: &Quat<T>) -> Mat3<T> {
     q_nav_body.to_rotation_matrix().into_inner()
 }

@@ -76,8 +76,8 @@ pub fn error_angle<T: Real>(q1: &Quat<T>, q2: &Quat<T>) -> T {
 /// up_body = ( 2(xz − wy),  2(yz + wx),  w² − x² − y² + z² )
 /// ```
 ///
-/// This is the seed's `vector_gravity`: the direction an ideal accelerometer at rest points to
-/// (specific force is up). The seed's derivation text takes the third *column* instead; the third
+/// This is the tutorial's `vector_gravity`: the direction an ideal accelerometer at rest points to
+/// (specific force is up). The tutorial's derivation text takes the third *column* instead; the third
 /// row is the right one for a body-to-nav quaternion (CONVENTIONS.md, slip 3).
 ///
 /// ```
