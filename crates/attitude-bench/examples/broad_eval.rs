@@ -13,7 +13,11 @@
 //!                                                            [--no-offline] [--set NAME=VALUE]...
 //!                                                            [--out-dir DIR] [--f32]
 //!                                                            [--smoother] [--sset NAME=VALUE]...
+//!                                                            [--data DIR]
 //! ```
+//! `--data DIR` evaluates another folder of logs with truth in the same way, e.g.
+//! `../shared/data/tyrex` (a log without a movement column is evaluated on every row with truth;
+//! `python3 bench/tyrex_table.py --broad-eval OUT.txt` gives its per-group means).
 //! `--smoother` runs the whole-log smoother (`filter::smoother`, the pipeline of `attitude run
 //! --offline`) in the offline columns instead of the forward–backward estimator, prints its share
 //! of 9D samples within 2σ, its cost per sample, and the gyro scale-factor error per body axis and
@@ -64,7 +68,8 @@ fn read_trial(path: &Path) -> anyhow::Result<Trial> {
     for r in RecordReader::open(path, &o)? {
         let r = r?;
         gt.push(r.q);
-        movement.push(r.movement == Some(true));
+        // No movement column (a log other than BROAD's): every row with truth counts.
+        movement.push(r.movement.unwrap_or(true));
     }
     Ok(Trial {
         name: trial_name(path),
@@ -201,6 +206,7 @@ fn main() {
     let mut use_f32 = false;
     let mut out_dir: Option<PathBuf> = None;
     let mut params = RobustParams::<f64>::default();
+    let mut data: Option<PathBuf> = None;
     let mut i = 0;
     while i < args.len() {
         match args[i].as_str() {
@@ -210,6 +216,10 @@ fn main() {
             }
             "--trial" => {
                 filt = Some(args[i + 1].clone());
+                i += 1;
+            }
+            "--data" => {
+                data = Some(PathBuf::from(&args[i + 1]));
                 i += 1;
             }
             "--no-offline" => offline = false,
@@ -231,19 +241,17 @@ fn main() {
         }
         i += 1;
     }
-    let dir = match std::env::var_os("ATTITUDE_DATA") {
-        Some(d) => PathBuf::from(d).join("broad"),
-        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/broad"),
+    let dir = match (data, std::env::var_os("ATTITUDE_DATA")) {
+        (Some(d), _) => d,
+        (None, Some(d)) => PathBuf::from(d).join("broad"),
+        (None, None) => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/broad"),
     };
     let mut files: Vec<PathBuf> = log_files(&dir).unwrap_or_default();
     if let Some(f) = &filt {
         files.retain(|p| p.to_string_lossy().contains(f.as_str()));
     }
     if files.is_empty() {
-        println!(
-            "broad_eval: no BROAD data found in {} — skipping",
-            dir.display()
-        );
+        println!("broad_eval: no logs found in {} — skipping", dir.display());
         return;
     }
     let cols = if use_f32 {
