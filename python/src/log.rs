@@ -3,7 +3,9 @@
 
 use attitude::rotation::quat_to_wxyz;
 use attitude_io::log::{detect, FlightLog, LogFormat, LogOptions};
-use attitude_io::{AccUnit, Group, GyrUnit, InputOptions, RecordReader, SampleRows, TimeUnit};
+use attitude_io::{
+    AccUnit, Group, GyrUnit, InputOptions, MagUnit, RecordReader, SampleRows, TimeUnit,
+};
 use numpy::ndarray::Array1;
 use numpy::IntoPyArray;
 use pyo3::exceptions::{PyFileNotFoundError, PyValueError};
@@ -76,6 +78,14 @@ fn input_options(kw: Option<&Bound<'_, PyDict>>) -> PyResult<InputOptions> {
                     }
                 }
             }
+            "mag_unit" => {
+                let u = v.extract::<String>()?;
+                o.mag_unit = MagUnit::from_name(&u).ok_or_else(|| {
+                    PyValueError::new_err(format!(
+                        "mag_unit must be \"uT\", \"mT\", \"nT\", \"G\" or \"mG\", got {u:?}"
+                    ))
+                })?
+            }
             "time_unit" => {
                 o.time_unit = match v.extract::<String>()?.as_str() {
                     "s" => TimeUnit::S,
@@ -96,7 +106,7 @@ fn input_options(kw: Option<&Bound<'_, PyDict>>) -> PyResult<InputOptions> {
             other => {
                 return Err(PyValueError::new_err(format!(
                     "read_log: unknown option {other:?} (col_t, col_gyr, col_acc, col_mag, col_q, \
-                     col_dth, col_movement, gyr_unit, acc_unit, time_unit, rate_hz, no_header, strict, \
+                     col_dth, col_movement, gyr_unit, acc_unit, mag_unit, time_unit, rate_hz, no_header, strict, \
                      instance, imu_topic, mag_topic)"
                 )))
             }
@@ -276,7 +286,7 @@ fn read(path: &std::path::Path, o: &InputOptions) -> anyhow::Result<Columns> {
 ///   `row` (N,) the reader's verdict per row, "ok", "dt_invalid" (time missing or not
 ///   increasing) or "row_invalid" (wrong number of cells; its values are NaN). `dt` and `row`
 ///   come with the gyro columns;
-/// - `gyr` (N, 3) rad/s, `acc` (N, 3) m/s², `mag` (N, 3) (file unit, µT in FORMAT.md): None
+/// - `gyr` (N, 3) rad/s, `acc` (N, 3) m/s², `mag` (N, 3) µT (after `mag_unit`): None
 ///   when the log has no such columns; rows with an empty or NaN cell are NaN;
 /// - `quat` (N, 4) the ground truth `q_nav_body` w, x, y, z (normalized; NaN rows where
 ///   missing), if present; `movement` (N,) bool (BROAD's mask), if present; `dth` (N, 3) angle
@@ -284,7 +294,8 @@ fn read(path: &std::path::Path, o: &InputOptions) -> anyhow::Result<Columns> {
 ///
 /// column_options (the CLI's input options, `-` as `_`): col_t, col_gyr, col_acc, col_mag,
 /// col_q (w,x,y,z order), col_dth, col_movement (names or 0-based positions, "a,b,c" or a
-/// list), gyr_unit ("rad/s" | "deg/s"), acc_unit ("m/s2" | "g"), time_unit ("s" | "ms" | "us"),
+/// list), gyr_unit ("rad/s" | "deg/s"), acc_unit ("m/s2" | "g"), mag_unit ("uT" | "mT" |
+/// "nT" | "G" | "mG"), time_unit ("s" | "ms" | "us"),
 /// rate_hz (ignore the time column: t = k / rate_hz), no_header (bool), strict (bool: the
 /// first bad row is an error, as `--strict`).
 ///

@@ -158,6 +158,13 @@ def test_read_log_options_and_errors(tmp_path):
     with gzip.open(g, "wt") as f:
         f.write(p.read_text())
     assert np.array_equal(attitude.read_log(g, col_t="time_ms", time_unit="ms", col_gyr="gx,gy,gz", col_acc="ax,ay,az")["t"], d["t"])
+    m = tmp_path / "mag.csv"
+    m.write_text("t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z\n0,0,0,0,0,0,9.8,0.2,-0.45,3\n")
+    assert np.array_equal(attitude.read_log(m)["mag"][0], [0.2, -0.45, 3])
+    assert np.array_equal(attitude.read_log(m, mag_unit="G")["mag"][0], np.array([0.2, -0.45, 3]) * 100)
+    assert np.array_equal(attitude.read_log(m, mag_unit="mG")["mag"][0], np.array([0.2, -0.45, 3]) * 0.1)
+    with pytest.raises(ValueError, match="mag_unit"):
+        attitude.read_log(m, mag_unit="gauss")
     with pytest.raises(FileNotFoundError):
         attitude.read_log(tmp_path / "missing.csv")
     with pytest.raises(ValueError, match="unknown option"):

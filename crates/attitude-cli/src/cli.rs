@@ -58,7 +58,7 @@ pub struct ExportArgs {
 /// `attitude calibrate`.
 #[derive(Debug, Args)]
 pub struct CalibrateArgs {
-    /// A flight log, or a CSV log (FORMAT.md columns; mag in the file's unit).
+    /// A flight log, or a CSV log (FORMAT.md columns; mag read into µT by `--mag-unit`).
     pub input: PathBuf,
     /// The calibration file to write (TOML).
     #[arg(short, long)]

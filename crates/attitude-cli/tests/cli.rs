@@ -277,6 +277,77 @@ fn unit_and_column_options_give_the_same_result() {
     }
 }
 
+/// `--mag-unit`: a coning log with its field in mG, G or nT, read with the matching unit, is
+/// the µT log: `calibrate` reports the same field norm in µT (44.721 µT, the simulator's
+/// (0, 20, −40) µT), and `run` gives the same estimate (to rounding; the filters use only the
+/// field's direction and relative norm changes, so this part holds for any scale); an unknown
+/// unit is refused by name.
+#[test]
+fn mag_unit_gives_the_same_estimate() {
+    let d = tempfile::tempdir().unwrap();
+    let sim = p(d.path(), "sim.csv");
+    run_ok(&[
+        "simulate",
+        "coning",
+        "--half-angle-deg",
+        "20",
+        "--freq-hz",
+        "0.5",
+        "--rate-hz",
+        "100",
+        "--duration-s",
+        "4",
+        "--mag",
+        "-o",
+        &sim,
+    ]);
+    let est_ut = p(d.path(), "ut.csv");
+    run_ok(&["run", &sim, "-o", &est_ut]);
+    let (_, want) = read_csv(&est_ut);
+    let (header, rows) = read_csv(&sim);
+    let mag: Vec<usize> = ["mag_x", "mag_y", "mag_z"]
+        .iter()
+        .map(|c| header.iter().position(|h| h == c).unwrap())
+        .collect();
+    for (unit, per_ut) in [("mG", 10.0), ("G", 0.01), ("nT", 1000.0)] {
+        let f = p(d.path(), &format!("{unit}.csv"));
+        let mut text = header.join(",") + "\n";
+        for r in &rows {
+            let cells: Vec<String> = r
+                .iter()
+                .enumerate()
+                .map(|(k, v)| if mag.contains(&k) { v * per_ut } else { *v }.to_string())
+                .collect();
+            text += &(cells.join(",") + "\n");
+        }
+        std::fs::write(&f, text).unwrap();
+        let est = p(d.path(), &format!("{unit}.est.csv"));
+        run_ok(&["run", &f, "-o", &est, "--mag-unit", unit]);
+        let (_, got) = read_csv(&est);
+        let o = run(&[
+            "calibrate",
+            &f,
+            "-o",
+            &p(d.path(), "c.toml"),
+            "--mag-unit",
+            unit,
+        ]);
+        assert!(
+            stderr(&o).contains("|m| = 44.721 µT"),
+            "{unit}: {}",
+            stderr(&o)
+        );
+        assert_eq!(got.len(), want.len());
+        for (x, y) in got.iter().zip(&want) {
+            for k in 1..5 {
+                assert!((x[k] - y[k]).abs() < 1e-9, "{unit}: {x:?} vs {y:?}");
+            }
+        }
+    }
+    let o = run(&["run", &sim, "-o", &est_ut, "--mag-unit", "gauss"]);
+    assert!(!o.status.success() && stderr(&o).contains("--mag-unit"));
+}
+
 /// A header without a required column is an error in every mode (the row rules, and
 /// `--strict`, are tested in `rows.rs`).
 #[test]

@@ -187,6 +187,7 @@ pub struct RecordReader {
     opts: InputOptions,
     gyr_scale: f64,
     acc_scale: f64,
+    mag_scale: f64,
     time_scale: f64,
     index: u64,
     prev: Option<(f64, u64)>,
@@ -412,6 +413,7 @@ impl RecordReader {
             header,
             gyr_scale: opts.gyr_scale(),
             acc_scale: opts.acc_scale(),
+            mag_scale: opts.mag_scale(),
             time_scale: opts.time_scale(),
             ncells,
             opts: opts.clone(),
@@ -625,7 +627,7 @@ impl RecordReader {
         };
         let gyr_rad_s = self.vec3(self.cols.gyr, self.gyr_scale, Group::Gyr, &mut problems);
         let acc_m_s2 = self.vec3(self.cols.acc, self.acc_scale, Group::Acc, &mut problems);
-        let mag = self.vec3(self.cols.mag, 1.0, Group::Mag, &mut problems);
+        let mag = self.vec3(self.cols.mag, self.mag_scale, Group::Mag, &mut problems);
         let dth_rad = self.vec3(self.cols.dth, 1.0, Group::Dth, &mut problems);
         Record {
             gyr_rad_s,

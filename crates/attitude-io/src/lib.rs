@@ -339,6 +339,57 @@ pub enum AccUnit {
     G,
 }
 
+/// Magnetometer input unit. The field is read into µT (FORMAT.md's unit, the one the flight-log
+/// readers convert to); the filters use only its direction and the relative changes of its norm
+/// and dip, but `calibrate`'s offsets, the robust filter's field-norm figures on stderr and
+/// `SensorLimits::mag_full_scale` are in µT after this scale.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum MagUnit {
+    /// Microtesla (FORMAT.md; also written `µT`).
+    #[default]
+    #[cfg_attr(feature = "clap", value(name = "uT", alias = "µT"))]
+    MicroTesla,
+    /// Millitesla (1 mT = 1000 µT).
+    #[cfg_attr(feature = "clap", value(name = "mT"))]
+    MilliTesla,
+    /// Nanotesla (1 nT = 0.001 µT; geophysical magnetometers, the WMM's tables).
+    #[cfg_attr(feature = "clap", value(name = "nT"))]
+    NanoTesla,
+    /// Gauss (1 G = 100 µT; e.g. HMC5883L/LSM303 datasheets).
+    #[cfg_attr(feature = "clap", value(name = "G"))]
+    Gauss,
+    /// Milligauss (1 mG = 0.1 µT; MAVLink's `RAW_IMU`/`SCALED_IMU` magnetometer fields).
+    #[cfg_attr(feature = "clap", value(name = "mG"))]
+    MilliGauss,
+}
+
+impl MagUnit {
+    /// The scale from this unit to µT.
+    pub fn to_micro_tesla(self) -> f64 {
+        match self {
+            MagUnit::MicroTesla => 1.0,
+            MagUnit::MilliTesla => 1e3,
+            MagUnit::NanoTesla => 1e-3,
+            MagUnit::Gauss => 100.0,
+            MagUnit::MilliGauss => 0.1,
+        }
+    }
+
+    /// The unit from its name on the command line (`uT` or `µT`, `mT`, `nT`, `G`, `mG`; the
+    /// Python keyword `mag_unit` takes the same names).
+    pub fn from_name(name: &str) -> Option<Self> {
+        Some(match name {
+            "uT" | "µT" => MagUnit::MicroTesla,
+            "mT" => MagUnit::MilliTesla,
+            "nT" => MagUnit::NanoTesla,
+            "G" => MagUnit::Gauss,
+            "mG" => MagUnit::MilliGauss,
+            _ => return None,
+        })
+    }
+}
+
 /// Time column unit.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
@@ -412,6 +463,12 @@ pub struct InputOptions {
         arg(long, value_enum, default_value_t, help_heading = "Input format")
     )]
     pub acc_unit: AccUnit,
+    /// Magnetometer unit in the file (read into µT).
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_enum, default_value_t, help_heading = "Input format")
+    )]
+    pub mag_unit: MagUnit,
     /// Time unit in the file.
     #[cfg_attr(
         feature = "clap",
@@ -451,6 +508,10 @@ impl InputOptions {
             AccUnit::G => 9.80665,
         }
     }
+    /// The scale from the file's magnetometer unit to µT.
+    pub fn mag_scale(&self) -> f64 {
+        self.mag_unit.to_micro_tesla()
+    }
     /// The scale from the file's time unit to seconds.
     pub fn time_scale(&self) -> f64 {
         match self.time_unit {
@@ -477,7 +538,7 @@ pub struct Record {
     pub gyr_rad_s: Option<Vec3<f64>>,
     /// Specific force, m/s².
     pub acc_m_s2: Option<Vec3<f64>>,
-    /// Magnetic field (file unit).
+    /// Magnetic field, µT (after [`InputOptions::mag_unit`]).
     pub mag: Option<Vec3<f64>>,
     /// Ground-truth attitude `q_nav_body` (normalized; `None` also when the norm is ~0).
     pub q: Option<Quat<f64>>,

@@ -2,8 +2,8 @@
 
 use attitude::Vec3;
 use attitude_io::{
-    log_files, trial_name, AccUnit, CsvWriter, Group, GyrUnit, InputOptions, ProblemKind, Record,
-    RecordReader, RowProblem, RowStatus, SampleRows, TimeUnit,
+    log_files, trial_name, AccUnit, CsvWriter, Group, GyrUnit, InputOptions, MagUnit, ProblemKind,
+    Record, RecordReader, RowProblem, RowStatus, SampleRows, TimeUnit,
 };
 use std::path::{Path, PathBuf};
 
@@ -71,6 +71,37 @@ fn units() {
     assert!((rows[0].gyr_rad_s.unwrap() - Vec3::new(pi, 0.0, -pi / 2.0)).norm() < 1e-15);
     assert!((rows[0].acc_m_s2.unwrap().z - 9.80665).abs() < 1e-15);
     assert!((rows[1].acc_m_s2.unwrap().x - 0.5 * 9.80665).abs() < 1e-15);
+}
+
+/// `--mag-unit`: each unit is read into µT by its exact factor (G = 100 µT, mG = 0.1 µT,
+/// mT = 1000 µT, nT = 0.001 µT); the names of the command line map to the units.
+#[test]
+fn mag_units() {
+    let d = tempfile::tempdir().unwrap();
+    let hdr = "t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z\n";
+    let f = write(
+        d.path(),
+        "m.csv",
+        &format!("{hdr}0,0,0,0,0,0,9.8,0.2,-0.45,3\n"),
+    );
+    for (name, unit, to_ut) in [
+        ("uT", MagUnit::MicroTesla, 1.0),
+        ("µT", MagUnit::MicroTesla, 1.0),
+        ("mT", MagUnit::MilliTesla, 1e3),
+        ("nT", MagUnit::NanoTesla, 1e-3),
+        ("G", MagUnit::Gauss, 100.0),
+        ("mG", MagUnit::MilliGauss, 0.1),
+    ] {
+        assert_eq!(MagUnit::from_name(name), Some(unit));
+        let o = InputOptions {
+            mag_unit: unit,
+            ..Default::default()
+        };
+        let m = read(&f, &o)[0].mag.unwrap();
+        assert_eq!(m, Vec3::new(0.2, -0.45, 3.0) * to_ut, "{name}");
+    }
+    assert_eq!(read(&f, &InputOptions::default())[0].mag.unwrap().z, 3.0);
+    assert_eq!(MagUnit::from_name("gauss"), None);
 }
 
 /// One file with every kind of row problem: each row is returned, flagged with the right kind
