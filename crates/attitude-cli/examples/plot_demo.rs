@@ -4,8 +4,8 @@
 //! `cargo run -p attitude-cli --example plot_demo [OUT.png|OUT.svg]`, default
 //! `docs/img/flight_demo.png` (relative to the workspace root).
 use attitude::rotation::quat_from_rotvec;
+use attitude::sim::flight::{simulate_flight, FlightConfig};
 use attitude::{Quat, Vec3};
-use attitude_cli::flight::{simulate_flight, FlightConfig};
 use attitude_cli::plot::{plot_attitude, Track};
 use std::path::PathBuf;
 

@@ -3,11 +3,9 @@
 //! - [`io`]: the log readers and writers (the `attitude-io` crate, re-exported).
 //! - [`cmd`]: the subcommands.
 //! - [`plot`]: attitude plots (PNG / SVG, bundled font).
-//! - [`flight`]: the simulated quadcopter flight of `attitude demo`.
 
 pub mod cli;
 pub mod cmd;
-pub mod flight;
 pub mod plot;
 pub mod registry;
 

@@ -27,7 +27,9 @@
 //!   detection, magnetic-disturbance rejection, offline smoothing with feature `alloc`); their
 //!   shared options are [`filter::CommonParams`], their one parameter error [`ParamError`].
 //! - [`metrics`]: attitude errors against a ground truth (BROAD's metric) and streaming statistics.
-//! - [`sim`]: motions with closed-form truth (coning, constant rate) for tests and demos.
+//! - [`sim`]: motions with closed-form truth (coning, constant rate), fault scenarios and the
+//!   vehicle flights (multirotor, fixed-wing, car; feature `alloc`) for tests and demos.
+//! - [`geo`]: WGS-84 positions and the local ENU frame (flat earth) for GNSS positions.
 #![cfg_attr(not(feature = "std"), no_std)]
 #![deny(unsafe_code)]
 
@@ -36,6 +38,7 @@ extern crate alloc;
 
 pub mod error;
 pub mod filter;
+pub mod geo;
 pub mod kinematics;
 pub mod metrics;
 pub mod real;

@@ -8,10 +8,10 @@
 //! does. For statistically careful numbers use the criterion benches (docs/performance.md).
 
 use crate::cli::BenchArgs;
-use crate::flight::{imu_samples, simulate_flight, FlightConfig};
 use crate::registry::{self, FilterName, Tuning};
 use anyhow::{bail, Result};
 use attitude::filter::ImuSample;
+use attitude::sim::flight::{imu_samples, simulate_flight, FlightConfig};
 use attitude::{Real, Vec3};
 use std::hint::black_box;
 use std::time::Instant;

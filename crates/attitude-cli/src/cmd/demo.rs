@@ -1,11 +1,11 @@
 //! `attitude demo`: the README's main job. Simulates a quadcopter flight with realistic sensor
-//! errors ([`crate::flight`]: noise, gyro bias, motor vibration, banked turns, a fast manoeuvre,
+//! errors ([`attitude::sim::flight`]: noise, gyro bias, motor vibration, banked turns, a fast manoeuvre,
 //! sustained linear acceleration, a magnetic disturbance), runs every filter (6D and 9D) and every
 //! gyro-only attitude-update method on it, prints a table of errors against the exact truth and
 //! writes a plot.
 
 use crate::cli::DemoArgs;
-use crate::flight::{imu_samples, simulate_flight, write_csv, FlightConfig, FlightSample};
+use crate::cmd::simulate::write_flight_csv;
 use crate::plot::{plot_attitude, Track};
 use crate::registry::{self, FilterName, Tuning};
 use anyhow::Result;
@@ -13,6 +13,7 @@ use attitude::kinematics::{AttitudeUpdate, GyroInterval, Integrator, Method};
 use attitude::metrics::{
     error_quat, errors_of_error_quat, remove_heading_offset, AttitudeErrorStats, HeadingOffset,
 };
+use attitude::sim::flight::{imu_samples, simulate_flight, FlightConfig, FlightSample};
 use attitude::{Quat, Vec3};
 
 /// One row of the demo's table.
@@ -201,7 +202,7 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         cfg.gyro_bias_rad_s
     );
     if let Some(p) = &a.log {
-        write_csv(&samples, p)?;
+        write_flight_csv(&samples, p)?;
         eprintln!("wrote the simulated log to {}", p.display());
     }
     let rows = evaluate(&samples, cfg.gyro_bias_rad_s)?;

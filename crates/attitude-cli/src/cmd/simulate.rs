@@ -142,3 +142,31 @@ pub fn write_motion(
     }
     w.finish()
 }
+
+/// The CSV header of [`write_flight_csv`] (FORMAT.md columns, plus the angle increments).
+pub const FLIGHT_CSV_HEADER: [&str; 17] = [
+    "t", "gyr_x", "gyr_y", "gyr_z", "acc_x", "acc_y", "acc_z", "mag_x", "mag_y", "mag_z", "q_w",
+    "q_x", "q_y", "q_z", "dth_x", "dth_y", "dth_z",
+];
+
+/// Writes a simulated flight as CSV (FORMAT.md columns `t, gyr_*, acc_*, mag_*, q_w..q_z`, then
+/// `dth_*`), every value with full `f64` precision (shortest round-trip representation), through
+/// the project's one writer (gzip by name, atomic).
+pub fn write_flight_csv(
+    samples: &[attitude::sim::flight::FlightSample],
+    path: &std::path::Path,
+) -> Result<()> {
+    let mut w = CsvWriter::create(path, &FLIGHT_CSV_HEADER)?;
+    let mut row: Vec<f64> = Vec::with_capacity(FLIGHT_CSV_HEADER.len());
+    for s in samples {
+        row.clear();
+        row.push(s.t_s);
+        for v in [&s.gyr_rad_s, &s.acc_m_s2, &s.mag_ut] {
+            row.extend(v.iter());
+        }
+        row.extend(quat_to_wxyz(&s.q_nav_body_true));
+        row.extend(s.dtheta_rad.iter());
+        w.write_row(&row)?;
+    }
+    w.finish()
+}

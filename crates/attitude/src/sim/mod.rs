@@ -1,13 +1,17 @@
 //! Motions with closed-form truth: attitude, body rate and exact angle increments.
 //!
 //! Used by the tests and the `compare_methods` example to measure the attitude-update methods
-//! against an independent truth. [`rng`] is the one seeded noise generator of the project.
+//! against an independent truth. [`rng`] is the one seeded noise generator of the project;
+//! [`flight`] (feature `alloc`) has the vehicle flights (multirotor, fixed-wing, car) with IMU,
+//! GNSS and airspeed.
 
 use crate::{Quat, Real, Vec3};
 
 pub mod coning;
 pub mod constant_rate;
 pub mod faults;
+#[cfg(feature = "alloc")]
+pub mod flight;
 pub mod rng;
 
 pub use coning::Coning;
