@@ -6,7 +6,7 @@ use attitude::filter::common::Propagation;
 use attitude::filter::madgwick::{Madgwick, MadgwickParams};
 use attitude::filter::mahony::{Mahony, MahonyParams};
 use attitude::filter::robust::{Robust, RobustParams};
-use attitude::filter::{CommonParams, OrientationFilter};
+use attitude::filter::{CommonParams, OrientationFilter, SensorLimits};
 use attitude::Real;
 use clap::ValueEnum;
 
@@ -72,6 +72,10 @@ impl From<PropagationArg> for Propagation {
     }
 }
 
+/// Standard gravity, m/s² per g (the unit of `--acc-range-g`; the default range, 16 g, is
+/// defined with it too).
+const STANDARD_GRAVITY_M_S2: f64 = 9.80665;
+
 /// The help heading of the tuning options.
 const H: &str = "Filter tuning";
 
@@ -108,6 +112,16 @@ pub struct Tuning {
     /// running mean of the accelerometer lasts at least this long).
     #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub init_period_s: Option<f64>,
+    /// The accelerometer's full scale per axis, g (e.g. 2 for a phone's ±2 g): readings at it
+    /// are flagged `acc_saturated` and not used for the inclination [default: 16]; 0 turns the
+    /// check off (every filter).
+    #[arg(long, allow_hyphen_values = true, help_heading = H)]
+    pub acc_range_g: Option<f64>,
+    /// The gyro's full scale per axis, °/s (e.g. 250): readings at it are flagged
+    /// `gyr_saturated` (the rate is unknown: the filter extrapolates and recovers)
+    /// [default: 2000]; 0 turns the check off (every filter).
+    #[arg(long, allow_hyphen_values = true, help_heading = H)]
+    pub gyr_range_dps: Option<f64>,
     /// Robust: time constant of the accelerometer low-pass in the almost-inertial frame, s
     /// [default: 3.0].
     #[arg(long, allow_hyphen_values = true, help_heading = H)]
@@ -133,10 +147,31 @@ pub struct Tuning {
 impl Tuning {
     /// The options every filter has ([`CommonParams`]) from the command line, the one mapping
     /// for all filters: `--no-mag`, `--declination-deg`, `--acc-rejection-m-s2` (negative: off),
-    /// `--init-period-s`, `--method`; the rest keeps [`CommonParams::default`].
+    /// `--init-period-s`, `--method`, `--acc-range-g` and `--gyr-range-dps` (0: no check); the
+    /// rest keeps [`CommonParams::default`].
     pub fn common<T: Real>(&self) -> CommonParams<T> {
         let d = CommonParams::<T>::default();
+        // A full scale of 0 turns the check off; any other value goes to the validation.
+        let range = |x: Option<f64>, unit: f64, default: Option<T>| match x {
+            None => default,
+            Some(0.0) => None,
+            Some(x) => Some(T::lit(x * unit)),
+        };
+        let limits = SensorLimits {
+            acc_full_scale_m_s2: range(
+                self.acc_range_g,
+                STANDARD_GRAVITY_M_S2,
+                d.limits.acc_full_scale_m_s2,
+            ),
+            gyr_full_scale_rad_s: range(
+                self.gyr_range_dps,
+                core::f64::consts::PI / 180.0,
+                d.limits.gyr_full_scale_rad_s,
+            ),
+            ..d.limits
+        };
         CommonParams {
+            limits,
             use_mag: !self.no_mag,
             declination_rad: self
                 .declination_deg
@@ -270,6 +305,13 @@ mod tests {
         }
         let off = tuning(&["--acc-rejection-m-s2", "-1"]);
         assert_eq!(off.common::<f32>().acc_rejection_m_s2, None);
+        let r = tuning(&["--acc-range-g", "2", "--gyr-range-dps", "250"]).common::<f64>();
+        assert_eq!(r.limits.acc_full_scale_m_s2, Some(2.0 * 9.80665));
+        assert_eq!(r.limits.gyr_full_scale_rad_s, Some(250f64.to_radians()));
+        let r = tuning(&["--acc-range-g", "0", "--gyr-range-dps", "0"]).common::<f64>();
+        assert_eq!(r.limits.acc_full_scale_m_s2, None);
+        assert_eq!(r.limits.gyr_full_scale_rad_s, None);
+        assert!(build::<f64>(FilterName::Robust, &tuning(&["--acc-range-g", "-2"])).is_err());
         assert_eq!(tuning(&[]).common::<f64>(), CommonParams::default());
     }
 
