@@ -1,9 +1,7 @@
 //! `attitude.broad_errors`: BROAD's metric over aligned arrays, as `attitude eval`.
 
 use crate::arrays::{quat_rows, quat_rows_unit_kept, In};
-use attitude::metrics::{
-    error_quat, errors_of_error_quat, remove_heading_offset, AttitudeErrorStats, HeadingOffset,
-};
+use attitude::metrics::{evaluate, EvalMode};
 use attitude::Quat;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -32,14 +30,10 @@ fn broad_errors<'py>(
     mask: Option<numpy::PyArrayLike1<'py, bool, numpy::AllowTypeChange>>,
     mode: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let six_d = match mode {
-        "9d" => false,
-        "6d" => true,
-        _ => {
-            return Err(PyValueError::new_err(format!(
-                "mode must be \"9d\" or \"6d\", got {mode:?}"
-            )))
-        }
+    let Some(mode) = EvalMode::from_name(mode) else {
+        return Err(PyValueError::new_err(format!(
+            "mode must be \"9d\" or \"6d\", got {mode:?}"
+        )));
     };
     let (est, _) = quat_rows("quat", &quat)?;
     // The truth as `read_log` returns it is already normalized by the CLI's reader; normalizing
@@ -66,31 +60,21 @@ fn broad_errors<'py>(
             Some(v.iter().copied().collect())
         }
     };
-    let (stats, offset) = py.detach(|| {
-        let mut stats = AttitudeErrorStats::<f64>::new();
-        let mut errs: Vec<Quat<f64>> = Vec::new();
-        let mut off = HeadingOffset::new();
-        for (k, (e, t)) in est.iter().zip(&truth).enumerate() {
+    let score = py.detach(|| {
+        // The selected rows with both attitudes, aligned; then the one metric.
+        let (mut e, mut t): (Vec<Quat<f64>>, Vec<Quat<f64>>) = (vec![], vec![]);
+        for (k, pair) in est.iter().zip(&truth).enumerate() {
             if mask.as_ref().is_some_and(|m| !m[k]) {
                 continue;
             }
-            let (Some(e), Some(t)) = (e, t) else { continue };
-            let eq = error_quat(e, t);
-            if six_d {
-                off.push(&eq);
-                errs.push(eq);
-            } else {
-                stats.push(&errors_of_error_quat(&eq));
+            if let (Some(q_est), Some(q_true)) = pair {
+                e.push(*q_est);
+                t.push(*q_true);
             }
         }
-        let offset = six_d.then(|| off.offset_rad());
-        if let Some(d) = offset {
-            for e in &errs {
-                stats.push(&errors_of_error_quat(&remove_heading_offset(e, d)));
-            }
-        }
-        (stats, offset)
+        evaluate(&e, &t, mode)
     });
+    let stats = score.stats;
     let d = PyDict::new(py);
     d.set_item("total_rmse_deg", stats.total.rmse().map(f64::to_degrees))?;
     d.set_item(
@@ -102,7 +86,7 @@ fn broad_errors<'py>(
         stats.inclination.rmse().map(f64::to_degrees),
     )?;
     d.set_item("evaluated", stats.total.count())?;
-    if let Some(o) = offset {
+    if let Some(o) = score.heading_offset_rad {
         d.set_item("heading_offset_deg", o.to_degrees())?;
     }
     Ok(d)

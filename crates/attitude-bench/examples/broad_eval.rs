@@ -31,10 +31,7 @@
 use attitude::filter::robust::{Robust, RobustParams};
 use attitude::filter::smoother::SmootherParams;
 use attitude::filter::{ImuSample, OrientationFilter};
-use attitude::metrics::{
-    error_quat, errors_of_error_quat, remove_heading_offset, AttitudeErrorStats, ErrorStats,
-    HeadingOffset,
-};
+use attitude::metrics::{evaluate, EvalMode};
 use attitude::{Quat, Real, Vec3};
 use attitude_io::{log_files, trial_name, CsvWriter, InputOptions, RecordReader, SampleRows};
 use std::path::{Path, PathBuf};
@@ -83,23 +80,11 @@ fn read_trial(path: &Path) -> anyhow::Result<Trial> {
 /// Per-trial RMSE in degrees: (total, heading, inclination, total with one heading offset
 /// removed), over the samples with movement = 1 and a ground truth.
 fn metric(tr: &Trial, est: &[Quat<f64>]) -> [f64; 4] {
-    let errs: Vec<Quat<f64>> = (0..tr.t.len())
-        .filter_map(|i| {
-            let gt = tr.gt[i].filter(|_| tr.movement[i])?;
-            Some(error_quat(&est[i], &gt))
-        })
-        .collect();
-    let mut s9 = AttitudeErrorStats::new();
-    let mut offset = HeadingOffset::new();
-    for e in &errs {
-        s9.push(&errors_of_error_quat(e));
-        offset.push(e);
-    }
-    let d = offset.offset_rad();
-    let mut total6 = ErrorStats::new();
-    for e in &errs {
-        total6.push(errors_of_error_quat(&remove_heading_offset(e, d)).total_rad);
-    }
+    let (e, gt): (Vec<Quat<f64>>, Vec<Quat<f64>>) = (0..tr.t.len())
+        .filter_map(|i| Some((est[i], tr.gt[i].filter(|_| tr.movement[i])?)))
+        .unzip();
+    let s9 = evaluate(&e, &gt, EvalMode::NineD).stats;
+    let total6 = evaluate(&e, &gt, EvalMode::SixD).stats.total;
     let deg = |x: Option<f64>| x.unwrap_or(f64::NAN).to_degrees();
     [
         deg(s9.total.rmse()),
@@ -442,12 +427,10 @@ fn run_smoother(
         let (mut inc, mut hd, mut cnt) = (0usize, 0usize, 0usize);
         for i in 0..tr.t.len() {
             if let (true, Some(gt)) = (tr.movement[i], tr.gt[i]) {
-                let er = e.attitude[i] * gt.inverse();
-                let incl = 2.0 * (er.w * er.w + er.k * er.k).sqrt().clamp(0.0, 1.0).acos();
-                let head = 2.0 * (er.k / er.w).atan().abs();
+                let er = attitude::metrics::attitude_errors(&e.attitude[i], &gt);
                 cnt += 1;
-                inc += (incl <= 2.0 * e.sigma_tilt_rad[i]) as usize;
-                hd += (head <= 2.0 * e.sigma_heading_rad[i]) as usize;
+                inc += (er.inclination_rad <= 2.0 * e.sigma_tilt_rad[i]) as usize;
+                hd += (er.heading_rad <= 2.0 * e.sigma_heading_rad[i]) as usize;
             }
         }
         COVER.with(|c| {

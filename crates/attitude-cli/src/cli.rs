@@ -353,15 +353,19 @@ How the gyro data are used:
   Rows that do not fill a whole update at the end are reported on stderr, not integrated.
   Rows before the first ground-truth attitude (when it is the initial attitude) are skipped.";
 
-/// 6D or 9D evaluation.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum EvalMode {
-    /// With magnetometer: heading compared as is.
-    #[value(name = "9d")]
-    NineD,
-    /// Without magnetometer: one constant heading offset removed first.
-    #[value(name = "6d")]
-    SixD,
+/// 6D or 9D evaluation: the core's [`attitude::metrics::EvalMode`], by its names.
+pub use attitude::metrics::EvalMode;
+
+/// `--mode`: `9d` or `6d` (the names of [`EvalMode::as_str`]), with their help.
+fn eval_mode_parser() -> impl clap::builder::TypedValueParser<Value = EvalMode> {
+    use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+    PossibleValuesParser::new([
+        PossibleValue::new(EvalMode::NineD.as_str())
+            .help("With magnetometer: heading compared as is"),
+        PossibleValue::new(EvalMode::SixD.as_str())
+            .help("Without magnetometer: one constant heading offset removed first"),
+    ])
+    .map(|s| EvalMode::from_name(&s).unwrap_or_default())
 }
 
 /// `attitude eval`.
@@ -392,7 +396,7 @@ pub struct EvalArgs {
     #[arg(long)]
     pub all_samples: bool,
     /// 9d: compare as is; 6d: remove one constant heading offset first.
-    #[arg(long, value_enum, default_value = "9d")]
+    #[arg(long, value_parser = eval_mode_parser(), default_value = "9d")]
     pub mode: EvalMode,
     /// Time-matching tolerance, seconds (default: half the truth's local sample interval).
     #[arg(long)]

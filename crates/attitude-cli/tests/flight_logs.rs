@@ -5,7 +5,8 @@
 
 use attitude::rotation::error_angle;
 use attitude_cli::cli::EvalMode;
-use attitude_cli::cmd::logs::{compare, estimate, RefComparison};
+use attitude_cli::cmd::logs::estimate;
+use attitude_cli::io::eval::{evaluate_reference, RefComparison};
 use attitude_cli::io::log::{FlightLog, LogFormat, LogOptions, ReferenceKind};
 use attitude_cli::registry::{FilterName, Tuning};
 mod common;
@@ -30,7 +31,7 @@ fn run_and_compare(log: &FlightLog, mode: EvalMode, no_mag: bool) -> RefComparis
             "every magnetometer sample an update"
         );
     }
-    compare(log, &e.t_s, &e.q_nav_body, &log.path, mode, None).unwrap()
+    evaluate_reference(log, &e.t_s, &e.q_nav_body, &log.path, mode, None).unwrap()
 }
 
 fn deg(x: Option<f64>) -> f64 {
@@ -75,8 +76,8 @@ fn px4_sample_against_onboard_estimate() {
     let c = run_and_compare(&log, EvalMode::NineD, false);
     assert_eq!(c.kind, ReferenceKind::Onboard);
     let (total, incl) = (
-        deg(c.result.stats.total.rmse()),
-        deg(c.result.stats.inclination.rmse()),
+        deg(c.result.score.stats.total.rmse()),
+        deg(c.result.score.stats.inclination.rmse()),
     );
     println!("sample.ulg 9D vs vehicle_attitude: total {total:.3}°, inclination {incl:.3}°");
     assert!(total <= 1.0, "total RMSE {total}° > 1°");
@@ -100,7 +101,7 @@ fn px4_sitl_against_groundtruth() {
     // timestamp_sample is 0 in this log: the times must be the real ones.
     assert!(r.rows[0].t_s > 0.1);
     let c = run_and_compare(&log, EvalMode::NineD, false);
-    let incl = deg(c.result.stats.inclination.rmse());
+    let incl = deg(c.result.score.stats.inclination.rmse());
     println!("sitl 9D vs groundtruth: inclination {incl:.3}°");
     assert!(incl <= 0.5, "inclination RMSE {incl}° > 0.5°");
     assert!(c.result.no_estimate == 0);
@@ -133,7 +134,7 @@ fn px4_small_yaw_reset_is_reported_and_scored_per_segment() {
     // the estimate does not share.
     let c = run_and_compare(&log, EvalMode::SixD, true);
     assert_eq!(c.segments.len(), 2);
-    let whole = deg(c.result.stats.heading.rmse());
+    let whole = deg(c.result.score.stats.heading.rmse());
     let seg: Vec<f64> = c
         .segments
         .iter()
@@ -184,10 +185,10 @@ fn ardupilot_every_imu_and_mag_message_and_att_comparison() {
     let c = run_and_compare(&log, EvalMode::NineD, false);
     assert_eq!(c.source, "ATT");
     assert_eq!(c.result.evaluated(), count("ATT") as u64);
-    let incl = deg(c.result.stats.inclination.rmse());
+    let incl = deg(c.result.score.stats.inclination.rmse());
     println!(
         "test.BIN vs ATT: total {:.2}°, inclination {incl:.2}° over {} ATT rows",
-        deg(c.result.stats.total.rmse()),
+        deg(c.result.score.stats.total.rmse()),
         c.result.evaluated()
     );
     // One second from a cold start: reported, bounded loosely (the start-up transient).

@@ -37,6 +37,7 @@
 #[cfg(feature = "calib")]
 pub mod calib;
 pub mod csv;
+pub mod eval;
 pub mod log;
 pub mod samples;
 

@@ -1,243 +1,16 @@
 //! `attitude eval`: estimated attitudes against a ground truth with BROAD's metric.
 //!
-//! The metric lives in the core ([`attitude::metrics`]); this module matches rows by time,
-//! applies the movement mask, accumulates, and prints.
+//! What is compared with what (time matching, the movement mask, the counts) is
+//! [`crate::io::eval`], the metric [`attitude::metrics::evaluate`]; this module maps the
+//! command line onto them, runs batches in parallel, and prints.
 
-use crate::cli::{EvalArgs, EvalMode};
-use crate::io::RowStatus;
-use crate::io::{log_files, trial_name, Group, InputOptions, ProblemCounts, Record, RecordReader};
+use crate::cli::EvalArgs;
+use crate::io::eval::{evaluate_files, EvalOptions, EvalResult, MaskMode};
+use crate::io::{log_files, trial_name, InputOptions};
 use anyhow::{bail, Result};
-use attitude::metrics::{
-    error_quat, errors_of_error_quat, remove_heading_offset, AttitudeErrorStats, ErrorStats,
-    HeadingOffset,
-};
-use attitude::Quat;
+use attitude::metrics::ErrorStats;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-
-/// How the truth's movement column is used.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum MaskMode {
-    /// Use it when the truth has one (BROAD's metric).
-    Auto,
-    /// Require it.
-    Require,
-    /// Ignore it.
-    Ignore,
-}
-
-/// Options of one evaluation.
-#[derive(Clone, Debug)]
-pub struct EvalOptions {
-    /// Movement mask use.
-    pub mask: MaskMode,
-    /// 9D or 6D.
-    pub mode: EvalMode,
-    /// Matching tolerance, seconds (`None`: half the truth's local sample interval).
-    pub time_tol_s: Option<f64>,
-    /// How to read the truth file.
-    pub truth_opts: InputOptions,
-    /// How to read the estimate file.
-    pub est_opts: InputOptions,
-}
-
-/// The result of one evaluation (errors in radians).
-#[derive(Clone, Debug)]
-pub struct EvalResult {
-    /// Estimate file.
-    pub est: PathBuf,
-    /// Truth file.
-    pub truth: PathBuf,
-    /// 9D / 6D.
-    pub mode: EvalMode,
-    /// The movement mask was applied.
-    pub mask_used: bool,
-    /// Rows in the truth file.
-    pub truth_rows: u64,
-    /// Truth rows excluded by the movement mask (movement = 0 or empty).
-    pub excluded: u64,
-    /// Selected truth rows without a ground-truth attitude (empty / NaN).
-    pub no_truth: u64,
-    /// Selected truth rows with no estimate row within the tolerance.
-    pub no_estimate: u64,
-    /// Matched estimate rows with an empty / NaN quaternion.
-    pub estimate_invalid: u64,
-    /// Rows in the estimate file.
-    pub estimate_rows: u64,
-    /// Estimate rows not matched with any truth row.
-    pub estimate_unmatched: u64,
-    /// Truth rows rejected by the reader (`row_invalid`, `dt_invalid`): not evaluated.
-    pub truth_rejected: u64,
-    /// Estimate rows rejected by the reader (`row_invalid`, `dt_invalid`): never matched
-    /// (included in `estimate_rows` and `estimate_unmatched`).
-    pub estimate_rejected: u64,
-    /// The truth file's row problems.
-    pub truth_problems: ProblemCounts,
-    /// The estimate file's row problems.
-    pub estimate_problems: ProblemCounts,
-    /// 6D: the heading offset removed, radians.
-    pub heading_offset_rad: Option<f64>,
-    /// Statistics over the evaluated samples.
-    pub stats: AttitudeErrorStats<f64>,
-}
-
-impl EvalResult {
-    /// Samples that entered the statistics.
-    pub fn evaluated(&self) -> u64 {
-        self.stats.total.count()
-    }
-}
-
-/// Reads the next record with a valid time, counting every row in `n` and the rows the reader
-/// rejected (`row_invalid`, `dt_invalid`: no time to match by) in `rejected`.
-fn next_rec(it: &mut RecordReader, n: &mut u64, rejected: &mut u64) -> Result<Option<Record>> {
-    for r in it.by_ref() {
-        let r = r?;
-        *n += 1;
-        if r.row_status() == RowStatus::Ok {
-            return Ok(Some(r));
-        }
-        *rejected += 1;
-    }
-    Ok(None)
-}
-
-/// Evaluates one estimate file against one truth file.
-pub fn evaluate(est_path: &Path, truth_path: &Path, o: &EvalOptions) -> Result<EvalResult> {
-    let mut truth = RecordReader::open(truth_path, &o.truth_opts)?;
-    truth.require_q()?;
-    let mut est = RecordReader::open(est_path, &o.est_opts)?;
-    est.require_q()?;
-    // Only t, q and movement are needed.
-    for g in [Group::Gyr, Group::Acc, Group::Mag, Group::Dth] {
-        truth.ignore(g);
-        est.ignore(g);
-    }
-    est.ignore(Group::Movement);
-    let mask_used = match o.mask {
-        MaskMode::Ignore => false,
-        MaskMode::Auto => truth.has_movement(),
-        MaskMode::Require => {
-            if !truth.has_movement() {
-                bail!(
-                    "{}: --movement-only, but there is no movement column (or --col-movement)",
-                    truth_path.display()
-                );
-            }
-            true
-        }
-    };
-    if let Some(tol) = o.time_tol_s {
-        if !(tol.is_finite() && tol >= 0.0) {
-            bail!("--time-tol-s must be >= 0, got {tol}");
-        }
-    }
-    let mut r = EvalResult {
-        est: est_path.to_path_buf(),
-        truth: truth_path.to_path_buf(),
-        mode: o.mode,
-        mask_used,
-        truth_rows: 0,
-        excluded: 0,
-        no_truth: 0,
-        no_estimate: 0,
-        estimate_invalid: 0,
-        estimate_rows: 0,
-        estimate_unmatched: 0,
-        truth_rejected: 0,
-        estimate_rejected: 0,
-        truth_problems: ProblemCounts::default(),
-        estimate_problems: ProblemCounts::default(),
-        heading_offset_rad: None,
-        stats: AttitudeErrorStats::new(),
-    };
-    let mut six_d: Vec<Quat<f64>> = Vec::new();
-    let mut offset = HeadingOffset::new();
-
-    let mut est_cur: Option<Record> = None;
-    let mut est_next = next_rec(&mut est, &mut r.estimate_rows, &mut r.estimate_rejected)?;
-    let mut matched = 0u64;
-    let mut last_matched: Option<u64> = None;
-
-    let mut t_prev: Option<f64> = None;
-    let mut cur = next_rec(&mut truth, &mut r.truth_rows, &mut r.truth_rejected)?;
-    while let Some(tr) = cur {
-        let next = next_rec(&mut truth, &mut r.truth_rows, &mut r.truth_rejected)?;
-        let t = tr.t_s;
-        let t_next = next.as_ref().map(|n| n.t_s);
-        let tol = o.time_tol_s.unwrap_or_else(|| {
-            let a = t_prev.map_or(f64::INFINITY, |p| t - p);
-            let b = t_next.map_or(f64::INFINITY, |n| n - t);
-            0.5 * a.min(b)
-        });
-        let strict = o.time_tol_s.is_none();
-        t_prev = Some(t);
-        cur = next;
-
-        // Advance the estimate window so that cur.t <= t < next.t, and match (every truth row,
-        // so that "unmatched estimate rows" means rows with no truth row at their time).
-        while est_next.as_ref().is_some_and(|n| n.t_s <= t) {
-            est_cur = est_next.take();
-            est_next = next_rec(&mut est, &mut r.estimate_rows, &mut r.estimate_rejected)?;
-        }
-        let best = [est_cur.as_ref(), est_next.as_ref()]
-            .into_iter()
-            .flatten()
-            .min_by(|a, b| (a.t_s - t).abs().total_cmp(&(b.t_s - t).abs()))
-            .filter(|e| {
-                let d = (e.t_s - t).abs();
-                if strict {
-                    d < tol
-                } else {
-                    d <= tol
-                }
-            });
-        if let Some(e) = best {
-            if last_matched != Some(e.index) {
-                matched += 1;
-                last_matched = Some(e.index);
-            }
-        }
-        if mask_used && tr.movement != Some(true) {
-            r.excluded += 1;
-            continue;
-        }
-        let Some(q_gt) = tr.q else {
-            r.no_truth += 1;
-            continue;
-        };
-        let Some(e) = best else {
-            r.no_estimate += 1;
-            continue;
-        };
-        let Some(q_est) = e.q else {
-            r.estimate_invalid += 1;
-            continue;
-        };
-        let eq = error_quat(&q_est, &q_gt);
-        match o.mode {
-            EvalMode::NineD => r.stats.push(&errors_of_error_quat(&eq)),
-            EvalMode::SixD => {
-                offset.push(&eq);
-                six_d.push(eq);
-            }
-        }
-    }
-    // Count (and validate) the rest of the estimate file.
-    while next_rec(&mut est, &mut r.estimate_rows, &mut r.estimate_rejected)?.is_some() {}
-    r.estimate_unmatched = r.estimate_rows - matched;
-    r.truth_problems = truth.problems().clone();
-    r.estimate_problems = est.problems().clone();
-    if o.mode == EvalMode::SixD {
-        let d = offset.offset_rad();
-        r.heading_offset_rad = Some(d);
-        for e in &six_d {
-            r.stats
-                .push(&errors_of_error_quat(&remove_heading_offset(e, d)));
-        }
-    }
-    Ok(r)
-}
 
 fn options(a: &EvalArgs) -> EvalOptions {
     EvalOptions {
@@ -277,7 +50,7 @@ pub fn run(a: &EvalArgs) -> Result<()> {
     match (&a.truth_dir, &a.est_dir, &a.est, &a.truth) {
         (Some(td), Some(ed), _, _) => batch(td, ed, &o, a),
         (_, _, Some(est), Some(truth)) => {
-            let r = evaluate(est, truth, &o)?;
+            let r = evaluate_files(est, truth, &o)?;
             report_problems(&r);
             if r.evaluated() == 0 {
                 eprintln!(
@@ -360,7 +133,7 @@ fn batch(truth_dir: &Path, est_dir: &Path, o: &EvalOptions, a: &EvalArgs) -> Res
                     let mut c = vec![String::new(); CSV_HEADER.len()];
                     c[0] = quote(name);
                     c[2] = quote(&truth.display().to_string());
-                    c[3] = mode_name(o.mode).into();
+                    c[3] = o.mode.as_str().into();
                     writeln!(out, "{}", c.join(","))?;
                 } else {
                     writeln!(out, "{name:<44} {:>8}", "missing")?;
@@ -379,7 +152,7 @@ fn batch(truth_dir: &Path, est_dir: &Path, o: &EvalOptions, a: &EvalArgs) -> Res
                 if a.csv {
                     writeln!(out, "{}", csv_row(name, r))?;
                 } else {
-                    let s = &r.stats;
+                    let s = &r.score.stats;
                     writeln!(
                         out,
                         "{name:<44} {:>8} {} {} {} {} {}",
@@ -399,13 +172,13 @@ fn batch(truth_dir: &Path, est_dir: &Path, o: &EvalOptions, a: &EvalArgs) -> Res
         let v: Vec<f64> = with_samples.iter().filter_map(|r| f(r)).collect();
         (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
     };
-    let m_total = mean(&|r| r.stats.total.rmse());
-    let m_head = mean(&|r| r.stats.heading.rmse());
-    let m_incl = mean(&|r| r.stats.inclination.rmse());
+    let m_total = mean(&|r| r.score.stats.total.rmse());
+    let m_head = mean(&|r| r.score.stats.heading.rmse());
+    let m_incl = mean(&|r| r.score.stats.inclination.rmse());
     if a.csv {
         let mut cells = vec![String::new(); CSV_HEADER.len()];
         cells[0] = "mean".into();
-        cells[3] = mode_name(o.mode).into();
+        cells[3] = o.mode.as_str().into();
         for (name, v) in [
             ("total_rmse_deg", m_total),
             ("heading_rmse_deg", m_head),
@@ -459,7 +232,7 @@ fn run_parallel(
                     break;
                 };
                 if let Some(est) = est {
-                    let r = evaluate(est, truth, o);
+                    let r = evaluate_files(est, truth, o);
                     if let Ok(mut slot) = slots[k].lock() {
                         *slot = Some(r);
                     }
@@ -471,13 +244,6 @@ fn run_parallel(
         .into_iter()
         .map(|m| m.into_inner().unwrap_or_else(|p| p.into_inner()))
         .collect()
-}
-
-fn mode_name(m: EvalMode) -> &'static str {
-    match m {
-        EvalMode::NineD => "9d",
-        EvalMode::SixD => "6d",
-    }
 }
 
 /// Columns of `--csv` (angles in degrees; empty = not available).
@@ -529,7 +295,7 @@ pub(crate) fn csv_row(name: &str, r: &EvalResult) -> String {
         quote(name),
         quote(&r.est.display().to_string()),
         quote(&r.truth.display().to_string()),
-        mode_name(r.mode).to_string(),
+        r.score.mode.as_str().to_string(),
     ];
     for n in [
         r.truth_rows,
@@ -545,8 +311,12 @@ pub(crate) fn csv_row(name: &str, r: &EvalResult) -> String {
     ] {
         c.push(n.to_string());
     }
-    c.push(deg_cell(r.heading_offset_rad));
-    for s in [&r.stats.total, &r.stats.heading, &r.stats.inclination] {
+    c.push(deg_cell(r.score.heading_offset_rad));
+    for s in [
+        &r.score.stats.total,
+        &r.score.stats.heading,
+        &r.score.stats.inclination,
+    ] {
         c.extend([s.rmse(), s.mean(), s.max(), s.last()].map(deg_cell));
     }
     c.join(",")
@@ -605,7 +375,7 @@ pub fn table(r: &EvalResult) -> String {
             r.truth_rejected, r.estimate_rejected
         );
     }
-    match r.heading_offset_rad {
+    match r.score.heading_offset_rad {
         Some(d) => {
             s += &format!(
                 "mode:     6d (heading offset {:.4}° removed: circular mean)\n",
@@ -618,8 +388,8 @@ pub fn table(r: &EvalResult) -> String {
         "{:<12} {:>9} {:>9} {:>9} {:>9}   (degrees)\n",
         "error", "RMSE", "mean", "max", "final"
     );
-    s += &stats_line("total", &r.stats.total);
-    s += &stats_line("heading", &r.stats.heading);
-    s += &stats_line("inclination", &r.stats.inclination);
+    s += &stats_line("total", &r.score.stats.total);
+    s += &stats_line("heading", &r.score.stats.heading);
+    s += &stats_line("inclination", &r.score.stats.inclination);
     s
 }

@@ -3,21 +3,16 @@
 //! reference attitude (ground truth or onboard estimate), declination and estimator resets
 //! handled.
 
-use super::eval::EvalResult;
 use super::run::{smoother_params, RunSummary, RUN_HEADER};
-use crate::cli::EvalMode;
 use crate::io::calib::Calibration;
+use crate::io::eval::{evaluate_reference, RefComparison};
 use crate::io::log::estimate as log_estimate;
-use crate::io::log::{magnetic_to_true, FlightLog, Reference, ReferenceKind, ResetEvent};
+use crate::io::log::{magnetic_to_true, FlightLog};
 use crate::io::CsvWriter;
 use crate::registry::{self, FilterName, Tuning};
 use anyhow::{bail, Result};
 use attitude::filter::robust::Robust;
 use attitude::filter::Status;
-use attitude::metrics::{
-    error_quat, errors_of_error_quat, remove_heading_offset, signed_heading, AttitudeErrorStats,
-    ErrorStats, HeadingOffset,
-};
 use attitude::Quat;
 use std::path::Path;
 
@@ -243,174 +238,6 @@ fn run_log_offline(
     Ok(summary)
 }
 
-/// The heading of one stretch between onboard-estimator resets.
-#[derive(Clone, Debug)]
-pub struct Segment {
-    /// Start and end, s.
-    pub t0_s: f64,
-    /// End, s.
-    pub t1_s: f64,
-    /// Heading error as is (9D), rad.
-    pub heading: ErrorStats<f64>,
-    /// This segment's constant heading offset (circular mean), rad.
-    pub offset_rad: f64,
-    /// Heading error with that offset removed, rad.
-    pub heading_offset_removed: ErrorStats<f64>,
-}
-
-/// An estimate compared with a log's reference.
-#[derive(Clone, Debug)]
-pub struct RefComparison {
-    /// The BROAD-style summary (the estimate file is the log for `eval LOG`).
-    pub result: EvalResult,
-    /// Ground truth or onboard estimate.
-    pub kind: ReferenceKind,
-    /// Its topic.
-    pub source: String,
-    /// Declination applied to the estimate, rad, and where it came from.
-    pub declination: Option<(f64, String)>,
-    /// The onboard estimator's resets.
-    pub resets: Vec<ResetEvent>,
-    /// Heading per segment between resets (one segment when there is none).
-    pub segments: Vec<Segment>,
-}
-
-/// Compares an estimate `(t_s, q_enu_body)` (magnetic north) with the log's reference: every
-/// reference attitude is matched with the estimate nearest in time within 1.5 median estimate
-/// intervals; in 9D the estimate is first turned to true north by the declination
-/// (`declination_deg` overrides the log's; 0 turns it off); in 6D one heading offset over the
-/// whole log is removed. The heading is also scored per segment between the onboard
-/// estimator's resets, each with its own offset removed, so that a reset (the onboard heading
-/// jumping to a new value) does not count as the estimate's error.
-pub fn compare(
-    log: &FlightLog,
-    est_t_s: &[f64],
-    est_q: &[Quat<f64>],
-    est_name: &Path,
-    mode: EvalMode,
-    declination_deg: Option<f64>,
-) -> Result<RefComparison> {
-    let Some(Reference { kind, source, rows }) = log.reference.clone() else {
-        bail!(
-            "{}: the log has no reference attitude (ground truth or onboard estimate); give --truth",
-            log.path.display()
-        );
-    };
-    let declination = match declination_deg {
-        Some(d) => Some((d.to_radians(), format!("--declination-deg {d}"))),
-        None => log.declination.clone(),
-    }
-    .filter(|_| mode == EvalMode::NineD);
-    let mut dts: Vec<f64> = est_t_s.windows(2).map(|w| w[1] - w[0]).collect();
-    dts.sort_by(f64::total_cmp);
-    let tol = 1.5 * dts.get(dts.len() / 2).copied().unwrap_or(f64::INFINITY);
-    // Matched error quaternions, with their times.
-    let mut errs: Vec<(f64, Quat<f64>)> = vec![];
-    let (mut no_est, mut est_invalid) = (0u64, 0u64);
-    let mut used = vec![false; est_t_s.len()];
-    for r in &rows {
-        let k = est_t_s.partition_point(|t| *t < r.t_s);
-        let best = [k.checked_sub(1), Some(k)]
-            .into_iter()
-            .flatten()
-            .filter(|&j| j < est_t_s.len())
-            .min_by(|&a, &b| {
-                (est_t_s[a] - r.t_s)
-                    .abs()
-                    .total_cmp(&(est_t_s[b] - r.t_s).abs())
-            });
-        let Some(j) = best.filter(|&j| (est_t_s[j] - r.t_s).abs() <= tol) else {
-            no_est += 1;
-            continue;
-        };
-        let q = est_q[j];
-        if !q.coords.iter().all(|v| v.is_finite()) {
-            est_invalid += 1;
-            continue;
-        }
-        used[j] = true;
-        let q = match &declination {
-            Some((d, _)) => magnetic_to_true(&q, *d),
-            None => q,
-        };
-        errs.push((r.t_s, error_quat(&q, &r.q_nav_body)));
-    }
-    let mut stats = AttitudeErrorStats::new();
-    let mut heading_offset_rad = None;
-    if mode == EvalMode::SixD {
-        let mut h = HeadingOffset::new();
-        for (_, e) in &errs {
-            h.push(e);
-        }
-        heading_offset_rad = Some(h.offset_rad());
-    }
-    for (_, e) in &errs {
-        let e = match heading_offset_rad {
-            Some(d) => remove_heading_offset(e, d),
-            None => *e,
-        };
-        stats.push(&errors_of_error_quat(&e));
-    }
-    // Segments between resets.
-    let mut bounds: Vec<f64> = log.resets.iter().map(|r| r.t_s).collect();
-    bounds.push(f64::INFINITY);
-    let mut segments = vec![];
-    let mut start = 0;
-    let mut t0 = errs.first().map_or(0.0, |e| e.0);
-    for b in bounds {
-        let end = start + errs[start..].partition_point(|e| e.0 < b);
-        let seg = &errs[start..end];
-        if !seg.is_empty() {
-            let mut h = HeadingOffset::new();
-            for (_, e) in seg {
-                h.push(e);
-            }
-            let off = h.offset_rad();
-            let (mut raw, mut rem) = (ErrorStats::new(), ErrorStats::new());
-            for (_, e) in seg {
-                raw.push(signed_heading(e).abs());
-                rem.push(signed_heading(&remove_heading_offset(e, off)).abs());
-            }
-            segments.push(Segment {
-                t0_s: t0,
-                t1_s: seg[seg.len() - 1].0,
-                heading: raw,
-                offset_rad: off,
-                heading_offset_removed: rem,
-            });
-        }
-        start = end;
-        t0 = b;
-    }
-    let result = EvalResult {
-        est: est_name.to_path_buf(),
-        truth: log.path.clone(),
-        mode,
-        mask_used: false,
-        truth_rows: rows.len() as u64,
-        excluded: 0,
-        no_truth: 0,
-        no_estimate: no_est,
-        estimate_invalid: est_invalid,
-        estimate_rows: est_t_s.len() as u64,
-        estimate_unmatched: used.iter().filter(|u| !**u).count() as u64,
-        truth_rejected: 0,
-        estimate_rejected: 0,
-        truth_problems: Default::default(),
-        estimate_problems: Default::default(),
-        heading_offset_rad,
-        stats,
-    };
-    Ok(RefComparison {
-        result,
-        kind,
-        source,
-        declination,
-        resets: log.resets.clone(),
-        segments,
-    })
-}
-
 /// The report of a comparison: `eval`'s table, then the reference, declination, resets and the
 /// heading per segment.
 pub fn report(c: &RefComparison, t_origin_s: f64) -> String {
@@ -472,7 +299,7 @@ pub fn eval(a: &crate::cli::EvalArgs, log_path: &Path, est: Option<&Path>) -> Re
             (e.t_s, e.q_nav_body, log_path.to_path_buf())
         }
     };
-    let c = compare(&log, &t, &q, &name, a.mode, a.declination_deg)?;
+    let c = evaluate_reference(&log, &t, &q, &name, a.mode, a.declination_deg)?;
     let origin = log.imu.first().map_or(0.0, |r| r.t_s);
     use std::io::Write;
     let text = if a.csv {

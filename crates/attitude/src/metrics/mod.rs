@@ -1,5 +1,5 @@
-//! Attitude-error metrics against a ground truth: BROAD's per-sample errors and streaming
-//! statistics (`no_std`, allocation-free).
+//! Attitude-error metrics against a ground truth: BROAD's per-sample errors, streaming
+//! statistics and the evaluation of a whole estimate (`no_std`, allocation-free).
 //!
 //! # The metric (BROAD, Laidig et al. 2021, `example_code/broad_utils.py`)
 //!
@@ -29,6 +29,9 @@
 //! unchanged. [`HeadingOffset`] estimates `δ` as the **circular mean** of the per-sample `ψ`,
 //! `δ = atan2(Σ sin ψ, Σ cos ψ)` (the `δ` minimising `Σ (1 − cos(ψ − δ))`), and
 //! [`remove_heading_offset`] applies it. BROAD itself defines no 6D procedure.
+//!
+//! [`evaluate`] scores a whole estimate against a reference, 9D or 6D ([`EvalMode`]): the one
+//! evaluation loop of the project (`attitude eval`, Python's `broad_errors`, the benches).
 //!
 //! ```
 //! use attitude::{Quat, Vec3, metrics::attitude_errors};
@@ -237,6 +240,102 @@ impl<T: Real> AttitudeErrorStats<T> {
     }
 }
 
+/// How an estimate is scored: BROAD's 9D metric as is, or 6D with one constant heading offset
+/// removed first (see the module docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum EvalMode {
+    /// With magnetometer: the heading compared as is.
+    #[default]
+    NineD,
+    /// Without magnetometer: one constant heading offset ([`HeadingOffset`]) removed first.
+    SixD,
+}
+
+impl EvalMode {
+    /// `"9d"` or `"6d"`, as the CLI's `--mode` and Python's `mode=` write it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            EvalMode::NineD => "9d",
+            EvalMode::SixD => "6d",
+        }
+    }
+
+    /// The mode named `"9d"` or `"6d"`; `None` for any other name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "9d" => Some(EvalMode::NineD),
+            "6d" => Some(EvalMode::SixD),
+            _ => None,
+        }
+    }
+}
+
+/// The score of an estimate against a reference ([`evaluate`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Evaluation<T> {
+    /// How it was scored.
+    pub mode: EvalMode,
+    /// Total, heading and inclination statistics over the evaluated samples, radians (in 6D
+    /// after the heading offset was removed).
+    pub stats: AttitudeErrorStats<T>,
+    /// 6D: the heading offset `δ` removed, radians; `None` in 9D.
+    pub heading_offset_rad: Option<T>,
+}
+
+impl<T: Real> Evaluation<T> {
+    /// Samples that entered the statistics.
+    pub fn evaluated(&self) -> u64 {
+        self.stats.total.count()
+    }
+}
+
+/// BROAD's metric over aligned samples: `estimate[k]` against `reference[k]` (both
+/// `q_nav_body`), for the samples the caller selected (time matching, movement mask and missing
+/// values are the caller's; pairs beyond the shorter slice are not used). 9D: the errors of
+/// `e_k = q_est ⊗ q_ref⁻¹` as is; 6D: the heading offset `δ` = circular mean of the signed
+/// heading errors ([`HeadingOffset`]) is removed from every `e_k` first
+/// ([`remove_heading_offset`]), which leaves the inclination unchanged. Non-finite errors are
+/// not added (counted in [`ErrorStats::skipped`]). No allocation: in 6D the slices are read
+/// twice, once for `δ` and once for the statistics.
+///
+/// The one evaluation of the project: `attitude eval` (files and flight logs), Python's
+/// `broad_errors` and the benches call it.
+pub fn evaluate<T: Real>(
+    estimate: &[Quat<T>],
+    reference: &[Quat<T>],
+    mode: EvalMode,
+) -> Evaluation<T> {
+    let errors = || {
+        estimate
+            .iter()
+            .zip(reference)
+            .map(|(q_est, q_ref)| error_quat(q_est, q_ref))
+    };
+    let heading_offset_rad = match mode {
+        EvalMode::NineD => None,
+        EvalMode::SixD => {
+            let mut h = HeadingOffset::new();
+            for e in errors() {
+                h.push(&e);
+            }
+            Some(h.offset_rad())
+        }
+    };
+    let mut stats = AttitudeErrorStats::new();
+    for e in errors() {
+        let e = match heading_offset_rad {
+            Some(d) => remove_heading_offset(&e, d),
+            None => e,
+        };
+        stats.push(&errors_of_error_quat(&e));
+    }
+    Evaluation {
+        mode,
+        stats,
+        heading_offset_rad,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -359,6 +458,37 @@ mod tests {
             off.push(&Quat::from_axis_angle(&Vec3::z_axis(), deg(d)));
         }
         assert!((off.offset_rad().abs() - PI).abs() < 1e-12);
+    }
+
+    /// 9D sees a constant heading error as it is; 6D removes it exactly and keeps the tilt.
+    #[test]
+    fn evaluate_9d_and_6d() {
+        let reference: [Quat<f64>; 3] =
+            core::array::from_fn(|k| Quat::from_euler_angles(0.1 * k as f64, -0.2, 0.7 * k as f64));
+        let tilt = Quat::from_axis_angle(&Vec3::x_axis(), deg(2.0));
+        let estimate = reference.map(|r| Quat::from_axis_angle(&Vec3::z_axis(), deg(30.0)) * r);
+        let nine = evaluate(&estimate, &reference, EvalMode::NineD);
+        assert_eq!(nine.evaluated(), 3);
+        assert_eq!(nine.heading_offset_rad, None);
+        assert!((nine.stats.heading.rmse().unwrap() - deg(30.0)).abs() < 1e-12);
+        let six = evaluate(&estimate, &reference, EvalMode::SixD);
+        assert!((six.heading_offset_rad.unwrap() - deg(30.0)).abs() < 1e-12);
+        assert!(six.stats.total.rmse().unwrap() < 1e-12);
+        let tilted = estimate.map(|q| tilt * q);
+        let a = evaluate(&tilted, &reference, EvalMode::NineD)
+            .stats
+            .inclination;
+        let b = evaluate(&tilted, &reference, EvalMode::SixD)
+            .stats
+            .inclination;
+        assert!((a.rmse().unwrap() - deg(2.0)).abs() < 1e-9);
+        assert!((a.rmse().unwrap() - b.rmse().unwrap()).abs() < 1e-12);
+        assert_eq!(
+            EvalMode::from_name(EvalMode::SixD.as_str()),
+            Some(EvalMode::SixD)
+        );
+        assert_eq!(EvalMode::from_name("3d"), None);
+        assert_eq!(evaluate::<f64>(&[], &[], EvalMode::SixD).evaluated(), 0);
     }
 
     #[test]
