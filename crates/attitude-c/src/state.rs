@@ -11,8 +11,13 @@
 
 use attitude::filter::complementary::ComplementaryState;
 use attitude::filter::mahony::MahonyState;
-use attitude::filter::robust::state::MagState;
-use attitude::filter::robust::RobustState;
+use attitude::filter::robust::bias::BiasFilter;
+use attitude::filter::robust::gate::AccGate;
+use attitude::filter::robust::mag_delay::MagDelay;
+use attitude::filter::robust::motion::{BlockMode, MotionBias};
+use attitude::filter::robust::recovery::Recovery;
+use attitude::filter::robust::rest::RestDetector;
+use attitude::filter::robust::{MagState, RobustState};
 use attitude::nalgebra::Quaternion;
 use attitude::rotation::quat_to_wxyz;
 use attitude::{Mat3, Quat, Real, Vec3};
@@ -61,6 +66,16 @@ pub trait Visit<T> {
     fn flag(&mut self, b: &mut bool);
     /// A counter field.
     fn count(&mut self, n: &mut u32);
+    /// An enumeration's code, `0..len` (saved as a counter; restoring refuses a code out of
+    /// range).
+    fn code(&mut self, n: &mut u32, len: u32) {
+        self.count(n);
+        if *n >= len {
+            self.invalid();
+        }
+    }
+    /// Marks the walk as failed (restoring refuses the buffer; saving ignores it).
+    fn invalid(&mut self) {}
     /// A unit quaternion field (`w, x, y, z`).
     fn quat(&mut self, q: &mut Quat<T>);
 }
@@ -114,6 +129,9 @@ impl<T: Real> SavedState<T> for MahonyState<T> {
 }
 
 impl<T: Real> SavedState<T> for RobustState<T> {
+    /// The fields in the order of the saved format (`ATT_STATE_VERSION`), which the state's
+    /// split into one sub-state per concept did not change: the sub-states are walked where
+    /// their fields stood.
     fn visit(&mut self, v: &mut dyn Visit<T>) {
         let RobustState {
             q_i_b,
@@ -121,19 +139,35 @@ impl<T: Real> SavedState<T> for RobustState<T> {
             delta_rad,
             acc_lp_i,
             acc_lp_rate_i,
-            c_lp,
-            c_lp_rate,
             acc_n,
             acc_time_s,
             acc_initialized,
+            last_w_m_rad_s,
+            last_w_rad_s,
+            last_rate_rad_s,
+            has_rate,
+            dt_nominal_s,
+            bias,
+            motion,
+            rest,
+            recovery,
+            gate,
+            mag,
+            unc,
+            mag_delay,
+        } = self;
+        let BiasFilter {
             bias_rad_s,
             bias_p,
             gyr_scale_error,
             gyr_scale_p,
             gyr_scale_bias_cov,
+        } = bias;
+        let MotionBias {
+            c_lp,
+            c_lp_rate,
             cw_lp,
             cw_lp_rate,
-            last_w_m_rad_s,
             blk_t_s,
             blk_n,
             blk_acc_n,
@@ -142,40 +176,7 @@ impl<T: Real> SavedState<T> for RobustState<T> {
             blk_c,
             blk_cw,
             blk_z,
-            rest_gyr_lp,
-            rest_acc_lp,
-            rest_gyr_n,
-            rest_acc_n,
-            rest_acc_ok,
-            rest_time_s,
-            rest,
-            last_w_rad_s,
-            last_rate_rad_s,
-            has_rate,
-            dt_nominal_s,
-            recovery_s,
-            recovery_elapsed_s,
-            acc_gate_lp_i,
-            acc_gate_n,
-            acc_gated_s,
-            acc_gated_rot_rad,
-            acc_disagree_s,
-            acc_gate_w_lp,
-            acc_gate_rot_m_s2,
-            acc_gate_armed,
-            acc_gate_drift_env_rad,
-            acc_dv_i,
-            acc_dp_i,
-            acc_path_m_s,
-            acc_snap_q_e1_i,
-            acc_snap_lp_i,
-            acc_snap_lp_rate_i,
-            acc_snap_bias_rad_s,
-            acc_snap_gyr_scale_error,
-            mag,
-            unc,
-            mag_delay,
-        } = self;
+        } = motion;
         v.quat(q_i_b);
         v.quat(q_e1_i);
         v.real(delta_rad);
@@ -197,110 +198,164 @@ impl<T: Real> SavedState<T> for RobustState<T> {
         v.real(blk_t_s);
         v.count(blk_n);
         v.count(blk_acc_n);
-        v.count(blk_mode);
+        let mut mode = u32::from(*blk_mode);
+        v.code(&mut mode, 4);
+        *blk_mode = BlockMode::try_from(mode).unwrap_or_default();
         v.flag(blk_motion);
         mat3(v, blk_c);
         mat3(v, blk_cw);
         vec3(v, blk_z);
-        vec3(v, rest_gyr_lp);
-        vec3(v, rest_acc_lp);
-        v.count(rest_gyr_n);
-        v.count(rest_acc_n);
-        v.flag(rest_acc_ok);
-        v.real(rest_time_s);
-        v.flag(rest);
+        rest_fields(v, rest);
         vec3(v, last_w_rad_s);
         v.real(last_rate_rad_s);
         v.flag(has_rate);
         v.real(dt_nominal_s);
-        v.real(recovery_s);
-        v.real(recovery_elapsed_s);
-        vec3(v, acc_gate_lp_i);
-        v.count(acc_gate_n);
-        v.real(acc_gated_s);
-        v.real(acc_gated_rot_rad);
-        v.real(acc_disagree_s);
-        vec3(v, acc_gate_w_lp);
-        v.real(acc_gate_rot_m_s2);
-        v.flag(acc_gate_armed);
-        v.real(acc_gate_drift_env_rad);
-        vec3(v, acc_dv_i);
-        vec3(v, acc_dp_i);
-        v.real(acc_path_m_s);
-        v.quat(acc_snap_q_e1_i);
-        vec3(v, acc_snap_lp_i);
-        vec3(v, acc_snap_lp_rate_i);
-        vec3(v, acc_snap_bias_rad_s);
-        vec3(v, acc_snap_gyr_scale_error);
-        let MagState {
-            heading_initialized,
-            cur_n,
-            cur_norm,
-            cur_dip_rad,
-            ref_norm,
-            ref_dip_rad,
-            ref_n,
-            ref_confirmed,
-            disturbed,
-            undisturbed_time_s,
-            rejection_time_s,
-            cand_norm,
-            cand_dip_rad,
-            cand_n,
-            cand_time_s,
-        } = mag;
-        v.flag(heading_initialized);
-        v.count(cur_n);
-        v.real(cur_norm);
-        v.real(cur_dip_rad);
-        v.real(ref_norm);
-        v.real(ref_dip_rad);
-        v.count(ref_n);
-        v.flag(ref_confirmed);
-        v.flag(disturbed);
-        v.real(undisturbed_time_s);
-        v.real(rejection_time_s);
-        v.real(cand_norm);
-        v.real(cand_dip_rad);
-        v.count(cand_n);
-        v.real(cand_time_s);
+        let Recovery {
+            remaining_s,
+            elapsed_s,
+        } = recovery;
+        v.real(remaining_s);
+        v.real(elapsed_s);
+        gate_fields(v, gate);
+        mag_fields(v, mag);
         v.real(&mut unc.tilt_var_rad2);
         v.real(&mut unc.heading_var_rad2);
         v.real(&mut unc.heading_bias_rad);
         v.real(&mut unc.tilt_bias_var_rad2);
         vec3(v, &mut unc.heading_k_sens);
-        let attitude::filter::robust::mag_delay::MagDelay {
-            delay_s,
-            blk_t_s,
-            blk_m,
-            blk_w,
-            prev_m,
-            prev_w,
-            prev_t_s,
-            prev_n,
-            sxy,
-            sxx,
-            syy,
-            n,
-            blocks,
-        } = mag_delay;
-        v.real(delay_s);
-        v.real(blk_t_s);
-        vec3(v, blk_m);
-        vec3(v, blk_w);
-        for x in prev_m.iter_mut().chain(prev_w.iter_mut()) {
-            vec3(v, x);
-        }
-        for x in prev_t_s.iter_mut() {
-            v.real(x);
-        }
-        v.count(prev_n);
-        v.real(sxy);
-        v.real(sxx);
-        v.real(syy);
-        v.real(n);
-        v.count(blocks);
+        mag_delay_fields(v, mag_delay);
     }
+}
+
+/// The rest detector's fields, in the saved order.
+fn rest_fields<T: Real>(v: &mut dyn Visit<T>, x: &mut RestDetector<T>) {
+    let RestDetector {
+        gyr_lp,
+        acc_lp,
+        gyr_n,
+        acc_n,
+        acc_ok,
+        time_s,
+        at_rest,
+    } = x;
+    vec3(v, gyr_lp);
+    vec3(v, acc_lp);
+    v.count(gyr_n);
+    v.count(acc_n);
+    v.flag(acc_ok);
+    v.real(time_s);
+    v.flag(at_rest);
+}
+
+/// The accelerometer gate's fields, in the saved order.
+fn gate_fields<T: Real>(v: &mut dyn Visit<T>, x: &mut AccGate<T>) {
+    let AccGate {
+        lp_i,
+        n,
+        gated_s,
+        gated_rot_rad,
+        disagree_s,
+        w_lp,
+        rot_m_s2,
+        armed,
+        drift_env_rad,
+        dv_i,
+        dp_i,
+        path_m_s,
+        snap_q_e1_i,
+        snap_lp_i,
+        snap_lp_rate_i,
+        snap_bias_rad_s,
+        snap_gyr_scale_error,
+    } = x;
+    vec3(v, lp_i);
+    v.count(n);
+    v.real(gated_s);
+    v.real(gated_rot_rad);
+    v.real(disagree_s);
+    vec3(v, w_lp);
+    v.real(rot_m_s2);
+    v.flag(armed);
+    v.real(drift_env_rad);
+    vec3(v, dv_i);
+    vec3(v, dp_i);
+    v.real(path_m_s);
+    v.quat(snap_q_e1_i);
+    vec3(v, snap_lp_i);
+    vec3(v, snap_lp_rate_i);
+    vec3(v, snap_bias_rad_s);
+    vec3(v, snap_gyr_scale_error);
+}
+
+/// The magnetometer part's fields, in the saved order.
+fn mag_fields<T: Real>(v: &mut dyn Visit<T>, x: &mut MagState<T>) {
+    let MagState {
+        heading_initialized,
+        cur_n,
+        cur_norm,
+        cur_dip_rad,
+        ref_norm,
+        ref_dip_rad,
+        ref_n,
+        ref_confirmed,
+        disturbed,
+        undisturbed_time_s,
+        rejection_time_s,
+        cand_norm,
+        cand_dip_rad,
+        cand_n,
+        cand_time_s,
+    } = x;
+    v.flag(heading_initialized);
+    v.count(cur_n);
+    v.real(cur_norm);
+    v.real(cur_dip_rad);
+    v.real(ref_norm);
+    v.real(ref_dip_rad);
+    v.count(ref_n);
+    v.flag(ref_confirmed);
+    v.flag(disturbed);
+    v.real(undisturbed_time_s);
+    v.real(rejection_time_s);
+    v.real(cand_norm);
+    v.real(cand_dip_rad);
+    v.count(cand_n);
+    v.real(cand_time_s);
+}
+
+/// The latency estimate's fields, in the saved order.
+fn mag_delay_fields<T: Real>(v: &mut dyn Visit<T>, x: &mut MagDelay<T>) {
+    let MagDelay {
+        delay_s,
+        blk_t_s,
+        blk_m,
+        blk_w,
+        prev_m,
+        prev_w,
+        prev_t_s,
+        prev_n,
+        sxy,
+        sxx,
+        syy,
+        n,
+        blocks,
+    } = x;
+    v.real(delay_s);
+    v.real(blk_t_s);
+    vec3(v, blk_m);
+    vec3(v, blk_w);
+    for x in prev_m.iter_mut().chain(prev_w.iter_mut()) {
+        vec3(v, x);
+    }
+    for x in prev_t_s.iter_mut() {
+        v.real(x);
+    }
+    v.count(prev_n);
+    v.real(sxy);
+    v.real(sxx);
+    v.real(syy);
+    v.real(n);
+    v.count(blocks);
 }
 
 /// Header length: magic (4), version (2), kind (1), scalar size (1).
@@ -362,6 +417,9 @@ impl<'a> Reader<'a> {
 }
 
 impl<T: Scalar> Visit<T> for Reader<'_> {
+    fn invalid(&mut self) {
+        self.ok = false;
+    }
     fn real(&mut self, x: &mut T) {
         if let Some(b) = self.bytes(T::BYTES) {
             let v = T::get(b);

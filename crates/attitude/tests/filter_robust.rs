@@ -198,7 +198,7 @@ fn heading_sigma_counts_the_scale_factor_for_turns_not_for_oscillation() {
         (
             (total * total - rest * rest).max(0.0).sqrt(),
             turned,
-            st.gyr_scale_p[(2, 2)].sqrt(),
+            st.bias.gyr_scale_p[(2, 2)].sqrt(),
         )
     };
     let (term, turned, sd_z) = run(&|_| 1.0);

@@ -41,6 +41,20 @@ pub fn butterworth_phi(dt_s: f64, tau_s: f64) -> [f64; 4] {
     [m11, e * s / a, -2.0 * a * e * s, m22]
 }
 
+/// One step of the Butterworth low-pass in increment form, element by element: with
+/// `e = y − u`, `y += Φ₁₁−1·e + Φ₁₂·ẏ` and `ẏ += Φ₂₁·e + Φ₂₂−1·ẏ`
+/// (`phi` = [`butterworth_phi`]; the same operations as the vector expressions, in one pass over
+/// the elements).
+#[inline]
+pub fn butterworth_step<T: Real>(y: &mut [T], y_rate: &mut [T], u: &[T], phi: &[T; 4]) {
+    for ((y, v), u) in y.iter_mut().zip(y_rate.iter_mut()).zip(u) {
+        let e = *y - *u;
+        let v0 = *v;
+        *y += e * phi[0] + v0 * phi[1];
+        *v += e * phi[2] + v0 * phi[3];
+    }
+}
+
 /// Gains for one sensor's last `dt`; recomputed only when `dt` changes (bit-exactly).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Coefficients<T> {
