@@ -220,7 +220,8 @@ pub struct DemoArgs {
     /// The plot to write (`.png` or `.svg`).
     #[arg(short, long, default_value = "attitude-demo.png")]
     pub output: PathBuf,
-    /// Also write the simulated log (FORMAT.md columns + dth_*) here.
+    /// Also write the simulated log here (FORMAT.md columns with GNSS velocity, then dth_* and
+    /// gnss_delay_s; no GNSS position: the demo's field is not the World Magnetic Model's).
     #[arg(long)]
     pub log: Option<PathBuf>,
     /// Seed of the sensor noise.
@@ -256,6 +257,89 @@ pub enum MotionCmd {
     /// t_true (the true sample time, s) and fault (1 on rows that carry an injected fault).
     /// `--list` prints every scenario's name and its targets.
     Faults(FaultsArgs),
+    /// A vehicle flight with exact truth (docs/vehicles.md): IMU, GNSS velocity and position,
+    /// airspeed.
+    ///
+    /// Vehicles: `multirotor` (the demo's 90 s quadcopter flight, 200 Hz), `fixed-wing` (260 s
+    /// of coordinated flight in wind: climb, turns, a loiter, S-turns; 100 Hz), `fixed-wing-turn`
+    /// (20 m/s, a 60 s coordinated left turn at 0.2 rad/s, 22° bank; 100 Hz), `car` (150 s:
+    /// corners, braking, a hill, bumps, a speed bump; 100 Hz). The magnetic field is the World
+    /// Magnetic Model's at the origin (`--lat-deg/--lon-deg/--alt-m`, default PX4's simulator
+    /// home 47.397742°, 8.545594°, 488 m) on `--date` (default 2026-01-01); stderr gives its
+    /// declination for `run --declination-deg`.
+    ///
+    /// Columns: t, gyr_*, acc_*, mag_* (µT), q_* (exact truth), vel_e, vel_n, vel_u (GNSS
+    /// velocity, m/s), vel_sigma_m_s, lat_deg, lon_deg, alt_m (GNSS position), airspeed_m_s
+    /// (true airspeed along body x), then dth_* (angle increments) and gnss_delay_s. GNSS and
+    /// airspeed cells only on the rows of a new sample, empty elsewhere. With `--gnss-stamp
+    /// validity` (the default, FORMAT.md's meaning) a GNSS sample is on the row of its time of
+    /// validity and `gnss_delay_s` says when it arrived (`t + gnss_delay_s`: when an online
+    /// filter may use it); with `--gnss-stamp arrival` it is on the first row at or after its
+    /// arrival, as a logger that stamps on arrival writes it (valid at `t − gnss_delay_s`).
+    Flight(Box<FlightArgs>),
+}
+
+/// Which row a simulated GNSS sample is written on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum GnssStamp {
+    /// The row of its time of validity (FORMAT.md).
+    Validity,
+    /// The first row at or after its arrival (`validity + delay`).
+    Arrival,
+}
+
+/// `attitude simulate flight`.
+#[derive(Debug, Args)]
+pub struct FlightArgs {
+    /// The vehicle.
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(attitude::sim::flight::presets::PRESET_NAMES))]
+    pub vehicle: String,
+    /// Length, s (default: the vehicle's flight).
+    #[arg(long)]
+    pub duration_s: Option<f64>,
+    /// IMU sample rate, Hz (default: the vehicle's, 100 or 200).
+    #[arg(long)]
+    pub rate_hz: Option<f64>,
+    /// Seed of the sensor noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// GNSS rate, Hz (default 10; 0: no GNSS).
+    #[arg(long)]
+    pub gnss_hz: Option<f64>,
+    /// GNSS latency, s: a sample valid at t arrives at t + delay (default 0.1).
+    #[arg(long)]
+    pub gnss_delay_s: Option<f64>,
+    /// GNSS velocity white noise, 1σ per axis, m/s (default 0.1; also written as
+    /// vel_sigma_m_s).
+    #[arg(long)]
+    pub gnss_vel_noise_m_s: Option<f64>,
+    /// GNSS horizontal position white noise, 1σ per axis, m (default 0.5).
+    #[arg(long)]
+    pub gnss_pos_noise_m: Option<f64>,
+    /// GNSS height white noise, 1σ, m (default 1).
+    #[arg(long)]
+    pub gnss_alt_noise_m: Option<f64>,
+    /// The row a GNSS sample is written on.
+    #[arg(long, value_enum, default_value_t = GnssStamp::Validity)]
+    pub gnss_stamp: GnssStamp,
+    /// Airspeed rate, Hz (default: 20 for the fixed-wing, none for the others; 0: none).
+    #[arg(long)]
+    pub airspeed_hz: Option<f64>,
+    /// Airspeed white noise, 1σ, m/s (default 0.3).
+    #[arg(long)]
+    pub airspeed_noise_m_s: Option<f64>,
+    /// Constant wind `east,north,up`, m/s (default: the vehicle's; the fixed-wing's is 3,2,0).
+    #[arg(long, value_delimiter = ',', num_args = 1, allow_hyphen_values = true)]
+    pub wind_enu_m_s: Option<Vec<f64>>,
+    /// The Earth's field `east,north,up` in µT instead of the World Magnetic Model's.
+    #[arg(long, value_delimiter = ',', num_args = 1, allow_hyphen_values = true)]
+    pub mag_enu_ut: Option<Vec<f64>>,
+    /// The origin of the flight and the World Magnetic Model's date.
+    #[command(flatten)]
+    pub geo: crate::io::wmm::GeoArgs,
+    /// Output file (`.csv`, or `.csv.gz` for gzip; `-` for stdout).
+    #[arg(short, long)]
+    pub output: PathBuf,
 }
 
 /// `attitude simulate faults`.

@@ -4,7 +4,8 @@
 use attitude::rotation::{quat_to_wxyz, EulerZyx};
 use attitude::sim::flight::{simulate_flight, FlightConfig};
 use attitude::{Quat, Vec3};
-use attitude_cli::cmd::simulate::{write_flight_csv as write_csv, FLIGHT_CSV_HEADER as CSV_HEADER};
+use attitude_cli::cli::GnssStamp;
+use attitude_cli::cmd::simulate::{write_flight_csv, GnssCells, FLIGHT_CSV_HEADER as CSV_HEADER};
 use attitude_cli::plot::{plot_attitude, Track};
 use nalgebra::Quaternion;
 
@@ -17,26 +18,78 @@ fn csv_has_the_format_columns_at_full_precision() {
     let samples = simulate_flight(&cfg);
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("flight.csv");
-    write_csv(&samples, &path).unwrap();
+    let cells = |stamp, positions| GnssCells { stamp, positions };
+    let late = write_flight_csv(&samples, &path, cells(GnssStamp::Validity, true)).unwrap();
+    assert_eq!(late, 0);
     let mut r = csv::Reader::from_path(&path).unwrap();
     let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
     assert_eq!(header, CSV_HEADER);
+    let col = |n: &str| header.iter().position(|h| h == n).unwrap();
     let rows: Vec<csv::StringRecord> = r.records().map(|r| r.unwrap()).collect();
     assert_eq!(rows.len(), samples.len());
     let s = &samples[37];
     let row = &rows[37];
     let val = |i: usize| row[i].parse::<f64>().unwrap();
     assert_eq!(val(0), s.t_s);
-    assert_eq!(val(1), s.gyr_rad_s.x);
-    assert_eq!(val(6), s.acc_m_s2.z);
-    assert_eq!(val(8), s.mag_ut.y);
+    assert_eq!(val(col("gyr_x")), s.gyr_rad_s.x);
+    assert_eq!(val(col("acc_z")), s.acc_m_s2.z);
+    assert_eq!(val(col("mag_y")), s.mag_ut.y);
     assert_eq!(
-        [val(10), val(11), val(12), val(13)],
+        [
+            val(col("q_w")),
+            val(col("q_x")),
+            val(col("q_y")),
+            val(col("q_z"))
+        ],
         quat_to_wxyz(&s.q_nav_body_true)
     );
-    assert_eq!(val(16), s.dtheta_rad.z);
+    assert_eq!(val(col("dth_z")), s.dtheta_rad.z);
+    // GNSS (10 Hz at 200 Hz: every 20th row), on the rows of its time of validity, empty
+    // elsewhere; the multirotor has no airspeed.
+    for (k, (s, row)) in samples.iter().zip(&rows).enumerate() {
+        assert_eq!(s.gnss.is_some(), k % 20 == 0, "row {k}");
+        assert!(row[col("airspeed_m_s")].is_empty());
+        match s.gnss {
+            Some(g) => {
+                assert_eq!(row[col("vel_n")].parse::<f64>().unwrap(), g.vel_enu_m_s.y);
+                assert_eq!(row[col("lat_deg")].parse::<f64>().unwrap(), g.pos.lat_deg);
+                assert_eq!(row[col("gnss_delay_s")].parse::<f64>().unwrap(), 0.1);
+                assert_eq!(
+                    row[col("vel_sigma_m_s")].parse::<f64>().unwrap(),
+                    g.vel_sigma_m_s
+                );
+            }
+            None => {
+                for c in ["vel_e", "vel_u", "lat_deg", "alt_m", "gnss_delay_s"] {
+                    assert!(row[col(c)].is_empty(), "row {k} {c}");
+                }
+            }
+        }
+    }
+    // At arrival: 0.1 s (20 rows) later; the last sample (valid at 1.0 s) arrives after the
+    // end and is not written (counted). Without positions: velocity only.
+    write_flight_csv(&samples, &path, cells(GnssStamp::Arrival, false)).unwrap();
+    let rows: Vec<csv::StringRecord> = csv::Reader::from_path(&path)
+        .unwrap()
+        .records()
+        .map(|r| r.unwrap())
+        .collect();
+    let with_gnss: Vec<usize> = (0..rows.len())
+        .filter(|&k| !rows[k][col("vel_e")].is_empty())
+        .collect();
+    assert_eq!(with_gnss, (20..=200).step_by(20).collect::<Vec<_>>());
+    assert_eq!(
+        rows[40][col("vel_e")].parse::<f64>().unwrap(),
+        samples[20].gnss.unwrap().vel_enu_m_s.x
+    );
+    assert!(rows.iter().all(|r| r[col("lat_deg")].is_empty()));
+    assert_eq!(
+        write_flight_csv(&samples, &path, cells(GnssStamp::Arrival, true)).unwrap(),
+        1
+    );
     // An unwritable path is an error.
-    assert!(write_csv(&samples, &dir.path().join("no/such/dir/x.csv")).is_err());
+    let bad = dir.path().join("no/such/dir/x.csv");
+    assert!(write_flight_csv(&samples, &bad, cells(GnssStamp::Validity, true)).is_err());
 }
 
 fn tracks(duration_s: f64) -> (Track, Track) {

@@ -751,6 +751,16 @@ impl Drop for CsvWriter {
     }
 }
 
+/// Appends `v` at full precision (the shortest representation that reads back the same `f64`),
+/// NaN as `NaN`.
+fn push_number(line: &mut String, b: &mut ryu::Buffer, v: f64) {
+    if v.is_nan() {
+        line.push_str("NaN");
+    } else {
+        line.push_str(b.format(v));
+    }
+}
+
 impl CsvWriter {
     /// Creates the (temporary) file for `path` and writes the header.
     pub fn create(path: &Path, header: &[&str]) -> Result<Self> {
@@ -814,10 +824,23 @@ impl CsvWriter {
             if k > 0 {
                 self.line.push(',');
             }
-            if v.is_nan() {
-                self.line.push_str("NaN");
-            } else {
-                self.line.push_str(b.format(*v));
+            push_number(&mut self.line, &mut b, *v);
+        }
+        self.line.push('\n');
+        self.flush_line()
+    }
+
+    /// Writes one row whose `None` cells stay empty (FORMAT.md's cells of a slower sensor on rows
+    /// without a new sample); a `Some(NaN)` is written as `NaN`.
+    pub fn write_row_cells(&mut self, values: &[Option<f64>]) -> Result<()> {
+        debug_assert_eq!(values.len(), self.ncols);
+        let mut b = ryu::Buffer::new();
+        for (k, v) in values.iter().enumerate() {
+            if k > 0 {
+                self.line.push(',');
+            }
+            if let Some(v) = v {
+                push_number(&mut self.line, &mut b, *v);
             }
         }
         self.line.push('\n');
@@ -830,11 +853,7 @@ impl CsvWriter {
         debug_assert_eq!(values.len() + 1, self.ncols);
         let mut b = ryu::Buffer::new();
         for v in values {
-            if v.is_nan() {
-                self.line.push_str("NaN");
-            } else {
-                self.line.push_str(b.format(*v));
-            }
+            push_number(&mut self.line, &mut b, *v);
             self.line.push(',');
         }
         self.line.push_str(text);

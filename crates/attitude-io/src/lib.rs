@@ -40,6 +40,8 @@ pub mod csv;
 pub mod eval;
 pub mod log;
 pub mod samples;
+#[cfg(feature = "wmm")]
+pub mod wmm;
 
 pub use self::csv::{CsvWriter, Group, RecordReader};
 pub use self::samples::{RowStatus, SampleRow, SampleRows};

@@ -202,7 +202,14 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         cfg.gyro_bias_rad_s
     );
     if let Some(p) = &a.log {
-        write_flight_csv(&samples, p)?;
+        write_flight_csv(
+            &samples,
+            p,
+            crate::cmd::simulate::GnssCells {
+                stamp: crate::cli::GnssStamp::Validity,
+                positions: false,
+            },
+        )?;
         eprintln!("wrote the simulated log to {}", p.display());
     }
     let rows = evaluate(&samples, cfg.gyro_bias_rad_s)?;

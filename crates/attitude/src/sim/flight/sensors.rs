@@ -67,6 +67,8 @@ pub struct GnssSample {
     pub t_valid_s: f64,
     /// Time of arrival, `t_valid_s + delay_s`, s.
     pub t_arrival_s: f64,
+    /// Latency, s (the receiver's [`GnssConfig::delay_s`]).
+    pub delay_s: f64,
     /// Measured velocity, ENU, m/s.
     pub vel_enu_m_s: Vec3<f64>,
     /// The receiver's reported 1σ speed accuracy, m/s.
@@ -124,6 +126,7 @@ impl AuxSensors {
         Some(GnssSample {
             t_valid_s: t,
             t_arrival_s: t + g.delay_s,
+            delay_s: g.delay_s,
             vel_enu_m_s: vel,
             vel_sigma_m_s: g.vel_noise_m_s,
             pos: cfg.origin.from_enu_m(&pos_enu),
