@@ -455,7 +455,7 @@ thread_local! {
 }
 
 fn run_offline(tr: &Trial, p: RobustParams<f64>, out_dir: Option<&Path>) -> Vec<[f64; 4]> {
-    use attitude::filter::robust::offline::smooth_log;
+    use attitude::filter::robust::offline::forward_backward_log;
     let mut out = vec![];
     for use_mag in [true, false] {
         let samples = if use_mag {
@@ -469,7 +469,7 @@ fn run_offline(tr: &Trial, p: RobustParams<f64>, out_dir: Option<&Path>) -> Vec<
         let (att, delay) = if SMOOTHER.with(|c| c.get()) {
             run_smoother(tr, p, &samples, use_mag)
         } else {
-            let s = smooth_log(p, &samples, true).expect("params");
+            let s = forward_backward_log(p, &samples, true).expect("params");
             (s.estimate.attitude, s.mag_delay_s)
         };
         if use_mag {

@@ -523,3 +523,48 @@ fn invalid_smoother_parameters_are_errors_naming_the_field() {
     (p.cov_step_s, p.gyr_scale_error_sigma, p.acc_delay_sigma_s) = (0.0, 0.0, 0.0);
     assert_eq!(p.validate(), Ok(()));
 }
+
+/// A log without rest (coning from the first sample, so the smoother cannot take gravity from
+/// it) taken where the specific force at rest is 9.70 m/s² (a gravity 1 % below 9.81): with
+/// `common.gravity_m_s2 = 9.70` the smoother's velocity stays at zero; with the default 9.81 the
+/// 0.11 m/s² it reads as vertical acceleration moves the vertical velocity (mean |v_z| 0.001 vs
+/// 1.05 m/s; with the fallback fixed at 9.81, as before, both were 1.05 m/s).
+#[test]
+fn without_rest_the_smoother_takes_gravity_from_the_parameters() {
+    let g = 9.70;
+    let m = Coning {
+        half_angle_rad: 15f64.to_radians(),
+        freq_hz: 0.3,
+    };
+    let mut rnd = uniform(7);
+    let s: Vec<ImuSample<f64>> = (0..8_000)
+        .map(|k| {
+            let t = k as f64 * DT;
+            let q = m.attitude(t);
+            let noise = |r: &mut dyn FnMut() -> f64, sd: f64| Vec3::new(r(), r(), r()) * sd;
+            ImuSample {
+                dt_s: DT,
+                gyr_rad_s: m.rate_body(t) + noise(&mut rnd, 0.004),
+                acc_m_s2: Some(
+                    q.inverse_transform_vector(&Vec3::new(0.0, 0.0, g)) + noise(&mut rnd, 0.04),
+                ),
+                mag: None,
+            }
+        })
+        .collect();
+    let mean_vz = |gravity_m_s2: f64| {
+        let mut r = RobustParams::default();
+        r.common.gravity_m_s2 = gravity_m_s2;
+        let e = smooth(&SmootherParams::default(), r, &s).unwrap();
+        assert!(e
+            .status
+            .iter()
+            .all(|st| !st.contains(attitude::filter::Status::REST)));
+        e.vel_m_s[1_000..].iter().map(|v| v.z.abs()).sum::<f64>() / (s.len() - 1_000) as f64
+    };
+    let (matched, default) = (mean_vz(g), mean_vz(9.81));
+    assert!(
+        matched < 0.5 * default,
+        "mean |v_z| with gravity 9.70: {matched:.4} m/s, with 9.81: {default:.4} m/s"
+    );
+}

@@ -298,11 +298,11 @@ fn precision_weighted_bias_mean<T: Real>(
     }
 }
 
-/// The largest magnetometer latency [`smooth_log`] looks for, s.
+/// The largest magnetometer latency [`log_mag_delay_s`] looks for, s.
 pub const MAX_MAG_DELAY_S: f64 = 0.05;
 
 /// The magnetometer latency of a log, measured from the log itself for the offline pipelines
-/// ([`smooth_log`], [`crate::filter::smoother::smooth_log`]) and the Python package's
+/// ([`crate::filter::smoother::smooth_log`], [`forward_backward_log`]) and the Python package's
 /// `estimate_mag_delay_s`: [`estimate_mag_delay_s`] up to [`MAX_MAG_DELAY_S`] over the samples
 /// whose `dt_s` is finite (a rejected row has no time); `None` without magnetometer samples or
 /// without a clear estimate.
@@ -323,37 +323,38 @@ pub fn log_mag_delay_s<T: Real>(samples: &[ImuSample<T>]) -> Option<T> {
     }
 }
 
-/// What [`smooth_log`] returns.
+/// What [`forward_backward_log`] returns.
 #[derive(Clone, Debug, PartialEq)]
-pub struct SmoothedLog<T: Real> {
-    /// The smoothed estimates, one per input sample.
+pub struct ForwardBackwardLog<T: Real> {
+    /// The estimates, one per input sample.
     pub estimate: OfflineEstimate<T>,
     /// The magnetometer latency measured from the log and used, s (`None`: not measured, or
     /// no clear estimate; then `params.mag_delay_s` was used).
     pub mag_delay_s: Option<T>,
 }
 
-/// The forward–backward offline pipeline of a whole log (before the whole-log smoother,
-/// [`crate::filter::smoother::smooth_log`], took over `attitude run --offline` and `attitude
-/// demo`; kept for comparison): when `measure_mag_delay` and the log has magnetometer samples,
-/// the magnetometer's latency is measured from the log itself ([`estimate_mag_delay_s`] up to
-/// [`MAX_MAG_DELAY_S`], over the samples whose `dt_s` is finite, since a rejected row has no
-/// time) and replaces `params.mag_delay_s` when found; then the log is smoothed
-/// ([`estimate_offline`]).
-pub fn smooth_log<T: Real>(
+/// The forward–backward estimate of a whole log, the **reference** that the whole-log
+/// smoother ([`crate::filter::smoother::smooth_log`], the pipeline of `attitude run --offline`)
+/// is compared with (`broad_eval`'s offline columns without `--smoother`, the smoother bench):
+/// when `measure_mag_delay` and the log has magnetometer samples, the magnetometer's latency is
+/// measured from the log itself ([`estimate_mag_delay_s`] up to [`MAX_MAG_DELAY_S`], over the
+/// samples whose `dt_s` is finite, since a rejected row has no time) and replaces
+/// `params.mag_delay_s` when found; then the log is estimated ([`estimate_offline`]). (Named
+/// `smooth_log` / `SmoothedLog` before the smoother took those names.)
+pub fn forward_backward_log<T: Real>(
     params: RobustParams<T>,
     samples: &[ImuSample<T>],
     measure_mag_delay: bool,
-) -> Result<SmoothedLog<T>, ParamError> {
+) -> Result<ForwardBackwardLog<T>, ParamError> {
     let (params, mag_delay_s) = with_log_mag_delay(params, samples, measure_mag_delay);
-    Ok(SmoothedLog {
+    Ok(ForwardBackwardLog {
         estimate: estimate_offline(params, samples)?,
         mag_delay_s,
     })
 }
 
-/// The first step of both offline pipelines ([`smooth_log`] and
-/// [`crate::filter::smoother::smooth_log`]): with `measure_mag_delay`, the magnetometer latency
+/// The first step of both offline pipelines ([`crate::filter::smoother::smooth_log`] and
+/// [`forward_backward_log`]): with `measure_mag_delay`, the magnetometer latency
 /// measured from the log ([`log_mag_delay_s`]) replaces `params.mag_delay_s` when found, and is
 /// then kept fixed (`mag_delay_sigma_s = 0`: the whole log's estimate instead of the online
 /// filter's running one). Returns the parameters to use and the measured latency.

@@ -1,0 +1,218 @@
+//! Offline estimation of a whole log: an error-state (multiplicative) Kalman filter with a
+//! fixed-interval (Bryson–Frazier) smoother over the attitude, the gyro bias, the inertial velocity, the
+//! gyro scale factor and the accelerometer's latency relative to the gyro.
+//! Feature `alloc`; `f64` (offline analysis). Model, equations and sources: `docs/offline.md`.
+//!
+//! **Model** (`model.rs`): nominal state `x = (q_nav_body, b_gyr, v_nav, k, d)`, error state (13)
+//! `δx = (δθ, δb, δv, δk, δd)` with the global attitude error; the gyro and the specific force
+//! are inputs of the strapdown and velocity propagation, and the bounded velocity of a hand-held,
+//! body-worn or vehicle-borne device makes the inclination observable.
+//!
+//! **Smoother**: the fixed-interval smoother in the modified Bryson–Frazier form (Bierman,
+//! *Fixed interval smoothing with discrete measurements*, Int. J. Control 18(1), 1973; Bierman,
+//! *Factorization Methods for Discrete Sequential Estimation*, 1977, Ch. X), for a linear model
+//! the same estimate as Rauch–Tung–Striebel (AIAA J. 3(8), 1965; Särkkä, *Bayesian Filtering and
+//! Smoothing*, 2013, Sec. 8.2 and Ch. 9 for the extended/error-state form) without inverting the
+//! predicted covariance. An adjoint `(λ, Λ)` of the measurements still ahead runs backward (zero
+//! at the end) through each scalar update (`K = P⁻h/s`) and each propagation; after the updates
+//! of sample `k` it gives the smoothed state from the predicted one `x̂ᵖ_k`:
+//!
+//! ```text
+//! λ ← (I − K hᵀ)ᵀ λ − h ν/s,   Λ ← (I − K hᵀ)ᵀ Λ (I − K hᵀ) + h hᵀ/s,   λ ← Fᵀ λ,   Λ ← Fᵀ Λ F
+//! δxˢ_k = −Pᵖ_k λ,   xˢ_k = x̂ᵖ_k ⊕ δxˢ_k,   Pˢ_k = Pᵖ_k − Pᵖ_k Λ Pᵖ_k
+//! ```
+//!
+//! over all thirteen errors, so the constants `κ = (k, d)` (smoothed value: the filter's at the
+//! end, `κ_N`) and their uncertainty are in the recursion; only the three attitude variances of
+//!
+//! # Where each part lives
+//!
+//! | file | what |
+//! |---|---|
+//! | `params.rs` | [`SmootherParams`]: noises, bounds, priors, the covariance step |
+//! | `model.rs` | the nominal and error state, the strapdown step `predict` and its `F`, `Q`; covariance steps |
+//! | `kernels.rs` | the error state's layout, the 9×9 covariance storage and propagation `F P Fᵀ + Q` by blocks, the constants' columns |
+//! | `update.rs` | the Huber-weighted scalar measurement updates and their record |
+//! | `forward.rs` | the forward pass: the filter over the log, its measurements, what it stores |
+//! | `adjoint.rs` | the 13×13 kernels of the backward pass: the adjoint through updates and propagation |
+//! | `backward.rs` | the backward pass: the smoothed trajectory and its σ |
+//!
+//! [`smooth`] runs the online filter (rest, magnetic disturbances, the start attitude, gravity),
+//! then the forward and the backward pass; [`smooth_log`] measures the magnetometer latency first.
+
+mod adjoint;
+mod backward;
+mod forward;
+mod kernels;
+mod model;
+mod params;
+mod update;
+
+#[cfg(test)]
+mod tests;
+
+pub use params::SmootherParams;
+
+use crate::filter::robust::offline::with_log_mag_delay;
+use crate::filter::robust::{Robust, RobustParams};
+use crate::filter::{ImuSample, OrientationFilter, Status};
+use crate::{Quat, Vec3};
+use alloc::vec::Vec;
+use kernels::KD;
+use model::vec_ok;
+
+/// The smoothed estimate, one entry per input sample.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SmoothedEstimate {
+    /// `q_nav_body` per sample.
+    pub attitude: Vec<Quat<f64>>,
+    /// Gyro bias per sample, rad/s.
+    pub bias_rad_s: Vec<Vec3<f64>>,
+    /// Velocity in the navigation frame, m/s.
+    pub vel_m_s: Vec<Vec3<f64>>,
+    /// 1σ of the inclination error (RMS of the horizontal attitude error, `√(P_xx + P_yy)`), rad.
+    pub sigma_tilt_rad: Vec<f64>,
+    /// 1σ of the heading error (`√P_zz`), rad.
+    pub sigma_heading_rad: Vec<f64>,
+    /// Status per sample (the online filter's flags, which select rest and usable magnetometer).
+    pub status: Vec<Status>,
+    /// The gyro's scale-factor error per body axis `k` estimated from the whole log
+    /// (`ω = (1 + k)∘(ω_m − b)`; dimensionless, 0.004 = that axis reads 0.4 % low).
+    pub gyr_scale_error: Vec3<f64>,
+    /// Its 1σ per axis after the whole log (the prior's, `√(σ_k² + σ_axis²)`, where the log does
+    /// not inform it, e.g. without rotation about that axis).
+    pub gyr_scale_error_sigma: Vec3<f64>,
+    /// The accelerometer's latency `d` relative to the gyro estimated from the whole log, s
+    /// (positive: the accelerometer lags).
+    pub acc_delay_s: f64,
+    /// Its 1σ after the whole log, s (the prior `acc_delay_sigma_s` where the log does not
+    /// inform it, e.g. without rotation under gravity).
+    pub acc_delay_sigma_s: f64,
+}
+
+/// What [`smooth_log`] returns.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SmoothedLog {
+    /// The smoothed estimates, one per input sample.
+    pub estimate: SmoothedEstimate,
+    /// The magnetometer latency measured from the log and used, s (`None`: not measured, or no
+    /// clear estimate; then `robust.mag_delay_s` was used).
+    pub mag_delay_s: Option<f64>,
+}
+
+/// The offline pipeline of `attitude run --offline`, `attitude demo` and Python's
+/// `robust_offline`: with `measure_mag_delay`, the magnetometer latency is measured from the log
+/// ([`log_mag_delay_s`](crate::filter::robust::offline::log_mag_delay_s)) and replaces
+/// `robust.mag_delay_s` when found (the same first step as
+/// [`robust::offline::forward_backward_log`](crate::filter::robust::offline::forward_backward_log),
+/// the earlier forward–backward pipeline, kept as the reference); then the log is smoothed ([`smooth`]).
+pub fn smooth_log(
+    params: &SmootherParams,
+    robust: RobustParams<f64>,
+    samples: &[ImuSample<f64>],
+    measure_mag_delay: bool,
+) -> Result<SmoothedLog, crate::ParamError> {
+    // Invalid parameters are errors before the latency search, not after it.
+    params.validate()?;
+    robust.validate()?;
+    let (robust, mag_delay_s) = with_log_mag_delay(robust, samples, measure_mag_delay);
+    Ok(SmoothedLog {
+        estimate: smooth(params, robust, samples)?,
+        mag_delay_s,
+    })
+}
+
+/// What the smoother takes from the online filter ([`Robust`] over the log): its status per
+/// sample (rest, usable magnetometer), the first attitude it set, gravity (the mean specific
+/// force at rest) and whether any magnetometer sample was used.
+struct Online {
+    status: Vec<Status>,
+    q_start: Option<Quat<f64>>,
+    /// The mean specific-force norm over the rest samples, m/s²; `common.gravity_m_s2` when
+    /// fewer than [`MIN_REST_SAMPLES`] (a log without rest).
+    g: f64,
+    has_mag: bool,
+}
+
+/// The rest samples needed to take gravity from the log.
+const MIN_REST_SAMPLES: usize = 100;
+
+/// Runs the online filter over the log.
+fn online_pass(
+    robust: RobustParams<f64>,
+    samples: &[ImuSample<f64>],
+) -> Result<Online, crate::ParamError> {
+    let gravity_m_s2 = robust.common.gravity_m_s2;
+    let mut online = Robust::new(robust)?;
+    let mut status = Vec::with_capacity(samples.len());
+    let mut q_start = None;
+    let mut g_sum = (0.0, 0usize);
+    for s in samples {
+        let st = online.update(s);
+        if q_start.is_none() && st.contains(Status::ACC_USED) {
+            q_start = Some(online.attitude());
+        }
+        if st.contains(Status::REST) {
+            if let Some(a) = s.acc_m_s2.filter(vec_ok) {
+                g_sum.0 += a.norm();
+                g_sum.1 += 1;
+            }
+        }
+        status.push(st);
+    }
+    let g = if g_sum.1 > MIN_REST_SAMPLES {
+        g_sum.0 / g_sum.1 as f64
+    } else {
+        gravity_m_s2
+    };
+    let has_mag = status.iter().any(|s| s.contains(Status::MAG_USED));
+    Ok(Online {
+        status,
+        q_start,
+        g,
+        has_mag,
+    })
+}
+
+/// Smooths a whole log. `samples[k].dt_s` is the time from sample `k − 1` to `k`. Samples with
+/// an invalid `dt` or gyro are carried over (the estimate of the previous sample, flagged as
+/// online); invalid accelerometer or magnetometer values are skipped.
+///
+/// The covariance, the measurements and the backward recursion go in steps of up to
+/// `params.cov_step_s` ([`SmootherParams::cov_step_s`]; the nominal state at every sample).
+/// Stored for the backward pass, per sample: the nominal state (with the estimates of the
+/// constants, the gyro scale factor per axis and the accelerometer latency), 112 bytes; per
+/// step: the upper triangle of the predicted covariance (45 values), the constants' covariance
+/// columns and 4×4 block (52 values) and where its updates begin, 784 bytes; per scalar
+/// measurement update `h`, `s` and `ν` (48 bytes; four updates per step in motion, seven at
+/// rest). The predicted state and `F` are
+/// recomputed from them (the same `predict` steps, in the same order).
+pub fn smooth(
+    params: &SmootherParams,
+    robust: RobustParams<f64>,
+    samples: &[ImuSample<f64>],
+) -> Result<SmoothedEstimate, crate::ParamError> {
+    params.validate()?;
+    let p = *params;
+    let mag_delay_s = robust.mag_delay_s;
+    let online = online_pass(robust, samples)?;
+    let fwd = forward::run(&p, samples, &online, mag_delay_s);
+    // The constants κ = (k, d) (gyro scale-factor error per axis, accelerometer latency): their
+    // smoothed value is the filter's at the end, `κ_N` (the nominal state after the last sample,
+    // the prior for an empty log), with covariance `P_κκ,N`.
+    let (k_n, d_n) = (fwd.x_end.k, fwd.x_end.d);
+    let sd_n = |m: usize| fwd.consts.p[m][m].max(0.0).sqrt();
+    let s = backward::run(&p, samples, online.g, online.has_mag, &fwd);
+    Ok(SmoothedEstimate {
+        attitude: s.attitude,
+        bias_rad_s: s.bias,
+        vel_m_s: s.vel,
+        sigma_tilt_rad: s.sigma_tilt,
+        sigma_heading_rad: s.sigma_heading,
+        status: online.status,
+        gyr_scale_error: k_n,
+        gyr_scale_error_sigma: Vec3::new(sd_n(0), sd_n(1), sd_n(2)),
+        acc_delay_s: d_n,
+        acc_delay_sigma_s: sd_n(KD),
+    })
+}
