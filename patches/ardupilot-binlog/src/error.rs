@@ -14,4 +14,13 @@ pub enum BinlogError {
 
     #[error("payload too short for field type")]
     PayloadTooShort,
+
+    /// PATCHED: a FMT record whose message length is impossible.
+    #[error("FMT record for message type {msg_type} with invalid length {msg_len}")]
+    InvalidLength {
+        /// The message type the FMT record defines.
+        msg_type: u8,
+        /// Its declared length (header included).
+        msg_len: u8,
+    },
 }

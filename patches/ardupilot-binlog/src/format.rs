@@ -161,6 +161,12 @@ pub(crate) fn parse_fmt_payload(payload: &[u8]) -> Result<MessageFormat, BinlogE
 
     let msg_type = payload[0];
     let msg_len = payload[1];
+    // PATCHED: a message is at least its 3-byte header (the reader computed `msg_len - 3`: an
+    // overflow panic, or in release a huge allocation), and FMT itself keeps its fixed 89 bytes
+    // (a crafted FMT-of-FMT with another length made every later FMT unreadable).
+    if msg_len < 3 || (msg_type == crate::FMT_TYPE && msg_len != 89) {
+        return Err(BinlogError::InvalidLength { msg_type, msg_len });
+    }
     let name = decode_string(&payload[2..6]);
     let format = decode_string(&payload[6..22]);
     let labels_raw = decode_string(&payload[22..86]);

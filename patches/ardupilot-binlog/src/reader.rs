@@ -29,6 +29,12 @@ pub struct Reader<R: Read> {
     reader: BufReader<R>,
     formats: HashMap<u8, Arc<MessageFormat>>,
     consecutive_errors: u32,
+    /// PATCHED: bytes consumed from the source so far.
+    position: u64,
+    /// PATCHED: bytes of the entries returned so far.
+    bytes_decoded: u64,
+    /// PATCHED: the reader stopped after MAX_CONSECUTIVE_ERRORS failed messages in a row.
+    gave_up: bool,
 }
 
 impl<R: Read> Reader<R> {
@@ -57,11 +63,36 @@ impl<R: Read> Reader<R> {
             reader: BufReader::new(reader),
             formats,
             consecutive_errors: 0,
+            position: 0,
+            bytes_decoded: 0,
+            gave_up: false,
         }
+    }
+
+    /// PATCHED: bytes consumed from the source so far: after the last entry returned, where it
+    /// ends; at the end of the stream, the stream's length unless [`Self::gave_up`].
+    #[must_use]
+    pub fn position(&self) -> u64 {
+        self.position
+    }
+
+    /// PATCHED: bytes the reader passed over while resynchronizing (a corrupt or cut message
+    /// and the bytes up to the next header), so a caller can say how much was not decoded.
+    #[must_use]
+    pub fn bytes_skipped(&self) -> u64 {
+        self.position - self.bytes_decoded
+    }
+
+    /// PATCHED: whether the reader ended the stream early, after too many messages in a row
+    /// failed to decode (the rest of the source was not read).
+    #[must_use]
+    pub fn gave_up(&self) -> bool {
+        self.gave_up
     }
 
     fn next_inner(&mut self) -> Result<Option<Entry>, BinlogError> {
         if self.consecutive_errors >= MAX_CONSECUTIVE_ERRORS {
+            self.gave_up = true;
             return Ok(None);
         }
 
@@ -117,6 +148,7 @@ impl<R: Read> Reader<R> {
 
         match result {
             Ok((entry, new_fmt)) => {
+                self.bytes_decoded += u64::from(format.msg_len);
                 if let Some(new_fmt) = new_fmt {
                     self.formats.insert(new_fmt.msg_type, Arc::new(new_fmt));
                 }
@@ -144,6 +176,7 @@ impl<R: Read> Reader<R> {
     /// Scan forward byte-by-byte looking for the magic header, then retry parsing.
     fn recover_and_retry(&mut self) -> Result<Option<Entry>, BinlogError> {
         if self.consecutive_errors >= MAX_CONSECUTIVE_ERRORS {
+            self.gave_up = true;
             return Ok(None);
         }
         match self.scan_for_header()? {
@@ -161,12 +194,16 @@ impl<R: Read> Reader<R> {
             match self.reader.read(&mut byte) {
                 Ok(0) => return Ok(None), // EOF
                 Ok(_) => {
+                    self.position += 1;
                     if prev == HEADER_MAGIC[0] && byte[0] == HEADER_MAGIC[1] {
                         // Found magic, read msg_type
                         let mut msg_type = [0u8; 1];
                         match self.reader.read(&mut msg_type) {
                             Ok(0) => return Ok(None),
-                            Ok(_) => return Ok(Some(msg_type[0])),
+                            Ok(_) => {
+                                self.position += 1;
+                                return Ok(Some(msg_type[0]));
+                            }
                             Err(_) => return Ok(None),
                         }
                     }
@@ -189,7 +226,10 @@ impl<R: Read> Reader<R> {
                     }
                     return Err(BinlogError::UnexpectedEof);
                 }
-                Ok(n) => total += n,
+                Ok(n) => {
+                    total += n;
+                    self.position += n as u64;
+                }
                 Err(e) => return Err(BinlogError::Io(e)),
             }
         }

@@ -604,7 +604,10 @@ where
             // Otherwise, performance would be identical and it could be
             // deleted.
             if let Some(bytes) = <dyn core::any::Any>::downcast_mut::<Vec<u8>>(&mut container) {
-                bytes.reserve_exact(n);
+                // PATCHED: no `bytes.reserve_exact(n)`: `n` comes from the input, so a crafted
+                // count of 4 GB allocated 4 GB before a byte was read (the `mcap` crate's
+                // strings, a u32 length). `read_to_end` grows the vector with the bytes actually
+                // read, as `read_vec_fast_int` below does for the other integer types.
                 let byte_count = reader
                     .take(n.try_into().map_err(|_| not_enough_bytes())?)
                     .read_to_end(bytes)?;

@@ -69,10 +69,17 @@ where
 
     fn read_vec(&mut self) -> Result<Vec<u8>> {
         let len: u32 = de::Deserialize::deserialize(&mut *self)?;
-        let mut buf = Vec::with_capacity(len as usize);
-        buf.resize(len as usize, 0);
+        // PATCHED: the size limit is checked before anything is allocated, and the buffer grows
+        // with the bytes actually read: a crafted length of 4 GB allocated 4 GB up front (and
+        // aborted the process when that failed) whatever the input's size.
         self.read_size(u64::from(len))?;
-        self.reader.read_exact(&mut buf[..])?;
+        let mut buf = Vec::new();
+        (&mut self.reader)
+            .take(u64::from(len))
+            .read_to_end(&mut buf)?;
+        if buf.len() != len as usize {
+            return Err(std::io::Error::from(std::io::ErrorKind::UnexpectedEof).into());
+        }
         Ok(buf)
     }
 

@@ -33,6 +33,8 @@ pub struct DataFormat {
     // deref, no hashing. The vec grows on-demand; real ULog writers allocate
     // msg_ids densely from 0.
     registered_messages: Vec<Option<(FlattenedFormat, MultiId, u64)>>,
+    /// PATCHED: flattened fields of all registrations so far (at most MAX_FLATTENED_FIELDS).
+    registered_fields: usize,
 }
 
 impl DataFormat {
@@ -59,6 +61,13 @@ impl DataFormat {
             ));
         };
 
+        self.registered_fields += flattened_message.fields.len();
+        if self.registered_fields > MAX_FLATTENED_FIELDS {
+            return Err(UlogParseError::new(
+                ParseErrorType::Other,
+                "too many fields in the registered messages",
+            ));
+        }
         let idx = msg_id as usize;
         if idx >= self.registered_messages.len() {
             self.registered_messages.resize(idx + 1, None);
@@ -115,6 +124,15 @@ pub struct LogParser<'c> {
 }
 
 const MAX_MESSAGE_SIZE: usize = 2 + 1 + (u16::MAX as usize);
+/// PATCHED: the most flattening steps (one per field or nested-message instance) over all
+/// formats of a log, and the most flattened fields over all registered subscriptions. Real logs
+/// need a few thousand (PX4's sample logs: 2 191-2 960 steps, 1 179-4 876 registered fields);
+/// without a bound a few bytes of nested repeated definitions (`a:b[1000] x;`,
+/// `b:c[1000] y;`, ...) made the parser flatten, allocate and clone without end.
+const MAX_FLATTENED_FIELDS: usize = 1 << 18;
+/// PATCHED: the deepest nesting of message formats (PX4 nests 2-3 deep); a long chain of
+/// nested definitions overflowed the stack in the recursive flattening.
+const MAX_NESTING_DEPTH: usize = 32;
 const HEADER_BYTES: [u8; 7] = [85, 76, 111, 103, 1, 18, 53];
 
 impl<'c> LogParser<'c> {
@@ -402,6 +420,13 @@ impl<'c> LogParser<'c> {
             }
             model::MessageType::AddLoggedMessage => {
                 self.transition_to_data_section_if_necessary(msg.msg_type())?;
+                // PATCHED: multi_id (1 byte) and msg_id (2 bytes) must be there.
+                if msg.data.len() < 3 {
+                    return Err(UlogParseError::new(
+                        ParseErrorType::Other,
+                        "AddLoggedMessage too short",
+                    ));
+                }
                 let multi_id = msg.data[0];
                 let msg_id = unpack::as_u16_le(&msg.data[1..3]);
                 let message_name = std::str::from_utf8(&msg.data[3..]).map_err(|_| {
@@ -415,6 +440,15 @@ impl<'c> LogParser<'c> {
             }
             model::MessageType::Parameter => {
                 let log_stage = self.log_stage_for_parameter("parameter")?;
+                // PATCHED: the key length byte, and a key that fits in the message (a key_len
+                // past the end panicked: "range start index 114 out of range for slice of
+                // length 25").
+                if msg.data.is_empty() || msg.data.len() < 1 + msg.data[0] as usize {
+                    return Err(UlogParseError::new(
+                        ParseErrorType::Other,
+                        "parameter message key_len exceeds message size",
+                    ));
+                }
                 let key_len = msg.data[0];
                 let value_bytes = &msg.data()[(1 + key_len as usize)..];
                 if value_bytes.len() != 4 {
@@ -931,6 +965,7 @@ fn primitive_layout(data_type: &DataType) -> Option<(FlattenedFieldType, usize)>
     })
 }
 
+#[allow(clippy::too_many_arguments)]
 fn flatten_data_type(
     data_type: &DataType,
     qualified_field_name: String,
@@ -938,7 +973,16 @@ fn flatten_data_type(
     message_formats: &HashMap<String, Vec<Field>>,
     already_added_messages: &mut HashSet<String>,
     list_to_append_to: &mut Vec<FlattenedField>,
+    budget: &mut usize,
 ) -> Result<usize, UlogParseError> {
+    // PATCHED: bounded work and memory (MAX_FLATTENED_FIELDS).
+    if *budget == 0 {
+        return Err(UlogParseError::new(
+            ParseErrorType::Other,
+            "too many fields in the message formats",
+        ));
+    }
+    *budget -= 1;
     if let Some((field_type, size)) = primitive_layout(data_type) {
         list_to_append_to.push(FlattenedField {
             flattened_field_name: qualified_field_name,
@@ -954,6 +998,7 @@ fn flatten_data_type(
             qualified_field_name + ".",
             already_added_messages,
             list_to_append_to,
+            budget,
         )?;
         already_added_messages.remove(message_name);
     }
@@ -974,6 +1019,7 @@ fn flatten_field(
     hierarchical_message_prefix: String,
     already_added_messages: &mut HashSet<String>,
     list_to_append_to: &mut Vec<FlattenedField>,
+    budget: &mut usize,
 ) -> Result<usize, UlogParseError> {
     match &field.field_type {
         MaybeRepeatedType::Repeated(dt, n) => {
@@ -987,6 +1033,7 @@ fn flatten_field(
                     message_formats,
                     already_added_messages,
                     list_to_append_to,
+                    budget,
                 )?;
             }
         }
@@ -998,6 +1045,7 @@ fn flatten_field(
                 message_formats,
                 already_added_messages,
                 list_to_append_to,
+                budget,
             )?;
         }
     }
@@ -1011,7 +1059,15 @@ fn add_flattened_message(
     hierarchical_message_prefix: String,
     already_added_messages: &mut HashSet<String>,
     list_to_append_to: &mut Vec<FlattenedField>,
+    budget: &mut usize,
 ) -> Result<usize, UlogParseError> {
+    // PATCHED: the set holds the messages being expanded, one per nesting level.
+    if already_added_messages.len() >= MAX_NESTING_DEPTH {
+        return Err(UlogParseError::new(
+            ParseErrorType::Other,
+            &format!("message formats nested too deep at {}", message_name),
+        ));
+    }
     if !already_added_messages.insert(message_name.to_string()) {
         return Err(UlogParseError::new(
             ParseErrorType::Other,
@@ -1042,6 +1098,7 @@ fn add_flattened_message(
                 hierarchical_message_prefix.to_string(),
                 already_added_messages,
                 append_to,
+                budget,
             )?;
         }
         Ok(offset)
@@ -1065,6 +1122,7 @@ fn flatten_format(
     //     which skips writing "_padding" fields at the end of the message if the prefix is empty.
 
     let mut result = HashMap::new();
+    let mut budget = MAX_FLATTENED_FIELDS;
     for field in message_formats {
         let mut already_added_messages = HashSet::<String>::new();
         let mut offset = 2; // for the msg_id
@@ -1077,6 +1135,7 @@ fn flatten_format(
             "".to_string(),
             &mut already_added_messages,
             &mut flattened_fields,
+            &mut budget,
         )?;
         let u16_offset = offset as u16;
         if u16_offset as usize != offset {
