@@ -10,7 +10,7 @@
 //! - Declination: parameter `COMPASS_DEC` (radians) from the `PARM` messages.
 
 use super::{
-    frd_to_flu, span, FlightLog, ImuRow, LogFormat, LogOptions, MagRow, RefRow, Reference,
+    frd_to_flu, guard, span, FlightLog, ImuRow, LogFormat, LogOptions, MagRow, RefRow, Reference,
     ReferenceKind, StreamInfo,
 };
 use anyhow::{anyhow, bail, Context, Result};
@@ -55,26 +55,57 @@ fn vec3(e: &Entry, names: [&str; 3]) -> Option<[f64; 3]> {
 }
 
 /// Reads a DataFlash log (see the module docs for the messages and conversions).
+///
+/// Salvage: the decoder resynchronizes on the next record header after a corrupt or cut
+/// record; the bytes it passed over are reported in [`FlightLog::notes`] (where the file ends
+/// inside a record, corrupt stretches in the middle, and where decoding stopped if too many
+/// records in a row failed). A file without any data record (cut inside its format
+/// definitions) is an error.
 pub fn read(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
     let file =
         std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-    let reader = ardupilot_binlog::Reader::new(std::io::BufReader::new(file));
+    let file_len = file
+        .metadata()
+        .with_context(|| format!("cannot read {}", path.display()))?
+        .len();
     let mut log = FlightLog::empty(path, LogFormat::DataFlash);
-    // The decoder crate can panic on a crafted FMT record (a length below its header size): a
-    // malformed file must be an error, never a crash, so its loop runs under catch_unwind.
-    let decoded = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| decode_all(reader)))
-        .map_err(|_| {
-            anyhow!(
-                "{}: the DataFlash decoder failed on a malformed record (FMT)",
-                path.display()
-            )
-        })?;
-    let (by_key, counts, params, errors) = decoded;
-    if errors > 0 {
+    let d = decode_all(ardupilot_binlog::Reader::new(file));
+    if d.data_records == 0 {
+        bail!(
+            "{}: no data records in {file_len} bytes ({} format definitions; a file cut inside \
+             its header, or not a DataFlash log)",
+            path.display(),
+            d.formats
+        );
+    }
+    if d.gave_up {
         log.notes.push(format!(
-            "{errors} records could not be decoded (a cut-off or corrupt tail) and were skipped"
+            "decoding stopped at byte {} of {file_len}: too many records in a row could not be \
+             decoded; the {} records before are used, the rest of the file is not read",
+            d.position, d.records
         ));
     }
+    let tail = if d.gave_up {
+        0
+    } else {
+        file_len - d.end_of_last
+    };
+    if tail > 0 {
+        log.notes.push(format!(
+            "the file ends at byte {file_len} inside a record: the last {tail} bytes (from byte \
+             {}) are not a complete record (a cut or padded end); the {} records before are used",
+            d.end_of_last, d.records
+        ));
+    }
+    let corrupt = d.bytes_skipped.saturating_sub(tail);
+    if corrupt > 0 {
+        log.notes.push(format!(
+            "{corrupt} bytes before byte {} could not be decoded (corrupt records) and were \
+             skipped; reading resumed at the next valid record each time",
+            d.end_of_last
+        ));
+    }
+    let (by_key, counts, params) = (d.by_key, d.counts, d.params);
     let inst = opts.instance();
 
     let imu_name = opts.imu_topic.as_deref().unwrap_or("IMU");
@@ -188,47 +219,76 @@ pub fn read(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
     Ok(log)
 }
 
-/// Records of the log grouped by (name, instance), their counts and time stamps, the
-/// parameters, and the count of records that
-/// could not be decoded.
-type Decoded = (
-    BTreeMap<(String, u32), Vec<Entry>>,
-    BTreeMap<(String, u32), (usize, Vec<f64>)>,
-    BTreeMap<String, f64>,
-    usize,
-);
+/// What [`decode_all`] read.
+struct Decoded {
+    /// The IMU, MAG and ATT records by (name, instance).
+    by_key: BTreeMap<(String, u32), Vec<Entry>>,
+    /// Every stream's record count and time stamps.
+    counts: BTreeMap<(String, u32), (usize, Vec<f64>)>,
+    /// `PARM` values.
+    params: BTreeMap<String, f64>,
+    /// Records decoded (every kind), data records (not FMT, FMTU, UNIT, MULT, PARM), FMT records.
+    records: usize,
+    data_records: usize,
+    formats: usize,
+    /// Where the last decoded record ends, the decoder's position, the bytes it passed over.
+    end_of_last: u64,
+    position: u64,
+    bytes_skipped: u64,
+    /// The decoder stopped after too many undecodable records in a row.
+    gave_up: bool,
+}
 
-fn decode_all<R: std::io::Read>(reader: ardupilot_binlog::Reader<R>) -> Decoded {
-    let mut by_key: BTreeMap<(String, u32), Vec<Entry>> = BTreeMap::new();
-    let mut counts: BTreeMap<(String, u32), (usize, Vec<f64>)> = BTreeMap::new();
-    let mut params: BTreeMap<String, f64> = BTreeMap::new();
-    let mut errors = 0usize;
-    for e in reader {
-        let e = match e {
-            Ok(e) => e,
-            Err(_) => {
-                errors += 1;
+fn decode_all<R: std::io::Read>(mut reader: ardupilot_binlog::Reader<R>) -> Decoded {
+    let mut d = Decoded {
+        by_key: BTreeMap::new(),
+        counts: BTreeMap::new(),
+        params: BTreeMap::new(),
+        records: 0,
+        data_records: 0,
+        formats: 0,
+        end_of_last: 0,
+        position: 0,
+        bytes_skipped: 0,
+        gave_up: false,
+    };
+    loop {
+        guard::at_offset(reader.position());
+        // The decoder resynchronizes by itself and never yields an error today; one would be a
+        // stretch it could not read, which the position and skipped bytes below account for.
+        let e = match reader.next() {
+            None => break,
+            Some(Ok(e)) => e,
+            Some(Err(_)) => continue,
+        };
+        d.records += 1;
+        d.end_of_last = reader.position();
+        match e.name.as_str() {
+            "FMT" => {
+                d.formats += 1;
                 continue;
             }
-        };
-        if e.name == "FMT" || e.name == "FMTU" || e.name == "UNIT" || e.name == "MULT" {
-            continue;
-        }
-        if e.name == "PARM" {
-            if let (Some(n), Some(v)) = (e.get_str("Name"), e.get_f64("Value")) {
-                params.insert(n.to_string(), v);
+            "FMTU" | "UNIT" | "MULT" => continue,
+            "PARM" => {
+                if let (Some(n), Some(v)) = (e.get_str("Name"), e.get_f64("Value")) {
+                    d.params.insert(n.to_string(), v);
+                }
             }
+            _ => d.data_records += 1,
         }
         let k = key(&e);
-        let c = counts.entry(k.clone()).or_default();
+        let c = d.counts.entry(k.clone()).or_default();
         c.0 += 1;
         if let Some(t) = e.timestamp_usec {
             c.1.push(t as f64 * 1e-6);
         }
         let base = e.name.trim_end_matches(|c: char| c.is_ascii_digit());
         if matches!(base, "IMU" | "MAG" | "ATT") {
-            by_key.entry(k).or_default().push(e);
+            d.by_key.entry(k).or_default().push(e);
         }
     }
-    (by_key, counts, params, errors)
+    d.position = reader.position();
+    d.bytes_skipped = reader.bytes_skipped();
+    d.gave_up = reader.gave_up();
+    d
 }

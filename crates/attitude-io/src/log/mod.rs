@@ -20,6 +20,11 @@
 #[cfg(feature = "dataflash")]
 pub mod dataflash;
 pub mod estimate;
+#[cfg_attr(
+    not(any(feature = "ulog", feature = "dataflash", feature = "ros2")),
+    allow(dead_code)
+)]
+mod guard;
 #[cfg(feature = "ros2")]
 pub mod ros2;
 #[cfg(feature = "ulog")]
@@ -388,9 +393,10 @@ impl FlightLog {
 
 macro_rules! reader {
     ($fn:ident, $feature:literal, $module:ident, $name:literal) => {
+        /// The reader, a panic in it an error naming the file and offset (`guard.rs`).
         #[cfg(feature = $feature)]
         fn $fn(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
-            $module::read(path, opts)
+            guard::guarded(path, $name, || $module::read(path, opts))
         }
         #[cfg(not(feature = $feature))]
         fn $fn(path: &Path, _opts: &LogOptions) -> Result<FlightLog> {

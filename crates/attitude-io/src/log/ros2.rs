@@ -10,14 +10,18 @@
 //! `--imu-topic`, `--mag-topic` choose others.
 
 use super::{
-    span, FlightLog, ImuRow, LogFormat, LogOptions, MagRow, RefRow, Reference, ReferenceKind,
-    StreamInfo,
+    guard, span, FlightLog, ImuRow, LogFormat, LogOptions, MagRow, RefRow, Reference,
+    ReferenceKind, StreamInfo,
 };
 use anyhow::{anyhow, bail, Context, Result};
 use attitude::Vec3;
+use mcap::parse_record;
+use mcap::read::ChannelAccumulator;
+use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use serde::Deserialize;
+use std::borrow::Cow;
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::{Component, Path, PathBuf};
 
 const IMU_TYPE: &str = "sensor_msgs/msg/Imu";
 const MAG_TYPE: &str = "sensor_msgs/msg/MagneticField";
@@ -110,7 +114,21 @@ fn mcap_files(path: &Path) -> Result<Vec<PathBuf>> {
         }
         if inside {
             match t.strip_prefix("- ") {
-                Some(f) => files.push(path.join(f.trim().trim_matches('\'').trim_matches('"'))),
+                Some(f) => {
+                    let f = f.trim().trim_matches('\'').trim_matches('"');
+                    // Relative to the folder and inside it (rosbag2 writes bare names): a
+                    // listed `/dev/zero` or `../../x` is refused, never read.
+                    let inside = Path::new(f)
+                        .components()
+                        .all(|c| matches!(c, Component::Normal(_) | Component::CurDir));
+                    if !inside {
+                        bail!(
+                            "{}/metadata.yaml lists '{f}', which is not a file in the bag folder",
+                            path.display()
+                        );
+                    }
+                    files.push(path.join(f));
+                }
                 None => break,
             }
         }
@@ -126,61 +144,97 @@ fn mcap_files(path: &Path) -> Result<Vec<PathBuf>> {
     if files.is_empty() {
         bail!("{}: a bag folder without .mcap files", path.display());
     }
+    for f in &files {
+        if !f.is_file() {
+            bail!(
+                "{}: not a regular file (listed in the bag's metadata.yaml)",
+                f.display()
+            );
+        }
+    }
     Ok(files)
 }
 
-/// Reads a ROS 2 bag (see the module docs for the messages and conversions).
-pub fn read(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
-    let files = mcap_files(path)?;
-    // First pass over the channels: topic → (type, count, stamps).
-    struct Topic {
-        kind: String,
-        count: usize,
-        t: Vec<f64>,
-    }
-    let mut topics: BTreeMap<String, Topic> = BTreeMap::new();
-    let mut imu_msgs: BTreeMap<String, Vec<Imu>> = BTreeMap::new();
-    let mut mag_msgs: BTreeMap<String, Vec<MagneticField>> = BTreeMap::new();
-    let mut bad: BTreeMap<String, usize> = BTreeMap::new();
-    for f in &files {
-        let buf = std::fs::read(f).with_context(|| format!("cannot read {}", f.display()))?;
-        let stream = mcap::MessageStream::new(&buf)
-            .map_err(|e| anyhow!("{}: not an MCAP file: {e}", f.display()))?;
-        for m in stream {
-            let m = m.map_err(|e| anyhow!("{}: {e}", f.display()))?;
-            let kind = m
-                .channel
-                .schema
-                .as_ref()
-                .map(|s| s.name.clone())
-                .unwrap_or_default();
-            let topic = topics.entry(m.channel.topic.clone()).or_insert(Topic {
-                kind: kind.clone(),
-                count: 0,
-                t: vec![],
-            });
-            topic.count += 1;
-            let cdr_ok = m.channel.message_encoding == "cdr";
-            match kind.as_str() {
-                IMU_TYPE if cdr_ok => match cdr::deserialize::<Imu>(&m.data) {
-                    Ok(v) => {
-                        topic.t.push(stamp_s(&v.header));
-                        imu_msgs.entry(m.channel.topic.clone()).or_default().push(v);
-                    }
-                    Err(_) => *bad.entry(m.channel.topic.clone()).or_default() += 1,
-                },
-                MAG_TYPE if cdr_ok => match cdr::deserialize::<MagneticField>(&m.data) {
-                    Ok(v) => {
-                        topic.t.push(stamp_s(&v.header));
-                        mag_msgs.entry(m.channel.topic.clone()).or_default().push(v);
-                    }
-                    Err(_) => *bad.entry(m.channel.topic.clone()).or_default() += 1,
-                },
-                _ => topic.t.push(m.log_time as f64 * 1e-9),
-            }
+/// The topics and messages of a bag, as [`read`] collects them from its files.
+#[derive(Default)]
+struct Messages {
+    /// topic → (type, count, stamps).
+    topics: BTreeMap<String, Topic>,
+    imu: BTreeMap<String, Vec<Imu>>,
+    mag: BTreeMap<String, Vec<MagneticField>>,
+    /// Messages of a known type that CDR could not decode, per topic.
+    bad: BTreeMap<String, usize>,
+    /// Messages whose channel was never defined (its record lost with a skipped chunk).
+    unknown_channel: usize,
+}
+
+struct Topic {
+    kind: String,
+    count: usize,
+    t: Vec<f64>,
+}
+
+impl Messages {
+    fn add(&mut self, channel: &mcap::Channel, log_time: u64, data: &[u8]) {
+        let kind = channel
+            .schema
+            .as_ref()
+            .map(|s| s.name.clone())
+            .unwrap_or_default();
+        let topic = self.topics.entry(channel.topic.clone()).or_insert(Topic {
+            kind: kind.clone(),
+            count: 0,
+            t: vec![],
+        });
+        topic.count += 1;
+        let cdr_ok = channel.message_encoding == "cdr";
+        match kind.as_str() {
+            IMU_TYPE if cdr_ok => match cdr::deserialize::<Imu>(data) {
+                Ok(v) => {
+                    topic.t.push(stamp_s(&v.header));
+                    self.imu.entry(channel.topic.clone()).or_default().push(v);
+                }
+                Err(_) => *self.bad.entry(channel.topic.clone()).or_default() += 1,
+            },
+            MAG_TYPE if cdr_ok => match cdr::deserialize::<MagneticField>(data) {
+                Ok(v) => {
+                    topic.t.push(stamp_s(&v.header));
+                    self.mag.entry(channel.topic.clone()).or_default().push(v);
+                }
+                Err(_) => *self.bad.entry(channel.topic.clone()).or_default() += 1,
+            },
+            _ => topic.t.push(log_time as f64 * 1e-9),
         }
     }
+}
+
+/// Reads a ROS 2 bag (see the module docs for the messages and conversions, and
+/// [`mcap_file`] for cut and corrupt files).
+pub fn read(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
+    let files = mcap_files(path)?;
+    let mut msgs = Messages::default();
+    let mut notes = vec![];
+    for f in &files {
+        let buf = std::fs::read(f).with_context(|| format!("cannot read {}", f.display()))?;
+        let name = f.file_name().unwrap_or_default().to_string_lossy();
+        let stats = mcap_file(&buf, &mut msgs).map_err(|e| anyhow!("{}: {e}", f.display()))?;
+        notes.extend(stats.notes().into_iter().map(|n| format!("{name}: {n}")));
+    }
+    if msgs.unknown_channel > 0 {
+        notes.push(format!(
+            "{} messages on a channel the bag does not define (lost with a skipped chunk) skipped",
+            msgs.unknown_channel
+        ));
+    }
+    let Messages {
+        topics,
+        imu: imu_msgs,
+        mag: mag_msgs,
+        bad,
+        ..
+    } = msgs;
     let mut log = FlightLog::empty(path, LogFormat::Ros2);
+    log.notes = notes;
     for (t, n) in &bad {
         log.notes.push(format!(
             "{n} messages of {t} could not be decoded (CDR) and were skipped"
@@ -264,4 +318,298 @@ pub fn read(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
         })
         .collect();
     Ok(log)
+}
+
+/// How an MCAP file was read: messages, and where it was cut or corrupt.
+#[derive(Debug, Default)]
+struct McapStats {
+    /// File length, bytes.
+    len: usize,
+    /// Messages read (every topic).
+    messages: usize,
+    /// Where the file ends inside a record: its offset, and the messages of that record (a
+    /// chunk) read before the cut.
+    cut: Option<(usize, usize)>,
+    /// The file ends at a record boundary before its data-end record.
+    no_data_end: bool,
+    /// Chunks skipped (CRC mismatch, undecodable): how many, their bytes, the first's offset
+    /// and why.
+    bad_chunks: usize,
+    bad_chunk_bytes: usize,
+    first_bad_chunk: Option<(usize, String)>,
+    /// Corrupt records outside chunks skipped: how many, bytes, the first's offset.
+    corrupt: usize,
+    corrupt_bytes: usize,
+    first_corrupt: Option<usize>,
+}
+
+impl McapStats {
+    fn notes(&self) -> Vec<String> {
+        let mut v = vec![];
+        if let Some((off, n)) = self.cut {
+            v.push(format!(
+                "the file ends at byte {} inside a record that starts at byte {off}: the {} \
+                 messages before the cut are used ({n} of them from the cut chunk, whose CRC \
+                 cannot be checked)",
+                self.len, self.messages
+            ));
+        } else if self.no_data_end {
+            v.push(format!(
+                "the file ends at byte {} without its data-end record (a cut file): the {} \
+                 messages of its complete records are used",
+                self.len, self.messages
+            ));
+        }
+        if let Some((off, why)) = &self.first_bad_chunk {
+            v.push(format!(
+                "{} chunks skipped ({} bytes; the first at byte {off}: {why}); the rest read",
+                self.bad_chunks, self.bad_chunk_bytes
+            ));
+        }
+        if let Some(off) = self.first_corrupt {
+            v.push(format!(
+                "{} corrupt records skipped ({} bytes, the first at byte {off}); reading resumed \
+                 at the next valid record each time",
+                self.corrupt, self.corrupt_bytes
+            ));
+        }
+        v
+    }
+}
+
+/// MCAP opcodes (MCAP spec, "Records").
+mod op {
+    pub const FOOTER: u8 = 0x02;
+    pub const SCHEMA: u8 = 0x03;
+    pub const CHANNEL: u8 = 0x04;
+    pub const MESSAGE: u8 = 0x05;
+    pub const CHUNK: u8 = 0x06;
+    pub const DATA_END: u8 = 0x0F;
+}
+
+/// The largest record the reader accepts, bytes: the file's size, at least 16 MiB (a record in
+/// a compressed chunk may be larger than its compressed bytes). A crafted length cannot make
+/// the reader allocate more.
+fn record_limit(file_len: usize) -> usize {
+    file_len.max(1 << 24)
+}
+
+/// Opcode and length of the record at `p`, when its 9-byte prefix is in `buf`.
+fn prefix(buf: &[u8], p: usize) -> Option<(u8, u64)> {
+    let b = buf.get(p..p.checked_add(9)?)?;
+    Some((b[0], u64::from_le_bytes(b[1..9].try_into().ok()?)))
+}
+
+/// The end of the record at `p` when it is plausible (MCAP spec: a known opcode, a length within
+/// the file and at least the record's fixed fields; a chunk's compression one the reader
+/// knows). Only used to find where to resume after a corrupt record.
+fn plausible(buf: &[u8], p: usize) -> Option<usize> {
+    let (op, len) = prefix(buf, p)?;
+    let end = (p + 9).checked_add(usize::try_from(len).ok()?)?;
+    if end > buf.len() {
+        return None;
+    }
+    let body = &buf[p + 9..end];
+    let min = match op {
+        op::SCHEMA => 2 + 4 + 4 + 4,
+        op::CHANNEL => 2 + 2 + 4 + 4 + 4,
+        op::MESSAGE => 2 + 4 + 8 + 8,
+        op::CHUNK => {
+            let clen = body.get(28..32)?;
+            let clen = u32::from_le_bytes(clen.try_into().ok()?) as usize;
+            let compression = body.get(32..32 + clen)?;
+            if !matches!(compression, b"" | b"zstd" | b"lz4") {
+                return None;
+            }
+            32 + clen + 8
+        }
+        0x07..=0x0E => 4,
+        _ => return None,
+    };
+    (body.len() >= min).then_some(end)
+}
+
+/// The first offset after `from` where two plausible records follow each other (or one ends
+/// the file).
+fn resync(buf: &[u8], from: usize) -> Option<usize> {
+    (from..buf.len())
+        .find(|&q| plausible(buf, q).is_some_and(|e| e == buf.len() || plausible(buf, e).is_some()))
+}
+
+/// The records inside one chunk record (`bytes`: opcode, length and body, possibly cut), in
+/// order, decompressed and parsed by the `mcap` crate; and the error that ended them, if any
+/// (a CRC mismatch comes after the chunk's records; a cut chunk ends with an unexpected end).
+fn chunk_records(
+    bytes: &[u8],
+    limit: usize,
+) -> (Vec<mcap::records::Record<'static>>, Option<mcap::McapError>) {
+    let mut r = LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_skip_start_magic(true)
+            .with_skip_end_magic(true)
+            .with_validate_chunk_crcs(true)
+            .with_record_length_limit(limit),
+    );
+    let mut out = vec![];
+    let mut fed = 0;
+    while let Some(ev) = r.next_event() {
+        match ev {
+            Ok(LinearReadEvent::ReadRequest(n)) => {
+                let k = n.min(bytes.len() - fed);
+                r.insert(k).copy_from_slice(&bytes[fed..fed + k]);
+                r.notify_read(k);
+                fed += k;
+            }
+            Ok(LinearReadEvent::Record { data, opcode }) => match parse_record(opcode, data) {
+                Ok(rec) => out.push(rec.into_owned()),
+                Err(e) => return (out, Some(e)),
+            },
+            Err(e) => return (out, Some(e)),
+        }
+    }
+    (out, None)
+}
+
+/// Applies one record: schemas and channels to `acc`, messages to `msgs`.
+fn apply(
+    rec: mcap::records::Record<'_>,
+    acc: &mut ChannelAccumulator<'static>,
+    msgs: &mut Messages,
+) -> mcap::McapResult<()> {
+    use mcap::records::Record;
+    match rec {
+        Record::Schema { header, data } => acc.add_schema(header, Cow::Owned(data.into_owned())),
+        Record::Channel(c) => acc.add_channel(c),
+        Record::Message { header, data } => {
+            match acc.get(header.channel_id) {
+                Some(ch) => msgs.add(&ch, header.log_time, &data),
+                None => msgs.unknown_channel += 1,
+            }
+            Ok(())
+        }
+        _ => Ok(()),
+    }
+}
+
+/// Reads the messages of one MCAP file (MCAP spec: records of opcode, 64-bit length and body;
+/// messages outside or inside chunks) into `msgs`, up to its data-end record.
+///
+/// Salvage, each case reported by [`McapStats::notes`]:
+/// - a file cut inside a record (a recorder that was killed) gives every complete message
+///   before the cut, those of a cut chunk included (decompressed as far as its bytes go);
+/// - a chunk whose CRC does not match, or that does not decompress or parse, is skipped whole
+///   (its records cannot be trusted) and counted; the rest is read;
+/// - a corrupt record outside chunks (an impossible opcode or length) is skipped, and reading
+///   resumes at the next plausible record ([`resync`]);
+/// - a file that does not start with the MCAP magic is an error.
+///
+/// Records are bounded by [`record_limit`], so no length field makes it allocate more.
+fn mcap_file(buf: &[u8], msgs: &mut Messages) -> Result<McapStats> {
+    if !buf.starts_with(&super::MCAP_MAGIC) {
+        bail!("not an MCAP file (no MCAP magic)");
+    }
+    let limit = record_limit(buf.len());
+    let mut st = McapStats {
+        len: buf.len(),
+        ..McapStats::default()
+    };
+    let mut acc = ChannelAccumulator::default();
+    let mut p = super::MCAP_MAGIC.len();
+    let corrupt = |st: &mut McapStats, p: usize, next: usize| {
+        st.corrupt += 1;
+        st.corrupt_bytes += next - p;
+        st.first_corrupt.get_or_insert(p);
+    };
+    loop {
+        guard::at_offset(p as u64);
+        if p == buf.len() {
+            st.no_data_end = true;
+            break;
+        }
+        let Some((opcode, len)) = prefix(buf, p) else {
+            st.cut = Some((p, 0));
+            break;
+        };
+        let end = usize::try_from(len)
+            .ok()
+            .and_then(|l| (p + 9).checked_add(l))
+            .filter(|&e| e <= buf.len());
+        let Some(end) = end else {
+            if opcode == op::CHUNK {
+                // Cut inside a chunk: its records as far as they go (unverified).
+                let n0 = st.messages;
+                let (recs, _) = chunk_records(&buf[p..], limit);
+                for rec in recs {
+                    let is_msg = matches!(rec, mcap::records::Record::Message { .. });
+                    if apply(rec, &mut acc, msgs).is_ok() && is_msg {
+                        st.messages += 1;
+                    }
+                }
+                st.cut = Some((p, st.messages - n0));
+                break;
+            }
+            match resync(buf, p + 1) {
+                Some(q) => {
+                    corrupt(&mut st, p, q);
+                    p = q;
+                    continue;
+                }
+                None => {
+                    // Nothing plausible after it: the file was cut inside this record.
+                    st.cut = Some((p, 0));
+                    break;
+                }
+            }
+        };
+        match opcode {
+            op::CHUNK => {
+                let (recs, err) = chunk_records(&buf[p..end], limit);
+                match err {
+                    None => {
+                        for rec in recs {
+                            let is_msg = matches!(rec, mcap::records::Record::Message { .. });
+                            if apply(rec, &mut acc, msgs).is_ok() && is_msg {
+                                st.messages += 1;
+                            }
+                        }
+                    }
+                    Some(e) => {
+                        st.bad_chunks += 1;
+                        st.bad_chunk_bytes += end - p;
+                        st.first_bad_chunk.get_or_insert((p, e.to_string()));
+                    }
+                }
+            }
+            op::SCHEMA | op::CHANNEL | op::MESSAGE => {
+                let ok = parse_record(opcode, &buf[p + 9..end]).and_then(|rec| {
+                    let is_msg = matches!(rec, mcap::records::Record::Message { .. });
+                    apply(rec, &mut acc, msgs).map(|()| is_msg)
+                });
+                match ok {
+                    Ok(is_msg) => st.messages += usize::from(is_msg),
+                    Err(_) => {
+                        st.corrupt += 1;
+                        st.corrupt_bytes += end - p;
+                        st.first_corrupt.get_or_insert(p);
+                    }
+                }
+            }
+            op::DATA_END | op::FOOTER => break,
+            0x00 | 0x10..=0x7F => {
+                let next = resync(buf, p + 1);
+                corrupt(&mut st, p, next.unwrap_or(buf.len()));
+                match next {
+                    Some(q) => {
+                        p = q;
+                        continue;
+                    }
+                    None => break,
+                }
+            }
+            // Header, indexes, attachments, metadata, statistics, private records (≥ 0x80).
+            _ => {}
+        }
+        p = end;
+    }
+    Ok(st)
 }

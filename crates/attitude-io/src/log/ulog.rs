@@ -16,13 +16,14 @@
 //!   there), else `ATT_MAG_DECL` (attitude_estimator_q), else `LPE`'s none.
 
 use super::{
-    frd_to_flu, ned_frd_wxyz_to_enu_flu, span, FlightLog, ImuRow, LogFormat, LogOptions, MagRow,
-    RefRow, Reference, ReferenceKind, ResetEvent, StreamInfo,
+    frd_to_flu, guard, ned_frd_wxyz_to_enu_flu, span, FlightLog, ImuRow, LogFormat, LogOptions,
+    MagRow, RefRow, Reference, ReferenceKind, ResetEvent, StreamInfo,
 };
-use anyhow::{anyhow, bail, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use px4_ulog::stream_parser::model::{FlattenedFieldType, FlattenedFormat};
-use px4_ulog::stream_parser::{read_file_with_simple_callback, Message, SimpleCallbackResult};
-use std::collections::BTreeMap;
+use px4_ulog::stream_parser::{DataMessage, LogParser, ParameterMessage};
+use std::collections::{BTreeMap, HashMap, HashSet};
+use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
 /// Topics whose fields are kept (the others are only counted).
@@ -92,63 +93,56 @@ fn value(format: &FlattenedFormat, i: usize, data: &[u8]) -> f64 {
     }
 }
 
-/// Reads a ULog file (see the module docs for the streams and conversions).
+/// Reads a ULog file (see the module docs for the streams and conversions, and [`decode`] for
+/// what happens to a cut or corrupt file).
 pub fn read(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
     let mut tables: BTreeMap<(String, u8), Table> = BTreeMap::new();
     let mut params: BTreeMap<String, f64> = BTreeMap::new();
-    let path_str = path
-        .to_str()
-        .ok_or_else(|| anyhow!("{}: path is not UTF-8", path.display()))?;
-    let mut cb = |m: &Message| {
-        match m {
-            Message::Data(d) => {
-                let fmt = d.flattened_format;
-                let name = fmt.message_name();
-                let tab = tables
-                    .entry((name.to_string(), d.multi_id.value()))
-                    .or_default();
-                tab.count += 1;
-                if let Some(ts) = &fmt.timestamp_field {
-                    if d.data.len() >= ts.offset as usize + 8 {
-                        let t = ts.parse_timestamp(d.data);
-                        tab.t_first_us.get_or_insert(t);
-                        tab.t_last_us = Some(t);
-                    }
-                }
-                if DECODED.contains(&name) {
-                    if tab.names.is_empty() {
-                        tab.names = fmt
-                            .fields
-                            .iter()
-                            .map(|f| f.flattened_field_name.clone())
-                            .collect();
-                        tab.cols = vec![vec![]; tab.names.len()];
-                    }
-                    for (i, c) in tab.cols.iter_mut().enumerate() {
-                        c.push(value(fmt, i, d.data));
-                    }
-                }
+    let mut on_data = |d: &DataMessage| {
+        let fmt = d.flattened_format;
+        let name = fmt.message_name();
+        let tab = tables
+            .entry((name.to_string(), d.multi_id.value()))
+            .or_default();
+        tab.count += 1;
+        if let Some(ts) = &fmt.timestamp_field {
+            if d.data.len() >= ts.offset as usize + 8 {
+                let t = ts.parse_timestamp(d.data);
+                tab.t_first_us.get_or_insert(t);
+                tab.t_last_us = Some(t);
             }
-            Message::ParameterMessage(p) => {
-                use px4_ulog::stream_parser::model::ParameterMessage as P;
-                match p {
-                    P::Float(n, v, _) => params.insert(n.to_string(), *v as f64),
-                    P::Int32(n, v, _) => params.insert(n.to_string(), *v as f64),
-                };
-            }
-            _ => {}
         }
-        SimpleCallbackResult::KeepReading
+        if DECODED.contains(&name) {
+            if tab.names.is_empty() {
+                tab.names = fmt
+                    .fields
+                    .iter()
+                    .map(|f| f.flattened_field_name.clone())
+                    .collect();
+                tab.cols = vec![vec![]; tab.names.len()];
+            }
+            for (i, c) in tab.cols.iter_mut().enumerate() {
+                c.push(value(fmt, i, d.data));
+            }
+        }
     };
-    let completeness = read_file_with_simple_callback(path_str, &mut cb)
+    let mut on_param = |p: &ParameterMessage| {
+        match p {
+            ParameterMessage::Float(n, v, _) => params.insert(n.to_string(), *v as f64),
+            ParameterMessage::Int32(n, v, _) => params.insert(n.to_string(), *v as f64),
+        };
+    };
+    let mut parser = LogParser::default();
+    parser.set_data_message_callback(&mut on_data);
+    parser.set_parameter_message_callback(&mut on_param);
+    let file =
+        std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    let decoded = decode(&mut parser, file)
         .map_err(|e| anyhow!("{}: not a readable ULog file: {e}", path.display()))?;
+    drop(parser);
 
     let mut log = FlightLog::empty(path, LogFormat::Ulog);
-    if completeness.is_incomplete() {
-        log.notes.push(format!(
-            "the log ends early ({completeness:?}); the data before that point are used"
-        ));
-    }
+    log.notes.extend(decoded.notes());
     let inst = opts.instance() as u8;
     let get = |name: &str| {
         tables
@@ -170,15 +164,15 @@ pub fn read(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
     })?;
     let t = tab
         .col("timestamp")
-        .ok_or_else(|| anyhow!("{imu_topic}: no timestamp"))?;
+        .ok_or_else(|| anyhow!("{}: {imu_topic}: no timestamp", path.display()))?;
     match imu_topic.as_str() {
         "sensor_combined" => {
             let g = tab
                 .cols3("gyro_rad")
-                .ok_or_else(|| anyhow!("sensor_combined: no gyro_rad"))?;
-            let a = tab
-                .cols3("accelerometer_m_s2")
-                .ok_or_else(|| anyhow!("sensor_combined: no accelerometer_m_s2"))?;
+                .ok_or_else(|| anyhow!("{}: sensor_combined: no gyro_rad", path.display()))?;
+            let a = tab.cols3("accelerometer_m_s2").ok_or_else(|| {
+                anyhow!("{}: sensor_combined: no accelerometer_m_s2", path.display())
+            })?;
             for k in 0..t.len() {
                 log.imu.push(ImuRow {
                     t_s: t[k] * 1e-6,
@@ -190,16 +184,16 @@ pub fn read(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
         "vehicle_imu" => {
             let th = tab
                 .cols3("delta_angle")
-                .ok_or_else(|| anyhow!("vehicle_imu: no delta_angle"))?;
+                .ok_or_else(|| anyhow!("{}: vehicle_imu: no delta_angle", path.display()))?;
             let dv = tab
                 .cols3("delta_velocity")
-                .ok_or_else(|| anyhow!("vehicle_imu: no delta_velocity"))?;
+                .ok_or_else(|| anyhow!("{}: vehicle_imu: no delta_velocity", path.display()))?;
             let dt_th = tab
                 .col("delta_angle_dt")
-                .ok_or_else(|| anyhow!("vehicle_imu: no delta_angle_dt"))?;
+                .ok_or_else(|| anyhow!("{}: vehicle_imu: no delta_angle_dt", path.display()))?;
             let dt_v = tab
                 .col("delta_velocity_dt")
-                .ok_or_else(|| anyhow!("vehicle_imu: no delta_velocity_dt"))?;
+                .ok_or_else(|| anyhow!("{}: vehicle_imu: no delta_velocity_dt", path.display()))?;
             let ts = tab.col("timestamp_sample").unwrap_or(t);
             for k in 0..t.len() {
                 let (s_th, s_v) = (1e6 / dt_th[k], 1e6 / dt_v[k]);
@@ -403,4 +397,303 @@ pub fn read(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
         .collect();
     log.streams = streams;
     Ok(log)
+}
+
+/// The ULog file header: the magic, the version byte, the start time (µs).
+const HEADER_LEN: u64 = 16;
+/// The payload of a ULog sync message (`S`), written periodically by PX4 for resynchronization.
+const SYNC_MAGIC: [u8; 8] = [0x2F, 0x73, 0x13, 0x20, 0x25, 0x0C, 0xBB, 0x12];
+
+/// How the records of a ULog file went: counts and where it was cut or corrupt.
+#[derive(Debug, Default)]
+struct Decoded {
+    /// File length, bytes.
+    len: u64,
+    /// Records decoded, of which data (`D`) messages.
+    records: usize,
+    data: usize,
+    /// Where the file ends inside a record: the record's offset and its length.
+    cut: Option<(u64, u64)>,
+    /// Corrupt records skipped, the bytes skipped with them, and the first one's offset.
+    corrupt: usize,
+    corrupt_bytes: u64,
+    first_corrupt: Option<u64>,
+    /// A record cut by the start of an appended-data section (PX4 crash dumps), its offset.
+    cut_by_appended: Vec<u64>,
+}
+
+impl Decoded {
+    /// The notes for [`FlightLog::notes`].
+    fn notes(&self) -> Vec<String> {
+        let mut v = vec![];
+        if let Some((off, n)) = self.cut {
+            v.push(format!(
+                "the file ends at byte {} inside a record that starts at byte {off} ({n} bytes \
+                 long): the {} data messages before it are used ({} records read)",
+                self.len, self.data, self.records
+            ));
+        }
+        if self.corrupt > 0 {
+            v.push(format!(
+                "{} corrupt records skipped ({} bytes, the first at byte {}); reading resumed at \
+                 the next valid record each time",
+                self.corrupt,
+                self.corrupt_bytes,
+                self.first_corrupt.unwrap_or(0)
+            ));
+        }
+        for off in &self.cut_by_appended {
+            v.push(format!(
+                "a record at byte {off} cut by the start of appended data skipped"
+            ));
+        }
+        v
+    }
+}
+
+/// A file read front to back through a buffer that can look ahead: ULog records are at most
+/// 65 538 bytes, so memory stays that of a few records whatever the file's size.
+struct Window {
+    file: std::fs::File,
+    buf: Vec<u8>,
+    /// File offset of `buf[0]`.
+    base: u64,
+    eof: bool,
+}
+
+impl Window {
+    /// Up to `n` bytes at file offset `at` (≥ the last [`Self::release`]d offset): fewer only
+    /// at the end of the file.
+    fn peek(&mut self, at: u64, n: usize) -> std::io::Result<&[u8]> {
+        let from = (at - self.base) as usize;
+        let need = from + n;
+        while self.buf.len() < need && !self.eof {
+            let have = self.buf.len();
+            self.buf.resize(have + (need - have).max(1 << 16), 0);
+            let k = self.file.read(&mut self.buf[have..])?;
+            self.buf.truncate(have + k);
+            self.eof = k == 0;
+        }
+        let end = need.min(self.buf.len());
+        Ok(&self.buf[from.min(end)..end])
+    }
+    /// Forgets the bytes before file offset `at` (≥ every offset released before).
+    fn release(&mut self, at: u64) {
+        let k = ((at - self.base) as usize).min(self.buf.len());
+        if k > 1 << 16 || k == self.buf.len() {
+            self.buf.drain(..k);
+            self.base += k as u64;
+        }
+    }
+    /// Continues reading at file offset `at`.
+    fn seek(&mut self, at: u64) -> std::io::Result<()> {
+        self.file.seek(SeekFrom::Start(at))?;
+        self.buf.clear();
+        self.base = at;
+        self.eof = false;
+        Ok(())
+    }
+}
+
+/// The message ids the log has registered (`A`) and the sizes of their data messages as seen:
+/// what makes a position plausible as the start of a data record.
+#[derive(Default)]
+struct Known {
+    sizes: HashMap<u16, u16>,
+    registered: HashSet<u16>,
+}
+
+/// Whether a record header `(size, type)` with its first payload bytes is a plausible ULog
+/// record (ULog spec, "Data section" and "Definitions section": fixed sizes, key lengths that
+/// fit, known message ids). Used only to find where to resume after a corrupt record.
+fn plausible_record(size: u16, typ: u8, payload: &[u8], known: &Known, in_data: bool) -> bool {
+    let n = size as usize;
+    let key = |k: usize| payload.get(k).map(|&b| b as usize);
+    match typ {
+        b'D' if in_data => {
+            let Some(id) = payload.get(..2) else {
+                return false;
+            };
+            let id = u16::from_le_bytes([id[0], id[1]]);
+            match known.sizes.get(&id) {
+                Some(&s) => s == size,
+                None => known.registered.contains(&id) && n >= 2,
+            }
+        }
+        b'A' if in_data => (4..=3 + 255).contains(&n),
+        b'R' | b'O' if in_data => n == 2,
+        b'S' => n == 8 && payload.get(..8) == Some(&SYNC_MAGIC[..]),
+        b'L' if in_data => n >= 9,
+        b'C' if in_data => n >= 11,
+        b'P' => key(0).is_some_and(|k| n == 1 + k + 4 && k > 0),
+        b'Q' => key(1).is_some_and(|k| n == 2 + k + 4 && k > 0),
+        b'I' => key(0).is_some_and(|k| n > k && k > 0),
+        b'M' => key(1).is_some_and(|k| n >= 2 + k && k > 0),
+        b'F' => n >= 3 && payload.first().is_some_and(u8::is_ascii_alphabetic),
+        _ => false,
+    }
+}
+
+/// The end of the plausible record at `at` within `[at, end)`, if there is one.
+fn record_at(win: &mut Window, at: u64, end: u64, known: &Known, in_data: bool) -> Option<u64> {
+    let h = win.peek(at, 3 + 8).ok()?;
+    if h.len() < 3 {
+        return None;
+    }
+    let size = u16::from_le_bytes([h[0], h[1]]);
+    let rec_end = at + 3 + size as u64;
+    (rec_end <= end && plausible_record(size, h[2], &h[3..], known, in_data)).then_some(rec_end)
+}
+
+/// Where to resume after the corrupt record at `at` (`size` its length field): its own end
+/// when two plausible records follow there (only this record was bad), else the first offset
+/// after `at` where two plausible records follow each other (or one that ends the section), or
+/// the section's end.
+fn resync(win: &mut Window, at: u64, size: u16, end: u64, known: &Known, in_data: bool) -> u64 {
+    let two = |win: &mut Window, p: u64| {
+        record_at(win, p, end, known, in_data)
+            .is_some_and(|e| e == end || record_at(win, e, end, known, in_data).is_some())
+    };
+    let own_end = at + 3 + size as u64;
+    if own_end < end && two(win, own_end) {
+        return own_end;
+    }
+    let mut p = at + 1;
+    while p < end {
+        win.release(p);
+        if two(win, p) {
+            return p;
+        }
+        p += 1;
+    }
+    end
+}
+
+/// Feeds the records of a ULog file one by one to `parser` (the `px4-ulog` crate's, which
+/// decodes them and calls its callbacks), through the primary section and the appended-data
+/// sections of the flag bits (ULog spec, "Flag Bits Message").
+///
+/// Salvage, each case reported by [`Decoded::notes`]:
+/// - a file that ends inside a record (a cut log) gives every complete record before the cut;
+/// - a record the parser refuses (corrupt bytes) is skipped, and reading resumes at the next
+///   plausible record ([`resync`]: the record's own end, else the first offset where two
+///   plausible records follow, which PX4's periodic sync messages make quick to find);
+/// - a file cut or corrupt before its data section (header, formats, parameters) is an error:
+///   nothing of it can be decoded.
+fn decode(parser: &mut LogParser, file: std::fs::File) -> Result<Decoded> {
+    let len = file.metadata()?.len();
+    let mut win = Window {
+        file,
+        buf: vec![],
+        base: 0,
+        eof: false,
+    };
+    let mut d = Decoded {
+        len,
+        ..Decoded::default()
+    };
+    let header = win.peek(0, HEADER_LEN as usize)?;
+    if header.len() < HEADER_LEN as usize {
+        bail!("{len} bytes, shorter than the 16-byte ULog header");
+    }
+    parser.consume_bytes(header).map_err(|e| anyhow!("{e}"))?;
+    let mut known = Known::default();
+    // The flag bits, when there are any, are the first record: read it alone, so that the end
+    // of the primary section (the first appended-data offset) is known before reading on.
+    let h = win.peek(HEADER_LEN, 3)?;
+    let first_end = match h {
+        [a, b, b'B'] => (HEADER_LEN + 3 + u16::from_le_bytes([*a, *b]) as u64).min(len),
+        _ => HEADER_LEN,
+    };
+    decode_section(parser, &mut win, HEADER_LEN, first_end, &mut known, &mut d)?;
+    let appended: Vec<u64> = parser
+        .appended_offsets()
+        .iter()
+        .copied()
+        .filter(|&o| o != 0)
+        .collect();
+    let primary_end = appended.first().map_or(len, |&o| o.min(len)).max(first_end);
+    decode_section(parser, &mut win, first_end, primary_end, &mut known, &mut d)?;
+    for (i, &start) in appended.iter().enumerate() {
+        let end = appended.get(i + 1).map_or(len, |&o| o.min(len));
+        if start < end {
+            win.seek(start)?;
+            decode_section(parser, &mut win, start, end, &mut known, &mut d)?;
+        }
+    }
+    if !parser.in_data() {
+        bail!(
+            "the file ends at byte {len} before its data section (header, formats and \
+             parameters only: a log cut early, or not a ULog file)"
+        );
+    }
+    Ok(d)
+}
+
+/// The records of `[start, end)`.
+fn decode_section(
+    parser: &mut LogParser,
+    win: &mut Window,
+    start: u64,
+    end: u64,
+    known: &mut Known,
+    d: &mut Decoded,
+) -> Result<()> {
+    let mut off = start;
+    while off < end {
+        guard::at_offset(off);
+        win.release(off);
+        let h = win.peek(off, 3)?;
+        if h.len() < 3 {
+            d.cut = Some((off, 3));
+            return Ok(());
+        }
+        let (size, typ) = (u16::from_le_bytes([h[0], h[1]]), h[2]);
+        let rec_end = off + 3 + size as u64;
+        if rec_end > end {
+            if end == d.len {
+                d.cut = Some((off, 3 + size as u64));
+            } else {
+                d.cut_by_appended.push(off);
+            }
+            return Ok(());
+        }
+        let rec = win.peek(off, 3 + size as usize)?;
+        let id = rec.get(3..5).map(|b| u16::from_le_bytes([b[0], b[1]]));
+        match parser.consume_bytes(rec) {
+            Ok(()) => {
+                d.records += 1;
+                match (typ, id) {
+                    (b'D', Some(id)) => {
+                        d.data += 1;
+                        known.sizes.insert(id, size);
+                    }
+                    (b'A', _) => {
+                        if let Some(b) = rec.get(4..6) {
+                            known.registered.insert(u16::from_le_bytes([b[0], b[1]]));
+                        }
+                    }
+                    _ => {}
+                }
+                off = rec_end;
+            }
+            Err(e) => {
+                let in_data = parser.in_data();
+                let next = resync(win, off, size, end, known, in_data);
+                // Before the data section only a record with intact framing (the next record
+                // where its length says) can be skipped; anything else there is fatal.
+                if !in_data
+                    && (next != rec_end
+                        || matches!(typ, b'A' | b'B' | b'L' | b'C' | b'O' | b'S' | b'R'))
+                {
+                    bail!("{e} (the record at byte {off}, before the data section)");
+                }
+                d.corrupt += 1;
+                d.corrupt_bytes += next - off;
+                d.first_corrupt.get_or_insert(off);
+                off = next;
+            }
+        }
+    }
+    Ok(())
 }
