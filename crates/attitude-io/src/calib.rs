@@ -112,12 +112,18 @@ fn finite_matrix(m: &[[f64; 3]; 3]) -> bool {
 }
 
 impl Calibration {
-    /// Reads and checks a calibration file.
+    /// Reads and checks a calibration file ([`Self::from_toml`], the error naming the file).
     pub fn load(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("cannot read {}", path.display()))?;
-        let c: Calibration = toml::from_str(&text)
-            .map_err(|e| anyhow!("{}: not a calibration file: {e}", path.display()))?;
+        Self::from_toml(&text).map_err(|e| anyhow!("{}: {e}", path.display()))
+    }
+
+    /// Parses and checks the text of a calibration file: TOML with at least one of the
+    /// sections `[gyr]`, `[mag]`, `[acc]`, every value finite.
+    pub fn from_toml(text: &str) -> Result<Self> {
+        let c: Calibration =
+            toml::from_str(text).map_err(|e| anyhow!("not a calibration file: {e}"))?;
         let ok = c
             .gyr
             .as_ref()
@@ -129,10 +135,10 @@ impl Calibration {
                 a.bias.iter().all(|v| v.is_finite()) && finite_matrix(&a.matrix)
             });
         if !ok {
-            bail!("{}: a calibration value is not finite", path.display());
+            bail!("a calibration value is not finite");
         }
         if c.gyr.is_none() && c.mag.is_none() && c.acc.is_none() {
-            bail!("{}: no [gyr], [mag] or [acc] section", path.display());
+            bail!("no [gyr], [mag] or [acc] section");
         }
         Ok(c)
     }
