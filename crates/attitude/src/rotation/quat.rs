@@ -21,22 +21,29 @@ pub fn quat_from_wxyz<T: Real>(wxyz: [T; 4]) -> Quat<T> {
 }
 
 /// Like [`quat_from_wxyz`], but `None` when a component is not finite or the norm is below
-/// `1e-6` (so a garbage row can never become a rotation).
+/// `1e-6` (so a garbage row can never become a rotation). Components so large that the norm
+/// overflows are divided by the largest first (they normalized to the zero quaternion: found
+/// by the `mcap_reader` fuzz target, an `Imu.orientation` of 1e300); any other input gives the
+/// same bits as before.
 ///
 /// ```
 /// use attitude::rotation::try_quat_from_wxyz;
 /// assert!(try_quat_from_wxyz([0.0_f64, 0.0, 0.0, 0.0]).is_none());
 /// assert!(try_quat_from_wxyz([f64::NAN, 0.0, 0.0, 1.0]).is_none());
 /// assert!(try_quat_from_wxyz([0.0_f64, 0.0, 0.0, 3.0]).is_some());
+/// let q = try_quat_from_wxyz([1e300_f64, 0.0, 0.0, 1e300]).unwrap();
+/// assert!((q.w - 0.5_f64.sqrt()).abs() < 1e-15 && (q.k - 0.5_f64.sqrt()).abs() < 1e-15);
 /// ```
 pub fn try_quat_from_wxyz<T: Real>(wxyz: [T; 4]) -> Option<Quat<T>> {
     if !wxyz.iter().all(|c| c.is_finite_val()) {
         return None;
     }
-    Quat::try_new(
-        Quaternion::new(wxyz[0], wxyz[1], wxyz[2], wxyz[3]),
-        T::lit(1e-6),
-    )
+    let mut q = Quaternion::new(wxyz[0], wxyz[1], wxyz[2], wxyz[3]);
+    if !q.norm().is_finite_val() {
+        let largest = wxyz.iter().fold(T::zero(), |m, c| m.max(c.abs()));
+        q /= largest;
+    }
+    Quat::try_new(q, T::lit(1e-6))
 }
 
 /// Returns `[w, x, y, z]`.
