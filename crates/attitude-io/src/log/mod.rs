@@ -276,7 +276,12 @@ impl FlightLog {
         };
         log.finish();
         if log.imu.is_empty() {
-            bail!("{}: no IMU samples in {}", path.display(), log.imu_source);
+            bail!(
+                "{}: no IMU samples in {}{}",
+                path.display(),
+                log.imu_source,
+                notes_suffix(&log.notes)
+            );
         }
         Ok(log)
     }
@@ -502,6 +507,16 @@ pub fn ned_frd_wxyz_to_enu_flu(wxyz: [f64; 4]) -> Option<Quat<f64>> {
 /// up.
 pub fn magnetic_to_true(q_enu_body: &Quat<f64>, declination_rad: f64) -> Quat<f64> {
     quat_from_axis_angle(&Vec3::z(), -declination_rad) * q_enu_body
+}
+
+/// The reader's notes for an error message that ends a damaged log (`""` without notes): what
+/// was cut or skipped often says why nothing is left.
+pub(crate) fn notes_suffix(notes: &[String]) -> String {
+    if notes.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", notes.join("; "))
+    }
 }
 
 /// First and last of a series of times.

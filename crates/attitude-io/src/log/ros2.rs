@@ -222,7 +222,8 @@ pub fn read(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
     }
     if msgs.unknown_channel > 0 {
         notes.push(format!(
-            "{} messages on a channel the bag does not define (lost with a skipped chunk) skipped",
+            "{} messages on a channel the bag does not define skipped (its definition missing, or \
+             lost with a skipped chunk)",
             msgs.unknown_channel
         ));
     }
@@ -242,15 +243,21 @@ pub fn read(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
     }
     let imu_topic = match &opts.imu_topic {
         Some(t) => t.clone(),
-        None => imu_msgs
-            .keys()
-            .next()
-            .cloned()
-            .ok_or_else(|| anyhow!("{}: no {IMU_TYPE} topic", path.display()))?,
+        None => imu_msgs.keys().next().cloned().ok_or_else(|| {
+            anyhow!(
+                "{}: no {IMU_TYPE} topic{}",
+                path.display(),
+                super::notes_suffix(&log.notes)
+            )
+        })?,
     };
-    let imu = imu_msgs
-        .get(&imu_topic)
-        .ok_or_else(|| anyhow!("{}: no {IMU_TYPE} messages on {imu_topic}", path.display()))?;
+    let imu = imu_msgs.get(&imu_topic).ok_or_else(|| {
+        anyhow!(
+            "{}: no {IMU_TYPE} messages on {imu_topic}{}",
+            path.display(),
+            super::notes_suffix(&log.notes)
+        )
+    })?;
     let mut ref_rows = vec![];
     for m in imu {
         let t_s = stamp_s(&m.header);
@@ -522,7 +529,7 @@ fn mcap_file(buf: &[u8], msgs: &mut Messages) -> Result<McapStats> {
     };
     loop {
         guard::at_offset(p as u64);
-        if p == buf.len() {
+        if buf[p..] == super::MCAP_MAGIC[..] || p == buf.len() {
             st.no_data_end = true;
             break;
         }

@@ -420,6 +420,10 @@ struct Decoded {
     first_corrupt: Option<u64>,
     /// A record cut by the start of an appended-data section (PX4 crash dumps), its offset.
     cut_by_appended: Vec<u64>,
+    /// Records of a type the ULog spec does not define (skipped, as the spec asks of readers),
+    /// and the first one's offset and type.
+    unknown: usize,
+    first_unknown: Option<(u64, u8)>,
 }
 
 impl Decoded {
@@ -440,6 +444,13 @@ impl Decoded {
                 self.corrupt,
                 self.corrupt_bytes,
                 self.first_corrupt.unwrap_or(0)
+            ));
+        }
+        if let Some((off, typ)) = self.first_unknown {
+            v.push(format!(
+                "{} records of a type ULog does not define skipped (the first at byte {off}: \
+                 type 0x{typ:02X})",
+                self.unknown
             ));
         }
         for off in &self.cut_by_appended {
@@ -506,25 +517,27 @@ struct Known {
 /// Whether a record header `(size, type)` with its first payload bytes is a plausible ULog
 /// record (ULog spec, "Data section" and "Definitions section": fixed sizes, key lengths that
 /// fit, known message ids). Used only to find where to resume after a corrupt record.
-fn plausible_record(size: u16, typ: u8, payload: &[u8], known: &Known, in_data: bool) -> bool {
+fn plausible_record(size: u16, typ: u8, payload: &[u8], known: &Known) -> bool {
     let n = size as usize;
     let key = |k: usize| payload.get(k).map(|&b| b as usize);
     match typ {
-        b'D' if in_data => {
+        b'D' => {
             let Some(id) = payload.get(..2) else {
                 return false;
             };
             let id = u16::from_le_bytes([id[0], id[1]]);
+            // Before the first subscription (a damaged definitions section ends there) any
+            // id, after it one registered.
             match known.sizes.get(&id) {
                 Some(&s) => s == size,
-                None => known.registered.contains(&id) && n >= 2,
+                None => (known.registered.is_empty() || known.registered.contains(&id)) && n >= 2,
             }
         }
-        b'A' if in_data => (4..=3 + 255).contains(&n),
-        b'R' | b'O' if in_data => n == 2,
+        b'A' => (4..=3 + 255).contains(&n),
+        b'R' | b'O' => n == 2,
         b'S' => n == 8 && payload.get(..8) == Some(&SYNC_MAGIC[..]),
-        b'L' if in_data => n >= 9,
-        b'C' if in_data => n >= 11,
+        b'L' => n >= 9,
+        b'C' => n >= 11,
         b'P' => key(0).is_some_and(|k| n == 1 + k + 4 && k > 0),
         b'Q' => key(1).is_some_and(|k| n == 2 + k + 4 && k > 0),
         b'I' => key(0).is_some_and(|k| n > k && k > 0),
@@ -535,24 +548,24 @@ fn plausible_record(size: u16, typ: u8, payload: &[u8], known: &Known, in_data: 
 }
 
 /// The end of the plausible record at `at` within `[at, end)`, if there is one.
-fn record_at(win: &mut Window, at: u64, end: u64, known: &Known, in_data: bool) -> Option<u64> {
+fn record_at(win: &mut Window, at: u64, end: u64, known: &Known) -> Option<u64> {
     let h = win.peek(at, 3 + 8).ok()?;
     if h.len() < 3 {
         return None;
     }
     let size = u16::from_le_bytes([h[0], h[1]]);
     let rec_end = at + 3 + size as u64;
-    (rec_end <= end && plausible_record(size, h[2], &h[3..], known, in_data)).then_some(rec_end)
+    (rec_end <= end && plausible_record(size, h[2], &h[3..], known)).then_some(rec_end)
 }
 
 /// Where to resume after the corrupt record at `at` (`size` its length field): its own end
 /// when two plausible records follow there (only this record was bad), else the first offset
 /// after `at` where two plausible records follow each other (or one that ends the section), or
 /// the section's end.
-fn resync(win: &mut Window, at: u64, size: u16, end: u64, known: &Known, in_data: bool) -> u64 {
+fn resync(win: &mut Window, at: u64, size: u16, end: u64, known: &Known) -> u64 {
     let two = |win: &mut Window, p: u64| {
-        record_at(win, p, end, known, in_data)
-            .is_some_and(|e| e == end || record_at(win, e, end, known, in_data).is_some())
+        record_at(win, p, end, known)
+            .is_some_and(|e| e == end || record_at(win, e, end, known).is_some())
     };
     let own_end = at + 3 + size as u64;
     if own_end < end && two(win, own_end) {
@@ -651,12 +664,38 @@ fn decode_section(
         let (size, typ) = (u16::from_le_bytes([h[0], h[1]]), h[2]);
         let rec_end = off + 3 + size as u64;
         if rec_end > end {
-            if end == d.len {
-                d.cut = Some((off, 3 + size as u64));
-            } else {
+            if end < d.len {
                 d.cut_by_appended.push(off);
+                return Ok(());
             }
-            return Ok(());
+            // A length past the end of the file: the file was cut inside this record, or the
+            // length is corrupt and valid records follow (found within the one record's 64 KiB
+            // at most when the file was cut).
+            let next = resync(win, off, size, end, known);
+            if next == end {
+                d.cut = Some((off, 3 + size as u64));
+                return Ok(());
+            }
+            d.corrupt += 1;
+            d.corrupt_bytes += next - off;
+            d.first_corrupt.get_or_insert(off);
+            off = next;
+            continue;
+        }
+        if !b"FDIMPARSOLCQB".contains(&typ) {
+            // A type the spec does not define: a newer writer's record (skipped by its length
+            // when valid records follow it there), or bytes out of step (a corrupt stretch).
+            let next = resync(win, off, size, end, known);
+            if next == rec_end {
+                d.unknown += 1;
+                d.first_unknown.get_or_insert((off, typ));
+            } else {
+                d.corrupt += 1;
+                d.corrupt_bytes += next - off;
+                d.first_corrupt.get_or_insert(off);
+            }
+            off = next;
+            continue;
         }
         let rec = win.peek(off, 3 + size as usize)?;
         let id = rec.get(3..5).map(|b| u16::from_le_bytes([b[0], b[1]]));
@@ -679,7 +718,7 @@ fn decode_section(
             }
             Err(e) => {
                 let in_data = parser.in_data();
-                let next = resync(win, off, size, end, known, in_data);
+                let next = resync(win, off, size, end, known);
                 // Before the data section only a record with intact framing (the next record
                 // where its length says) can be skipped; anything else there is fatal.
                 if !in_data

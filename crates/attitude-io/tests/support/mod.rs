@@ -1,1 +1,3 @@
 pub mod bag;
+pub mod data;
+pub mod ulog;
