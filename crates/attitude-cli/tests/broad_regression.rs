@@ -1,29 +1,26 @@
 //! Accuracy regression on real data: the robust filter, Madgwick and Mahony on three BROAD
-//! trials, 9D and 6D.
-//! Bounds are the values measured when this test was written (`bash bench/accuracy.sh`,
-//! docs/accuracy.md) plus 10 %: a change that makes a filter less accurate fails here.
+//! trials, 9D and 6D, through `attitude run` and `attitude eval`.
+//! Bounds: the values measured on 2026-12-25 (this test's printout, `cargo test --release -p
+//! attitude-cli --test broad_regression -- --nocapture`; the outputs are deterministic) plus
+//! [`MARGIN`]: a change that makes a filter 3 % less accurate on one of them fails here (an
+//! intended one updates the table, with its reason in the commit).
 //! Needs the BROAD data (`../shared/data/broad` beside the workspace, or `$ATTITUDE_DATA/broad`);
-//! without it the test prints a line and passes.
+//! without it the test prints a line and passes, or fails under `ATTITUDE_STRICT=1` (CI).
 
-use std::path::PathBuf;
+mod common;
+
 use std::process::Command;
 
-fn broad_dir() -> Option<PathBuf> {
-    let base = std::env::var_os("ATTITUDE_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"));
-    let d = base.join("broad");
-    d.is_dir().then_some(d)
-}
+/// The relative margin of the bounds over the measured values.
+const MARGIN: f64 = 1.03;
 
 /// (total RMSE, inclination RMSE) in degrees of one filter on one trial.
-fn measure(broad: &std::path::Path, trial: &str, filter: &str, six_d: bool) -> (f64, f64) {
+fn measure(input: &std::path::Path, filter: &str, six_d: bool) -> (f64, f64) {
     let dir = tempfile::tempdir().unwrap();
-    let input = broad.join(format!("{trial}.csv.gz"));
     let est = dir.path().join("est.csv");
     let mut run = Command::new(env!("CARGO_BIN_EXE_attitude"));
     run.args(["run", "-f", filter])
-        .arg(&input)
+        .arg(input)
         .arg("-o")
         .arg(&est);
     if six_d {
@@ -35,7 +32,7 @@ fn measure(broad: &std::path::Path, trial: &str, filter: &str, six_d: bool) -> (
         .arg("eval")
         .arg(&est)
         .arg("--truth")
-        .arg(&input)
+        .arg(input)
         .args(["--mode", if six_d { "6d" } else { "9d" }, "--csv"])
         .output()
         .unwrap();
@@ -53,33 +50,29 @@ fn measure(broad: &std::path::Path, trial: &str, filter: &str, six_d: bool) -> (
 
 #[test]
 fn broad_accuracy_does_not_regress() {
-    let Some(broad) = broad_dir() else {
-        println!("BROAD data not found (../shared/data/broad or $ATTITUDE_DATA/broad): skipping");
-        return;
-    };
-    // (trial, filter, 6D?, total RMSE bound, inclination RMSE bound), degrees: measured × 1.1.
+    // (trial, filter, 6D?, total RMSE, inclination RMSE measured), degrees.
     let cases = [
         (
             "02_undisturbed_slow_rotation_B",
             "robust",
             false,
-            1.403,
-            0.397,
+            1.115,
+            0.344,
         ),
         (
             "10_undisturbed_slow_translation_A",
             "robust",
             false,
-            1.917,
-            0.304,
+            1.923,
+            0.302,
         ),
-        ("24_disturbed_tapping_A", "robust", false, 1.539, 0.613),
+        ("24_disturbed_tapping_A", "robust", false, 1.392, 0.617),
         (
             "10_undisturbed_slow_translation_A",
             "robust",
             true,
-            1.080,
-            0.304,
+            1.081,
+            0.302,
         ),
         (
             "02_undisturbed_slow_rotation_B",
@@ -107,10 +100,13 @@ fn broad_accuracy_does_not_regress() {
     ];
     let mut failures = vec![];
     for (trial, filter, six_d, total, incl) in cases {
-        let (t, i) = measure(&broad, trial, filter, six_d);
+        let Some(input) = common::broad_trial(trial) else {
+            return;
+        };
+        let (t, i) = measure(&input, filter, six_d);
         let mode = if six_d { "6d" } else { "9d" };
-        println!("{trial} {filter} {mode}: total {t:.3}° (bound {:.3}), inclination {i:.3}° (bound {:.3})", total * 1.1, incl * 1.1);
-        if t > total * 1.1 || i > incl * 1.1 {
+        println!("{trial} {filter} {mode}: total {t:.3}° (bound {:.3}), inclination {i:.3}° (bound {:.3})", total * MARGIN, incl * MARGIN);
+        if t > total * MARGIN || i > incl * MARGIN {
             failures.push(format!(
                 "{trial} {filter} {mode}: total {t:.3}°, inclination {i:.3}°"
             ));

@@ -6,6 +6,8 @@
 //! errors are those of a working filter (a gyro with its simulated bias alone drifts by tens of
 //! degrees in the 60 s).
 
+mod common;
+
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -155,14 +157,9 @@ fn run_csv_matches_the_cli_on_a_simulated_log() {
 
 #[test]
 fn run_csv_matches_the_cli_on_a_broad_trial() {
-    let base = std::env::var_os("ATTITUDE_DATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root().join("../shared/data"));
-    let gz = base.join("broad/02_undisturbed_slow_rotation_B.csv.gz");
-    if !gz.exists() {
-        println!("BROAD data not found ({}): skipping", gz.display());
+    let Some(gz) = common::broad_trial("02_undisturbed_slow_rotation_B") else {
         return;
-    }
+    };
     let dir = tempfile::tempdir().unwrap();
     let mut text = String::new();
     flate2::read::GzDecoder::new(std::fs::File::open(&gz).unwrap())

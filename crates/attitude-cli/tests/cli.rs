@@ -3,7 +3,7 @@
 use attitude::sim::{ConstantRate, Motion};
 use attitude::{Quat, Vec3};
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Output;
 
 mod common;
@@ -576,24 +576,11 @@ fn eval_batch_over_directories() {
         .contains("mean RMSE over 2 trials"));
 }
 
-fn broad_dir() -> Option<PathBuf> {
-    let d = match std::env::var_os("ATTITUDE_DATA") {
-        Some(d) => PathBuf::from(d),
-        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"),
-    };
-    let d = d.join("broad");
-    d.join("01_undisturbed_slow_rotation_A.csv.gz")
-        .is_file()
-        .then_some(d)
-}
-
 #[test]
 fn broad_truth_against_itself() {
-    let Some(d) = broad_dir() else {
-        println!("BROAD data not found (../shared/data or $ATTITUDE_DATA): test skipped");
+    let Some(f) = common::broad_trial("01_undisturbed_slow_rotation_A") else {
         return;
     };
-    let f = d.join("01_undisturbed_slow_rotation_A.csv.gz");
     let f = f.to_str().unwrap();
     let r = eval_csv(&[f, "--truth", f]);
     assert_eq!(r["truth_rows"], "56940");

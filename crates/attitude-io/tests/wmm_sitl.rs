@@ -1,6 +1,6 @@
 //! The World Magnetic Model at a real log's GNSS fix against the declination the autopilot
 //! saved: PX4 SITL's `sitl_with_groundtruth.ulg` (../shared/testdata, or `$ATTITUDE_TESTDATA`;
-//! skipped when absent, a failure when `CI` is set). Its `vehicle_gps_position` is read here
+//! skipped when absent, a failure under `ATTITUDE_STRICT=1`, as in CI). Its `vehicle_gps_position` is read here
 //! straight from the ULog (`px4-ulog`), independently of the project's reader.
 
 use attitude::geo::Geodetic;
@@ -20,9 +20,10 @@ fn testdata(rel: &str) -> Option<PathBuf> {
     if p.exists() {
         return Some(p);
     }
+    let strict = std::env::var_os("ATTITUDE_STRICT").is_some_and(|v| !v.is_empty() && v != "0");
     assert!(
-        std::env::var_os("CI").is_none(),
-        "{} is missing",
+        !strict,
+        "{} not found, and ATTITUDE_STRICT is set",
         p.display()
     );
     println!("{} not found: skipping", p.display());

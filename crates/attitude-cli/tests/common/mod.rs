@@ -42,8 +42,27 @@ pub fn lines(path: &str) -> Vec<String> {
         .collect()
 }
 
-/// `logs/REL` of the real flight logs (`../shared/testdata`, or `$ATTITUDE_TESTDATA`), or `None`
-/// with a line saying the test is skipped when it is not there.
+/// `ATTITUDE_STRICT` is set (to anything but empty or `0`): a data set a test needs that is
+/// missing fails the test instead of skipping it. CI sets it (`.ci/run`), where the clone sits
+/// beside `../shared`; the Python suite's switch is `ATTITUDE_PY_STRICT`.
+pub fn strict() -> bool {
+    std::env::var_os("ATTITUDE_STRICT").is_some_and(|v| !v.is_empty() && v != "0")
+}
+
+/// A data set at `path` that a test needs is missing (`hint`: where it is looked for): a
+/// failure under [`strict`], else a printed line and `None` (the test returns: skipped).
+pub fn missing<T>(path: &Path, hint: &str) -> Option<T> {
+    assert!(
+        !strict(),
+        "{} not found ({hint}), and ATTITUDE_STRICT is set",
+        path.display()
+    );
+    println!("{} not found ({hint}): skipping", path.display());
+    None
+}
+
+/// `logs/REL` of the real flight logs (`../shared/testdata`, or `$ATTITUDE_TESTDATA`), or
+/// [`missing`] when it is not there.
 pub fn testdata(rel: &str) -> Option<PathBuf> {
     let base = std::env::var_os("ATTITUDE_TESTDATA")
         .map(PathBuf::from)
@@ -54,10 +73,20 @@ pub fn testdata(rel: &str) -> Option<PathBuf> {
     if p.exists() {
         Some(p)
     } else {
-        println!(
-            "{} not found (../shared/testdata or $ATTITUDE_TESTDATA): skipping",
-            p.display()
-        );
-        None
+        missing(&p, "../shared/testdata or $ATTITUDE_TESTDATA")
+    }
+}
+
+/// The BROAD trial `NAME.csv.gz` (`../shared/data/broad`, or `$ATTITUDE_DATA/broad`), or
+/// [`missing`] when it is not there.
+pub fn broad_trial(name: &str) -> Option<PathBuf> {
+    let base = std::env::var_os("ATTITUDE_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"));
+    let p = base.join("broad").join(format!("{name}.csv.gz"));
+    if p.is_file() {
+        Some(p)
+    } else {
+        missing(&p, "../shared/data/broad or $ATTITUDE_DATA/broad")
     }
 }
