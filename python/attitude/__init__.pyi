@@ -161,6 +161,18 @@ def broad_errors(
     """BROAD's metric: total_rmse_deg, heading_rmse_deg, inclination_rmse_deg, evaluated
     (and heading_offset_deg in 6D)."""
 
+def allan(
+    x: Union[ArrayLike, Sequence[ArrayLike]],
+    dt: Optional[float] = None,
+    *,
+    t: Optional[ArrayLike] = None,
+    per_decade: int = 10,
+) -> Dict[str, Any]:
+    """Overlapping Allan deviation of each column (or of pooled segments) and its noise terms,
+    as ``attitude noise``: tau_s, cluster_size, rel_error, clusters, adev; white (ARW/VRW),
+    bias_instability (+ _tau_s, _upper_bound), random_walk (+ _rel_error, _upper_bound),
+    white_rel_error; dt_s, segments, samples."""
+
 def read_log(path: Union[str, PathLike[str]], **column_options: Any) -> Dict[str, Optional[FloatArray]]:
     """A log as arrays: t, dt, gyr, acc, mag (None when absent); quat, movement, dth if present.
 

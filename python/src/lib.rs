@@ -9,6 +9,7 @@ mod filters;
 mod kinematics;
 mod log;
 mod metrics;
+mod noise;
 mod offline;
 mod rotation;
 mod runlog;
@@ -64,6 +65,7 @@ fn _attitude(m: &Bound<'_, PyModule>) -> PyResult<()> {
     offline::register(m)?;
     kinematics::register(m)?;
     metrics::register(m)?;
+    noise::register(m)?;
     rotation::register(m)?;
     log::register(m)?;
     runlog::register(m)?;

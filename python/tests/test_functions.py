@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import attitude
-from conftest import synthetic
+from conftest import run_cli, synthetic
 
 
 def angle_deg(q1, q2):
@@ -179,3 +179,49 @@ def test_read_log_options_and_errors(tmp_path):
     assert np.isnan(d["dt"][2]) and np.isnan(d["dt"][3]) and d["dt"][4] == 2.0
     with pytest.raises(ValueError, match="bad.csv:3"):
         attitude.read_log(bad, strict=True)
+
+
+def test_allan_recovers_white_noise_and_random_walk():
+    # White rate noise of density N and a rate random walk K crossing at 3 s, 1.2e6 samples at
+    # 100 Hz: the slope fits give both within 10 % on each of three axes (as the Rust test).
+    rng = np.random.default_rng(3)
+    fs, n, white = 100.0, 1_200_000, 0.003
+    walk = np.sqrt(3.0) * white / 3.0
+    x = white * np.sqrt(fs) * rng.standard_normal((n, 3))
+    x += np.cumsum(walk / np.sqrt(fs) * rng.standard_normal((n, 3)), axis=0) + [0.01, -0.02, 0.0]
+    r = attitude.allan(x, 1.0 / fs)
+    assert r["adev"].shape == (len(r["tau_s"]), 3) and r["samples"] == n and r["segments"] == 1
+    assert np.all(np.abs(r["white"] / white - 1) < 0.1), r["white"]
+    assert np.all(np.abs(r["random_walk"] / walk - 1) < 0.1), r["random_walk"]
+    assert not np.any(r["random_walk_upper_bound"])
+    # One column, and segments: a 1-D input gives floats; a NaN row splits the series.
+    one = attitude.allan(x[:100_000, 0], dt=0.01)
+    assert isinstance(one["white"], float) and one["adev"].ndim == 1
+    y = x[:100_000, 0].copy()
+    y[50_000] = np.nan
+    assert attitude.allan(y, dt=0.01)["segments"] == 2
+    assert attitude.allan([x[:1000], x[1000:3000]], dt=0.01)["segments"] == 2
+    with pytest.raises(ValueError, match="dt"):
+        attitude.allan(y)
+    with pytest.raises(ValueError, match="columns"):
+        attitude.allan([x[:100], x[:100, :2]], dt=0.01)
+
+
+def test_allan_equals_the_cli(tmp_path, cli):
+    # The same curve as `attitude noise --curve` on the same log, bit for bit.
+    rng = np.random.default_rng(5)
+    n, fs = 6000, 100.0
+    t = np.arange(n) / fs
+    gyr = 0.001 * rng.standard_normal((n, 3))
+    acc = 0.05 * rng.standard_normal((n, 3)) + [0, 0, 9.81]
+    log = tmp_path / "static.csv"
+    np.savetxt(log, np.column_stack([t, gyr, acc]), delimiter=",", header="t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z", comments="", fmt="%.17g")
+    curve = tmp_path / "curve.csv"
+    run_cli(cli, "noise", log, "--curve", curve)
+    rows = [l.split(",") for l in curve.read_text().splitlines()[1:]]
+    d = attitude.read_log(log)
+    for sensor, x in [("gyr", d["gyr"]), ("acc", d["acc"])]:
+        r = attitude.allan(x, t=d["t"])
+        for j, axis in enumerate("xyz"):
+            got = [float(c[4]) for c in rows if c[0] == sensor and c[1] == axis]
+            assert np.array_equal(np.array(got), r["adev"][:, j]), (sensor, axis)

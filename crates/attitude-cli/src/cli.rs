@@ -40,7 +40,57 @@ pub enum Command {
     Calibrate(CalibrateArgs),
     /// A flight log's IMU and magnetometer samples (converted to FLU, SI, µT) as a FORMAT.md CSV.
     Export(ExportArgs),
+    /// Sensor noise of a static log: overlapping Allan deviation of each gyro and accelerometer
+    /// axis, the angle/velocity random walk, bias instability and rate random walk with their
+    /// confidence, a log-log plot, and a TOML file of the figures and the filter parameters they
+    /// imply (read by `run --params`).
+    Noise(NoiseArgs),
 }
+
+/// `attitude noise`.
+#[derive(Debug, Args)]
+#[command(after_long_help = NOISE_HELP)]
+pub struct NoiseArgs {
+    /// Static logs of one sensor (CSV or flight logs), pooled: each contributes its own
+    /// segments (runs without gaps), all at one sample rate.
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// Write the noise figures and the implied filter parameters here (TOML).
+    #[arg(short, long, value_name = "NOISE.toml")]
+    pub output: Option<PathBuf>,
+    /// Draw the Allan deviation, log-log (`.png` or `.svg`).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Write the curves as CSV: sensor,axis,cluster_size,tau_s,adev,rel_error,clusters.
+    #[arg(long, value_name = "FILE.csv")]
+    pub curve: Option<PathBuf>,
+    /// Use only the rest segments of the logs (found as `calibrate` finds them: 0.5-s blocks
+    /// with a gyro spread below 0.02 rad/s and an accelerometer spread below 0.2 m/s², at least
+    /// 1 s long), for logs that are not static throughout.
+    #[arg(long)]
+    pub rest: bool,
+    /// Cluster sizes per decade of τ.
+    #[arg(long, default_value_t = 10)]
+    pub per_decade: usize,
+    /// Input format options (CSV).
+    #[command(flatten)]
+    pub input_opts: InputOptions,
+    /// Flight-log stream selection.
+    #[command(flatten)]
+    pub log_opts: crate::io::log::LogOptions,
+}
+
+const NOISE_HELP: &str = "\
+Overlapping Allan deviation (IEEE Std 952-1997 Annex C; El-Sheimy, Hou & Niu, IEEE TIM 57(1),
+2008) of each axis, cluster sizes on a logarithmic grid, the mean of each segment removed.
+Read off the curve (only points with at least ~6.5 independent clusters, error <= 30 %):
+  ARW / VRW N      the line of slope -1/2 through the points whose slope is within 0.1 of it, at 1 s
+  bias instab. B   the curve's minimum / 0.664 (an upper bound while the curve still falls)
+  RRW K            the line of slope +1/2 likewise, at 3 s (else an upper bound, printed with <=)
++- is the 1-sigma relative error 1/sqrt(2(N/m - 1)) of the points used (N samples, clusters of m).
+The TOML (-o) has [gyr] arw_rad_s_sqrt_hz, bias_instability_rad_s, rrw_rad_s2_sqrt_hz, [acc]
+vrw_m_s2_sqrt_hz, bias_instability_m_s2, rrw_m_s3_sqrt_hz (each [x, y, z]; nan where not
+determined), their errors, and the implied [robust] and [offline] parameters (docs/cli.md).";
 
 /// `attitude export`.
 #[derive(Debug, Args)]

@@ -2,11 +2,12 @@
 //!
 //! - [`io`]: the log readers and writers (the `attitude-io` crate, re-exported).
 //! - [`cmd`]: the subcommands.
-//! - [`plot`]: attitude plots (PNG / SVG, bundled font).
+//! - [`plot`]: attitude plots (PNG / SVG, bundled font); [`plot_allan`]: the Allan-deviation plot.
 
 pub mod cli;
 pub mod cmd;
 pub mod plot;
+pub mod plot_allan;
 pub mod registry;
 
 pub use attitude_io as io;
@@ -24,5 +25,6 @@ pub fn run(cli: cli::Cli) -> anyhow::Result<()> {
         cli::Command::Info(a) => cmd::info::run(&a),
         cli::Command::Calibrate(a) => cmd::calibrate::run(&a),
         cli::Command::Export(a) => cmd::export::run(&a),
+        cli::Command::Noise(a) => cmd::noise::run(&a),
     }
 }

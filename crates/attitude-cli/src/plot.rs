@@ -41,10 +41,10 @@ pub struct Track {
 /// The bundled font (DejaVu Sans 2.37, Bitstream Vera licence).
 const FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 /// The family name the font is registered under (plotters' default family).
-const FONT: &str = "sans-serif";
+pub(crate) const FONT: &str = "sans-serif";
 
 /// Registers the bundled font with plotters once per process.
-fn ensure_font() -> anyhow::Result<()> {
+pub(crate) fn ensure_font() -> anyhow::Result<()> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
         plotters::style::register_font(FONT, FontStyle::Normal, FONT_BYTES).is_ok()
@@ -54,7 +54,7 @@ fn ensure_font() -> anyhow::Result<()> {
 }
 
 /// The "tab10" palette (matplotlib / Tableau), distinguishable and colour-blind friendly enough.
-const PALETTE: [RGBColor; 10] = [
+pub(crate) const PALETTE: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -113,29 +113,45 @@ pub fn plot_attitude(
     let data = PlotData::new(truth, estimates, t0, t1);
 
     ensure_font()?;
-    let ext = out
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(|e| e.to_ascii_lowercase());
-    match ext.as_deref() {
-        Some("png") => {
+    match picture_format(out)? {
+        Picture::Png => {
             let root = BitMapBackend::new(out, (WIDTH, HEIGHT)).into_drawing_area();
             draw(&root, &data, title)?;
             root.present()
                 .map_err(|e| anyhow!("cannot write {}: {e}", out.display()))?;
         }
-        Some("svg") => {
+        Picture::Svg => {
             let root = SVGBackend::new(out, (WIDTH, HEIGHT)).into_drawing_area();
             draw(&root, &data, title)?;
             root.present()
                 .map_err(|e| anyhow!("cannot write {}: {e}", out.display()))?;
         }
+    }
+    Ok(())
+}
+
+/// The picture formats of the plots.
+pub(crate) enum Picture {
+    /// PNG (`.png`).
+    Png,
+    /// SVG (`.svg`).
+    Svg,
+}
+
+/// The format of `out` by its extension (case-insensitive); another extension is an error.
+pub(crate) fn picture_format(out: &Path) -> anyhow::Result<Picture> {
+    let ext = out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
+    match ext.as_deref() {
+        Some("png") => Ok(Picture::Png),
+        Some("svg") => Ok(Picture::Svg),
         _ => bail!(
             "cannot tell the image format of {}: use a .png or .svg extension",
             out.display()
         ),
     }
-    Ok(())
 }
 
 /// The span of all finite times (widened when it is a single instant).

@@ -30,6 +30,8 @@
 //! - [`sim`]: motions with closed-form truth (coning, constant rate), fault scenarios and the
 //!   vehicle flights (multirotor, fixed-wing, car; feature `alloc`) for tests and demos.
 //! - [`geo`]: WGS-84 positions and the local ENU frame (flat earth) for GNSS positions.
+//! - `noise` (feature `alloc`): the overlapping Allan deviation of a static recording and the
+//!   noise terms read off it (white noise, bias instability, rate random walk).
 #![cfg_attr(not(feature = "std"), no_std)]
 #![deny(unsafe_code)]
 
@@ -41,6 +43,8 @@ pub mod filter;
 pub mod geo;
 pub mod kinematics;
 pub mod metrics;
+#[cfg(feature = "alloc")]
+pub mod noise;
 pub mod real;
 pub mod rotation;
 pub mod sim;

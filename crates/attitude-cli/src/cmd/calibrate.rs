@@ -6,39 +6,64 @@ use crate::io::calib::{calibrate, CalibInput};
 use crate::io::log::FlightLog;
 use anyhow::{bail, Context, Result};
 
+/// A log's IMU series for the subcommands that analyse the raw samples (`calibrate`, `noise`):
+/// times, rates, specific forces (NaN where a CSV row has none) and the magnetometer samples.
+/// A CSV is read with the row rules; its rows without a valid time are left out (said on
+/// stderr).
+pub(crate) struct ImuSeries {
+    /// Sample times, s.
+    pub t_s: Vec<f64>,
+    /// Rates, rad/s.
+    pub gyr_rad_s: Vec<attitude::Vec3<f64>>,
+    /// Specific forces, m/s².
+    pub acc_m_s2: Vec<attitude::Vec3<f64>>,
+    /// Magnetometer samples, µT (at their own times in a flight log, on their rows in a CSV).
+    pub mag_ut: Vec<attitude::Vec3<f64>>,
+}
+
+/// Reads `input` (a flight log, found by content, or a CSV) into an [`ImuSeries`].
+pub(crate) fn read_imu_series(
+    input: &std::path::Path,
+    input_opts: &crate::io::InputOptions,
+    log_opts: &crate::io::log::LogOptions,
+) -> Result<ImuSeries> {
+    if super::logs::is_flight_log(input) {
+        let log = FlightLog::open(input, log_opts)?;
+        return Ok(ImuSeries {
+            t_s: log.imu.iter().map(|r| r.t_s).collect(),
+            gyr_rad_s: log.imu.iter().map(|r| r.gyr_rad_s).collect(),
+            acc_m_s2: log.imu.iter().map(|r| r.acc_m_s2).collect(),
+            mag_ut: log.mag.iter().map(|r| r.mag_ut).collect(),
+        });
+    }
+    let (rows, problems) = crate::io::SampleRows::read_all(input, input_opts, false)?;
+    if !problems.is_empty() {
+        eprintln!(
+            "{}: {}; rows without a valid time are not used",
+            input.display(),
+            problems.describe()
+        );
+    }
+    let rows: Vec<_> = rows
+        .into_iter()
+        .filter(|r| r.row == crate::io::RowStatus::Ok)
+        .collect();
+    let nan = attitude::Vec3::repeat(f64::NAN);
+    Ok(ImuSeries {
+        t_s: rows.iter().map(|r| r.t_s).collect(),
+        gyr_rad_s: rows.iter().map(|r| r.sample.gyr_rad_s).collect(),
+        acc_m_s2: rows
+            .iter()
+            .map(|r| r.sample.acc_m_s2.unwrap_or(nan))
+            .collect(),
+        mag_ut: rows.iter().filter_map(|r| r.sample.mag).collect(),
+    })
+}
+
 /// Runs `attitude calibrate`.
 pub fn run(a: &CalibrateArgs) -> Result<()> {
-    let (t, g, acc, mag) = if super::logs::is_flight_log(&a.input) {
-        let log = FlightLog::open(&a.input, &a.log_opts)?;
-        (
-            log.imu.iter().map(|r| r.t_s).collect::<Vec<_>>(),
-            log.imu.iter().map(|r| r.gyr_rad_s).collect::<Vec<_>>(),
-            log.imu.iter().map(|r| r.acc_m_s2).collect::<Vec<_>>(),
-            log.mag.iter().map(|r| r.mag_ut).collect::<Vec<_>>(),
-        )
-    } else {
-        let (rows, problems) = crate::io::SampleRows::read_all(&a.input, &a.input_opts, false)?;
-        if !problems.is_empty() {
-            eprintln!(
-                "{}: {}; rows without a valid time are not used",
-                a.input.display(),
-                problems.describe()
-            );
-        }
-        let rows: Vec<_> = rows
-            .into_iter()
-            .filter(|r| r.row == crate::io::RowStatus::Ok)
-            .collect();
-        let nan = attitude::Vec3::repeat(f64::NAN);
-        (
-            rows.iter().map(|r| r.t_s).collect(),
-            rows.iter().map(|r| r.sample.gyr_rad_s).collect(),
-            rows.iter()
-                .map(|r| r.sample.acc_m_s2.unwrap_or(nan))
-                .collect(),
-            rows.iter().filter_map(|r| r.sample.mag).collect(),
-        )
-    };
+    let s = read_imu_series(&a.input, &a.input_opts, &a.log_opts)?;
+    let (t, g, acc, mag) = (s.t_s, s.gyr_rad_s, s.acc_m_s2, s.mag_ut);
     let (cal, rep) = calibrate(&CalibInput {
         t_s: &t,
         gyr_rad_s: &g,

@@ -8,6 +8,7 @@ pub mod export;
 pub mod info;
 pub mod integrate;
 pub mod logs;
+pub mod noise;
 pub mod plot;
 pub mod run;
 pub mod simulate;
