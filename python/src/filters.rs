@@ -22,8 +22,8 @@ use serde::{de::DeserializeOwned, Serialize};
 
 /// What the Python classes need of a Rust filter.
 pub trait Kind<T: Float>: OrientationFilter<T> + Clone + Send + Sync {
-    /// The parameter struct (serde field names = keyword names).
-    type Params: Serialize + DeserializeOwned + Default + Copy + Send;
+    /// The parameter struct (serde field names = keyword names; a parameter-file section).
+    type Params: attitude_io::params::Section + Copy + Send;
     /// The state struct ([`Kind::get_state`] / [`Kind::put_state`]).
     type State: Serialize + DeserializeOwned + Send;
     /// The class name, for messages.
@@ -88,21 +88,50 @@ impl<T: Float> Kind<T> for Robust<T> {
     }
 }
 
+/// The parameter file of the keyword `params_file` (a path), if given: the CLI's `--params`
+/// file (`attitude_io::params`), checked whole.
+pub fn params_file(
+    kwargs: Option<&Bound<'_, PyDict>>,
+) -> PyResult<Option<attitude_io::params::ParamsFile>> {
+    let Some(v) = kwargs
+        .map(|k| k.get_item("params_file"))
+        .transpose()?
+        .flatten()
+    else {
+        return Ok(None);
+    };
+    let path: std::path::PathBuf = v.extract()?;
+    attitude_io::params::ParamsFile::load(&path)
+        .map(Some)
+        .map_err(|e| PyValueError::new_err(format!("{e:#}")))
+}
+
 /// Rust parameters from Python keyword arguments (see the module docs): unknown names and
 /// wrong types are a `ValueError` naming the parameter; so is a value `validate` refuses.
-pub fn params_from<P: Serialize + DeserializeOwned + Default>(
+/// `params_file=PATH` starts from the file's section for `P` (as `attitude run --params`) and
+/// the other keywords override it.
+pub fn params_from<P: attitude_io::params::Section>(
     py: Python<'_>,
     class: &str,
     kwargs: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<P> {
-    let defaults = pythonize::pythonize(py, &P::default())?;
+    let base: P = match params_file(kwargs)? {
+        Some(f) => f
+            .get::<P>()
+            .map_err(|e| PyValueError::new_err(format!("{class}: {e:#}")))?,
+        None => P::default(),
+    };
+    let defaults = pythonize::pythonize(py, &base)?;
     let defaults = defaults.downcast_into::<PyDict>()?;
     if let Some(kw) = kwargs {
         for (k, v) in kw.iter() {
+            if k.extract::<String>().is_ok_and(|k| k == "params_file") {
+                continue;
+            }
             if !defaults.contains(&k)? {
                 let names: Vec<String> = defaults.keys().iter().map(|k| k.to_string()).collect();
                 return Err(PyValueError::new_err(format!(
-                    "{class}: unknown parameter {}; the parameters are: {}",
+                    "{class}: unknown parameter {}; the parameters are: {}, params_file",
                     k.repr()?,
                     names.join(", ")
                 )));

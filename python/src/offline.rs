@@ -27,7 +27,10 @@ use pyo3::types::{PyDict, PyTuple};
 /// handheld motion; a vehicle needs about its own speed, docs/offline.md "The velocity bound").
 ///
 /// gyr (N, 3) rad/s, acc (N, 3) m/s² or None, mag (N, 3) or None (NaN rows: no sample), dt in
-/// s, a float or (N,). params: the keywords of `attitude.Robust`. Unless `mag_delay_s` is given,
+/// s, a float or (N,). params: the keywords of `attitude.Robust`, and `params_file=PATH` (a
+/// parameter file, as `attitude run --offline --params`: its [robust] section under the
+/// keywords, its [offline] section for the smoother under `vel_sigma_m_s`). Unless
+/// `mag_delay_s` is given,
 /// the magnetometer latency is estimated from the log exactly as the CLI does
 /// (`attitude::filter::smoother::smooth_log`; `estimate_mag_delay_s` returns it). Rows
 /// with a NaN `dt` (rows `read_log` marks invalid) are left out of the smoothing and hold the
@@ -48,7 +51,14 @@ fn robust_offline<'py>(
     vel_sigma_m_s: Option<f64>,
     params: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyTuple>> {
-    let mut sp = SmootherParams::default();
+    // The smoother's parameters: the `params_file`'s [offline] section (as `run --params`),
+    // then `vel_sigma_m_s`.
+    let mut sp: SmootherParams = match crate::filters::params_file(params)? {
+        Some(f) => f
+            .get()
+            .map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("{e:#}")))?,
+        None => SmootherParams::default(),
+    };
     if let Some(v) = vel_sigma_m_s {
         sp.vel_sigma_m_s = v;
     }

@@ -259,6 +259,10 @@ pub struct BenchArgs {
     /// Measurements per filter, precision and mode; the best is printed.
     #[arg(long, default_value_t = 3)]
     pub repeats: usize,
+    /// A parameter file (TOML, a section per filter; `run --params`): the timed filters'
+    /// parameters.
+    #[arg(long, value_name = "PARAMS.toml")]
+    pub params: Option<PathBuf>,
     /// Input format options (apply to --input).
     #[command(flatten)]
     pub input_opts: InputOptions,

@@ -142,7 +142,15 @@ pub struct Tuning {
     /// inclination low-pass, as in VQF).
     #[arg(long, help_heading = "Filter tuning")]
     pub no_acc_gate: bool,
+    /// A parameter file (TOML, a section per filter with the Rust field names, e.g.
+    /// `[robust] tau_acc_s = 4.0`; the one `attitude noise -o` writes): the filter's parameters
+    /// start from its section, the other tuning flags override them (docs/cli.md, "Parameter
+    /// files").
+    #[arg(long, value_name = "PARAMS.toml", help_heading = H)]
+    pub params: Option<std::path::PathBuf>,
 }
+
+pub use crate::io::params::FileReal;
 
 impl Tuning {
     /// The options every filter has ([`CommonParams`]) from the command line, the one mapping
@@ -150,7 +158,11 @@ impl Tuning {
     /// `--init-period-s`, `--method`, `--acc-range-g` and `--gyr-range-dps` (0: no check); the
     /// rest keeps [`CommonParams::default`].
     pub fn common<T: Real>(&self) -> CommonParams<T> {
-        let d = CommonParams::<T>::default();
+        self.common_over(CommonParams::default())
+    }
+
+    /// [`Tuning::common`] over `d` (a parameter file's values) instead of the defaults.
+    pub fn common_over<T: Real>(&self, d: CommonParams<T>) -> CommonParams<T> {
         // A full scale of 0 turns the check off; any other value goes to the validation.
         let range = |x: Option<f64>, unit: f64, default: Option<T>| match x {
             None => default,
@@ -172,7 +184,7 @@ impl Tuning {
         };
         CommonParams {
             limits,
-            use_mag: !self.no_mag,
+            use_mag: d.use_mag && !self.no_mag,
             declination_rad: self
                 .declination_deg
                 .map_or(d.declination_rad, |x| T::lit(x.to_radians())),
@@ -185,6 +197,12 @@ impl Tuning {
             propagation: self.method.map_or(d.propagation, Propagation::from),
             ..d
         }
+    }
+
+    /// A filter's parameters before the flags: the `--params` file's section over the Rust
+    /// defaults (the defaults without a file).
+    pub fn base<P: crate::io::params::Section>(&self) -> Result<P> {
+        crate::io::params::load_or_default(self.params.as_deref())
     }
 
     /// Refuses the options that belong to another filter than `name` (each filter-specific
@@ -219,44 +237,51 @@ impl Tuning {
 }
 
 /// The robust filter's parameters from the tuning flags.
-pub fn robust_params<T: Real>(t: &Tuning) -> Result<RobustParams<T>> {
+pub fn robust_params<T: FileReal>(t: &Tuning) -> Result<RobustParams<T>> {
     t.check_owner(FilterName::Robust)?;
-    let d = RobustParams::<T>::default();
+    let d = t.base::<RobustParams<T>>()?;
     Ok(RobustParams {
         tau_acc_s: t.tau_acc_s.map_or(d.tau_acc_s, T::lit),
         tau_mag_s: t.tau_mag_s.map_or(d.tau_mag_s, T::lit),
         mag_delay_s: t.mag_delay_s.map_or(d.mag_delay_s, T::lit),
         acc_gate: t.acc_gate || (d.acc_gate && !t.no_acc_gate),
-        common: t.common(),
+        common: t.common_over(d.common),
         ..d
     })
 }
 
 /// Builds the named filter in precision `T` (`f64` for the CLI, `f32` for `bench`).
-pub fn build<T: Real + 'static>(
+pub fn build<T: FileReal + 'static>(
     name: FilterName,
     t: &Tuning,
 ) -> Result<Box<dyn OrientationFilter<T> + Send>> {
     let name = name.resolve();
     t.check_owner(name)?;
-    let invalid = |e: attitude::ParamError| anyhow::anyhow!("{}: {e}", name.as_str());
+    let invalid = |e: attitude::ParamError| match &t.params {
+        Some(f) => anyhow::anyhow!(
+            "{}: {e} (parameters from {} and the flags)",
+            name.as_str(),
+            f.display()
+        ),
+        None => anyhow::anyhow!("{}: {e}", name.as_str()),
+    };
     Ok(match name {
         FilterName::Robust => Box::new(Robust::new(robust_params::<T>(t)?).map_err(invalid)?),
         FilterName::Mahony => {
-            let d = MahonyParams::<T>::default();
+            let d = t.base::<MahonyParams<T>>()?;
             let p = MahonyParams {
                 kp: t.kp.map_or(d.kp, T::lit),
                 ki: t.ki.map_or(d.ki, T::lit),
-                common: t.common(),
+                common: t.common_over(d.common),
                 ..d
             };
             Box::new(Mahony::new(p).map_err(invalid)?)
         }
         FilterName::Madgwick => {
-            let d = MadgwickParams::<T>::default();
+            let d = t.base::<MadgwickParams<T>>()?;
             let p = MadgwickParams {
                 beta_rad_s: t.beta.map_or(d.beta_rad_s, T::lit),
-                common: t.common(),
+                common: t.common_over(d.common),
                 ..d
             };
             Box::new(Madgwick::new(p).map_err(invalid)?)

@@ -39,6 +39,8 @@ pub mod calib;
 pub mod csv;
 pub mod eval;
 pub mod log;
+#[cfg(feature = "params")]
+pub mod params;
 pub mod samples;
 #[cfg(feature = "wmm")]
 pub mod wmm;

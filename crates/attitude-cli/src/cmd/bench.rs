@@ -48,7 +48,7 @@ fn convert<T: Real>(s: &[ImuSample<f64>], nine_d: bool) -> Vec<ImuSample<T>> {
 }
 
 /// ns per update of one filter, precision and mode.
-fn time<T: Real + 'static>(
+fn time<T: registry::FileReal + 'static>(
     name: FilterName,
     samples: &[ImuSample<f64>],
     nine_d: bool,
@@ -56,6 +56,7 @@ fn time<T: Real + 'static>(
 ) -> Result<f64> {
     let tuning = Tuning {
         no_mag: !nine_d,
+        params: a.params.clone(),
         ..Tuning::default()
     };
     let data = convert::<T>(samples, nine_d);

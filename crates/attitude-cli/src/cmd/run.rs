@@ -306,21 +306,33 @@ pub fn run_file(
     Ok(summary)
 }
 
-/// The smoother's parameters of `run --offline`: the defaults, with `--offline-vel-sigma-m-s`,
-/// validated before the log is read (`SmootherParams::validate`; only the flags' fields can be
-/// out of range, so the error names the flag: `--offline-` and the field's name).
+/// The smoother's parameters of `run --offline`: the defaults, with the `--params` file's
+/// `[offline]` section and then `--offline-vel-sigma-m-s` on top, validated before the log is
+/// read (`SmootherParams::validate`; the error names the flag, `--offline-` and the field's name,
+/// or the file and its key).
 pub(crate) fn smoother_params(a: &RunArgs) -> Result<attitude::filter::smoother::SmootherParams> {
-    let mut p = attitude::filter::smoother::SmootherParams::default();
+    let mut p = a
+        .tuning
+        .base::<attitude::filter::smoother::SmootherParams>()?;
     if let Some(v) = a.offline_vel_sigma_m_s {
         p.vel_sigma_m_s = v;
     }
-    p.validate().map_err(|e| {
-        anyhow::anyhow!(
+    p.validate().map_err(|e| match &a.tuning.params {
+        Some(file) if !(e.name == "vel_sigma_m_s" && a.offline_vel_sigma_m_s.is_some()) => {
+            anyhow::anyhow!(
+                "{}: [offline] {} = {} must be {}",
+                file.display(),
+                e.name,
+                e.value,
+                e.requirement
+            )
+        }
+        _ => anyhow::anyhow!(
             "--offline-{} must be {}, got {}",
             e.name.replace('_', "-"),
             e.requirement,
             e.value
-        )
+        ),
     })?;
     Ok(p)
 }

@@ -8,6 +8,8 @@ const DEG: f64 = core::f64::consts::PI / 180.0;
 /// Parameters of the smoother. Every noise is a density or a time-averaged value, so the model
 /// does not depend on the sampling rate (docs/offline.md lists the rate dependence).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct SmootherParams {
     /// Gyro white noise (angle random walk), rad/s/√Hz.
     pub gyr_noise_rad_s_sqrt_hz: f64,
