@@ -322,7 +322,7 @@ pub fn to_toml(r: &NoiseReport, inputs: &[&Path]) -> String {
             ("rrw_rel_error", arr(per_axis(sn, |t| walk(t).map(|x| x.1)))),
             (
                 "rrw_upper_bound",
-                flag(&|t| t.random_walk.map_or(true, |k| k.upper_bound)),
+                flag(&|t| t.random_walk.is_none_or(|k| k.upper_bound)),
             ),
             ("adev_1s", arr(sn.adev_1s)),
         ];
