@@ -390,6 +390,7 @@ fn set_sparam(p: &mut SmootherParams, kv: &str) {
         "gyr_scale_sigma" => p.gyr_scale_sigma = x,
         "gyr_scale_tau_s" => p.gyr_scale_tau_s = x,
         "bias_rw_dps_sqrt_s" => p.bias_rw_rad_s_sqrt_s = deg,
+        "bias_sigma_init_dps" => p.bias_sigma_init_rad_s = deg,
         "acc_noise" => p.acc_noise_m_s2_sqrt_hz = x,
         "vel_sigma" => p.vel_sigma_m_s = x,
         "vel_tau_s" => p.vel_tau_s = x,

@@ -568,3 +568,33 @@ fn without_rest_the_smoother_takes_gravity_from_the_parameters() {
         "mean |v_z| with gravity 9.70: {matched:.4} m/s, with 9.81: {default:.4} m/s"
     );
 }
+
+#[test]
+fn with_a_declination_the_smoothed_heading_is_referenced_to_true_north() {
+    // The field points 10° east of true north (the navigation frame's y axis): magnetic
+    // north is not the reference. With the declination given, the smoothed heading is the true
+    // one (as the online filter's); without it, off by the declination.
+    let decl = 10f64.to_radians();
+    let (mut s, truth) = log(
+        6_000,
+        Vec3::new(0.2, -0.1, 0.3).map(f64::to_radians),
+        true,
+        0.3,
+    );
+    let m_nav = Vec3::new(20.0 * decl.sin(), 20.0 * decl.cos(), -40.0);
+    for (x, q) in s.iter_mut().zip(&truth) {
+        x.mag = Some(q.inverse_transform_vector(&m_nav));
+    }
+    let heading = |decl_rad: f64| {
+        let mut rp = RobustParams::default();
+        rp.common.declination_rad = decl_rad;
+        let e = smooth(&SmootherParams::default(), rp, &s).unwrap();
+        rms_after_1000_deg(&e, &truth).1
+    };
+    let (with, without) = (heading(decl), heading(0.0));
+    assert!(with < 1.0, "heading RMS with the declination {with:.2}°");
+    assert!(
+        (without - 10.0).abs() < 1.5,
+        "heading RMS without it {without:.2}° (10° expected)"
+    );
+}

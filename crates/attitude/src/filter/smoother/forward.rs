@@ -31,6 +31,13 @@ use crate::rotation::quat_from_rotvec;
 use crate::{Quat, Vec3};
 use alloc::vec::Vec;
 
+/// `a` wrapped to `(−π, π]`.
+fn wrap_pi(a: f64) -> f64 {
+    use core::f64::consts::{PI, TAU};
+    // (−π, π]: a − 2π·⌈(a − π)/2π⌉.
+    a - TAU * <f64 as nalgebra::ComplexField>::ceil((a - PI) / TAU)
+}
+
 /// The interval a sample with an invalid `dt` stands for in the measurement noise, s (it
 /// propagates nothing; its rest gyro and magnetometer still count).
 const CARRIED_DT_S: f64 = 1e-2;
@@ -170,7 +177,7 @@ pub(super) fn run(
     p: &SmootherParams,
     samples: &[ImuSample<f64>],
     online: &Online,
-    mag_delay_s: f64,
+    mag: MagModel,
 ) -> Forward {
     let n = samples.len();
     let (status, g, has_mag) = (&online.status, online.g, online.has_mag);
@@ -202,7 +209,7 @@ pub(super) fn run(
             x = st.x;
             Step::chain(&mut combined, &st);
         }
-        inputs.add(s, status[k], &x, mag_delay_s);
+        inputs.add(s, status[k], &x, mag.delay_s);
         if end_at != Some(&k) {
             xf.push(x);
             continue;
@@ -222,7 +229,7 @@ pub(super) fn run(
         ups_start.push(ups.len());
         sc.dk = [0.0; NK];
         let rest = status[k].contains(Status::REST);
-        let dx = measure(p, &x, rest, &inputs, &mut pm, &mut sc, &mut ups);
+        let dx = measure(p, &x, rest, &inputs, mag, &mut pm, &mut sc, &mut ups);
         // Inject the error into the nominal state.
         x = x.plus(&dx);
         x.k += v3(&sc.dk, 0);
@@ -244,16 +251,29 @@ pub(super) fn run(
     }
 }
 
+/// What the magnetometer's model takes from the online filter's parameters: its latency
+/// relative to the gyro (the field is rotated back by it) and the declination the heading is
+/// referenced with (0: magnetic north; the local declination: true north, as online).
+#[derive(Clone, Copy)]
+pub(super) struct MagModel {
+    /// The magnetometer's latency, s.
+    pub delay_s: f64,
+    /// The magnetic declination, east positive, rad.
+    pub declination_rad: f64,
+}
+
 /// The measurements of one covariance step at its last sample (nominal state `x`, rest flag
 /// `rest`), with the noise of its duration: the velocity bound (at rest the zero-velocity
 /// update, not Huber-weighted), at rest the gyro's mean as the bias, the step's last usable
-/// field as a heading. Updates `pm` (its upper triangle) and `sc`, records the updates in
-/// `ups`, returns the error estimate `δx` of the nine.
+/// field as a heading (referenced by `mag.declination_rad`). Updates `pm` (its upper triangle)
+/// and `sc`, records the updates in `ups`, returns the error estimate `δx` of the nine.
+#[allow(clippy::too_many_arguments)]
 fn measure(
     p: &SmootherParams,
     x: &Nominal,
     rest: bool,
     inputs: &StepInputs,
+    mag: MagModel,
     pm: &mut M9,
     sc: &mut ConstCov,
     ups: &mut Vec<Update>,
@@ -283,7 +303,9 @@ fn measure(
         let mn = (quat_from_rotvec(&v3(&dx, ATT)) * q) * m;
         let h2 = mn.x * mn.x + mn.y * mn.y;
         if h2 > 1e-6 * mn.norm_squared() {
-            let psi = mn.x.atan2(mn.y);
+            // The heading of the horizontal field from the reference's north: magnetic north
+            // (+y) turned by the declination east, ψ = atan2(m_x, m_y) − δ, wrapped to ±π.
+            let psi = wrap_pi(mn.x.atan2(mn.y) - mag.declination_rad);
             let h = [mn.x * mn.z / h2, mn.y * mn.z / h2, -1.0];
             // Innovation relative to the error already in dx: z − h·dx is formed inside.
             let z = -psi + (h[0] * dx[ATT] + h[1] * dx[ATT + 1] + h[2] * dx[ATT + 2]);

@@ -194,9 +194,12 @@ pub fn smooth(
 ) -> Result<SmoothedEstimate, crate::ParamError> {
     params.validate()?;
     let p = *params;
-    let mag_delay_s = robust.mag_delay_s;
+    let mag = forward::MagModel {
+        delay_s: robust.mag_delay_s,
+        declination_rad: robust.common.declination_rad,
+    };
     let online = online_pass(robust, samples)?;
-    let fwd = forward::run(&p, samples, &online, mag_delay_s);
+    let fwd = forward::run(&p, samples, &online, mag);
     // The constants κ = (k, d) (gyro scale-factor error per axis, accelerometer latency): their
     // smoothed value is the filter's at the end, `κ_N` (the nominal state after the last sample,
     // the prior for an empty log), with covariance `P_κκ,N`.
