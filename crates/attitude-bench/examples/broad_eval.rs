@@ -179,6 +179,8 @@ fn set_param(p: &mut RobustParams<f64>, kv: &str) {
         "acc_gate_angle_deg" => p.acc_gate_angle_rad = deg,
         "acc_gate_tau_s" => p.acc_gate_tau_s = x,
         "acc_gate_drift_deg_s" => p.acc_gate_drift_rad_s = deg,
+        "acc_range_g" => p.common.limits.acc_full_scale_m_s2 = Some(x * 9.80665),
+        "gyr_range_dps" => p.common.limits.gyr_full_scale_rad_s = Some(deg),
         _ => panic!("unknown parameter {k}"),
     }
 }

@@ -598,3 +598,80 @@ fn with_a_declination_the_smoothed_heading_is_referenced_to_true_north() {
         "heading RMS without it {without:.2}° (10° expected)"
     );
 }
+
+/// A runner's impacts on a ±2 g accelerometer (closed form): the body is tilted 35° about x,
+/// wobbles ±10° about y at 0.4 Hz, turns slowly about the vertical, and bounces vertically at
+/// 2.8 Hz with impacts of up to 2.6 g above gravity (zero mean, so the velocity stays bounded);
+/// each accelerometer axis is clipped at ±2 g. 9D.
+fn clipped_running_log() -> (Vec<ImuSample<f64>>, Vec<Quat<f64>>) {
+    use attitude::rotation::{quat_from_rotvec, rotvec_from_quat};
+    let g = 9.80665;
+    let fs = 2.0 * g;
+    let att = |t: f64| {
+        let wob = 10f64.to_radians() * (2.0 * std::f64::consts::PI * 0.4 * t).sin();
+        quat_from_rotvec(&Vec3::new(0.0, 0.0, 0.3 * t))
+            * quat_from_rotvec(&Vec3::new(35f64.to_radians(), 0.0, 0.0))
+            * quat_from_rotvec(&Vec3::new(0.0, wob, 0.0))
+    };
+    // Impacts: (max(0, sin φ))⁸ has the mean 35/256·... over a cycle; subtract it numerically.
+    let pulse = |t: f64| {
+        (2.0 * std::f64::consts::PI * 2.8 * t)
+            .sin()
+            .max(0.0)
+            .powi(8)
+    };
+    let mean: f64 = (0..10_000).map(|i| pulse(i as f64 / 28_000.0)).sum::<f64>() / 10_000.0;
+    let mut rnd = uniform(0xC11F);
+    let mag_nav = Vec3::new(0.0, 20.0, -40.0);
+    let (mut s, mut truth) = (vec![], vec![]);
+    for k in 0..12_000 {
+        let t = k as f64 * DT;
+        let q = att(t);
+        let w = rotvec_from_quat(&(att(t - DT).inverse() * q)) / DT;
+        let a_nav = Vec3::new(0.0, 0.0, 2.6 * g * (pulse(t) - mean));
+        let noise = |r: &mut dyn FnMut() -> f64, sd: f64| Vec3::new(r(), r(), r()) * sd;
+        let f =
+            q.inverse_transform_vector(&(a_nav + Vec3::new(0.0, 0.0, g))) + noise(&mut rnd, 0.04);
+        s.push(ImuSample {
+            dt_s: DT,
+            gyr_rad_s: w + noise(&mut rnd, 0.004),
+            acc_m_s2: Some(f.map(|c| c.clamp(-fs, fs))),
+            mag: Some(q.inverse_transform_vector(&mag_nav) + noise(&mut rnd, 0.2)),
+        });
+        truth.push(q);
+    }
+    (s, truth)
+}
+
+#[test]
+fn clipped_accelerometer_rows_are_flagged_and_do_not_tilt_the_smoother() {
+    use attitude::filter::Status;
+    let (s, truth) = clipped_running_log();
+    let g = 9.80665;
+    let clipped = s
+        .iter()
+        .filter(|x| x.acc_m_s2.unwrap().iter().any(|c| c.abs() >= 2.0 * g))
+        .count();
+    assert!(clipped > 1_000, "{clipped} clipped rows");
+    let run = |range_g: Option<f64>| {
+        let mut rp = RobustParams::default();
+        rp.common.limits.acc_full_scale_m_s2 = range_g.map(|r| r * g);
+        let e = smooth(&SmootherParams::default(), rp, &s).unwrap();
+        let flagged = e
+            .status
+            .iter()
+            .filter(|st| st.contains(Status::ACC_SATURATED))
+            .count();
+        (rms_after_1000_deg(&e, &truth).0, flagged)
+    };
+    let (incl_known, flagged) = run(Some(2.0));
+    let (incl_unknown, none) = run(None);
+    assert_eq!(flagged, clipped, "every clipped row flagged");
+    assert_eq!(none, 0);
+    // Taken in as true readings, the lost part of each impact tilts the estimate (measured
+    // 1.35°); as unknown inputs along their clipped axes it does not (0.037°).
+    assert!(
+        incl_known < 0.1 && incl_known < 0.1 * incl_unknown,
+        "inclination RMS with the range {incl_known:.3}°, without {incl_unknown:.3}°"
+    );
+}

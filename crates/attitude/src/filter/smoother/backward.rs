@@ -19,6 +19,7 @@ use super::kernels::{full_cov, ME, NE, VE};
 use super::model::{predict, propagates, Step};
 use super::params::SmootherParams;
 use super::update::MAX_UPDATES;
+use super::Online;
 use crate::filter::ImuSample;
 use crate::{Quat, Vec3};
 use alloc::vec::Vec;
@@ -37,8 +38,7 @@ pub(super) struct Smoothed {
 pub(super) fn run(
     p: &SmootherParams,
     samples: &[ImuSample<f64>],
-    g: f64,
-    has_mag: bool,
+    online: &Online,
     fwd: &Forward,
 ) -> Smoothed {
     let n = samples.len();
@@ -71,7 +71,7 @@ pub(super) fn run(
         sample_steps.extend(
             (first..=e)
                 .filter(|&j| propagates(samples, j))
-                .map(|j| predict(&xf[j - 1], &samples[j], g, has_mag, p)),
+                .map(|j| predict(&xf[j - 1], &samples[j], j, online, p)),
         );
         let mut step = None;
         for st in &sample_steps {

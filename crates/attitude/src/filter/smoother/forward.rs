@@ -180,7 +180,7 @@ pub(super) fn run(
     mag: MagModel,
 ) -> Forward {
     let n = samples.len();
-    let (status, g, has_mag) = (&online.status, online.g, online.has_mag);
+    let (status, has_mag) = (&online.status, online.has_mag);
     let step_end = step_ends(samples, status, p.cov_step_s);
     let n_steps = step_end.len();
     let mut xf: Vec<Nominal> = Vec::with_capacity(n);
@@ -205,7 +205,7 @@ pub(super) fn run(
     let mut inputs = StepInputs::new();
     for (k, s) in samples.iter().enumerate() {
         if propagates(samples, k) {
-            let st = predict(&x, s, g, has_mag, p);
+            let st = predict(&x, s, k, online, p);
             x = st.x;
             Step::chain(&mut combined, &st);
         }

@@ -149,9 +149,11 @@ pub(super) fn propagate_cov(p: &M9, st: &Step, x: &[[M3; 3]; 2], out: &mut M9) {
     let bv = madd_t(&blk(p, BLK_BIAS, BLK_VEL), &pbt, b);
     let mut vv = madd_t(xvv, xvt, b);
     for i in 0..3 {
-        tt[i][i] += st.q[0];
-        bb[i][i] += st.q[1];
-        vv[i][i] += st.q[2];
+        for j in 0..3 {
+            tt[i][j] += st.q_att[i][j];
+            vv[i][j] += st.q_vel[i][j];
+        }
+        bb[i][i] += st.q_bias;
     }
     // The diagonal blocks are symmetric in exact arithmetic; make them so in floating point.
     for m in [&mut tt, &mut bb, &mut vv] {

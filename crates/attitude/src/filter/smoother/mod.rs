@@ -32,6 +32,7 @@
 //! | `params.rs` | [`SmootherParams`]: noises, bounds, priors, the covariance step |
 //! | `model.rs` | the nominal and error state, the strapdown step `predict` and its `F`, `Q`; covariance steps |
 //! | `kernels.rs` | the error state's layout, the 9×9 covariance storage and propagation `F P Fᵀ + Q` by blocks, the constants' columns |
+//! | `saturation.rs` | clipped samples: their axes, and the process noise of a clipped input |
 //! | `update.rs` | the Huber-weighted scalar measurement updates and their record |
 //! | `forward.rs` | the forward pass: the filter over the log, its measurements, what it stores |
 //! | `adjoint.rs` | the 13×13 kernels of the backward pass: the adjoint through updates and propagation |
@@ -46,6 +47,7 @@ mod forward;
 mod kernels;
 mod model;
 mod params;
+mod saturation;
 mod update;
 
 #[cfg(test)]
@@ -127,6 +129,8 @@ pub fn smooth_log(
 /// force at rest) and whether any magnetometer sample was used.
 struct Online {
     status: Vec<Status>,
+    /// The clipped samples (from `status` and the sensors' ranges).
+    sat: saturation::Saturation,
     q_start: Option<Quat<f64>>,
     /// The mean specific-force norm over the rest samples, m/s²; `common.gravity_m_s2` when
     /// fewer than [`MIN_REST_SAMPLES`] (a log without rest).
@@ -143,6 +147,7 @@ fn online_pass(
     samples: &[ImuSample<f64>],
 ) -> Result<Online, crate::ParamError> {
     let gravity_m_s2 = robust.common.gravity_m_s2;
+    let limits = robust.common.limits;
     let mut online = Robust::new(robust)?;
     let mut status = Vec::with_capacity(samples.len());
     let mut q_start = None;
@@ -166,8 +171,10 @@ fn online_pass(
         gravity_m_s2
     };
     let has_mag = status.iter().any(|s| s.contains(Status::MAG_USED));
+    let sat = saturation::Saturation::of_log(samples, &status, &limits);
     Ok(Online {
         status,
+        sat,
         q_start,
         g,
         has_mag,
@@ -205,7 +212,7 @@ pub fn smooth(
     // the prior for an empty log), with covariance `P_κκ,N`.
     let (k_n, d_n) = (fwd.x_end.k, fwd.x_end.d);
     let sd_n = |m: usize| fwd.consts.p[m][m].max(0.0).sqrt();
-    let s = backward::run(&p, samples, online.g, online.has_mag, &fwd);
+    let s = backward::run(&p, samples, &online, &fwd);
     Ok(SmoothedEstimate {
         attitude: s.attitude,
         bias_rad_s: s.bias,

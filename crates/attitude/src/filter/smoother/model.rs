@@ -49,6 +49,8 @@
 
 use super::kernels::{ATT, BIAS, M3, VEL};
 use super::params::SmootherParams;
+use super::saturation::add_excess_noise;
+use super::Online;
 use crate::filter::{ImuSample, Status};
 use crate::rotation::quat_from_rotvec;
 use crate::{Quat, Vec3};
@@ -101,8 +103,12 @@ pub(super) struct Step {
     pub(super) a: M3,
     /// `B = −[C f]×·dt`, the velocity error from the attitude error ([`coupling`]).
     pub(super) b: M3,
-    /// Process noise variances of `δθ`, `δb`, `δv` (per axis, for this `dt` or step).
-    pub(super) q: [f64; 3],
+    /// Process noise of `δθ` (3×3: a clipped gyro axis adds along its direction), rad².
+    pub(super) q_att: M3,
+    /// Process noise variance of each axis of `δb`, (rad/s)².
+    pub(super) q_bias: f64,
+    /// Process noise of `δv` (3×3: a clipped accelerometer axis adds along its direction), (m/s)².
+    pub(super) q_vel: M3,
     /// `a_k,j = C_·j·(ω_m − b)_j·dt`, the attitude error from the scale-factor error `δk_j` of
     /// body axis `j` (column `j` of `C·diag(ω_m − b)·dt`).
     pub(super) ak: [[f64; 3]; 3],
@@ -126,12 +132,16 @@ impl Step {
     /// `F` itself), `Q = Q + Q_next`, the nominal state `next`'s.
     pub(super) fn then(&mut self, next: &Step) {
         self.x = next.x;
+        self.q_bias += next.q_bias;
         for i in 0..3 {
             for j in 0..3 {
                 self.a[i][j] += next.a[i][j];
                 self.b[i][j] += next.b[i][j];
             }
-            self.q[i] += next.q[i];
+            for j in 0..3 {
+                self.q_att[i][j] += next.q_att[i][j];
+                self.q_vel[i][j] += next.q_vel[i][j];
+            }
             for j in 0..3 {
                 self.ak[j][i] += next.ak[j][i];
             }
@@ -140,17 +150,19 @@ impl Step {
     }
 }
 
-/// The strapdown step from `x` with sample `s` (gyro and specific force held over `s.dt_s`).
+/// The strapdown step from `x` with sample `s`, the `k`-th of the log (gyro and specific force
+/// held over `s.dt_s`; a clipped axis of either adds process noise, [`saturation`]).
 /// The forward pass and the backward pass both call it, so the backward pass recomputes
 /// `x̂ᵖ_{k+1}`, `F_k` and `Pᵖ_{k+1}` from `x̂ᶠ_k` and `Pᶠ_k` instead of storing them (the same
 /// arithmetic on the same inputs: the same values).
 pub(super) fn predict(
     x: &Nominal,
     s: &ImuSample<f64>,
-    g: f64,
-    has_mag: bool,
+    k: usize,
+    online: &Online,
     p: &SmootherParams,
 ) -> Step {
+    let (g, has_mag) = (online.g, online.has_mag);
     let dt = s.dt_s;
     // The specific force of sample k is measured at t_k: rotate it with the attitude at t_k
     // (after this step's rotation), not the one before it (at 95 Hz and 7 rad/s the difference
@@ -182,13 +194,23 @@ pub(super) fn predict(
     let qth = (p.gyr_noise_rad_s_sqrt_hz.powi(2)
         + (p.gyr_scale_sigma * s.gyr_rad_s.norm()).powi(2) * p.gyr_scale_tau_s)
         * dt;
-    let qb = p.bias_rw_rad_s_sqrt_s.powi(2) * dt;
+    let q_bias = p.bias_rw_rad_s_sqrt_s.powi(2) * dt;
     let ak = core::array::from_fn(|j| core::array::from_fn(|i| c[(i, j)] * w_m[j] * dt));
     let w_n = c * w;
     let w_x_f = w_n.cross(&f_n);
     let qv = (p.acc_noise_m_s2_sqrt_hz.powi(2)
         + (w_x_f.norm() * p.acc_sync_sigma_s).powi(2) * p.acc_sync_tau_s)
         * dt;
+    let (mut q_att, mut q_vel) = (diag3(qth), diag3(qv));
+    let clip = online.sat.at(k);
+    if clip.gyr_axes != 0 {
+        let fs = online.sat.gyr_full_scale_rad_s;
+        add_excess_noise(&mut q_att, clip.gyr_axes, &clip.gyr_run, &c, fs, dt);
+    }
+    if clip.acc_axes != 0 {
+        let fs = online.sat.acc_full_scale_m_s2;
+        add_excess_noise(&mut q_vel, clip.acc_axes, &clip.acc_run, &c, fs, dt);
+    }
     // ∂f_n/∂d = −ω_n × f_n (rotating back by ω·d), so δv ← δv − (ω_n × f_n)·dt·δd.
     let ad = if acc.is_some() {
         [-w_x_f.x * dt, -w_x_f.y * dt, -w_x_f.z * dt]
@@ -205,7 +227,9 @@ pub(super) fn predict(
         },
         a,
         b: coupling(&f_n, dt, has_mag),
-        q: [qth, qb, qv],
+        q_att,
+        q_bias,
+        q_vel,
         ak,
         ad,
     }
@@ -262,6 +286,11 @@ pub(super) fn step_ends(
         }
     }
     ends
+}
+
+/// `x·I` (3×3).
+fn diag3(x: f64) -> M3 {
+    [[x, 0.0, 0.0], [0.0, x, 0.0], [0.0, 0.0, x]]
 }
 
 pub(super) fn v3(v: &[f64], i: usize) -> Vec3<f64> {

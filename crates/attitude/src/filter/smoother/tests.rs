@@ -43,7 +43,18 @@ fn random_steps(rng: &mut SplitMix64, n: usize) -> Vec<Step> {
                 },
                 a: m3(rng, 0.3),
                 b: m3(rng, 0.3),
-                q: [0.01, 0.002, 0.03],
+                // Full 3×3 blocks, as a clipped axis makes them (`saturation.rs`).
+                q_att: [
+                    [0.01, 0.002, 0.0],
+                    [0.002, 0.012, -0.001],
+                    [0.0, -0.001, 0.01],
+                ],
+                q_bias: 0.002,
+                q_vel: [
+                    [0.03, 0.01, -0.005],
+                    [0.01, 0.04, 0.002],
+                    [-0.005, 0.002, 0.03],
+                ],
                 ak: m3(rng, 0.5),
                 ad: core::array::from_fn(|_| 0.5 * rng.uniform_pm1()),
             }
@@ -70,8 +81,12 @@ fn dense_f(st: &Step) -> Mx {
 /// A step's `Q` as a dense 13×13 matrix.
 fn dense_q(st: &Step) -> Mx {
     let mut q = Mx::zeros();
-    for i in 0..9 {
-        q[(i, i)] = st.q[i / 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            q[(i, j)] = st.q_att[i][j];
+            q[(6 + i, 6 + j)] = st.q_vel[i][j];
+        }
+        q[(3 + i, 3 + i)] = st.q_bias;
     }
     q
 }
