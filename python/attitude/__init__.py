@@ -10,7 +10,7 @@ Filters: :class:`Mahony`, :class:`Madgwick`, :class:`Robust` (the default, most 
 equal the Rust library's and the CLI's bit for bit in float64.
 
 Functions: :func:`robust_offline`, :func:`integrate`, :func:`broad_errors`, :func:`read_log`,
-:func:`run_log` (``attitude run LOG`` on a flight log, bit for bit),
+:func:`run_log` (``attitude run LOG`` on a CSV or a flight log, bit for bit),
 :func:`estimate_mag_delay_s`, conversions (:func:`dcm_from_quat`, :func:`quat_from_dcm`,
 :func:`rotvec_from_quat`, :func:`quat_from_rotvec`, :func:`euler_from_quat`,
 :func:`quat_from_euler`, :func:`convert_nav`, :func:`convert_nav_vec`,

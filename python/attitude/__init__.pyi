@@ -186,20 +186,25 @@ def run_log(
     *,
     offline: bool = False,
     nav: Literal["enu", "ned"] = "enu",
+    calibration: Optional[Union[str, PathLike[str]]] = None,
+    vel_sigma_m_s: Optional[float] = None,
     instance: Optional[int] = None,
     imu_topic: Optional[str] = None,
     mag_topic: Optional[str] = None,
-    **params: Any,
+    **options: Any,
 ) -> Dict[str, Any]:
-    """``attitude run LOG`` on a flight log (ULog, DataFlash, ROS 2 bag), the CLI's own runner:
-    the robust filter takes the magnetometer at its own time stamps (update_mag), Mahony and
-    Madgwick with the next IMU row; offline=True is ``run LOG --offline`` (robust only).
+    """``attitude run LOG`` in one call, the CLI's own pipeline, for a CSV or a flight log
+    (ULog, DataFlash, ROS 2 bag): on a flight log the robust filter takes the magnetometer at
+    its own time stamps (update_mag), Mahony and Madgwick with the next IMU row; offline=True
+    is ``--offline`` (robust only), vel_sigma_m_s ``--offline-vel-sigma-m-s``, calibration
+    ``--calibration``; options: read_log's column options and the filter class's keywords
+    (use_mag=False is --no-mag).
 
     Returns one (N,) array per output column of the CLI, bit for bit: t, q_w, q_x, q_y, q_z,
     roll_deg, pitch_deg, yaw_deg, sigma_tilt_deg, sigma_heading_deg (float64) and status
-    (uint16 bits); also quat (N, 4), mag_status (uint16 per magnetometer update; empty
-    offline), mag_delay_s (offline: measured latency or None) and notes. params: the filter
-    class's keywords (use_mag=False is --no-mag)."""
+    (uint16 bits); also row (the reader's verdict per row), quat (N, 4), mag_status (uint16 per
+    separate magnetometer update; empty offline), mag_delay_s (offline: measured latency or
+    None) and notes."""
 
 def dcm_from_quat(q: ArrayLike) -> FloatArray: ...
 def quat_from_dcm(c: ArrayLike) -> FloatArray: ...

@@ -3,9 +3,9 @@
 ``map_logs(client, paths, filter="default", **options)`` works with any
 ``dask.distributed.Client`` — a ``LocalCluster`` on one machine, ``dask_jobqueue.SLURMCluster``
 on an HPC system, ``dask_kubernetes`` on Kubernetes — unchanged; the workers need this package
-installed (the same version). Each task reads its log with :func:`attitude.read_log` on the
-worker (so only the path travels, not the data), runs the filter exactly as
-``attitude run`` does, and returns one small row. Dask is an optional dependency
+installed (the same version). Each task runs its log with :func:`attitude.run_log` on the
+worker (so only the path travels, not the data), the CLI's own pipeline (``attitude run``
+bit for bit), and returns one small row. Dask is an optional dependency
 (``pip install ./python[dask]``); ``import attitude`` works without it, and this module imports
 Dask only inside :func:`map_logs`.
 """
@@ -18,9 +18,6 @@ __all__ = ["map_logs", "run_log", "FILTERS"]
 
 #: The ``filter`` names, as the CLI's ``--filter``: ``default`` is the robust filter.
 FILTERS = ("default", "robust", "mahony", "madgwick")
-
-_CLASSES = {"default": "Robust", "robust": "Robust", "mahony": "Mahony", "madgwick": "Madgwick"}
-
 
 def log_files(folder):
     """The ``*.csv`` / ``*.csv.gz`` files of a folder, sorted (as ``attitude run FOLDER``)."""
@@ -44,11 +41,13 @@ def trial_name(path):
 def run_log(path, filter="default", offline=False, no_mag=False, mode=None, read_options=None, **params):
     """Runs one log (what one task of :func:`map_logs` does) and returns its row (a dict).
 
-    path: a log :func:`attitude.read_log` reads. filter: one of :data:`FILTERS`. offline: the
-    robust filter's offline smoother (``attitude run --offline``; filter must be default or
-    robust). no_mag: ignore the magnetometer (6D, ``--no-mag``). mode: BROAD's metric mode,
-    "9d" or "6d" (default "6d" with ``no_mag``, else "9d"). read_options: a dict of
-    :func:`attitude.read_log` column options. params: the filter's keyword parameters.
+    path: a log :func:`attitude.run_log` reads (CSV or flight log). filter: one of
+    :data:`FILTERS`. offline: the robust filter's offline smoother (``attitude run --offline``;
+    filter must be default or robust). no_mag: ignore the magnetometer (6D, ``--no-mag``).
+    mode: BROAD's metric mode, "9d" or "6d" (default "6d" with ``no_mag``, else "9d").
+    read_options: a dict of :func:`attitude.read_log` column options. params: the keywords of
+    :func:`attitude.run_log` (the filter's parameters, ``vel_sigma_m_s``, ``calibration``, ...).
+    The estimate is :func:`attitude.run_log`'s, the CLI's pipeline, bit for bit.
 
     Row: ``name``, ``path``, ``samples`` (input rows = output rows), ``status_<flag>`` for every
     status flag (samples carrying it; flag names as in the CLI's status column), and when the
@@ -56,27 +55,21 @@ def run_log(path, filter="default", offline=False, no_mag=False, mode=None, read
     ``heading_rmse_deg``, ``inclination_rmse_deg`` (BROAD's metric with the log's movement mask,
     as ``attitude eval``), else those are None.
     """
-    if filter not in _CLASSES:
+    if filter not in FILTERS:
         raise ValueError(f"filter must be one of {', '.join(FILTERS)}, got {filter!r}")
     if mode is None:
         mode = "6d" if no_mag else "9d"
-    d = attitude.read_log(path, **(read_options or {}))
-    if d["gyr"] is None:
-        raise ValueError(f"{path}: no gyro columns")
-    mag = None if no_mag else d["mag"]
-    if offline:
-        if _CLASSES[filter] != "Robust":
-            raise ValueError(f"offline is available for the robust filter, not {filter}")
-        quat, status = attitude.robust_offline(d["gyr"], d["acc"], mag, dt=d["dt"], **params)
-    else:
-        f = getattr(attitude, _CLASSES[filter])(**params)
-        quat, status = f.update_batch(d["gyr"], d["acc"], mag, dt=d["dt"])
+    if no_mag:
+        params = {**params, "use_mag": False}
+    est = attitude.run_log(path, filter, offline=offline, **(read_options or {}), **params)
+    status = est["status"]
     row = {"name": trial_name(path), "path": str(path), "samples": int(len(status))}
     for name, count in attitude.Status.counts(status).items():
         row[f"status_{name}"] = count
     err = {"evaluated": None, "total_rmse_deg": None, "heading_rmse_deg": None, "inclination_rmse_deg": None}
+    d = attitude.read_log(path, **(read_options or {}))
     if "quat" in d:
-        e = attitude.broad_errors(quat, d["quat"], d.get("movement"), mode=mode)
+        e = attitude.broad_errors(est["quat"], d["quat"], d.get("movement"), mode=mode)
         err = {k: e[k] for k in err}
     row.update(err)
     return row
@@ -97,7 +90,7 @@ def map_logs(client, paths, filter="default", **options):
     if isinstance(paths, (str, os.PathLike)) and os.path.isdir(paths):
         paths = log_files(paths)
     paths = [str(p) for p in paths]
-    if filter not in _CLASSES:
+    if filter not in FILTERS:
         raise ValueError(f"filter must be one of {', '.join(FILTERS)}, got {filter!r}")
     futures = client.map(run_log, paths, filter=filter, pure=False, **options)
     return client.gather(futures)

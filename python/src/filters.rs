@@ -609,24 +609,15 @@ pub fn _prepare_samples<'py>(
 }
 
 /// `_rust_update_batch(name, samples)`: a default-parameter filter ("robust", "mahony",
-/// "madgwick") over prepared samples: only the Rust `update_batch`, nothing converted.
+/// "madgwick", "default") over prepared samples: only the Rust `update_batch`, nothing
+/// converted.
 #[pyfunction]
 pub fn _rust_update_batch(py: Python<'_>, name: &str, s: &mut PySamples) -> PyResult<()> {
-    let mut f: Box<dyn OrientationFilter<f64> + Send> = match name {
-        "robust" => Box::new(
-            Robust::<f64>::new(RobustParams::default())
-                .map_err(|e| PyValueError::new_err(e.to_string()))?,
-        ),
-        "mahony" => Box::new(
-            Mahony::<f64>::new(MahonyParams::default())
-                .map_err(|e| PyValueError::new_err(e.to_string()))?,
-        ),
-        "madgwick" => Box::new(
-            Madgwick::<f64>::new(MadgwickParams::default())
-                .map_err(|e| PyValueError::new_err(e.to_string()))?,
-        ),
-        _ => return Err(PyValueError::new_err(format!("unknown filter {name:?}"))),
-    };
+    let name = attitude_io::pipeline::FilterName::from_name(name)
+        .ok_or_else(|| PyValueError::new_err(format!("unknown filter {name:?}")))?;
+    let mut f = attitude_io::pipeline::FilterSpec::<f64>::default_for(name)
+        .build()
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let PySamples { samples, q, st } = s;
     py.detach(|| std::hint::black_box(f.update_batch(samples, q, st)));
     Ok(())

@@ -40,9 +40,31 @@ fn cols(name: &str, v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<String>> {
     )))
 }
 
+/// The keywords of `read_log` (the CLI's input options with `_` for `-`, and its flight-log
+/// stream selection); `run_log` takes them too.
+pub(crate) const OPTION_NAMES: [&str; 17] = [
+    "col_t",
+    "col_gyr",
+    "col_acc",
+    "col_mag",
+    "col_q",
+    "col_dth",
+    "col_movement",
+    "gyr_unit",
+    "acc_unit",
+    "mag_unit",
+    "time_unit",
+    "rate_hz",
+    "no_header",
+    "strict",
+    "instance",
+    "imu_topic",
+    "mag_topic",
+];
+
 /// `InputOptions` from `read_log`'s keyword arguments (the CLI's `--col-*`, `--*-unit`,
 /// `--rate-hz`, `--no-header` options with `_` for `-`).
-fn input_options(kw: Option<&Bound<'_, PyDict>>) -> PyResult<InputOptions> {
+pub(crate) fn input_options(kw: Option<&Bound<'_, PyDict>>) -> PyResult<InputOptions> {
     let mut o = InputOptions::default();
     let Some(kw) = kw else { return Ok(o) };
     for (k, v) in kw.iter() {
@@ -105,9 +127,8 @@ fn input_options(kw: Option<&Bound<'_, PyDict>>) -> PyResult<InputOptions> {
             "instance" | "imu_topic" | "mag_topic" => {}
             other => {
                 return Err(PyValueError::new_err(format!(
-                    "read_log: unknown option {other:?} (col_t, col_gyr, col_acc, col_mag, col_q, \
-                     col_dth, col_movement, gyr_unit, acc_unit, mag_unit, time_unit, rate_hz, no_header, strict, \
-                     instance, imu_topic, mag_topic)"
+                    "read_log: unknown option {other:?} ({})",
+                    OPTION_NAMES.join(", ")
                 )))
             }
         }
@@ -116,7 +137,7 @@ fn input_options(kw: Option<&Bound<'_, PyDict>>) -> PyResult<InputOptions> {
 }
 
 /// The flight-log options (`instance`, `imu_topic`, `mag_topic`) from `read_log`'s keywords.
-fn log_options(kw: Option<&Bound<'_, PyDict>>) -> PyResult<LogOptions> {
+pub(crate) fn log_options(kw: Option<&Bound<'_, PyDict>>) -> PyResult<LogOptions> {
     let mut o = LogOptions::default();
     let Some(kw) = kw else { return Ok(o) };
     if let Some(v) = kw.get_item("instance")? {

@@ -4,9 +4,11 @@ use crate::arrays::{imu_samples, quats_out, Dt, In};
 use crate::filters::params_from;
 use attitude::filter::robust::offline::log_mag_delay_s;
 use attitude::filter::robust::RobustParams;
-use attitude::filter::smoother::{smooth_log, SmootherParams};
-use attitude::filter::Status;
-use attitude::Quat;
+use attitude::filter::smoother::SmootherParams;
+use attitude_io::pipeline::{
+    EstimateRow, Event, FilterSpec, ImuEvent, OfflineSpec, RejectedRow, RunSpec, Runner,
+};
+use attitude_io::RowStatus;
 use numpy::ndarray::Array1;
 use numpy::IntoPyArray;
 use pyo3::exceptions::PyValueError;
@@ -32,7 +34,8 @@ use pyo3::types::{PyDict, PyTuple};
 /// keywords, its [offline] section for the smoother under `vel_sigma_m_s`). Unless
 /// `mag_delay_s` is given,
 /// the magnetometer latency is estimated from the log exactly as the CLI does
-/// (`attitude::filter::smoother::smooth_log`; `estimate_mag_delay_s` returns it). Rows
+/// (`attitude::filter::smoother::smooth_log`; `estimate_mag_delay_s` returns it). The CLI's own
+/// offline runner (`attitude_io::pipeline::Runner`) does the work. Rows
 /// with a NaN `dt` (rows `read_log` marks invalid) are left out of the smoothing and hold the
 /// previous row's attitude (and σ; NaN before the first valid row) with status `dt_invalid`,
 /// as the CLI does.
@@ -51,68 +54,59 @@ fn robust_offline<'py>(
     vel_sigma_m_s: Option<f64>,
     params: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyTuple>> {
-    // The smoother's parameters: the `params_file`'s [offline] section (as `run --params`),
-    // then `vel_sigma_m_s`.
-    let mut sp: SmootherParams = match crate::filters::params_file(params)? {
-        Some(f) => f
-            .get()
-            .map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("{e:#}")))?,
-        None => SmootherParams::default(),
-    };
-    if let Some(v) = vel_sigma_m_s {
-        sp.vel_sigma_m_s = v;
-    }
-    sp.validate().map_err(|e| {
-        PyValueError::new_err(format!(
-            "robust_offline: {} must be {}, got {}",
-            e.name, e.requirement, e.value
-        ))
-    })?;
+    let smoother = smoother_params("robust_offline", vel_sigma_m_s, params)?;
     let given_delay = match params {
         Some(p) => p.contains("mag_delay_s")?,
         None => false,
     };
     let p: RobustParams<f64> = params_from(py, "robust_offline", params)?;
+    let spec = RunSpec::offline(
+        FilterSpec::Robust(p),
+        OfflineSpec {
+            smoother,
+            measure_mag_delay: !given_delay,
+        },
+    )
+    .map_err(|e| PyValueError::new_err(format!("robust_offline: {e}")))?;
+    spec.validate()
+        .map_err(|e| PyValueError::new_err(format!("robust_offline: {e}")))?;
     let samples = imu_samples(&gyr, acc.as_ref(), mag.as_ref(), &dt)?;
-    // As `run --offline`: the smoother sees the rows with a time (a NaN `dt` is a row the
-    // reader rejected); such a row holds the attitude of the row before it (identity before
-    // the first) and has the status `dt_invalid`.
-    let kept: Vec<_> = samples
+    // The CLI's offline runner over the rows: a NaN `dt` is a row the reader rejected, which
+    // the smoother does not see and which holds the attitude of the row before it (identity
+    // before the first) with the status `dt_invalid`. The rows' times are not needed here.
+    let run = || -> anyhow::Result<Vec<EstimateRow>> {
+        let mut runner = Runner::new(&spec)?;
+        let mut rows = Vec::with_capacity(samples.len());
+        for s in &samples {
+            let ev = if s.dt_s.is_nan() {
+                Event::Rejected(RejectedRow {
+                    t_s: f64::NAN,
+                    row: RowStatus::DtInvalid,
+                })
+            } else {
+                Event::Imu(ImuEvent {
+                    t_s: f64::NAN,
+                    sample: *s,
+                })
+            };
+            runner.push(ev, &mut rows)?;
+        }
+        runner.finish(&mut rows, Default::default())?;
+        Ok(rows)
+    };
+    let rows = py
+        .detach(run)
+        .map_err(|e| PyValueError::new_err(format!("robust_offline: {e:#}")))?;
+    let quat: Vec<_> = rows.iter().map(|r| r.q_nav_body).collect();
+    let status: Vec<u16> = rows.iter().map(|r| r.outcome.status().0).collect();
+    // As `attitude run --offline` writes them (`f64::to_degrees`).
+    let (sigma_tilt_deg, sigma_heading_deg): (Vec<f64>, Vec<f64>) = rows
         .iter()
-        .filter(|s| !s.dt_s.is_nan())
-        .copied()
-        .collect();
-    let est = py.detach(|| smooth_log(&sp, p, &kept, !given_delay));
-    let est = est
-        .map_err(|e| PyValueError::new_err(format!("robust_offline: {e}")))?
-        .estimate;
-    let sigma = est.sigma_tilt_rad.iter().zip(&est.sigma_heading_rad);
-    let mut smoothed = est.attitude.iter().zip(&est.status).zip(sigma);
-    let mut q = Quat::identity();
-    let (mut tilt_deg, mut heading_deg) = (f64::NAN, f64::NAN);
-    let mut quat = Vec::with_capacity(samples.len());
-    let mut status = Vec::with_capacity(samples.len());
-    let mut sigma_tilt_deg = Vec::with_capacity(samples.len());
-    let mut sigma_heading_deg = Vec::with_capacity(samples.len());
-    for s in &samples {
-        let st = if s.dt_s.is_nan() {
-            Status::DT_INVALID
-        } else {
-            match smoothed.next() {
-                Some(((q_k, st), (t_k, h_k))) => {
-                    q = *q_k;
-                    // As `attitude run --offline` writes them (`f64::to_degrees`).
-                    (tilt_deg, heading_deg) = (t_k.to_degrees(), h_k.to_degrees());
-                    *st
-                }
-                None => return Err(PyValueError::new_err("internal error: estimate too short")),
-            }
-        };
-        quat.push(q);
-        status.push(st.0);
-        sigma_tilt_deg.push(tilt_deg);
-        sigma_heading_deg.push(heading_deg);
-    }
+        .map(|r| {
+            let (t, h) = r.sigma_rad.unwrap_or((f64::NAN, f64::NAN));
+            (t.to_degrees(), h.to_degrees())
+        })
+        .unzip();
     let mut out = vec![
         quats_out(py, &quat, false),
         Array1::from_vec(status).into_pyarray(py).into_any(),
@@ -126,6 +120,32 @@ fn robust_offline<'py>(
         );
     }
     PyTuple::new(py, out)
+}
+
+/// The smoother's parameters of the offline routes: the `params_file` keyword's `[offline]`
+/// section (as `run --params`), then the velocity bound `vel_sigma_m_s`
+/// (`--offline-vel-sigma-m-s`), validated; the error names `caller`'s keyword.
+pub(crate) fn smoother_params(
+    caller: &str,
+    vel_sigma_m_s: Option<f64>,
+    kwargs: Option<&Bound<'_, PyDict>>,
+) -> PyResult<SmootherParams> {
+    let mut sp: SmootherParams = match crate::filters::params_file(kwargs)? {
+        Some(f) => f
+            .get()
+            .map_err(|e| PyValueError::new_err(format!("{e:#}")))?,
+        None => SmootherParams::default(),
+    };
+    if let Some(v) = vel_sigma_m_s {
+        sp.vel_sigma_m_s = v;
+    }
+    sp.validate().map_err(|e| {
+        PyValueError::new_err(format!(
+            "{caller}: {} must be {}, got {}",
+            e.name, e.requirement, e.value
+        ))
+    })?;
+    Ok(sp)
 }
 
 /// estimate_mag_delay_s(gyr, mag, *, dt)

@@ -147,3 +147,75 @@ def test_offline_velocity_bound_equals_cli(broad, cli, tmp_path):
     for bad in (0.0, -1.0, float("nan"), float("inf")):
         with pytest.raises(ValueError, match="vel_sigma_m_s must be finite and > 0"):
             attitude.robust_offline(d["gyr"], d["acc"], d["mag"], dt=d["dt"], vel_sigma_m_s=bad)
+
+
+RUN_COLUMNS = ["t", "q_w", "q_x", "q_y", "q_z", "roll_deg", "pitch_deg", "yaw_deg", "sigma_tilt_deg", "sigma_heading_deg"]
+
+
+def assert_run_log_is_cli(ours, c):
+    """Every column of `attitude run`'s file, and its status text (the reader's verdict for a
+    rejected row, else the filter's flags)."""
+    assert len(ours["t"]) == len(c["t"]) > 0
+    for col in RUN_COLUMNS:
+        assert np.array_equal(ours[col], c[col], equal_nan=True), col
+    text = [r if r != "ok" else attitude.Status.text(s) for r, s in zip(ours["row"], ours["status"])]
+    assert text == list(c["status"])
+
+
+@pytest.mark.parametrize(
+    "kw,cli_args",
+    [
+        ({}, []),
+        ({"filter": "mahony"}, ["-f", "mahony"]),
+        ({"use_mag": False, "tau_acc_s": 2.0}, ["--no-mag", "--tau-acc-s", "2"]),
+        ({"offline": True, "vel_sigma_m_s": 5.0}, ["--offline", "--offline-vel-sigma-m-s", "5"]),
+        ({"nav": "ned", "filter": "madgwick"}, ["--nav", "ned", "-f", "madgwick"]),
+    ],
+)
+def test_run_log_on_csv_equals_cli(broad, cli, tmp_path, kw, cli_args):
+    """`run_log` takes a CSV log through the CLI's pipeline: `attitude run` bit for bit."""
+    path = trial(broad, TRIALS[0])
+    est = tmp_path / "est.csv"
+    run_cli(cli, "run", path, "-o", est, *cli_args)
+    kw = dict(kw)
+    ours = attitude.run_log(path, kw.pop("filter", "robust"), **kw)
+    assert_run_log_is_cli(ours, read_cli_csv(est))
+
+
+def test_run_log_calibration_and_bad_rows_equal_cli(broad, cli, tmp_path):
+    """`calibration=` is `--calibration` online and offline; a CSV with bad rows (wrong cell
+    count, missing and repeated times, text in a cell) gives the CLI's rows, the rejected ones
+    marked in `row`; the column options are the reader's (`read_log`'s)."""
+    import gzip
+
+    path = trial(broad, TRIALS[0])
+    cal = tmp_path / "cal.toml"
+    run_cli(cli, "calibrate", path, "-o", cal)
+    with gzip.open(path, "rt") as f:
+        lines = [next(f) for _ in range(3001)]
+    head = lines[0].strip().split(",")
+    rows = [l.strip().split(",") for l in lines[1:]]
+    rows[4] = rows[4][:-2]  # row_invalid
+    rows[99][0] = ""  # dt_invalid: no time
+    rows[200][0] = rows[198][0]  # dt_invalid: not after the previous time
+    rows[1500][5] = "abc"  # acc_invalid
+    # Renamed columns, the time in ms: the reader's options reach run_log.
+    t = head.index("t")
+    head[t] = "time_ms"
+    for r in rows:
+        if r[t]:
+            r[t] = repr(float(r[t]) * 1e3)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("\n".join(",".join(r) for r in [head] + rows) + "\n")
+    opts = ["--col-t", "time_ms", "--time-unit", "ms"]
+    for extra, kw in [([], {}), (["--offline"], {"offline": True})]:
+        est = tmp_path / "est.csv"
+        run_cli(cli, "run", bad, "-o", est, "--calibration", cal, *opts, *extra)
+        ours = attitude.run_log(bad, calibration=cal, col_t="time_ms", time_unit="ms", **kw)
+        assert_run_log_is_cli(ours, read_cli_csv(est))
+        assert list(ours["row"]).count("row_invalid") == 1
+        assert list(ours["row"]).count("dt_invalid") == 2
+        assert any("row_invalid" in n for n in ours["notes"])
+    # The calibration changes the estimate (the test can fail).
+    plain = attitude.run_log(bad, col_t="time_ms", time_unit="ms", offline=True)
+    assert not np.array_equal(plain["q_w"], ours["q_w"])

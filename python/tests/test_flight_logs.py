@@ -74,6 +74,13 @@ RUN_COLUMNS = ["t", "q_w", "q_x", "q_y", "q_z", "roll_deg", "pitch_deg", "yaw_de
         (("px4", "sample.ulg"), "mahony", {}, ["-f", "mahony"]),
         (("ardupilot", "test.BIN"), "robust", {"nav": "ned"}, ["--nav", "ned"]),
         (("px4", "sitl_with_groundtruth.ulg"), "robust", {"offline": True}, ["--offline"]),
+        (
+            ("px4", "sample-small.ulg"),
+            "robust",
+            {"offline": True, "vel_sigma_m_s": 5.0, "use_mag": False},
+            ["--offline", "--offline-vel-sigma-m-s", "5", "--no-mag"],
+        ),
+        (("ros2", "sample_imu_mag"), "madgwick", {"beta_rad_s": 0.05}, ["-f", "madgwick", "--beta", "0.05"]),
     ],
 )
 def test_run_log_equals_cli_run_log(cli, tmp_path, log, filt, kw, cli_args):
@@ -103,3 +110,7 @@ def test_run_log_refuses_what_the_cli_refuses():
         attitude.run_log(path, no_such=1)
     with pytest.raises(FileNotFoundError):
         attitude.run_log(path + ".absent")
+    with pytest.raises(ValueError, match="vel_sigma_m_s must be finite and > 0"):
+        attitude.run_log(path, offline=True, vel_sigma_m_s=0.0)
+    with pytest.raises(ValueError, match="give offline=True"):
+        attitude.run_log(path, vel_sigma_m_s=5.0)

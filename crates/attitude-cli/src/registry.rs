@@ -1,51 +1,18 @@
 //! Filter names and construction from command-line tuning: one place that maps `--filter NAME`
 //! (and its options) to a filter, so `run`, `demo` and `bench` agree.
 
+use crate::io::pipeline::FilterSpec;
 use anyhow::{bail, Result};
 use attitude::filter::common::Propagation;
-use attitude::filter::madgwick::{Madgwick, MadgwickParams};
-use attitude::filter::mahony::{Mahony, MahonyParams};
-use attitude::filter::robust::{Robust, RobustParams};
+use attitude::filter::madgwick::MadgwickParams;
+use attitude::filter::mahony::MahonyParams;
+use attitude::filter::robust::RobustParams;
 use attitude::filter::{CommonParams, OrientationFilter, SensorLimits};
 use attitude::Real;
 use clap::ValueEnum;
 
-/// The filters the CLI knows.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, ValueEnum)]
-pub enum FilterName {
-    /// The most accurate online filter of the project (see [`FilterName::resolve`]).
-    Default,
-    /// Mahony's PI complementary filter, the tutorial's (Kp 2, Ki = the tutorial's 0.001 per sample at 100 Hz).
-    Mahony,
-    /// Madgwick's gradient-descent filter (β 0.1 rad/s).
-    Madgwick,
-    /// The project's filter: gyro-bias Kalman filter, rest detection, accelerometer low-pass in
-    /// an almost-inertial frame, magnetic-disturbance rejection (docs/robust_filter.md).
-    Robust,
-}
-
-impl FilterName {
-    /// Every concrete filter (not `default`).
-    pub const ALL: [FilterName; 3] = [FilterName::Robust, FilterName::Madgwick, FilterName::Mahony];
-
-    /// `default` names the most accurate online filter measured on BROAD (docs/accuracy.md).
-    pub fn resolve(self) -> FilterName {
-        match self {
-            FilterName::Default => FilterName::Robust,
-            other => other,
-        }
-    }
-
-    /// The name as written on the command line.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            FilterName::Default => "default",
-            FilterName::Mahony => "mahony",
-            FilterName::Madgwick => "madgwick",
-            FilterName::Robust => "robust",
-        }
-    }
-}
+/// The filters by name: the pipeline's (one list for the CLI and Python).
+pub use crate::io::pipeline::FilterName;
 
 /// Propagation method of the filters (`--method`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ValueEnum)]
@@ -250,44 +217,51 @@ pub fn robust_params<T: FileReal>(t: &Tuning) -> Result<RobustParams<T>> {
     })
 }
 
-/// Builds the named filter in precision `T` (`f64` for the CLI, `f32` for `bench`).
-pub fn build<T: FileReal + 'static>(
-    name: FilterName,
-    t: &Tuning,
-) -> Result<Box<dyn OrientationFilter<T> + Send>> {
+/// The named filter with the tuning (the `--params` file, then the flags), validated: what
+/// `run` hands to the pipeline (`f64`) and [`build`] constructs.
+pub fn spec<T: FileReal + 'static>(name: FilterName, t: &Tuning) -> Result<FilterSpec<T>> {
     let name = name.resolve();
     t.check_owner(name)?;
-    let invalid = |e: attitude::ParamError| match &t.params {
+    let spec = match name {
+        FilterName::Robust => FilterSpec::Robust(robust_params::<T>(t)?),
+        FilterName::Mahony => {
+            let d = t.base::<MahonyParams<T>>()?;
+            FilterSpec::Mahony(MahonyParams {
+                kp: t.kp.map_or(d.kp, T::lit),
+                ki: t.ki.map_or(d.ki, T::lit),
+                common: t.common_over(d.common),
+                ..d
+            })
+        }
+        FilterName::Madgwick => {
+            let d = t.base::<MadgwickParams<T>>()?;
+            FilterSpec::Madgwick(MadgwickParams {
+                beta_rad_s: t.beta.map_or(d.beta_rad_s, T::lit),
+                common: t.common_over(d.common),
+                ..d
+            })
+        }
+        FilterName::Default => bail!("internal error: `default` did not resolve to a filter"),
+    };
+    spec.validate().map_err(|e| match &t.params {
         Some(f) => anyhow::anyhow!(
             "{}: {e} (parameters from {} and the flags)",
             name.as_str(),
             f.display()
         ),
         None => anyhow::anyhow!("{}: {e}", name.as_str()),
-    };
-    Ok(match name {
-        FilterName::Robust => Box::new(Robust::new(robust_params::<T>(t)?).map_err(invalid)?),
-        FilterName::Mahony => {
-            let d = t.base::<MahonyParams<T>>()?;
-            let p = MahonyParams {
-                kp: t.kp.map_or(d.kp, T::lit),
-                ki: t.ki.map_or(d.ki, T::lit),
-                common: t.common_over(d.common),
-                ..d
-            };
-            Box::new(Mahony::new(p).map_err(invalid)?)
-        }
-        FilterName::Madgwick => {
-            let d = t.base::<MadgwickParams<T>>()?;
-            let p = MadgwickParams {
-                beta_rad_s: t.beta.map_or(d.beta_rad_s, T::lit),
-                common: t.common_over(d.common),
-                ..d
-            };
-            Box::new(Madgwick::new(p).map_err(invalid)?)
-        }
-        FilterName::Default => bail!("internal error: `default` did not resolve to a filter"),
-    })
+    })?;
+    Ok(spec)
+}
+
+/// Builds the named filter in precision `T` (`f64` for `demo`, `f32` and `f64` for `bench`).
+pub fn build<T: FileReal + 'static>(
+    name: FilterName,
+    t: &Tuning,
+) -> Result<Box<dyn OrientationFilter<T> + Send>> {
+    let spec = spec::<T>(name, t)?;
+    spec.build()
+        .map_err(|e| anyhow::anyhow!("{}: {e}", name.resolve().as_str()))
 }
 
 #[cfg(test)]

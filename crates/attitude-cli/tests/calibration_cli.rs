@@ -1,5 +1,6 @@
 //! `attitude run --calibration` on a CSV: a log whose gyro carries a known bias, run with a
-//! calibration file holding that bias, gives the attitudes of the unbiased log.
+//! calibration file holding that bias, gives the attitudes of the unbiased log, online and
+//! with `--offline` (which once returned before the calibration was read, issue 23).
 
 use std::process::Command;
 
@@ -71,30 +72,31 @@ fn gyro_bias_in_the_calibration_file_is_removed() {
         ),
     )
     .unwrap();
-    attitude(&["run".as_ref(), &d("clean.csv"), "-o".as_ref(), &d("a.csv")]);
-    attitude(&[
-        "run".as_ref(),
-        &d("biased.csv"),
-        "--calibration".as_ref(),
-        &d("calib.toml"),
-        "-o".as_ref(),
-        &d("b.csv"),
-    ]);
-    attitude(&["run".as_ref(), &d("biased.csv"), "-o".as_ref(), &d("c.csv")]);
-    let (a, b, c) = (
-        quats(&dir.path().join("a.csv")),
-        quats(&dir.path().join("b.csv")),
-        quats(&dir.path().join("c.csv")),
-    );
-    assert_eq!(a.len(), b.len());
-    let diff = |x: &[[f64; 4]], y: &[[f64; 4]]| {
-        x.iter()
-            .zip(y)
-            .map(|(p, q)| (0..4).map(|i| (p[i] - q[i]).abs()).fold(0.0, f64::max))
-            .fold(0.0, f64::max)
-    };
-    // Calibrated: the clean log's attitudes up to rounding of (g + b) − b.
-    assert!(diff(&a, &b) < 1e-9, "{}", diff(&a, &b));
-    // Uncalibrated, the bias shows (the test can fail).
-    assert!(diff(&a, &c) > 1e-4, "{}", diff(&a, &c));
+    for mode in [&[][..], &["--offline"][..]] {
+        let run = |input: &str, calib: bool, out: &str| {
+            let mut args: Vec<std::ffi::OsString> = vec!["run".into(), d(input)];
+            args.extend(mode.iter().map(|m| m.into()));
+            if calib {
+                args.extend(["--calibration".into(), d("calib.toml")]);
+            }
+            args.extend(["-o".into(), d(out)]);
+            let args: Vec<&std::ffi::OsStr> = args.iter().map(|a| a.as_os_str()).collect();
+            attitude(&args);
+            quats(&dir.path().join(out))
+        };
+        let a = run("clean.csv", false, "a.csv");
+        let b = run("biased.csv", true, "b.csv");
+        let c = run("biased.csv", false, "c.csv");
+        assert_eq!(a.len(), b.len());
+        let diff = |x: &[[f64; 4]], y: &[[f64; 4]]| {
+            x.iter()
+                .zip(y)
+                .map(|(p, q)| (0..4).map(|i| (p[i] - q[i]).abs()).fold(0.0, f64::max))
+                .fold(0.0, f64::max)
+        };
+        // Calibrated: the clean log's attitudes up to rounding of (g + b) − b.
+        assert!(diff(&a, &b) < 1e-9, "{mode:?}: {}", diff(&a, &b));
+        // Uncalibrated, the bias shows (the test can fail).
+        assert!(diff(&a, &c) > 1e-4, "{mode:?}: {}", diff(&a, &c));
+    }
 }

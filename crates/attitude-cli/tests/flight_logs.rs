@@ -5,10 +5,10 @@
 
 use attitude::rotation::error_angle;
 use attitude_cli::cli::EvalMode;
-use attitude_cli::cmd::logs::estimate;
 use attitude_cli::io::eval::{evaluate_reference, RefComparison};
 use attitude_cli::io::log::{FlightLog, LogFormat, LogOptions, ReferenceKind};
-use attitude_cli::registry::{FilterName, Tuning};
+use attitude_cli::io::pipeline::{self, EstimateRow, Input, InputEdge, RunReport, RunSpec};
+use attitude_cli::registry::{self, FilterName, Tuning};
 mod common;
 use common::testdata;
 
@@ -16,22 +16,30 @@ fn open(p: &std::path::Path) -> FlightLog {
     FlightLog::open(p, &LogOptions::default()).unwrap()
 }
 
-fn run_and_compare(log: &FlightLog, mode: EvalMode, no_mag: bool) -> RefComparison {
+/// The default filter over a log through the pipeline, as `attitude run LOG` runs it.
+fn estimate(log: &FlightLog, no_mag: bool) -> (Vec<EstimateRow>, RunReport) {
     let tuning = Tuning {
         no_mag,
         ..Tuning::default()
     };
-    let e = estimate(log, FilterName::Default, &tuning, None).unwrap();
-    assert_eq!(e.t_s.len(), log.imu.len(), "one output row per IMU sample");
-    assert_eq!(e.imu.rows_in as usize, log.imu.len());
+    let spec = RunSpec::online(registry::spec(FilterName::Default, &tuning).unwrap());
+    let mut input = Input::from_flight_log(log.clone());
+    pipeline::estimate(&mut input, &InputEdge::default(), &spec).unwrap()
+}
+
+fn run_and_compare(log: &FlightLog, mode: EvalMode, no_mag: bool) -> RefComparison {
+    let (rows, report) = estimate(log, no_mag);
+    assert_eq!(rows.len(), log.imu.len(), "one output row per IMU sample");
+    assert_eq!(report.rows.rows_in as usize, log.imu.len());
     if !no_mag {
         assert_eq!(
-            e.mag.rows_in as usize,
+            report.mag_status.len(),
             log.mag.len(),
             "every magnetometer sample an update"
         );
     }
-    evaluate_reference(log, &e.t_s, &e.q_nav_body, &log.path, mode, None).unwrap()
+    let (t, q): (Vec<f64>, Vec<_>) = rows.iter().map(|r| (r.t_s, r.q_nav_body)).unzip();
+    evaluate_reference(log, &t, &q, &log.path, mode, None).unwrap()
 }
 
 fn deg(x: Option<f64>) -> f64 {
@@ -225,16 +233,14 @@ fn ros2_bag_same_samples_and_estimates_as_its_ulog() {
         // gauss → tesla (× 10⁻⁴, in the converter) → µT, against gauss → µT: rounding only.
         assert!((x.mag_ut - y.mag_ut).norm() < 1e-9 * y.mag_ut.norm());
     }
-    let t = Tuning::default();
-    let eb = estimate(&b, FilterName::Default, &t, None).unwrap();
-    let eu = estimate(&u, FilterName::Default, &t, None).unwrap();
+    let (eb, _) = estimate(&b, false);
+    let (eu, _) = estimate(&u, false);
     let ms = eb
-        .q_nav_body
         .iter()
-        .zip(&eu.q_nav_body)
-        .map(|(a, b)| error_angle(a, b).powi(2))
+        .zip(&eu)
+        .map(|(a, b)| error_angle(&a.q_nav_body, &b.q_nav_body).powi(2))
         .sum::<f64>()
-        / eb.q_nav_body.len() as f64;
+        / eb.len() as f64;
     let rmse = ms.sqrt().to_degrees();
     println!("bag vs ULog estimates: RMSE {rmse:.2e}°");
     assert!(rmse <= 0.05, "{rmse}°");
@@ -384,13 +390,9 @@ fn run_log_writes_the_filters_sigma() {
         assert_eq!(cli.len(), log.imu.len(), "one row per IMU sample");
         // Robust (the default) reports its σ on every row: finite, positive, and the filter's
         // own value after the row (the same run through the library).
-        let tuning = Tuning {
-            no_mag,
-            ..Tuning::default()
-        };
-        let e = estimate(&log, FilterName::Default, &tuning, None).unwrap();
-        assert_eq!(e.sigma_rad.len(), cli.len());
-        for (k, ((t, h), s)) in cli.iter().zip(&e.sigma_rad).enumerate() {
+        let (e, _) = estimate(&log, no_mag);
+        assert_eq!(e.len(), cli.len());
+        for (k, ((t, h), s)) in cli.iter().zip(e.iter().map(|r| r.sigma_rad)).enumerate() {
             assert!(t.is_finite() && *t > 0.0, "row {k}: sigma_tilt_deg {t}");
             assert!(h.is_finite() && *h >= 0.0, "row {k}: sigma_heading_deg {h}");
             let (st, sh) = s.expect("robust models its sigma");

@@ -861,6 +861,17 @@ impl CsvWriter {
         self.flush_line()
     }
 
+    /// Sends the rows written so far on (to the file, the gzip stream or stdout): what a live
+    /// output does after each row. The file still appears at the target only at
+    /// [`CsvWriter::finish`]; `-` (stdout) is where a flushed row is seen at once.
+    pub fn flush(&mut self) -> Result<()> {
+        let r = match self.out() {
+            Some(o) => o.flush(),
+            None => Err(std::io::Error::other("writer already finished")),
+        };
+        r.with_context(|| format!("cannot write {}", self.path.display()))
+    }
+
     /// Flushes and closes the file (completing the gzip stream) and renames it to the target.
     pub fn finish(mut self) -> Result<()> {
         let path = self.path.clone();

@@ -5,6 +5,9 @@
 //! logs ([`log`]: PX4 ULog, ArduPilot DataFlash, ROS 2 bags; each behind a cargo feature) read
 //! whole into a format-neutral [`log::FlightLog`].
 //!
+//! [`pipeline`] is the one estimation route over them (input → events → edge → runner → rows),
+//! [`eval`] what an estimate is compared with (then `attitude::metrics::evaluate`).
+//!
 //! With the `clap` feature, [`InputOptions`] and the unit enums derive the command-line
 //! arguments of the CLI (`--col-gyr`, `--gyr-unit`, …); without it they are plain structs.
 //!
@@ -41,6 +44,7 @@ pub mod eval;
 pub mod log;
 #[cfg(feature = "params")]
 pub mod params;
+pub mod pipeline;
 pub mod samples;
 #[cfg(feature = "wmm")]
 pub mod wmm;

@@ -27,7 +27,7 @@ pub(crate) fn read_imu_series(
     input_opts: &crate::io::InputOptions,
     log_opts: &crate::io::log::LogOptions,
 ) -> Result<ImuSeries> {
-    if super::logs::is_flight_log(input) {
+    if crate::io::log::is_flight_log(input) {
         let log = FlightLog::open(input, log_opts)?;
         return Ok(ImuSeries {
             t_s: log.imu.iter().map(|r| r.t_s).collect(),

@@ -5,10 +5,15 @@
 //! command line onto them, runs batches in parallel, and prints.
 
 use crate::cli::EvalArgs;
-use crate::io::eval::{evaluate_files, EvalOptions, EvalResult, MaskMode};
+use crate::io::eval::{
+    evaluate_files, evaluate_reference, EvalOptions, EvalResult, MaskMode, RefComparison,
+};
+use crate::io::log::{is_flight_log, FlightLog};
+use crate::io::pipeline::{self, Input, InputEdge, RunSpec};
 use crate::io::{log_files, trial_name, InputOptions};
 use anyhow::{bail, Result};
 use attitude::metrics::ErrorStats;
+use attitude::Quat;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -39,12 +44,8 @@ pub fn run(a: &EvalArgs) -> Result<()> {
     let o = options(a);
     // Flight logs: the log's reference attitude is the truth.
     match (&a.est, &a.truth) {
-        (Some(log), None) if super::logs::is_flight_log(log) => {
-            return super::logs::eval(a, log, None)
-        }
-        (Some(est), Some(log)) if super::logs::is_flight_log(log) => {
-            return super::logs::eval(a, log, Some(est))
-        }
+        (Some(log), None) if is_flight_log(log) => return eval_log(a, log, None),
+        (Some(est), Some(log)) if is_flight_log(log) => return eval_log(a, log, Some(est)),
         _ => {}
     }
     match (&a.truth_dir, &a.est_dir, &a.est, &a.truth) {
@@ -290,7 +291,7 @@ fn quote(s: &str) -> String {
     }
 }
 
-pub(crate) fn csv_row(name: &str, r: &EvalResult) -> String {
+fn csv_row(name: &str, r: &EvalResult) -> String {
     let mut c = vec![
         quote(name),
         quote(&r.est.display().to_string()),
@@ -391,5 +392,93 @@ pub fn table(r: &EvalResult) -> String {
     s += &stats_line("total", &r.score.stats.total);
     s += &stats_line("heading", &r.score.stats.heading);
     s += &stats_line("inclination", &r.score.stats.inclination);
+    s
+}
+
+/// The default filter's estimate on a flight log (`eval LOG`, `plot LOG`): its times and
+/// attitudes (ENU, magnetic north), through the pipeline as `attitude run LOG` makes it. The
+/// log stays readable in `input` (its reference, declination and resets).
+pub fn default_estimate(input: &mut Input) -> Result<(Vec<f64>, Vec<Quat<f64>>)> {
+    let (rows, _) = pipeline::estimate(input, &InputEdge::default(), &RunSpec::default())?;
+    Ok(rows.iter().map(|r| (r.t_s, r.q_nav_body)).unzip())
+}
+
+/// `attitude eval LOG` (the default filter run on the log) or `attitude eval EST --truth LOG`.
+fn eval_log(a: &EvalArgs, log_path: &Path, est: Option<&Path>) -> Result<()> {
+    let mut input = Input::from_flight_log(FlightLog::open(log_path, &a.log_opts)?);
+    let (t, q, name) = match est {
+        Some(p) => {
+            let tr = super::plot::read_track(p, &Default::default())?;
+            (tr.t_s, tr.q_nav_body, p.to_path_buf())
+        }
+        None => {
+            let (t, q) = default_estimate(&mut input)?;
+            (t, q, log_path.to_path_buf())
+        }
+    };
+    let Some(log) = input.flight_log() else {
+        bail!("internal error: {} is not a flight log", log_path.display());
+    };
+    let c = evaluate_reference(log, &t, &q, &name, a.mode, a.declination_deg)?;
+    let origin = log.imu.first().map_or(0.0, |r| r.t_s);
+    let text = if a.csv {
+        // The same columns as `eval --csv`; the reset segments are in the table form only.
+        format!(
+            "{}\n{}\n",
+            CSV_HEADER.join(","),
+            csv_row(&trial_name(&name), &c.result)
+        )
+    } else {
+        reference_report(&c, origin)
+    };
+    std::io::stdout().lock().write_all(text.as_bytes())?;
+    Ok(())
+}
+
+/// The report of a comparison with a flight log's reference: the table, then the reference,
+/// declination, resets and the heading per segment between resets.
+pub fn reference_report(c: &RefComparison, t_origin_s: f64) -> String {
+    let mut s = table(&c.result);
+    s += &format!("reference: {} ({})\n", c.source, c.kind.as_str());
+    match &c.declination {
+        Some((d, src)) => {
+            s += &format!(
+                "declination: {:.3}° applied to the estimate ({src})\n",
+                d.to_degrees()
+            )
+        }
+        None => s += "declination: none applied\n",
+    }
+    if c.resets.is_empty() {
+        s += "onboard resets: none found\n";
+    }
+    for r in &c.resets {
+        s += &format!(
+            "onboard reset: t = {:.3} s ({:.3} s into the log), {:.1}° ({})\n",
+            r.t_s,
+            r.t_s - t_origin_s,
+            r.angle_rad.to_degrees(),
+            r.source
+        );
+    }
+    s += "heading per segment between resets (degrees):\n";
+    s += &format!(
+        "{:>9} {:>9} {:>8} {:>11} {:>9} {:>16}\n",
+        "from s", "to s", "samples", "RMSE as is", "offset", "RMSE offset-free"
+    );
+    for g in &c.segments {
+        s += &format!(
+            "{:>9.3} {:>9.3} {:>8} {:>11.3} {:>9.3} {:>16.3}\n",
+            g.t0_s.max(t_origin_s) - t_origin_s,
+            g.t1_s - t_origin_s,
+            g.heading.count(),
+            g.heading.rmse().unwrap_or(f64::NAN).to_degrees(),
+            g.offset_rad.to_degrees(),
+            g.heading_offset_removed
+                .rmse()
+                .unwrap_or(f64::NAN)
+                .to_degrees()
+        );
+    }
     s
 }

@@ -7,7 +7,6 @@ pub mod eval;
 pub mod export;
 pub mod info;
 pub mod integrate;
-pub mod logs;
 pub mod noise;
 pub mod plot;
 pub mod run;
@@ -16,7 +15,7 @@ pub mod simulate;
 /// Formats `[w, x, y, z]` and ZYX Euler angles (degrees) of `q` as output values.
 pub(crate) fn quat_row(t_s: f64, q: &attitude::Quat<f64>) -> [f64; 8] {
     // The first eight columns of `attitude run`'s rows (one implementation, in attitude-io).
-    let r = crate::io::log::estimate::run_row(t_s, q, None);
+    let r = crate::io::pipeline::run_row(t_s, q, None);
     [r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7]]
 }
 

@@ -2,6 +2,8 @@
 
 use crate::cli::PlotArgs;
 use crate::io::csv::{Group, RecordReader};
+use crate::io::log::{magnetic_to_true, FlightLog};
+use crate::io::pipeline::Input;
 use crate::io::{trial_name, InputOptions, RowStatus};
 use crate::plot::{plot_attitude, Track};
 use anyhow::{bail, Result};
@@ -55,8 +57,8 @@ pub fn read_track(path: &Path, opts: &InputOptions) -> Result<Track> {
 
 /// Runs `attitude plot`.
 pub fn run(a: &PlotArgs) -> Result<()> {
-    if super::logs::is_flight_log(&a.input) {
-        return super::logs::plot(a);
+    if crate::io::log::is_flight_log(&a.input) {
+        return plot_log(a);
     }
     let first = read_track(&a.input, &a.input_opts)?;
     let mut estimates = vec![];
@@ -79,6 +81,48 @@ pub fn run(a: &PlotArgs) -> Result<()> {
     }
     let title = a.title.clone().unwrap_or_else(|| trial_name(&a.input));
     plot_attitude(truth.as_ref(), &estimates, &a.output, &title)?;
+    eprintln!("wrote {}", a.output.display());
+    Ok(())
+}
+
+/// The reference of a flight log as a plot track.
+pub fn reference_track(log: &FlightLog) -> Result<Track> {
+    let Some(r) = &log.reference else {
+        bail!("{}: the log has no reference attitude", log.path.display());
+    };
+    Ok(Track {
+        name: format!("{} ({})", r.source, r.kind.as_str()),
+        t_s: r.rows.iter().map(|r| r.t_s).collect(),
+        q_nav_body: r.rows.iter().map(|r| r.q_nav_body).collect(),
+    })
+}
+
+/// `attitude plot LOG [EST…] -o OUT`: the log's reference as the truth; without estimates, the
+/// default filter's estimate on the log (declination applied, as `eval` does).
+fn plot_log(a: &PlotArgs) -> Result<()> {
+    let mut input = Input::from_flight_log(FlightLog::open(&a.input, &a.log_opts)?);
+    let Some(log) = input.flight_log() else {
+        bail!("internal error: {} is not a flight log", a.input.display());
+    };
+    let truth = reference_track(log)?;
+    let mut estimates = vec![];
+    for e in &a.estimates {
+        estimates.push(read_track(e, &Default::default())?);
+    }
+    if estimates.is_empty() {
+        let (t_s, q) = super::eval::default_estimate(&mut input)?;
+        let d = input
+            .flight_log()
+            .and_then(|l| l.declination.as_ref())
+            .map_or(0.0, |d| d.0);
+        estimates.push(Track {
+            name: "default filter".into(),
+            t_s,
+            q_nav_body: q.iter().map(|q| magnetic_to_true(q, d)).collect(),
+        });
+    }
+    let title = a.title.clone().unwrap_or_else(|| trial_name(&a.input));
+    plot_attitude(Some(&truth), &estimates, &a.output, &title)?;
     eprintln!("wrote {}", a.output.display());
     Ok(())
 }

@@ -1,84 +1,34 @@
-//! `attitude run`: an orientation filter over IMU logs, one output row per input row.
+//! `attitude run`: an orientation filter over IMU logs, one output row per input row: the
+//! command line mapped onto the estimation pipeline ([`crate::io::pipeline`]: input, edge,
+//! runner, sink), the summaries on stderr, folders in parallel.
 
 use crate::cli::RunArgs;
-use crate::io::{log_files, CsvWriter, ProblemCounts, RowStatus, SampleRows};
-use crate::registry::{self, FilterName};
+use crate::io::log::{self, LogFormat};
+use crate::io::log_files;
+use crate::io::pipeline::{
+    self, CsvSink, EstimateRow, Input, InputEdge, OfflineSpec, RunReport, RunSpec, RunSummary, Sink,
+};
+use crate::registry;
 use anyhow::{bail, Context, Result};
-use attitude::filter::{OrientationFilter, Status};
-use attitude::rotation::frames::{convert_nav, NavFrame};
 use rayon::prelude::*;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
-use crate::io::log::estimate::run_row;
-/// The columns of `attitude run`'s output (one list, in attitude-io beside the row it names).
-pub use crate::io::log::estimate::RUN_HEADER;
-
-/// What one run did, for the summary line.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
-pub struct RunSummary {
-    /// Data rows read.
-    pub rows_in: u64,
-    /// Rows written (one per data row read).
-    pub rows_out: u64,
-    /// How many rows carried each filter status flag, in `Status` bit order.
-    pub flag_counts: [u64; 16],
-    /// Rows the filter did not see: `row_invalid` (wrong number of cells) and `dt_invalid`
-    /// (time missing or not increasing), counted by the reader with the other row problems.
-    pub problems: ProblemCounts,
-}
-
-impl RunSummary {
-    /// Counts the flags of one status (the row counts are the caller's).
-    pub fn count(&mut self, s: Status) {
-        for (bit, c) in self.flag_counts.iter_mut().enumerate() {
-            if s.0 & (1 << bit) != 0 {
-                *c += 1;
-            }
-        }
-    }
-
-    /// `N rows in, N rows out; gyr N, acc N, ...` with every flag that occurred, and the row
-    /// problems of the input.
-    pub fn describe(&self) -> String {
-        let mut parts = vec![];
-        for (bit, c) in self.flag_counts.iter().enumerate() {
-            if *c > 0 {
-                parts.push(format!("{} {c}", Status(1 << bit)));
-            }
-        }
-        for k in [
-            crate::io::ProblemKind::RowInvalid,
-            crate::io::ProblemKind::DtInvalid,
-        ] {
-            let n = self.problems.count(k);
-            if n > 0 {
-                parts.push(format!("{} {n}", k.as_str()));
-            }
-        }
-        let mut s = format!(
-            "{} rows in, {} rows out; {}",
-            self.rows_in,
-            self.rows_out,
-            parts.join(", ")
-        );
-        if !self.problems.is_empty() {
-            s += &format!("\n  input: {}", self.problems.describe());
-        }
-        s
-    }
-}
+/// The columns of `attitude run`'s output (one list, in the pipeline beside the row it names).
+pub use crate::io::pipeline::RUN_HEADER;
 
 /// Runs `attitude run`.
 pub fn run(a: &RunArgs) -> Result<()> {
-    // Validate the tuning once, before touching files.
-    registry::build::<f64>(a.filter, &a.tuning)?;
-    if a.input.is_dir() && !super::logs::is_flight_log(&a.input) {
-        return run_folder(a);
+    // The tuning validated and the calibration read once, before touching the inputs.
+    let spec = run_spec(a)?;
+    let edge = input_edge(a)?;
+    let format = log::detect(&a.input)?;
+    if a.input.is_dir() && format == LogFormat::Csv {
+        return run_folder(a, &spec, &edge);
     }
     let output = a.output.clone();
     let bar = progress(&a.input);
-    let s = run_file(a, &a.input, &output, bar.as_ref())?;
+    let s = run_file(a, &spec, &edge, &a.input, format, &output, bar.as_ref())?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }
@@ -89,6 +39,32 @@ pub fn run(a: &RunArgs) -> Result<()> {
         s.describe()
     );
     Ok(())
+}
+
+/// What `a` runs: the filter of `--filter` with its tuning ([`registry::spec`], validated),
+/// and with `--offline` the smoother's settings.
+pub fn run_spec(a: &RunArgs) -> Result<RunSpec> {
+    let filter = registry::spec::<f64>(a.filter, &a.tuning)?;
+    if !a.offline {
+        return Ok(RunSpec::online(filter));
+    }
+    let offline = OfflineSpec {
+        smoother: smoother_params(a)?,
+        // Offline, the magnetometer's latency behind the gyro is measured from the log itself
+        // (no ground truth needed) unless --mag-delay-s gives it.
+        measure_mag_delay: a.tuning.mag_delay_s.is_none(),
+    };
+    RunSpec::offline(filter, offline).map_err(|e| anyhow::anyhow!("--offline is {e}"))
+}
+
+/// The input edge of `a`: the calibration of `--calibration`, read once.
+pub fn input_edge(a: &RunArgs) -> Result<InputEdge> {
+    Ok(InputEdge {
+        calibration: match &a.calibration {
+            Some(p) => Some(crate::io::calib::Calibration::load(p)?),
+            None => None,
+        },
+    })
 }
 
 fn progress(input: &Path) -> Option<indicatif::ProgressBar> {
@@ -115,6 +91,9 @@ const FLIGHT_LOG_EXTENSIONS: [&str; 3] = ["ulg", "bin", "mcap"];
 pub struct FolderInput {
     /// The CSV file, flight-log file or ROS 2 bag folder.
     pub path: PathBuf,
+    /// Its format when the listing found it by content (a flight log); `None` for a `.csv` /
+    /// `.csv.gz` file, found when it is opened.
+    pub format: Option<LogFormat>,
     /// The output's file name in `OUT`, or why the input cannot be run.
     pub output: std::result::Result<String, String>,
 }
@@ -138,6 +117,7 @@ pub fn folder_inputs(dir: &Path) -> Result<Vec<FolderInput>> {
         .iter()
         .map(|f| FolderInput {
             path: f.clone(),
+            format: None,
             output: Ok(f
                 .file_name()
                 .map(|n| n.to_string_lossy().into_owned())
@@ -162,14 +142,12 @@ pub fn folder_inputs(dir: &Path) -> Result<Vec<FolderInput>> {
         if name.starts_with('.') {
             continue;
         }
-        let flight = if path.is_dir() {
-            path.join("metadata.yaml").is_file()
-        } else if path.is_file() {
-            super::logs::is_flight_log(&path)
+        let format = if path.is_dir() || path.is_file() {
+            log::detect(&path).ok().filter(|f| *f != LogFormat::Csv)
         } else {
-            false
+            None
         };
-        let output = if flight {
+        let output = if format.is_some() {
             let out = format!("{name}.csv");
             if taken.contains(&out) {
                 Err(format!(
@@ -193,13 +171,17 @@ pub fn folder_inputs(dir: &Path) -> Result<Vec<FolderInput>> {
                 _ => continue,
             }
         };
-        inputs.push(FolderInput { path, output });
+        inputs.push(FolderInput {
+            path,
+            format,
+            output,
+        });
     }
     inputs.sort_by(|a, b| a.path.cmp(&b.path));
     Ok(inputs)
 }
 
-fn run_folder(a: &RunArgs) -> Result<()> {
+fn run_folder(a: &RunArgs, spec: &RunSpec, edge: &InputEdge) -> Result<()> {
     let files = folder_inputs(&a.input)?;
     if files.is_empty() {
         bail!(
@@ -224,7 +206,15 @@ fn run_folder(a: &RunArgs) -> Result<()> {
             .par_iter()
             .map(|f| {
                 let r = match &f.output {
-                    Ok(name) => run_file(a, &f.path, &a.output.join(name), None),
+                    Ok(name) => {
+                        let out = a.output.join(name);
+                        match f.format {
+                            Some(format) => run_file(a, spec, edge, &f.path, format, &out, None),
+                            None => log::detect(&f.path).and_then(|format| {
+                                run_file(a, spec, edge, &f.path, format, &out, None)
+                            }),
+                        }
+                    }
                     Err(why) => Err(anyhow::anyhow!("{why}")),
                 };
                 (f.path.clone(), r)
@@ -256,61 +246,92 @@ fn run_folder(a: &RunArgs) -> Result<()> {
     Ok(())
 }
 
-/// Runs the filter of `a` over one file, writing `out` (atomically: nothing is left at `out`
-/// when this fails).
+/// Runs `spec` over one file of format `format`, writing `out` (atomically: nothing is left
+/// at `out` when this fails); a flight log's summary line goes to stderr.
 pub fn run_file(
     a: &RunArgs,
+    spec: &RunSpec,
+    edge: &InputEdge,
     input: &Path,
+    format: LogFormat,
     out: &Path,
     bar: Option<&indicatif::ProgressBar>,
 ) -> Result<RunSummary> {
-    if super::logs::is_flight_log(input) {
-        return super::logs::run_log(a, input, out);
-    }
-    if a.offline {
-        return run_file_offline(a, input, out);
-    }
-    let calib = match &a.calibration {
-        Some(p) => Some(crate::io::calib::Calibration::load(p)?),
-        None => None,
-    };
-    let mut filter = registry::build::<f64>(a.filter, &a.tuning)?;
-    let mut rows = SampleRows::open(input, &a.input_opts, false)?;
-    let mut w = CsvWriter::create(out, &RUN_HEADER)?;
-    let mut summary = RunSummary::default();
-    let nav = a.nav.into();
-    for row in rows.by_ref() {
-        let row = row?;
-        summary.rows_in += 1;
-        // A row the reader rejected is not given to the filter: the attitude is held.
-        let status = match row.row {
-            RowStatus::Ok => {
-                let mut sample = row.sample;
-                if let Some(c) = &calib {
-                    c.apply(&mut sample);
-                }
-                let s = filter.update(&sample);
-                summary.count(s);
-                s.to_string()
-            }
-            r => r.as_str().unwrap_or_default().to_string(),
-        };
-        write_attitude(&mut w, row.t_s, filter.as_ref(), nav, &status)?;
-        summary.rows_out += 1;
-        if let Some(b) = bar {
-            b.inc(1);
+    let mut input_log = Input::open_as(input, format, &a.input_opts, &a.log_opts)?;
+    if let Some(log) = input_log.flight_log() {
+        for n in &log.notes {
+            eprintln!("{}: {n}", input.display());
         }
     }
-    w.finish()?;
-    summary.problems = rows.problems().clone();
-    Ok(summary)
+    let mut sink = CsvSink::create(out, a.nav.into(), false)?;
+    let report = pipeline::run(
+        &mut input_log,
+        edge,
+        spec,
+        &mut Progress {
+            inner: &mut sink,
+            bar,
+        },
+    )?;
+    sink.finish()?;
+    if let Some(d) = report.mag_delay_s {
+        eprintln!(
+            "{}: magnetometer latency estimated from the log: {:.1} ms",
+            input.display(),
+            d * 1e3
+        );
+    }
+    if let Some(log) = input_log.flight_log() {
+        eprintln!("{}", flight_summary(log, spec, &report));
+    }
+    Ok(report.rows)
+}
+
+/// `LOG: N IMU samples (topic) → N rows; M magnetometer samples (topic) …`: what a flight log
+/// gave and how its magnetometer was used.
+fn flight_summary(log: &log::FlightLog, spec: &RunSpec, report: &RunReport) -> String {
+    let mag = if !spec.filter.use_mag() {
+        "not used (--no-mag)".to_string()
+    } else if spec.offline.is_some() {
+        format!(
+            "{} given with the next IMU row (offline smoother)",
+            report.mag_on_rows
+        )
+    } else {
+        format!("separate updates: {}", report.mag_summary().flags())
+    };
+    format!(
+        "{}: {} IMU samples ({}) → {} rows; {} magnetometer samples ({}) {mag}",
+        log.path.display(),
+        log.imu.len(),
+        log.imu_source,
+        report.rows.rows_out,
+        log.mag.len(),
+        log.mag_source.as_deref().unwrap_or("none"),
+    )
+}
+
+/// A sink that ticks the progress bar after each row.
+struct Progress<'a> {
+    inner: &'a mut dyn Sink,
+    bar: Option<&'a indicatif::ProgressBar>,
+}
+
+impl Sink for Progress<'_> {
+    fn row(&mut self, r: &EstimateRow) -> Result<()> {
+        self.inner.row(r)?;
+        if let Some(b) = self.bar {
+            b.inc(1);
+        }
+        Ok(())
+    }
 }
 
 /// The smoother's parameters of `run --offline`: the defaults, with the `--params` file's
 /// `[offline]` section and then `--offline-vel-sigma-m-s` on top, validated before the log is
 /// read (`SmootherParams::validate`; the error names the flag, `--offline-` and the field's name,
 /// or the file and its key).
-pub(crate) fn smoother_params(a: &RunArgs) -> Result<attitude::filter::smoother::SmootherParams> {
+pub fn smoother_params(a: &RunArgs) -> Result<attitude::filter::smoother::SmootherParams> {
     let mut p = a
         .tuning
         .base::<attitude::filter::smoother::SmootherParams>()?;
@@ -335,94 +356,4 @@ pub(crate) fn smoother_params(a: &RunArgs) -> Result<attitude::filter::smoother:
         ),
     })?;
     Ok(p)
-}
-
-fn run_file_offline(a: &RunArgs, input: &Path, out: &Path) -> Result<RunSummary> {
-    if a.filter.resolve() != FilterName::Robust {
-        bail!(
-            "--offline is available for the robust filter (the default), not {}",
-            a.filter.as_str()
-        );
-    }
-    let params = registry::robust_params::<f64>(&a.tuning)?;
-    let sp = smoother_params(a)?;
-    let (rows, problems) = SampleRows::read_all(input, &a.input_opts, a.tuning.no_mag)?;
-    // The smoother sees the rows with a valid time only (as if the rejected rows were not in
-    // the file); a rejected row then holds the attitude of the row before it.
-    let samples: Vec<_> = rows
-        .iter()
-        .filter(|r| r.row == RowStatus::Ok)
-        .map(|r| r.sample)
-        .collect();
-    // Offline, the magnetometer's latency behind the gyro is measured from the log itself
-    // (no ground truth needed) unless --mag-delay-s gives it.
-    // The whole-log smoother (docs/offline.md).
-    let smoothed = attitude::filter::smoother::smooth_log(
-        &sp,
-        params,
-        &samples,
-        a.tuning.mag_delay_s.is_none(),
-    )
-    .map_err(|e| anyhow::anyhow!("robust: {e}"))?;
-    if let Some(d) = smoothed.mag_delay_s {
-        eprintln!(
-            "{}: magnetometer latency estimated from the log: {:.1} ms",
-            input.display(),
-            d * 1e3
-        );
-    }
-    let est = smoothed.estimate;
-    if est.attitude.len() != samples.len() || est.status.len() != samples.len() {
-        bail!(
-            "internal error: offline estimate has {} rows for {} input rows",
-            est.attitude.len(),
-            samples.len()
-        );
-    }
-    let mut w = CsvWriter::create(out, &RUN_HEADER)?;
-    let mut summary = RunSummary::default();
-    let nav = a.nav.into();
-    let mut k = 0usize;
-    let mut q = attitude::Quat::identity();
-    let mut sigma = (f64::NAN, f64::NAN);
-    for row in &rows {
-        summary.rows_in += 1;
-        let text = match row.row.as_str() {
-            Some(t) => t.to_string(),
-            None => {
-                let status = est
-                    .status
-                    .get(k)
-                    .context("internal error: offline estimate too short")?;
-                q = est.attitude[k];
-                sigma = (est.sigma_tilt_rad[k], est.sigma_heading_rad[k]);
-                k += 1;
-                summary.count(*status);
-                status.to_string()
-            }
-        };
-        let q_out = convert_nav(&q, NavFrame::Enu, nav);
-        w.write_row_text(&run_row(row.t_s, &q_out, Some(sigma)), &text)?;
-        summary.rows_out += 1;
-    }
-    w.finish()?;
-    summary.problems = problems;
-    Ok(summary)
-}
-
-fn write_attitude(
-    w: &mut CsvWriter,
-    t_s: f64,
-    f: &(dyn OrientationFilter<f64> + Send),
-    nav: NavFrame,
-    status: &str,
-) -> Result<()> {
-    let q = convert_nav(&f.attitude(), NavFrame::Enu, nav);
-    let row = run_row(t_s, &q, f.sigma_tilt_heading_rad());
-    w.write_row_text(&row, status)
-}
-
-/// Used by tests and `demo`: the filter for a name with default tuning.
-pub fn default_filter(name: FilterName) -> Result<Box<dyn OrientationFilter<f64> + Send>> {
-    registry::build::<f64>(name, &registry::Tuning::default())
 }

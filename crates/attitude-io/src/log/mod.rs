@@ -14,12 +14,11 @@
 //! own clock (PX4 and ArduPilot: since boot; ROS: the header stamps).
 //!
 //! The magnetometer keeps its own time stamps ([`FlightLog::mag`]): a filter takes it as
-//! separate updates at those times ([`FlightLog::events`]), not repeated or interpolated onto
-//! the IMU rows.
+//! separate updates at those times ([`FlightLog::events`], the order of the estimation
+//! pipeline's events, [`crate::pipeline`]), not repeated or interpolated onto the IMU rows.
 
 #[cfg(feature = "dataflash")]
 pub mod dataflash;
-pub mod estimate;
 #[cfg_attr(
     not(any(feature = "ulog", feature = "dataflash", feature = "ros2")),
     allow(dead_code)
@@ -100,6 +99,12 @@ pub fn detect(path: &Path) -> Result<LogFormat> {
     } else {
         LogFormat::Csv
     })
+}
+
+/// Whether `path` is a flight log by content (ULog, DataFlash, MCAP, a bag folder), not a CSV
+/// ([`detect`]; unreadable: not a flight log, the CSV reader then says why).
+pub fn is_flight_log(path: &Path) -> bool {
+    detect(path).is_ok_and(|f| f != LogFormat::Csv)
 }
 
 /// Which streams of a log to use (each reader documents its default choice).

@@ -1,0 +1,207 @@
+//! Inputs as one time-ordered stream of sensor [`Event`]s: a CSV log row by row (streaming,
+//! [`crate::SampleRows`]), a flight log (read whole by its reader, [`FlightLog`]) sample by
+//! sample in time order. The format is found once, by content ([`crate::log::detect`]).
+
+use crate::log::{self, FlightLog, LogFormat, LogOptions};
+use crate::{InputOptions, ProblemCounts, RowStatus, SampleRow, SampleRows};
+use anyhow::Result;
+use attitude::filter::ImuSample;
+use attitude::Vec3;
+use std::path::Path;
+
+/// One sensor event of an input, in time order.
+///
+/// A new sensor joins the stream as a variant of its own (issue 25: GNSS velocity/position and
+/// airspeed samples at their own time stamps); the readers emit it, the [`super::InputEdge`]
+/// transforms it, and each [`super::Runner`] decides what its filter does with it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Event {
+    /// An IMU row: one output row. `sample.dt_s` is the time since the previous row's (the
+    /// first row: the interval to the second); a CSV row carries its magnetometer cells in
+    /// `sample.mag`, a flight log's magnetometer comes as [`Event::Mag`] at its own stamps.
+    Imu(ImuEvent),
+    /// A magnetometer sample at its own time stamp (flight logs; µT, body FLU).
+    Mag(MagEvent),
+    /// An input row the reader rejected ([`RowStatus::RowInvalid`], [`RowStatus::DtInvalid`]):
+    /// an output row with no filter input (the attitude is held).
+    Rejected(RejectedRow),
+}
+
+/// An IMU row ([`Event::Imu`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImuEvent {
+    /// Its time, s.
+    pub t_s: f64,
+    /// The filter sample (`dt_s`, gyro, accelerometer, a CSV row's magnetometer).
+    pub sample: ImuSample<f64>,
+}
+
+/// A magnetometer sample at its own time ([`Event::Mag`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MagEvent {
+    /// Its time, s.
+    pub t_s: f64,
+    /// The time since the previous magnetometer sample, s (the first: the interval to the
+    /// second), the `dt` of a separate magnetometer update.
+    pub dt_s: f64,
+    /// The field, µT, body frame.
+    pub mag: Vec3<f64>,
+}
+
+/// A row the reader rejected ([`Event::Rejected`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RejectedRow {
+    /// Its time as read, s (NaN when missing).
+    pub t_s: f64,
+    /// Why: `row_invalid` or `dt_invalid`.
+    pub row: RowStatus,
+}
+
+impl From<SampleRow> for Event {
+    fn from(r: SampleRow) -> Self {
+        match r.row {
+            RowStatus::Ok => Event::Imu(ImuEvent {
+                t_s: r.t_s,
+                sample: r.sample,
+            }),
+            row => Event::Rejected(RejectedRow { t_s: r.t_s, row }),
+        }
+    }
+}
+
+/// The interval ending at sample `i` of a series of `n` times (sample 0: the first interval;
+/// NaN for a single sample): `dt` of a flight log's IMU rows and magnetometer samples, the rule
+/// [`SampleRows`] applies to a CSV's valid rows.
+pub fn interval_s(t: impl Fn(usize) -> f64, n: usize, i: usize) -> f64 {
+    if i > 0 {
+        t(i) - t(i - 1)
+    } else if n > 1 {
+        t(1) - t(0)
+    } else {
+        f64::NAN
+    }
+}
+
+/// An opened input: where its events come from.
+pub struct Input {
+    source: Source,
+}
+
+enum Source {
+    /// A CSV log, streamed.
+    Csv(Box<SampleRows>),
+    /// A flight log in memory, and the position in its time-ordered samples.
+    Flight {
+        log: Box<FlightLog>,
+        order: Vec<log::Event>,
+        next: usize,
+    },
+}
+
+impl std::fmt::Debug for Input {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Input").field("path", &self.path()).finish()
+    }
+}
+
+impl Input {
+    /// Opens `path`, its format found by content: CSV (with `csv` options) or a flight log
+    /// (with `logs` options).
+    pub fn open(path: &Path, csv: &InputOptions, logs: &LogOptions) -> Result<Self> {
+        Self::open_as(path, log::detect(path)?, csv, logs)
+    }
+
+    /// Opens `path` as `format` (found by [`crate::log::detect`] already, e.g. by a folder
+    /// listing).
+    pub fn open_as(
+        path: &Path,
+        format: LogFormat,
+        csv: &InputOptions,
+        logs: &LogOptions,
+    ) -> Result<Self> {
+        let source = match format {
+            LogFormat::Csv => Source::Csv(Box::new(SampleRows::open(path, csv, false)?)),
+            _ => Self::flight_source(FlightLog::open(path, logs)?),
+        };
+        Ok(Self { source })
+    }
+
+    /// A flight log already read, as an input.
+    pub fn from_flight_log(log: FlightLog) -> Self {
+        Self {
+            source: Self::flight_source(log),
+        }
+    }
+
+    fn flight_source(log: FlightLog) -> Source {
+        Source::Flight {
+            order: log.events(),
+            log: Box::new(log),
+            next: 0,
+        }
+    }
+
+    /// The file (or bag folder).
+    pub fn path(&self) -> &Path {
+        match &self.source {
+            Source::Csv(r) => r.path(),
+            Source::Flight { log, .. } => &log.path,
+        }
+    }
+
+    /// The flight log, for a flight-log input (its reference attitude, declination, resets,
+    /// streams and notes).
+    pub fn flight_log(&self) -> Option<&FlightLog> {
+        match &self.source {
+            Source::Flight { log, .. } => Some(log),
+            Source::Csv(_) => None,
+        }
+    }
+
+    /// A CSV input's row problems so far (after the last event: of the whole file); empty for
+    /// a flight log (its reader's notes say what it skipped).
+    pub fn problems(&self) -> ProblemCounts {
+        match &self.source {
+            Source::Csv(r) => r.problems().clone(),
+            Source::Flight { .. } => ProblemCounts::default(),
+        }
+    }
+
+    fn next_event(&mut self) -> Result<Option<Event>> {
+        match &mut self.source {
+            Source::Csv(rows) => Ok(rows.next().transpose()?.map(Event::from)),
+            Source::Flight { log, order, next } => {
+                let Some(ev) = order.get(*next) else {
+                    return Ok(None);
+                };
+                *next += 1;
+                Ok(Some(match *ev {
+                    log::Event::Imu(i) => {
+                        let r = &log.imu[i];
+                        Event::Imu(ImuEvent {
+                            t_s: r.t_s,
+                            sample: ImuSample {
+                                dt_s: interval_s(|k| log.imu[k].t_s, log.imu.len(), i),
+                                gyr_rad_s: r.gyr_rad_s,
+                                acc_m_s2: Some(r.acc_m_s2),
+                                mag: None,
+                            },
+                        })
+                    }
+                    log::Event::Mag(m) => Event::Mag(MagEvent {
+                        t_s: log.mag[m].t_s,
+                        dt_s: interval_s(|k| log.mag[k].t_s, log.mag.len(), m),
+                        mag: log.mag[m].mag_ut,
+                    }),
+                }))
+            }
+        }
+    }
+}
+
+impl Iterator for Input {
+    type Item = Result<Event>;
+    fn next(&mut self) -> Option<Self::Item> {
+        self.next_event().transpose()
+    }
+}
