@@ -9,9 +9,9 @@ use libfuzzer_sys::fuzz_target;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
-mod common;
 #[path = "../../crates/attitude-io/tests/support/bag.rs"]
 mod bag;
+mod common;
 
 fn bag_dir() -> &'static PathBuf {
     static DIR: OnceLock<PathBuf> = OnceLock::new();

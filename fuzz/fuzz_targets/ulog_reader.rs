@@ -10,6 +10,10 @@ mod common;
 fuzz_target!(|data: &[u8]| {
     let dir = common::work_dir("ulog");
     let path = dir.join("input.ulg");
-    std::fs::write(&path, common::with_magic(&attitude_io::log::ULOG_MAGIC, data)).unwrap();
+    std::fs::write(
+        &path,
+        common::with_magic(&attitude_io::log::ULOG_MAGIC, data),
+    )
+    .unwrap();
     common::check_open(&path, &common::options(data.first().copied().unwrap_or(0)));
 });

@@ -7,12 +7,13 @@
 //! - An error names the file (or the bag folder).
 //! - A log has IMU rows; IMU, magnetometer and reference times are finite and strictly
 //!   increasing; reference attitudes are finite unit quaternions; every note is text.
-//! - The robust filter over the log (`log::estimate::estimate_robust`, as `attitude run` runs
-//!   it) gives one finite unit attitude per IMU row, whatever the values (NaN, inf, 1e300).
+//! - The robust filter over the log (the pipeline, `attitude_io::pipeline::estimate`, as
+//!   `attitude run` runs it) gives one finite unit attitude per IMU row, whatever the values
+//!   (NaN, inf, 1e300).
 #![allow(dead_code)]
 
-use attitude::filter::robust::{Robust, RobustParams};
-use attitude_io::log::{estimate::estimate_robust, FlightLog, LogOptions};
+use attitude_io::log::{FlightLog, LogOptions};
+use attitude_io::pipeline::{self, FilterName, FilterSpec, Input, InputEdge, RowOutcome, RunSpec};
 use std::path::{Path, PathBuf};
 
 /// A directory of this process for the inputs: in memory (`/dev/shm`) where there is one.
@@ -75,7 +76,10 @@ pub fn check_open(path: &Path, opts: &LogOptions) {
         Err(e) => {
             let msg = format!("{e:#}");
             let name = path.file_name().unwrap().to_string_lossy();
-            assert!(msg.contains(&*name), "an error that does not name {name}: {msg}");
+            assert!(
+                msg.contains(&*name),
+                "an error that does not name {name}: {msg}"
+            );
             return;
         }
     };
@@ -92,9 +96,17 @@ pub fn check_open(path: &Path, opts: &LogOptions) {
     for n in &log.notes {
         assert!(!n.trim().is_empty(), "an empty note");
     }
-    let est = estimate_robust(&log, Robust::new(RobustParams::default()).unwrap(), true);
-    assert_eq!(est.q_nav_body.len(), log.imu.len(), "one attitude per IMU row");
-    for q in &est.q_nav_body {
+    let n_imu = log.imu.len();
+    let spec = RunSpec::online(FilterSpec::default_for(FilterName::Robust));
+    let mut input = Input::from_flight_log(log);
+    let (rows, _) = pipeline::estimate(&mut input, &InputEdge::default(), &spec).unwrap();
+    assert_eq!(rows.len(), n_imu, "one attitude per IMU row");
+    for r in &rows {
+        assert!(
+            matches!(r.outcome, RowOutcome::Filter(_)),
+            "a flight-log row rejected"
+        );
+        let q = r.q_nav_body;
         assert!(q.coords.iter().all(|c| c.is_finite()), "{q:?}");
         assert!((q.coords.norm() - 1.0).abs() < 1e-12, "{q:?}");
     }
