@@ -6,7 +6,8 @@ use attitude::filter::robust::offline::log_mag_delay_s;
 use attitude::filter::robust::RobustParams;
 use attitude::filter::smoother::SmootherParams;
 use attitude_io::pipeline::{
-    EstimateRow, Event, FilterSpec, ImuEvent, OfflineSpec, RejectedRow, RunSpec, Runner,
+    self, EstimateRow, Event, FilterSpec, ImuEvent, Input, InputEdge, OfflineSpec, RejectedRow,
+    RunSpec,
 };
 use attitude_io::RowStatus;
 use numpy::ndarray::Array1;
@@ -71,14 +72,15 @@ fn robust_offline<'py>(
     spec.validate()
         .map_err(|e| PyValueError::new_err(format!("robust_offline: {e}")))?;
     let samples = imu_samples(&gyr, acc.as_ref(), mag.as_ref(), &dt)?;
-    // The CLI's offline runner over the rows: a NaN `dt` is a row the reader rejected, which
-    // the smoother does not see and which holds the attitude of the row before it (identity
-    // before the first) with the status `dt_invalid`. The rows' times are not needed here.
-    let run = || -> anyhow::Result<Vec<EstimateRow>> {
-        let mut runner = Runner::new(&spec)?;
-        let mut rows = Vec::with_capacity(samples.len());
-        for s in &samples {
-            let ev = if s.dt_s.is_nan() {
+    // The rows as the pipeline's events, through the CLI's offline runner: a NaN `dt` is a row
+    // the reader rejected, which the smoother does not see and which holds the attitude of the
+    // row before it (identity before the first) with the status `dt_invalid`. The rows' times
+    // are not needed here. `mag=None` is a log without magnetometer (the filter's `use_mag`
+    // stays as given).
+    let events: Vec<Event> = samples
+        .iter()
+        .map(|s| {
+            if s.dt_s.is_nan() {
                 Event::Rejected(RejectedRow {
                     t_s: f64::NAN,
                     row: RowStatus::DtInvalid,
@@ -88,11 +90,12 @@ fn robust_offline<'py>(
                     t_s: f64::NAN,
                     sample: *s,
                 })
-            };
-            runner.push(ev, &mut rows)?;
-        }
-        runner.finish(&mut rows, Default::default())?;
-        Ok(rows)
+            }
+        })
+        .collect();
+    let run = || -> anyhow::Result<Vec<EstimateRow>> {
+        let mut input = Input::from_events(events);
+        Ok(pipeline::estimate(&mut input, &InputEdge::default(), &spec)?.0)
     };
     let rows = py
         .detach(run)

@@ -6,13 +6,12 @@
 
 use crate::cli::DemoArgs;
 use crate::cmd::simulate::write_flight_csv;
+use crate::io::pipeline::{self, Event, ImuEvent, Input, InputEdge, OfflineSpec, RunSpec};
 use crate::plot::{plot_attitude, Track};
 use crate::registry::{self, FilterName, Tuning};
 use anyhow::Result;
 use attitude::kinematics::{AttitudeUpdate, GyroInterval, Integrator, Method};
-use attitude::metrics::{
-    error_quat, errors_of_error_quat, remove_heading_offset, AttitudeErrorStats, HeadingOffset,
-};
+use attitude::metrics::EvalMode;
 use attitude::sim::flight::{imu_samples, simulate_flight, FlightConfig, FlightSample};
 use attitude::{Quat, Vec3};
 
@@ -38,18 +37,13 @@ pub struct DemoRow {
 /// Scores one attitude track; `six_d`: the heading is unobservable, so one constant heading
 /// offset is removed first, as `attitude eval --mode 6d` does (BROAD's 6D convention).
 fn row(name: String, samples: &[FlightSample], q: Vec<Quat<f64>>, six_d: bool) -> DemoRow {
-    let mut stats = AttitudeErrorStats::<f64>::new();
-    let mut offset = HeadingOffset::<f64>::new();
-    if six_d {
-        for (s, q) in samples.iter().zip(&q) {
-            offset.push(&error_quat(q, &s.q_nav_body_true));
-        }
-    }
-    let off = if six_d { offset.offset_rad() } else { 0.0 };
-    for (s, q) in samples.iter().zip(&q) {
-        let e = remove_heading_offset(&error_quat(q, &s.q_nav_body_true), off);
-        stats.push(&errors_of_error_quat(&e));
-    }
+    let truth: Vec<Quat<f64>> = samples.iter().map(|s| s.q_nav_body_true).collect();
+    let mode = if six_d {
+        EvalMode::SixD
+    } else {
+        EvalMode::NineD
+    };
+    let stats = attitude::metrics::evaluate(&q, &truth, mode).stats;
     let total = &stats.total;
     let deg = |x: Option<f64>| x.unwrap_or(f64::NAN).to_degrees();
     DemoRow {
@@ -106,42 +100,43 @@ fn gyro_only(
 /// simulated gyro bias (rad/s), removed for the method comparison.
 pub fn evaluate(samples: &[FlightSample], cfg_bias: [f64; 3]) -> Result<Vec<DemoRow>> {
     let mut rows = vec![];
-    // 6D runs get the same samples: `--no-mag` makes the filter ignore the magnetometer.
-    let input_9d = imu_samples(samples, true);
+    // The flight as `attitude run` runs a log: its samples as the pipeline's events (the 6D
+    // runs drop the magnetometer at the input edge, as `--no-mag` does), the runner of
+    // `--filter NAME`, and for the offline rows the whole-log smoother of `run --offline`
+    // (docs/offline.md; the magnetometer latency measured from the log).
+    let events: Vec<Event> = samples
+        .iter()
+        .zip(imu_samples(samples, true))
+        .map(|(s, sample)| Event::Imu(ImuEvent { t_s: s.t_s, sample }))
+        .collect();
+    let run = |spec: RunSpec| -> Result<Vec<Quat<f64>>> {
+        let mut input = Input::from_events(events.clone());
+        let (est, _) = pipeline::estimate(&mut input, &InputEdge::default(), &spec)?;
+        Ok(est.iter().map(|r| r.q_nav_body).collect())
+    };
+    let tuning = |nine_d: bool| Tuning {
+        no_mag: !nine_d,
+        ..Tuning::default()
+    };
+    let six_nine = |nine_d: bool| if nine_d { "9d" } else { "6d" };
     for name in FilterName::ALL {
         for nine_d in [true, false] {
-            let tuning = Tuning {
-                no_mag: !nine_d,
-                ..Tuning::default()
-            };
-            let mut f = registry::build::<f64>(name, &tuning)?;
-            let q: Vec<Quat<f64>> = input_9d
-                .iter()
-                .map(|s| {
-                    f.update(s);
-                    f.attitude()
-                })
-                .collect();
-            let label = format!("{} {}", name.as_str(), if nine_d { "9d" } else { "6d" });
+            let q = run(RunSpec::online(registry::spec(name, &tuning(nine_d))?))?;
+            let label = format!("{} {}", name.as_str(), six_nine(nine_d));
             rows.push(row(label, samples, q, !nine_d));
         }
     }
-    // The offline estimate of the whole flight, as `run --offline` makes it: the whole-log
-    // smoother (docs/offline.md) with the magnetometer latency measured from the log (9D only:
-    // the 6D input has no magnetometer).
     for nine_d in [true, false] {
-        let input = imu_samples(samples, nine_d);
-        let params = registry::robust_params::<f64>(&Tuning::default())?;
-        let est = attitude::filter::smoother::smooth_log(
-            &attitude::filter::smoother::SmootherParams::default(),
-            params,
-            &input,
-            true,
+        let spec = RunSpec::offline(
+            registry::spec(FilterName::Robust, &tuning(nine_d))?,
+            OfflineSpec {
+                measure_mag_delay: true,
+                ..OfflineSpec::default()
+            },
         )
-        .map_err(|e| anyhow::anyhow!("robust: {e}"))?
-        .estimate;
-        let label = format!("robust offline {}", if nine_d { "9d" } else { "6d" });
-        rows.push(row(label, samples, est.attitude, !nine_d));
+        .map_err(|e| anyhow::anyhow!("offline estimation is {e}"))?;
+        let label = format!("robust offline {}", six_nine(nine_d));
+        rows.push(row(label, samples, run(spec)?, !nine_d));
     }
     // Gyro-only propagation from the true initial attitude: the attitude-update methods of the
     // tutorial without any correction. Once with the measured (biased) gyro, to show the drift the

@@ -1,6 +1,7 @@
 //! Inputs as one time-ordered stream of sensor [`Event`]s: a CSV log row by row (streaming,
 //! [`crate::SampleRows`]), a flight log (read whole by its reader, [`FlightLog`]) sample by
-//! sample in time order. The format is found once, by content ([`crate::log::detect`]).
+//! sample in time order, or events already in memory ([`Input::from_events`]). The format is
+//! found once, by content ([`crate::log::detect`]).
 
 use crate::log::{self, FlightLog, LogFormat, LogOptions};
 use crate::{InputOptions, ProblemCounts, RowStatus, SampleRow, SampleRows};
@@ -90,6 +91,8 @@ pub struct Input {
 enum Source {
     /// A CSV log, streamed.
     Csv(Box<SampleRows>),
+    /// Events already in memory (a simulation, arrays from Python).
+    Memory(std::vec::IntoIter<Event>),
     /// A flight log in memory, and the position in its time-ordered samples.
     Flight {
         log: Box<FlightLog>,
@@ -126,6 +129,14 @@ impl Input {
         Ok(Self { source })
     }
 
+    /// Events already in memory, in time order (a simulated flight, Python's arrays): the same
+    /// route as a file's from the edge on.
+    pub fn from_events(events: Vec<Event>) -> Self {
+        Self {
+            source: Source::Memory(events.into_iter()),
+        }
+    }
+
     /// A flight log already read, as an input.
     pub fn from_flight_log(log: FlightLog) -> Self {
         Self {
@@ -146,6 +157,7 @@ impl Input {
         match &self.source {
             Source::Csv(r) => r.path(),
             Source::Flight { log, .. } => &log.path,
+            Source::Memory(_) => Path::new("-"),
         }
     }
 
@@ -154,7 +166,7 @@ impl Input {
     pub fn flight_log(&self) -> Option<&FlightLog> {
         match &self.source {
             Source::Flight { log, .. } => Some(log),
-            Source::Csv(_) => None,
+            Source::Csv(_) | Source::Memory(_) => None,
         }
     }
 
@@ -163,13 +175,14 @@ impl Input {
     pub fn problems(&self) -> ProblemCounts {
         match &self.source {
             Source::Csv(r) => r.problems().clone(),
-            Source::Flight { .. } => ProblemCounts::default(),
+            Source::Flight { .. } | Source::Memory(_) => ProblemCounts::default(),
         }
     }
 
     fn next_event(&mut self) -> Result<Option<Event>> {
         match &mut self.source {
             Source::Csv(rows) => Ok(rows.next().transpose()?.map(Event::from)),
+            Source::Memory(events) => Ok(events.next()),
             Source::Flight { log, order, next } => {
                 let Some(ev) = order.get(*next) else {
                     return Ok(None);
