@@ -191,13 +191,16 @@ def run_log(
     instance: Optional[int] = None,
     imu_topic: Optional[str] = None,
     mag_topic: Optional[str] = None,
+    imu_rotation: Optional[str] = None,
+    mag_rotation: Optional[str] = None,
     **options: Any,
 ) -> Dict[str, Any]:
     """``attitude run LOG`` in one call, the CLI's own pipeline, for a CSV or a flight log
     (ULog, DataFlash, ROS 2 bag): on a flight log the robust filter takes the magnetometer at
     its own time stamps (update_mag), Mahony and Madgwick with the next IMU row; offline=True
     is ``--offline`` (robust only), vel_sigma_m_s ``--offline-vel-sigma-m-s``, calibration
-    ``--calibration``; options: read_log's column options and the filter class's keywords
+    ``--calibration``, imu_rotation/mag_rotation ``--imu-rotation``/``--mag-rotation`` (an
+    alignment name such as "-Y+X+Z" or "roll,pitch,yaw" in degrees, docs/mounting.md); options: read_log's column options and the filter class's keywords
     (use_mag=False is --no-mag).
 
     Returns one (N,) array per output column of the CLI, bit for bit: t, q_w, q_x, q_y, q_z,

@@ -15,7 +15,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
 
-/// run_log(path, filter="robust", *, offline=False, nav="enu", calibration=None, vel_sigma_m_s=None, instance=None, imu_topic=None, mag_topic=None, **options)
+/// run_log(path, filter="robust", *, offline=False, nav="enu", calibration=None, vel_sigma_m_s=None, instance=None, imu_topic=None, mag_topic=None, imu_rotation=None, mag_rotation=None, **options)
 /// --
 ///
 /// `attitude run LOG` in one call, the CLI's own pipeline (`attitude_io::pipeline`), so every
@@ -32,6 +32,9 @@ use std::path::PathBuf;
 /// bound"). nav: "enu" or "ned" (`--nav`). calibration: a calibration file from `attitude
 /// calibrate`, applied to every sample first (`--calibration`). instance, imu_topic,
 /// mag_topic: the flight-log stream selection (`--instance`, `--imu-topic`, `--mag-topic`).
+/// imu_rotation, mag_rotation: the sensors' mounting in the body (`--imu-rotation`,
+/// `--mag-rotation`: "+Y-X+Z" or "roll,pitch,yaw" in degrees; docs/mounting.md), applied after
+/// the calibration.
 /// options: `read_log`'s column options (col_t, col_gyr, …, gyr_unit, acc_unit, mag_unit,
 /// time_unit, rate_hz, no_header, strict: the CLI's input options) and the keywords of
 /// `attitude.Robust` / `Mahony` / `Madgwick` (the CLI's tuning: `use_mag=False` is `--no-mag`,
@@ -50,7 +53,7 @@ use std::path::PathBuf;
 /// Errors: FileNotFoundError; ValueError for an unreadable log or a parameter out of range.
 /// The GIL is released while it runs.
 #[pyfunction]
-#[pyo3(signature = (path, filter = "robust", *, offline = false, nav = "enu", calibration = None, vel_sigma_m_s = None, instance = None, imu_topic = None, mag_topic = None, **options))]
+#[pyo3(signature = (path, filter = "robust", *, offline = false, nav = "enu", calibration = None, vel_sigma_m_s = None, instance = None, imu_topic = None, mag_topic = None, imu_rotation = None, mag_rotation = None, **options))]
 #[allow(clippy::too_many_arguments)]
 fn run_log<'py>(
     py: Python<'py>,
@@ -63,6 +66,8 @@ fn run_log<'py>(
     instance: Option<u32>,
     imu_topic: Option<String>,
     mag_topic: Option<String>,
+    imu_rotation: Option<String>,
+    mag_rotation: Option<String>,
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     if !path.exists() {
@@ -107,6 +112,12 @@ fn run_log<'py>(
             }
             None => None,
         },
+        mountings: attitude_io::pipeline::Mountings::parse(
+            imu_rotation.as_deref(),
+            mag_rotation.as_deref(),
+            ["imu_rotation", "mag_rotation"],
+        )
+        .map_err(|e| PyValueError::new_err(format!("run_log: {e:#}")))?,
     };
     let run = || -> anyhow::Result<(Vec<EstimateRow>, RunReport, Vec<String>)> {
         let mut input = Input::open(&path, &csv, &logs)?;

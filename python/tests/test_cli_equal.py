@@ -170,6 +170,10 @@ def assert_run_log_is_cli(ours, c):
         ({"use_mag": False, "tau_acc_s": 2.0}, ["--no-mag", "--tau-acc-s", "2"]),
         ({"offline": True, "vel_sigma_m_s": 5.0}, ["--offline", "--offline-vel-sigma-m-s", "5"]),
         ({"nav": "ned", "filter": "madgwick"}, ["--nav", "ned", "-f", "madgwick"]),
+        (
+            {"imu_rotation": "-Y+X+Z", "mag_rotation": "10,0,-90", "offline": True},
+            ["--imu-rotation", "-Y+X+Z", "--mag-rotation", "10,0,-90", "--offline"],
+        ),
     ],
 )
 def test_run_log_on_csv_equals_cli(broad, cli, tmp_path, kw, cli_args):

@@ -72,6 +72,7 @@ RUN_COLUMNS = ["t", "q_w", "q_x", "q_y", "q_z", "roll_deg", "pitch_deg", "yaw_de
         (("px4", "sample.ulg"), "robust", {}, []),
         (("px4", "sample.ulg"), "robust", {"use_mag": False}, ["--no-mag"]),
         (("px4", "sample.ulg"), "mahony", {}, ["-f", "mahony"]),
+        (("px4", "sample.ulg"), "robust", {"imu_rotation": "+X-Y-Z"}, ["--imu-rotation", "+X-Y-Z"]),
         (("ardupilot", "test.BIN"), "robust", {"nav": "ned"}, ["--nav", "ned"]),
         (("px4", "sitl_with_groundtruth.ulg"), "robust", {"offline": True}, ["--offline"]),
         (
@@ -114,3 +115,5 @@ def test_run_log_refuses_what_the_cli_refuses():
         attitude.run_log(path, offline=True, vel_sigma_m_s=0.0)
     with pytest.raises(ValueError, match="give offline=True"):
         attitude.run_log(path, vel_sigma_m_s=5.0)
+    with pytest.raises(ValueError, match="imu_rotation \\+X\\+Y-Z: .*mirror"):
+        attitude.run_log(path, imu_rotation="+X+Y-Z")

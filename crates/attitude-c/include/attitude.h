@@ -56,6 +56,10 @@
 // Euler-angle equation reached its singularity (pitch ±90°); the attitude is unchanged.
 #define ATT_ERR_UPDATE -8
 
+// `att_mounting_parse`: the text is not a mounting (not three signed axes nor `roll,pitch,yaw`,
+// an axis named twice, a mirror image such as `+X+Y-Z`, or an angle that is not finite).
+#define ATT_ERR_MOUNTING -9
+
 // Status bit: the gyro propagated the attitude.
 #define ATT_STATUS_GYR_USED (1 << 0)
 
@@ -500,6 +504,19 @@ typedef struct AttGyroInterval_f64 {
 // A double-precision gyro interval.
 typedef struct AttGyroInterval_f64 AttGyroIntervalF64;
 
+// How a sensor sits in the body (filled by `att_mounting_parse` or `att_mounting_from_axes`).
+typedef struct AttMounting {
+  // 1: a right-angle alignment, applied exactly (`v_body[i] = ±v_sensor[axis[i]]`, no
+  // rounding); 0: a rotation, applied as `c_body_sensor · v_sensor`.
+  int32_t aligned;
+  // For body axis `i`: the sensor axis (0 = x, 1 = y, 2 = z) it points along (alignment).
+  uint8_t axis[3];
+  // For body axis `i`: 1 when it points along the negative sensor axis (alignment).
+  uint8_t negative[3];
+  // `C_body_sensor`, row-major (both kinds; the alignment's entries are 0 and ±1).
+  double c_body_sensor[9];
+} AttMounting;
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -827,6 +844,27 @@ int32_t att_integrator_f32_set_quaternion(struct AttIntegratorF32 *obj, const fl
 
 // Sets the attitude, double precision.
 int32_t att_integrator_f64_set_quaternion(struct AttIntegratorF64 *obj, const double *q_wxyz);
+
+// Parses a mounting: where body x, y, z point in the sensor's axes (`"+Y-X+Z"`: body x =
+// sensor +Y, body y = sensor −X, body z = sensor +Z; any of the 24 names of docs/mounting.md),
+// or `"roll,pitch,yaw"` in degrees (the sensor frame in the body, `C_body_sensor =
+// Rz(ψ)·Ry(θ)·Rx(φ)`; multiples of 90° give the exact alignment). `text` is a NUL-terminated
+// string. Returns `ATT_OK`, `ATT_ERR_NULL`, or `ATT_ERR_MOUNTING` (`*out` unchanged).
+int32_t att_mounting_parse(const char *text, struct AttMounting *out);
+
+// `v_body = C_body_sensor · v_sensor` in double precision (exact for an alignment: each
+// component is ± one input component). `v_sensor` and `v_body` may be the same array.
+// Returns `ATT_OK`, `ATT_ERR_NULL`, or `ATT_ERR_VALUE` (a mounting not made by
+// `att_mounting_parse`: an alignment that is not one of the 24, a non-finite matrix).
+int32_t att_mounting_apply_f64(const struct AttMounting *mounting,
+                               const double *v_sensor,
+                               double *v_body);
+
+// `v_body = C_body_sensor · v_sensor` in single precision (a rotation's matrix rounded to
+// float first); as `att_mounting_apply_f64`.
+int32_t att_mounting_apply_f32(const struct AttMounting *mounting,
+                               const float *v_sensor,
+                               float *v_body);
 
 #ifdef __cplusplus
 }  // extern "C"

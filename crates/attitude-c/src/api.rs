@@ -33,6 +33,9 @@ pub const ATT_ERR_VALUE: i32 = -7;
 /// A kinematics update failed: wrong number of intervals, non-finite data or `dt <= 0`, or the
 /// Euler-angle equation reached its singularity (pitch ±90°); the attitude is unchanged.
 pub const ATT_ERR_UPDATE: i32 = -8;
+/// `att_mounting_parse`: the text is not a mounting (not three signed axes nor `roll,pitch,yaw`,
+/// an axis named twice, a mirror image such as `+X+Y-Z`, or an angle that is not finite).
+pub const ATT_ERR_MOUNTING: i32 = -9;
 
 /// Status bit: the gyro propagated the attitude.
 pub const ATT_STATUS_GYR_USED: i32 = 1 << 0;

@@ -22,11 +22,13 @@
 #![allow(clippy::missing_safety_doc)]
 
 mod api;
+mod mounting;
 mod object;
 mod settings;
 mod state;
 
 pub use api::*;
+pub use mounting::*;
 pub use settings::*;
 
 /// Firmware builds (no `std`) stop in a loop on a panic. The API is written so that no panic can

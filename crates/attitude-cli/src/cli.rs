@@ -129,6 +129,9 @@ pub struct InfoArgs {
     /// Stream selection.
     #[command(flatten)]
     pub log_opts: crate::io::log::LogOptions,
+    /// The mountings `run` would apply (said in the report).
+    #[command(flatten)]
+    pub mounting: crate::io::pipeline::MountingOptions,
 }
 
 /// The navigation frame of output attitudes.
@@ -200,6 +203,9 @@ pub struct RunArgs {
     /// Apply a calibration file (from `attitude calibrate`) to every sample first.
     #[arg(long, value_name = "CALIB.toml")]
     pub calibration: Option<PathBuf>,
+    /// The sensors' mounting in the body (applied after the calibration).
+    #[command(flatten)]
+    pub mounting: crate::io::pipeline::MountingOptions,
 }
 
 const RUN_HELP: &str = "\

@@ -505,6 +505,49 @@ SIGMA_CHECKS(f64, F64, double)
 INTEGRATOR_CHECKS(f32, F32, float, 1e-4)
 INTEGRATOR_CHECKS(f64, F64, double, 1e-4)
 
+/* Mountings: a name and quarter-turn angles give the same exact alignment, applied as signed
+ * copies; other angles a rotation; bad text and NULL are error codes. */
+static void mounting_checks(void) {
+    AttMounting m, a;
+    const double v[3] = {1.5, -2.25, 3.125};
+    double w[3];
+    float vf[3] = {1.5f, -2.25f, 3.125f}, wf[3];
+    CHECK_EQ(att_mounting_parse("+Y-X+Z", &m), ATT_OK);
+    CHECK_EQ(m.aligned, 1);
+    CHECK_EQ(att_mounting_apply_f64(&m, v, w), ATT_OK);
+    CHECK(w[0] == v[1] && w[1] == -v[0] && w[2] == v[2]);
+    CHECK_EQ(att_mounting_apply_f32(&m, vf, wf), ATT_OK);
+    CHECK(wf[0] == vf[1] && wf[1] == -vf[0] && wf[2] == vf[2]);
+    /* in place */
+    copy3(v, w);
+    CHECK_EQ(att_mounting_apply_f64(&m, w, w), ATT_OK);
+    CHECK(w[0] == v[1] && w[1] == -v[0] && w[2] == v[2]);
+    CHECK_EQ(att_mounting_parse("0,0,90", &a), ATT_OK);
+    CHECK_EQ(a.aligned, 1);
+    CHECK_EQ(att_mounting_parse("-Y+X+Z", &m), ATT_OK);
+    CHECK(memcmp(a.axis, m.axis, 3) == 0 && memcmp(a.negative, m.negative, 3) == 0);
+    CHECK_EQ(att_mounting_parse(" 0, 0, 10 ", &a), ATT_OK);
+    CHECK_EQ(a.aligned, 0);
+    CHECK_EQ(att_mounting_apply_f64(&a, v, w), ATT_OK);
+    CHECK(fabs(w[0] - (cos(10 * 3.14159265358979323846 / 180) * v[0] - sin(10 * 3.14159265358979323846 / 180) * v[1])) < 1e-15);
+    CHECK(fabs(w[2] - v[2]) < 1e-15);
+    CHECK_EQ(att_mounting_parse("+X+Y-Z", &m), ATT_ERR_MOUNTING);
+    CHECK_EQ(att_mounting_parse("+X+X+Z", &m), ATT_ERR_MOUNTING);
+    CHECK_EQ(att_mounting_parse("0,0", &m), ATT_ERR_MOUNTING);
+    CHECK_EQ(att_mounting_parse("nan,0,0", &m), ATT_ERR_MOUNTING);
+    CHECK_EQ(att_mounting_parse(NULL, &m), ATT_ERR_NULL);
+    CHECK_EQ(att_mounting_parse("+X+Y+Z", NULL), ATT_ERR_NULL);
+    CHECK_EQ(att_mounting_apply_f64(NULL, v, w), ATT_ERR_NULL);
+    CHECK_EQ(att_mounting_apply_f64(&m, NULL, w), ATT_ERR_NULL);
+    /* a hand-made alignment that is not one of the 24 (a mirror) is refused */
+    CHECK_EQ(att_mounting_parse("+X+Y+Z", &m), ATT_OK);
+    m.negative[2] = 1;
+    CHECK_EQ(att_mounting_apply_f64(&m, v, w), ATT_ERR_VALUE);
+    m.negative[2] = 0;
+    m.axis[2] = 7;
+    CHECK_EQ(att_mounting_apply_f64(&m, v, w), ATT_ERR_VALUE);
+}
+
 int main(int argc, char **argv) {
     if (argc != 3) {
         fprintf(stderr, "usage: %s SAMPLES.txt OUT_DIR\n", argv[0]);
@@ -527,6 +570,7 @@ int main(int argc, char **argv) {
     sigma_f64_checks();
     integrator_f32_checks();
     integrator_f64_checks();
+    mounting_checks();
     robust_f32_run(smp, n, argv[2]);
     robust_f64_run(smp, n, argv[2]);
     mahony_f32_run(smp, n, argv[2]);

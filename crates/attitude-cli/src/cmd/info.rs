@@ -103,12 +103,22 @@ pub fn describe(log: &FlightLog) -> String {
     s
 }
 
+/// The report's line on the mountings `run` would apply with the same options.
+pub fn mounting_line(m: &crate::io::pipeline::Mountings) -> String {
+    if m.is_identity() {
+        "  mounting   none (the log's axes are the body's; --imu-rotation, --mag-rotation)\n".into()
+    } else {
+        format!("  mounting   IMU {}, magnetometer {} (sensor axes to body axes, after any calibration)\n", m.imu, m.mag)
+    }
+}
+
 /// Runs `attitude info`.
 pub fn run(a: &InfoArgs) -> Result<()> {
+    let mountings = a.mounting.mountings()?;
     let log = FlightLog::open(&a.input, &a.log_opts)?;
+    let mut report = describe(&log);
+    report += &mounting_line(&mountings);
     use std::io::Write;
-    std::io::stdout()
-        .lock()
-        .write_all(describe(&log).as_bytes())?;
+    std::io::stdout().lock().write_all(report.as_bytes())?;
     Ok(())
 }

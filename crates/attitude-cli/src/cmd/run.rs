@@ -22,6 +22,9 @@ pub fn run(a: &RunArgs) -> Result<()> {
     // The tuning validated and the calibration read once, before touching the inputs.
     let spec = run_spec(a)?;
     let edge = input_edge(a)?;
+    if !edge.mountings.is_identity() {
+        eprintln!("{}: {}", a.input.display(), edge.mountings.describe());
+    }
     let format = log::detect(&a.input)?;
     if a.input.is_dir() && format == LogFormat::Csv {
         return run_folder(a, &spec, &edge);
@@ -57,13 +60,15 @@ pub fn run_spec(a: &RunArgs) -> Result<RunSpec> {
     RunSpec::offline(filter, offline).map_err(|e| anyhow::anyhow!("--offline is {e}"))
 }
 
-/// The input edge of `a`: the calibration of `--calibration`, read once.
+/// The input edge of `a`: the calibration of `--calibration`, read once, and the mountings of
+/// `--imu-rotation` / `--mag-rotation`.
 pub fn input_edge(a: &RunArgs) -> Result<InputEdge> {
     Ok(InputEdge {
         calibration: match &a.calibration {
             Some(p) => Some(crate::io::calib::Calibration::load(p)?),
             None => None,
         },
+        mountings: a.mounting.mountings()?,
     })
 }
 

@@ -36,7 +36,7 @@ pub mod input;
 pub mod output;
 pub mod runner;
 
-pub use edge::InputEdge;
+pub use edge::{InputEdge, MountingOptions, Mountings};
 pub use input::{Event, ImuEvent, Input, MagEvent, RejectedRow};
 pub use output::{run_row, CsvSink, EstimateRow, RowOutcome, Sink, RUN_HEADER};
 pub use runner::{
