@@ -623,3 +623,105 @@ fn params_validation() {
         "invalid parameter `ki` = -1: must be finite and >= 0"
     );
 }
+
+/// Every filter (Mahony, Madgwick, the bank, Robust) and the smoother take one valid-`dt` rule
+/// (`common::dt_is_valid_up_to`: finite, ≥ 1 µs, ≤ the bound, 1 s by default) and give
+/// `acc_zero` and `mag_zero` one meaning (a specific force below 0.1 m/s², a field within 3° of
+/// the vertical): each bit is set by every filter on the same sample, and by none on a
+/// neighbouring valid one.
+#[test]
+fn one_dt_rule_and_one_meaning_of_the_zero_bits_in_every_filter() {
+    use attitude::filter::common::{dt_is_valid_up_to, ACC_ZERO_M_S2, MAG_MIN_HORIZONTAL};
+    use attitude::filter::multi::{BankSamples, MahonyBank};
+    use attitude::filter::robust::{Robust, RobustParams};
+    use attitude::filter::smoother::{smooth, SmootherParams};
+    /// A one-lane bank behind the filter trait (what this test needs of it).
+    struct Lane(MahonyBank<f64, 1>);
+    impl OrientationFilter<f64> for Lane {
+        fn update(&mut self, s: &ImuSample<f64>) -> Status {
+            let nan = f64::NAN;
+            let v = |v: Option<Vec3<f64>>| v.map(|v| [[v.x], [v.y], [v.z]]);
+            let b = BankSamples {
+                dt_s: [s.dt_s],
+                gyr_rad_s: v(Some(s.gyr_rad_s)).unwrap(),
+                acc_m_s2: v(s.acc_m_s2).unwrap_or([[nan]; 3]),
+                mag: v(s.mag),
+            };
+            let mut st = [Status::empty()];
+            self.0.update(&b, &mut st);
+            st[0]
+        }
+        fn attitude(&self) -> Quat<f64> {
+            self.0.attitude(0).unwrap()
+        }
+        fn set_attitude(&mut self, _: &Quat<f64>) {}
+        fn reset(&mut self) {
+            self.0.reset()
+        }
+    }
+    type Filters = Vec<(&'static str, Box<dyn OrientationFilter<f64>>)>;
+    let filters = || -> Filters {
+        let mut f = both::<f64>();
+        f.push((
+            "robust",
+            Box::new(Robust::new(RobustParams::default()).unwrap()),
+        ));
+        let bank = MahonyBank::<f64, 1>::new(MahonyParams::default()).unwrap();
+        f.push(("bank", Box::new(Lane(bank))));
+        f
+    };
+    let level = sample(&Quat::identity(), Vec3::zeros(), 0.01, true);
+    let dts = [
+        f64::NAN,
+        -0.01,
+        0.0,
+        5e-7,
+        1e-6,
+        0.01,
+        1.0,
+        1.0 + 1e-9,
+        f64::INFINITY,
+    ];
+    for (name, mut f) in filters() {
+        for _ in 0..200 {
+            f.update(&level);
+        }
+        for dt in dts {
+            let st = f.update(&ImuSample { dt_s: dt, ..level });
+            assert_eq!(
+                st.contains(Status::DT_INVALID),
+                !dt_is_valid_up_to(dt, 1.0),
+                "{name}: dt {dt:e}"
+            );
+        }
+        // The zero thresholds, just below and above.
+        for (k, zero) in [(0.99, true), (1.01, false)] {
+            let a = Vec3::new(0.0, 0.0, ACC_ZERO_M_S2 * k);
+            let st = f.update(&ImuSample {
+                acc_m_s2: Some(a),
+                mag: None,
+                ..level
+            });
+            assert_eq!(st.contains(Status::ACC_ZERO), zero, "{name}: |a| = {}", a.z);
+            // A field whose horizontal part is `k·MAG_MIN_HORIZONTAL` of its norm (the body is
+            // level, so body and navigation frames share the vertical).
+            let h = MAG_MIN_HORIZONTAL * k;
+            let m = Vec3::new(0.0, h, -(1.0 - h * h).sqrt()) * 48.0;
+            let st = f.update(&ImuSample {
+                mag: Some(m),
+                ..level
+            });
+            assert_eq!(
+                st.contains(Status::MAG_ZERO),
+                zero,
+                "{name}: horizontal {h}"
+            );
+        }
+    }
+    // The smoother: a sample the online filter rejects for its `dt` is flagged so and carried.
+    let mut log: Vec<ImuSample<f64>> = (0..400).map(|_| level).collect();
+    log[300].dt_s = 5e-7;
+    let e = smooth(&SmootherParams::default(), RobustParams::default(), &log).unwrap();
+    assert!(e.status[300].contains(Status::DT_INVALID));
+    assert_eq!(e.attitude[300], e.attitude[299]);
+}

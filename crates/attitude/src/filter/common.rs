@@ -8,15 +8,15 @@
 //! # Validation rules (Mahony, Madgwick and the bank)
 //!
 //! These are the rules of the complementary filters ([`super::complementary`]) and of
-//! [`super::multi`]. [`Robust`](super::robust::Robust) applies its own, documented in
-//! [`RobustParams`](super::robust::RobustParams): `dt` within `[1 µs, max_dt_s]`, gyro norm
-//! `≤ max_gyr_rad_s` and accelerometer norm `≤ max_acc_m_s2` (else `*_INVALID`), accelerometer
-//! norms below 0.1 m/s² and fields with a horizontal part below sin 3° of their norm count as
-//! zero; the acceleration gate (`ACC_REJECTED`) is the same.
+//! [`super::multi`]. [`Robust`](super::robust::Robust) applies the same `dt` rule with its own
+//! bound ([`dt_is_valid_up_to`] `max_dt_s`), the same zero thresholds ([`ACC_ZERO_M_S2`] of the
+//! specific force, [`MAG_MIN_HORIZONTAL`] of the field in the frame `E'`) and the same
+//! acceleration gate, and adds plausibility bounds ([`RobustParams`](super::robust::RobustParams):
+//! gyro norm `≤ max_gyr_rad_s`, accelerometer norm `≤ max_acc_m_s2`, else `*_INVALID`).
 //!
 //! | input | rejected when | flag | effect |
 //! |---|---|---|---|
-//! | `dt_s` | NaN, ±inf, `≤ 0` or `>` [`DT_MAX_S`] | `DT_INVALID` | whole sample ignored, state untouched |
+//! | `dt_s` | NaN, ±inf, `<` [`MIN_DT_S`] or `>` [`DT_MAX_S`] | `DT_INVALID` | whole sample ignored, state untouched |
 //! | gyro | any component NaN/inf | `GYR_INVALID` | attitude held for this sample |
 //! | acc | any component NaN/inf | `ACC_INVALID` | no tilt correction |
 //! | acc | `‖a‖ <` [`ACC_ZERO_M_S2`] | `ACC_ZERO` | no tilt correction |
@@ -28,32 +28,49 @@ use super::Status;
 use crate::{Quat, Real, Vec3};
 use nalgebra::Quaternion;
 
-/// Largest accepted time step, seconds. A longer gap (a logging pause, a wrapped timestamp) is
-/// not an integration step: the sample is rejected with [`Status::DT_INVALID`].
+/// Largest accepted time step of Mahony, Madgwick and the bank, seconds (Robust's and the
+/// smoother's is `RobustParams::max_dt_s`, default the same). A longer gap (a logging pause, a
+/// wrapped timestamp) is not an integration step: the sample is rejected with
+/// [`Status::DT_INVALID`].
 pub const DT_MAX_S: f64 = 1.0;
 
-/// Accelerometer norms below this (m/s²) count as a zero vector (free fall, a dead sensor).
-pub const ACC_ZERO_M_S2: f64 = 1e-3;
+/// Smallest accepted time step of every filter, seconds (no IMU samples at more than 1 MHz; a
+/// shorter step is a duplicated or mis-stamped row).
+pub const MIN_DT_S: f64 = 1e-6;
+
+/// Accelerometer norms below this (m/s², about 0.01 g) count as zero, in every filter: free
+/// fall or a dead sensor; the direction of so small a vector is the sensor's noise, not gravity.
+pub const ACC_ZERO_M_S2: f64 = 0.1;
 
 /// Magnetometer vectors whose largest component is below this (any unit) count as zero.
 pub const MAG_ZERO: f64 = 1e-30;
 
 /// A magnetometer reading whose horizontal part (in the navigation frame) is below this fraction
-/// of its norm has no usable heading (the field is parallel to gravity, or the sensor is): it is
-/// skipped with [`Status::MAG_ZERO`]. `1e-3` is a dip of 89.94°.
-pub const MAG_MIN_HORIZONTAL: f64 = 1e-3;
+/// of its norm has no usable heading (the field is within 3° of the vertical: near a magnetic
+/// pole, or a disturbance), in every filter: it is skipped with [`Status::MAG_ZERO`]. sin 3°.
+pub const MAG_MIN_HORIZONTAL: f64 = 0.052;
 
-/// `true` when `dt_s` is a usable time step: finite, `> 0` and `≤` [`DT_MAX_S`].
+/// `true` when `dt_s` is a usable time step of Mahony, Madgwick and the bank:
+/// [`dt_is_valid_up_to`] `DT_MAX_S`.
 ///
 /// ```
 /// use attitude::filter::common::dt_is_valid;
 /// assert!(dt_is_valid(0.01_f64));
 /// assert!(!dt_is_valid(0.0_f64) && !dt_is_valid(f64::NAN) && !dt_is_valid(2.0_f64));
+/// assert!(!dt_is_valid(1e-9_f64)); // below MIN_DT_S
 /// ```
 #[inline]
 pub fn dt_is_valid<T: Real>(dt_s: T) -> bool {
+    dt_is_valid_up_to(dt_s, T::lit(DT_MAX_S))
+}
+
+/// The one valid-`dt` rule of every filter and of the smoother: finite, `≥` [`MIN_DT_S`] and
+/// `≤ max_dt_s` (a finite bound: [`DT_MAX_S`], or Robust's `max_dt_s`). Otherwise the sample is
+/// `DT_INVALID`: ignored whole, the state untouched.
+#[inline]
+pub fn dt_is_valid_up_to<T: Real>(dt_s: T, max_dt_s: T) -> bool {
     // NaN fails both comparisons and +inf the second, so no separate finiteness test.
-    dt_s > T::zero() && dt_s <= T::lit(DT_MAX_S)
+    dt_s >= T::lit(MIN_DT_S) && dt_s <= max_dt_s
 }
 
 /// `true` when every component is finite.

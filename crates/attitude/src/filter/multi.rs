@@ -487,7 +487,8 @@ fn lane<T: Real, const MAG: bool>(
 ) -> Lane<T> {
     let zero = T::zero();
     let two = T::lit(2.0);
-    let dt_ok = (dt > zero) & (dt <= T::lit(common::DT_MAX_S));
+    // common::dt_is_valid, lane by lane.
+    let dt_ok = (dt >= T::lit(common::MIN_DT_S)) & (dt <= T::lit(common::DT_MAX_S));
     let gyr_ok = finite3(&g);
 
     // Accelerometer (common::check_acc).

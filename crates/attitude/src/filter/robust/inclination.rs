@@ -26,13 +26,11 @@ use super::coeffs::{butterworth_step, Coefficients};
 use super::gate;
 use super::motion::BlockMode;
 use super::{ramp, sat_inc, vec_ok, Robust, RobustParams, RobustState, TIME_MAX_S};
+use crate::filter::common::ACC_ZERO_M_S2;
 use crate::filter::Status;
 use crate::real::norm;
 use crate::rotation::quat_from_rotvec;
 use crate::{Quat, Real, Vec3};
-
-/// Accelerometer norms below this are "zero", m/s² (about 0.01 g).
-const ACC_ZERO_M_S2: f64 = 0.1;
 
 impl<T: Real> Robust<T> {
     /// [`Self::update_acc`] after its `dt` check. `pre`: `q_E'_I ⊗ q_I_B` of the current state

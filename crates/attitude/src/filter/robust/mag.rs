@@ -27,14 +27,11 @@
 
 use super::coeffs::Coefficients;
 use super::{ramp, sat_inc, vec_ok, wrap_pi, Robust, RobustParams, Vec6, TIME_MAX_S};
+use crate::filter::common::MAG_MIN_HORIZONTAL;
 use crate::filter::Status;
 use crate::real::norm;
 use crate::rotation::quat_from_rotvec;
 use crate::{Real, Vec3};
-
-/// The field is "parallel to gravity" (no usable heading) when its horizontal part is below this
-/// fraction of its norm (sin 3°).
-const MAG_MIN_HORIZONTAL: f64 = 0.052;
 
 /// The magnetometer part of [`RobustState`](super::RobustState): heading initialization and
 /// disturbance detection.

@@ -78,8 +78,6 @@ use crate::{Mat3, ParamError, Quat, Real, Vec3};
 type Vec6<T> = nalgebra::Vector6<T>;
 type Mat6<T> = nalgebra::Matrix6<T>;
 
-/// Smallest accepted time step, s (no IMU samples at more than 1 MHz).
-const MIN_DT_S: f64 = 1e-6;
 /// Saturation of the sample counters (only the start-up uses them).
 const COUNT_MAX: u32 = 1 << 30;
 /// Saturation of the timers, s.
@@ -303,8 +301,9 @@ impl<T: Real> Robust<T> {
         self.state.q_e1_i * self.state.q_i_b
     }
 
+    /// The one `dt` rule ([`common::dt_is_valid_up_to`]) with `max_dt_s`.
     fn dt_ok(&self, dt_s: T) -> bool {
-        dt_s.is_finite_val() && dt_s >= T::lit(MIN_DT_S) && dt_s <= self.params.max_dt_s
+        common::dt_is_valid_up_to(dt_s, self.params.max_dt_s)
     }
 
     /// Propagates the attitude with one gyro sample (rad/s, body frame) held over `dt_s`

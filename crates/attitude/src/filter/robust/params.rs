@@ -200,7 +200,8 @@ pub struct RobustParams<T> {
     /// its jerk, not the gyro, moves the specific force). Default 2 °/s.
     pub acc_gate_drift_rad_s: T,
     /// Largest accepted time step, s; longer (and non-finite, or below 1 µs) are rejected as
-    /// invalid. Default 1 s.
+    /// invalid (`common::dt_is_valid_up_to`, the one `dt` rule; the offline smoother takes the
+    /// same bound). Default 1 s.
     pub max_dt_s: T,
     /// Largest plausible gyro norm, rad/s; larger readings are treated as invalid.
     /// Default 1000 rad/s.

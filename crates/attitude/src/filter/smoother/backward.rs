@@ -70,7 +70,7 @@ pub(super) fn run(
         sample_steps.clear();
         sample_steps.extend(
             (first..=e)
-                .filter(|&j| propagates(samples, j))
+                .filter(|&j| propagates(samples, j, online.max_dt_s))
                 .map(|j| predict(&xf[j - 1], &samples[j], j, online, p)),
         );
         let mut step = None;

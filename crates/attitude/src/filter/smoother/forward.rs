@@ -95,9 +95,20 @@ impl StepInputs {
     }
 
     /// Adds sample `s` (its status `st`) after the propagation to `x`; `mag_delay_s` rotates
-    /// the field back by the magnetometer's latency.
-    fn add(&mut self, s: &ImuSample<f64>, st: Status, x: &Nominal, mag_delay_s: f64) {
-        let dtm = if dt_ok(s.dt_s) { s.dt_s } else { CARRIED_DT_S };
+    /// the field back by the magnetometer's latency; `max_dt_s`: the online filter's `dt` bound.
+    fn add(
+        &mut self,
+        s: &ImuSample<f64>,
+        st: Status,
+        x: &Nominal,
+        mag_delay_s: f64,
+        max_dt_s: f64,
+    ) {
+        let dtm = if dt_ok(s.dt_s, max_dt_s) {
+            s.dt_s
+        } else {
+            CARRIED_DT_S
+        };
         self.dtm_sum += dtm;
         if vec_ok(&s.gyr_rad_s) {
             self.gyr_sum += s.gyr_rad_s;
@@ -181,7 +192,7 @@ pub(super) fn run(
 ) -> Forward {
     let n = samples.len();
     let (status, has_mag) = (&online.status, online.has_mag);
-    let step_end = step_ends(samples, status, p.cov_step_s);
+    let step_end = step_ends(samples, status, p.cov_step_s, online.max_dt_s);
     let n_steps = step_end.len();
     let mut xf: Vec<Nominal> = Vec::with_capacity(n);
     let mut p_prior: Vec<Packed> = Vec::with_capacity(n_steps);
@@ -204,12 +215,12 @@ pub(super) fn run(
     let mut combined: Option<Step> = None;
     let mut inputs = StepInputs::new();
     for (k, s) in samples.iter().enumerate() {
-        if propagates(samples, k) {
+        if propagates(samples, k, online.max_dt_s) {
             let st = predict(&x, s, k, online, p);
             x = st.x;
             Step::chain(&mut combined, &st);
         }
-        inputs.add(s, status[k], &x, mag.delay_s);
+        inputs.add(s, status[k], &x, mag.delay_s, online.max_dt_s);
         if end_at != Some(&k) {
             xf.push(x);
             continue;

@@ -126,7 +126,7 @@ pub fn smooth_log(
 
 /// What the smoother takes from the online filter ([`Robust`] over the log): its status per
 /// sample (rest, usable magnetometer), the first attitude it set, gravity (the mean specific
-/// force at rest) and whether any magnetometer sample was used.
+/// force at rest), whether any magnetometer sample was used, and its `dt` bound.
 struct Online {
     status: Vec<Status>,
     /// The clipped samples (from `status` and the sensors' ranges).
@@ -136,6 +136,8 @@ struct Online {
     /// fewer than [`MIN_REST_SAMPLES`] (a log without rest).
     g: f64,
     has_mag: bool,
+    /// The largest valid `dt`, s (`RobustParams::max_dt_s`: the one `dt` rule).
+    max_dt_s: f64,
 }
 
 /// The rest samples needed to take gravity from the log.
@@ -148,6 +150,7 @@ fn online_pass(
 ) -> Result<Online, crate::ParamError> {
     let gravity_m_s2 = robust.common.gravity_m_s2;
     let limits = robust.common.limits;
+    let max_dt_s = robust.max_dt_s;
     let mut online = Robust::new(robust)?;
     let mut status = Vec::with_capacity(samples.len());
     let mut q_start = None;
@@ -178,6 +181,7 @@ fn online_pass(
         q_start,
         g,
         has_mag,
+        max_dt_s,
     })
 }
 

@@ -51,6 +51,7 @@ use super::kernels::{ATT, BIAS, M3, VEL};
 use super::params::SmootherParams;
 use super::saturation::add_excess_noise;
 use super::Online;
+use crate::filter::common::dt_is_valid_up_to;
 use crate::filter::{ImuSample, Status};
 use crate::rotation::quat_from_rotvec;
 use crate::{Quat, Vec3};
@@ -85,8 +86,10 @@ impl Nominal {
     }
 }
 
-pub(super) fn dt_ok(dt: f64) -> bool {
-    dt.is_finite() && (1e-6..=1.0).contains(&dt)
+/// The one `dt` rule of the filters ([`dt_is_valid_up_to`]) with the online filter's
+/// `max_dt_s`: a sample the online filter rejects as `DT_INVALID` does not propagate here either.
+pub(super) fn dt_ok(dt: f64, max_dt_s: f64) -> bool {
+    dt_is_valid_up_to(dt, max_dt_s)
 }
 
 pub(super) fn vec_ok(v: &Vec3<f64>) -> bool {
@@ -253,31 +256,33 @@ fn coupling(f_n: &Vec3<f64>, dt: f64, heading_observable: bool) -> M3 {
 
 /// Whether sample `k` propagates the state from sample `k − 1`: not the first, nor one with an
 /// invalid `dt` or gyro (those carry the state of the sample before).
-pub(super) fn propagates(samples: &[ImuSample<f64>], k: usize) -> bool {
-    k > 0 && dt_ok(samples[k].dt_s) && vec_ok(&samples[k].gyr_rad_s)
+/// `max_dt_s`: the online filter's bound.
+pub(super) fn propagates(samples: &[ImuSample<f64>], k: usize, max_dt_s: f64) -> bool {
+    k > 0 && dt_ok(samples[k].dt_s, max_dt_s) && vec_ok(&samples[k].gyr_rad_s)
 }
 
 /// The last sample of each covariance step, ascending: a step combines consecutive samples that
 /// propagate and share the rest flag, whose `dt` add up to at most `cov_step_s` (with a
 /// tolerance of 10⁻⁶ of it, so that e.g. four samples of 5 ms make a step of 20 ms); a sample
 /// that does not propagate is a step of its own. A step ends at sample `k` unless `k + 1` can
-/// join it.
+/// join it (`max_dt_s`: the online filter's bound, [`propagates`]).
 pub(super) fn step_ends(
     samples: &[ImuSample<f64>],
     status: &[Status],
     cov_step_s: f64,
+    max_dt_s: f64,
 ) -> Vec<usize> {
     let n = samples.len();
     let rest = |k: usize| status[k].contains(Status::REST);
     let mut ends = Vec::new();
     let mut span = 0.0;
     for k in 0..n {
-        if propagates(samples, k) {
+        if propagates(samples, k, max_dt_s) {
             span += samples[k].dt_s;
         }
         let joins = k + 1 < n
-            && propagates(samples, k)
-            && propagates(samples, k + 1)
+            && propagates(samples, k, max_dt_s)
+            && propagates(samples, k + 1, max_dt_s)
             && rest(k) == rest(k + 1)
             && span + samples[k + 1].dt_s <= cov_step_s * (1.0 + 1e-6);
         if !joins {

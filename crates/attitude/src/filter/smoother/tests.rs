@@ -273,17 +273,20 @@ fn covariance_steps_join_samples_up_to_the_interval_and_break_at_rest_changes_an
     let moving = alloc::vec![Status::empty(); 12];
     // The first sample does not propagate; then four of 5 ms (20 ms, within the rounding
     // tolerance), four more, and what is left at the end.
-    assert_eq!(step_ends(&s, &moving, 0.02), [0, 4, 8, 11]);
-    assert_eq!(step_ends(&s, &moving, 0.0), (0..12).collect::<Vec<_>>());
-    assert_eq!(step_ends(&s, &moving, 0.012), [0, 2, 4, 6, 8, 10, 11]);
+    assert_eq!(step_ends(&s, &moving, 0.02, 1.0), [0, 4, 8, 11]);
+    assert_eq!(
+        step_ends(&s, &moving, 0.0, 1.0),
+        (0..12).collect::<Vec<_>>()
+    );
+    assert_eq!(step_ends(&s, &moving, 0.012, 1.0), [0, 2, 4, 6, 8, 10, 11]);
     // A change of the rest flag ends a step, and so does a sample that does not propagate
     // (an invalid dt or gyro), which is a step of its own.
     let mut rest = moving.clone();
     for st in &mut rest[6..] {
         *st = Status::REST;
     }
-    assert_eq!(step_ends(&s, &rest, 0.02), [0, 4, 5, 9, 11]);
+    assert_eq!(step_ends(&s, &rest, 0.02, 1.0), [0, 4, 5, 9, 11]);
     s[3].dt_s = f64::NAN;
     s[9].gyr_rad_s.y = f64::INFINITY;
-    assert_eq!(step_ends(&s, &moving, 0.02), [0, 2, 3, 7, 8, 9, 11]);
+    assert_eq!(step_ends(&s, &moving, 0.02, 1.0), [0, 2, 3, 7, 8, 9, 11]);
 }
