@@ -38,8 +38,7 @@ pub trait Kind<T: Float>: OrientationFilter<T> + Clone + Send + Sync {
     fn put_state(&mut self, s: Self::State) -> Result<(), String>;
 }
 
-/// `Kind` for a filter whose `set_state` takes the state by value and accepts any (it repairs
-/// non-finite parts itself): Mahony and Madgwick.
+/// `Kind` for Mahony and Madgwick (their `set_state` refuses what the restore policy refuses).
 macro_rules! complementary_kind {
     ($f:ident, $p:ident, $s:ident, $name:literal) => {
         impl<T: Float> Kind<T> for $f<T> {
@@ -56,8 +55,7 @@ macro_rules! complementary_kind {
                 self.state()
             }
             fn put_state(&mut self, s: Self::State) -> Result<(), String> {
-                self.set_state(s);
-                Ok(())
+                self.set_state(s).map_err(|e| e.to_string())
             }
         }
     };
@@ -80,11 +78,7 @@ impl<T: Float> Kind<T> for Robust<T> {
         self.state()
     }
     fn put_state(&mut self, s: Self::State) -> Result<(), String> {
-        if !s.is_finite() {
-            return Err("the state has non-finite values".into());
-        }
-        self.set_state(&s);
-        Ok(())
+        self.set_state(s).map_err(|e| e.to_string())
     }
 }
 
@@ -423,7 +417,10 @@ macro_rules! filter_class {
                 on!(&self.inner, f => state_of(py, f))
             }
 
-            /// Restores a state from `state()` (ValueError when it is not one).
+            /// Restores a state from `state()`. ValueError, the filter unchanged, when it is not
+            /// one, or holds a NaN, an infinity or a quaternion whose norm is off 1 by more than
+            /// 1e-3 (the restore policy of every front end: the core's `attitude::filter` docs,
+            /// "Saving and restoring a state").
             fn set_state(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
                 on!(&mut self.inner, f => set_state_of(f, state))
             }

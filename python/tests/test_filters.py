@@ -130,6 +130,43 @@ def test_state_round_trip_and_pickle(cls):
         g.set_state({"nonsense": 1})
 
 
+def _with_nan(state):
+    """A copy of a state dict whose first float (depth first) is NaN."""
+    s = copy.deepcopy(state)
+
+    def poke(x):
+        items = x.items() if isinstance(x, dict) else enumerate(x)
+        for k, v in items:
+            if isinstance(v, float):
+                x[k] = float("nan")
+                return True
+            if isinstance(v, (dict, list)) and poke(v):
+                return True
+        return False
+
+    assert poke(s)
+    return s
+
+
+@pytest.mark.parametrize("cls", CLASSES)
+def test_set_state_refuses_a_non_finite_state(cls):
+    """The restore policy (the core's attitude::filter docs, "Saving and restoring a state"): a
+    state with a NaN is refused with ValueError and the filter keeps the state it had, in every
+    class (Mahony and Madgwick used to repair it, Robust to refuse it)."""
+    gyr, acc, mag, dt = synthetic(n=300)
+    f = cls()
+    f.update_batch(gyr, acc, mag, dt=dt)
+    good = f.state()
+    g = cls()
+    g.update_batch(gyr[:100], acc[:100], mag[:100], dt=dt)
+    before = g.state()
+    with pytest.raises(ValueError, match="non-finite"):
+        g.set_state(_with_nan(good))
+    assert g.state() == before
+    g.set_state(good)
+    assert g.state() == good
+
+
 @pytest.mark.parametrize("cls", CLASSES)
 def test_reset(cls):
     gyr, acc, mag, dt = synthetic(n=300)

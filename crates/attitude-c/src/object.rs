@@ -148,7 +148,9 @@ unsafe fn opt_vec<T: Real>(p: *const T) -> Option<Vec3<T>> {
 pub(crate) trait CFilter<T: Real>: OrientationFilter<T> {
     type State: SavedState<T>;
     fn get_state(&self) -> Self::State;
-    fn put_state(&mut self, s: Self::State);
+    /// The core's `set_state` (the restore policy: `Err`, the filter unchanged, for a refused
+    /// state).
+    fn put_state(&mut self, s: Self::State) -> Result<(), attitude::StateError>;
 }
 
 impl<T: Real> CFilter<T> for Robust<T> {
@@ -156,8 +158,8 @@ impl<T: Real> CFilter<T> for Robust<T> {
     fn get_state(&self) -> Self::State {
         self.state()
     }
-    fn put_state(&mut self, s: Self::State) {
-        self.set_state(&s)
+    fn put_state(&mut self, s: Self::State) -> Result<(), attitude::StateError> {
+        self.set_state(s)
     }
 }
 
@@ -166,7 +168,7 @@ impl<T: Real> CFilter<T> for Mahony<T> {
     fn get_state(&self) -> Self::State {
         self.state()
     }
-    fn put_state(&mut self, s: Self::State) {
+    fn put_state(&mut self, s: Self::State) -> Result<(), attitude::StateError> {
         self.set_state(s)
     }
 }
@@ -176,7 +178,7 @@ impl<T: Real> CFilter<T> for Madgwick<T> {
     fn get_state(&self) -> Self::State {
         self.state()
     }
-    fn put_state(&mut self, s: Self::State) {
+    fn put_state(&mut self, s: Self::State) -> Result<(), attitude::StateError> {
         self.set_state(s)
     }
 }
@@ -284,6 +286,9 @@ where
 
 /// `*_restore_state`: the object continues exactly as the one that saved `buf` (its settings are
 /// kept: a state is restored into an object initialized with the settings it was saved from).
+/// A buffer that [`state::restore`] refuses (header, length, flags, a non-finite scalar, a
+/// quaternion off unit), or a state the core's restore policy refuses, is `ATT_ERR_STATE` and
+/// leaves the object unchanged.
 pub(crate) unsafe fn restore<S>(obj: *mut S, buf: *const u8, len: usize) -> i32
 where
     S: Storage,
@@ -299,10 +304,10 @@ where
     let bytes = core::slice::from_raw_parts(buf, len);
     let mut s = slot.filter.get_state();
     match state::restore(&mut s, S::KIND, bytes) {
-        Ok(()) => {
-            slot.filter.put_state(s);
-            ATT_OK
-        }
+        Ok(()) => match slot.filter.put_state(s) {
+            Ok(()) => ATT_OK,
+            Err(_) => ATT_ERR_STATE,
+        },
         Err(e) => e,
     }
 }

@@ -49,7 +49,7 @@ pub mod real;
 pub mod rotation;
 pub mod sim;
 
-pub use error::ParamError;
+pub use error::{ParamError, StateError};
 pub use nalgebra;
 pub use real::Real;
 

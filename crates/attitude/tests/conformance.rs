@@ -228,18 +228,32 @@ fn batch_stops_at_the_shortest_slice() {
     assert_eq!(b.0.update_batch(&bs, &mut qb, &mut stb), 3);
 }
 
-/// `Mahony::set_state` sanitizes what it is given: any state, however broken, leaves a filter
-/// whose invariants hold.
+/// `Mahony::set_state` under the restore policy (`attitude::filter`, "Saving and restoring a
+/// state"): any state, however broken, is refused when a number is not finite or the attitude's
+/// norm is off 1 by more than 1e-3 (the filter then unchanged), and otherwise restored into a
+/// filter whose invariants hold.
 #[test]
-fn mahony_set_state_garbage_is_sanitized() {
+fn mahony_set_state_garbage_is_refused_or_restored() {
     proptest!(|(q in prop::array::uniform4(any_f64()), b in vec3(any_f64()), t in any_f64())| {
         let mut f = mahony::<f64>(0);
+        let before = f.state();
         let mut s = f.state();
         s.core.q_nav_body = Quat::new_unchecked(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]));
         s.gyr_bias_rad_s = b;
         s.core.time_since_init_s = t;
-        f.set_state(s);
-        assert_invariants(&f, &s);
+        let norm = q.iter().map(|c| c * c).sum::<f64>().sqrt();
+        let finite = q.iter().chain(b.iter()).chain([&t]).all(|c| c.is_finite());
+        let refused = !finite || (norm - 1.0).abs() > 1e-3;
+        match f.set_state(s) {
+            Ok(()) => {
+                prop_assert!(!refused, "restored: {s:?}");
+                assert_invariants(&f, &s);
+            }
+            Err(_) => {
+                prop_assert!(refused, "refused: {s:?}");
+                prop_assert_eq!(f.state(), before);
+            }
+        }
     });
 }
 

@@ -483,7 +483,7 @@ fn split_and_restore_equals_unsplit_bit_exactly() {
         }
         let saved = a.state();
         let mut b = new_f64(); // a fresh filter, coefficients not cached
-        b.set_state(&saved);
+        b.set_state(saved).unwrap();
         for (k, s) in log.iter().enumerate().skip(split) {
             b.update(s);
             assert_eq!(
@@ -635,10 +635,12 @@ fn set_attitude_splits_heading_from_inclination() {
     assert_eq!(f.state(), before, "a NaN attitude is ignored");
 }
 
-/// `set_state` refuses a state with a NaN (as Mahony's does): the filter restarts from its
-/// initial state instead of carrying the NaN into every later attitude.
+/// The restore policy (`attitude::filter`, "Saving and restoring a state"): `set_state` refuses
+/// a state with a NaN, an infinity or a quaternion that is not a rotation, and the filter keeps
+/// the state it had (it does not carry the NaN into every later attitude, nor restart); a valid
+/// state is kept bit for bit.
 #[test]
-fn set_state_repairs_a_nan_state() {
+fn set_state_refuses_a_non_finite_state() {
     let log = synthetic_log(300);
     let mut f = new_f64();
     for s in &log {
@@ -646,16 +648,36 @@ fn set_state_repairs_a_nan_state() {
     }
     let good = f.state();
     let mut g = new_f64();
-    g.set_state(&good);
+    g.set_state(good).unwrap();
     assert_eq!(g.state(), good, "a valid state is kept bit for bit");
-    let mut bad = good;
-    bad.acc_lp_i.x = f64::NAN;
-    g.set_state(&bad);
-    assert_eq!(g.state(), new_f64().state());
-    for s in &log {
-        g.update(s);
-        assert!(g.attitude().coords.iter().all(|c| c.is_finite()));
+    let mut h = new_f64();
+    for s in &log[..100] {
+        h.update(s);
     }
+    let before = h.state();
+    let mut bad = [good; 5];
+    bad[0].acc_lp_i.x = f64::NAN;
+    bad[1].mag.cand_time_s = f64::INFINITY;
+    bad[2].last_rate_rad_s = f64::NAN;
+    bad[3].q_e1_i = Quat::new_unchecked(bad[3].q_e1_i.into_inner() * 1.01);
+    bad[4].gate.snap_q_e1_i =
+        Quat::new_unchecked(attitude::nalgebra::Quaternion::new(0.0, 0.0, 0.0, 0.0));
+    for (k, b) in bad.iter().enumerate() {
+        assert!(h.set_state(*b).is_err(), "bad state {k} refused");
+        assert_eq!(
+            h.state(),
+            before,
+            "bad state {k}: the filter keeps its state"
+        );
+    }
+    for s in &log[100..] {
+        h.update(s);
+    }
+    assert_eq!(
+        h.state(),
+        f.state(),
+        "the run goes on as if nothing had been offered"
+    );
 }
 
 /// The options every filter has, in Robust: the declination references the heading to true

@@ -571,7 +571,7 @@ fn mahony_state_round_trip() {
         a.update(&sample(&truth, bias, 0.01, true));
     }
     let mut b = mahony::<f64>(MahonyParams::default());
-    b.set_state(a.state());
+    b.set_state(a.state()).unwrap();
     for _ in 0..300 {
         a.update(&sample(&truth, bias, 0.01, true));
         b.update(&sample(&truth, bias, 0.01, true));

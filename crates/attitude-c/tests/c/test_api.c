@@ -238,7 +238,8 @@ static void to_f32(const double *in, float *out) {
             CHECK_EQ(written, STATE_SIZE);                                                                \
             CHECK(memcmp(buf, "ATTS", 4) == 0);                                                           \
             CHECK_EQ(att_##NAME##_##P##_init(&g, &s), ATT_OK);                                            \
-            /* damaged buffers are refused and leave the object as it was */                              \
+            /* damaged buffers are refused and leave the object as it was (the restore policy, */         \
+            /* attitude::filter "Saving and restoring a state": a NaN in a saved state is refused) */    \
             CHECK_EQ(att_##NAME##_##P##_restore_state(&g, NULL, written), ATT_ERR_NULL);                  \
             CHECK_EQ(att_##NAME##_##P##_restore_state(&g, buf, written - 1), ATT_ERR_STATE);              \
             buf[4] ^= 0xff; /* format version */                                                          \

@@ -165,6 +165,31 @@ pub fn restored_unit_quat<T: Real>(q: &Quaternion<T>) -> Option<Quat<T>> {
     try_unit_quat(q)
 }
 
+/// The restore policy's tolerance (the module docs of [`crate::filter`], "Saving and restoring
+/// a state"): a saved quaternion whose norm is off 1 by more than this is not a rotation, and
+/// the state is refused.
+pub const RESTORE_UNIT_TOL: f64 = 1e-3;
+
+/// `q` as saved when its norm is within [`RESTORE_UNIT_TOL`] of 1; `None` (the state is refused)
+/// otherwise, or when a component is not finite.
+///
+/// ```
+/// use attitude::{nalgebra::Quaternion, filter::common::saved_unit_quat};
+/// assert!(saved_unit_quat(&Quaternion::new(1.0005_f64, 0.0, 0.0, 0.0)).is_some());
+/// assert!(saved_unit_quat(&Quaternion::new(0.99_f64, 0.0, 0.0, 0.0)).is_none());
+/// assert!(saved_unit_quat(&Quaternion::new(f64::NAN, 0.0, 0.0, 1.0)).is_none());
+/// ```
+#[inline]
+pub fn saved_unit_quat<T: Real>(q: &Quaternion<T>) -> Option<Quat<T>> {
+    let n = (q.w * q.w + q.i * q.i + q.j * q.j + q.k * q.k).sqrt();
+    // NaN fails the comparison.
+    if (n - T::one()).abs() <= T::lit(RESTORE_UNIT_TOL) {
+        Some(Quat::new_unchecked(*q))
+    } else {
+        None
+    }
+}
+
 /// [`try_unit_quat`] by scaling with the largest component first.
 #[cold]
 fn try_unit_quat_scaled<T: Real>(q: &Quaternion<T>) -> Option<Quat<T>> {

@@ -25,7 +25,7 @@
 
 use super::common::{self, Propagation};
 use super::{CommonParams, ImuSample, Status};
-use crate::{ParamError, Quat, Real, Vec3};
+use crate::{ParamError, Quat, Real, StateError, Vec3};
 
 /// The state the skeleton keeps: the attitude, whether tilt and heading are initialized, and
 /// the time since initialization. [`MadgwickState`](super::MadgwickState) is this type;
@@ -84,6 +84,25 @@ impl<T: Real> ComplementaryState<T> {
             s.last_gyr_rad_s = Vec3::zeros();
         }
         s
+    }
+
+    /// The restore policy ([`crate::filter`], "Saving and restoring a state") for this state:
+    /// refused when a number is not finite or the attitude is not a rotation (norm off 1 by
+    /// more than [`common::RESTORE_UNIT_TOL`]); else [`Self::sanitized`] (an attitude unit to
+    /// rounding kept bit for bit, one off by more renormalized; a negative timer zeroed).
+    pub fn restorable(self) -> Result<Self, StateError> {
+        let q = &self.q_nav_body;
+        let finite = [q.w, q.i, q.j, q.k, self.time_since_init_s, self.recovery_s]
+            .iter()
+            .all(|c| c.is_finite_val())
+            && common::is_finite3(&self.last_gyr_rad_s);
+        if !finite {
+            return Err(StateError::NON_FINITE);
+        }
+        if common::saved_unit_quat(q.as_ref()).is_none() {
+            return Err(StateError::NOT_A_ROTATION);
+        }
+        Ok(self.sanitized())
     }
 
     /// Sets the attitude and marks tilt and heading initialized (no automatic initialization

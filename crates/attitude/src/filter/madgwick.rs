@@ -66,7 +66,7 @@
 use super::common;
 use super::complementary::{Aiding, Complementary, ComplementaryState, Correction};
 use super::{CommonParams, Status};
-use crate::{ParamError, Quat, Real, Vec3};
+use crate::{ParamError, Quat, Real, StateError, Vec3};
 use nalgebra::Quaternion;
 
 /// Tuning of [`Madgwick`]. Check with [`MadgwickParams::validate`] (the constructor does).
@@ -202,10 +202,12 @@ impl<T: Real> Madgwick<T> {
         *self.parts().0
     }
 
-    /// Restores a state ([`ComplementaryState::sanitized`]: a non-finite or zero attitude
-    /// becomes identity and uninitialized).
-    pub fn set_state(&mut self, state: MadgwickState<T>) {
-        self.set_parts(state.sanitized(), ());
+    /// Restores a state from [`Self::state`] under the restore policy ([`crate::filter`],
+    /// "Saving and restoring a state"): refused (`Err`, the filter unchanged) when a number is
+    /// not finite or the attitude is not a rotation ([`ComplementaryState::restorable`]).
+    pub fn set_state(&mut self, state: MadgwickState<T>) -> Result<(), StateError> {
+        self.set_parts(state.restorable()?, ());
+        Ok(())
     }
 }
 

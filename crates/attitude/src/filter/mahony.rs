@@ -67,7 +67,7 @@
 use super::common;
 use super::complementary::{Aiding, Complementary, ComplementaryState, Correction};
 use super::{CommonParams, Status};
-use crate::{ParamError, Real, Vec3};
+use crate::{ParamError, Real, StateError, Vec3};
 
 /// Tuning of [`Mahony`] (independent of the sample rate). All fields are public; check them with
 /// [`MahonyParams::validate`] (the constructor does).
@@ -210,16 +210,18 @@ impl<T: Real> Mahony<T> {
         self.set_parts(s.core, s.gyr_bias_rad_s);
     }
 
-    /// Restores a state from [`Self::state`]. Non-finite parts are replaced so the invariants
-    /// hold ([`ComplementaryState::sanitized`]: a non-finite or zero attitude → identity and
-    /// uninitialized); a non-finite bias → 0; the bias is clamped to the anti-windup box.
-    pub fn set_state(&mut self, state: MahonyState<T>) {
-        let mut s = state;
-        if !common::is_finite3(&s.gyr_bias_rad_s) {
-            s.gyr_bias_rad_s = Vec3::zeros();
+    /// Restores a state from [`Self::state`] under the restore policy ([`crate::filter`],
+    /// "Saving and restoring a state"): refused (`Err`, the filter unchanged) when a number is
+    /// not finite or the attitude is not a rotation ([`ComplementaryState::restorable`]);
+    /// otherwise restored, the bias clamped to the anti-windup box.
+    pub fn set_state(&mut self, state: MahonyState<T>) -> Result<(), StateError> {
+        if !common::is_finite3(&state.gyr_bias_rad_s) {
+            return Err(StateError::NON_FINITE);
         }
-        s.gyr_bias_rad_s = common::clamp_box(&s.gyr_bias_rad_s, self.params().bias_limit_rad_s);
-        self.set_parts(s.core.sanitized(), s.gyr_bias_rad_s);
+        let core = state.core.restorable()?;
+        let b = common::clamp_box(&state.gyr_bias_rad_s, self.params().bias_limit_rad_s);
+        self.set_parts(core, b);
+        Ok(())
     }
 
     /// The estimated gyro bias `b̂` (measured − true rate), body frame, rad/s.

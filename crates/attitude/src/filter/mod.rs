@@ -19,6 +19,27 @@
 //! shared validation, initialization and propagation are in [`common`]. 9D means a
 //! magnetometer is in the sample (and `use_mag` is on); it corrects the heading only,
 //! referenced to magnetic north (ENU y axis) unless a declination is given.
+//!
+//! # Saving and restoring a state
+//!
+//! Every filter's `state()` is a `Copy` value (Mahony's, Madgwick's, Robust's, a bank lane's);
+//! `set_state(state)` restores it, and the run then continues bit for bit as the saved one. One
+//! policy in every front end (Rust `set_state`, C `att_*_restore_state`, Python
+//! `Filter.set_state`), tested in each (`crates/attitude/tests/conformance.rs` and
+//! `filter_robust.rs`, `crates/attitude-c/tests/c/test_api.c`, `python/tests/test_filters.py`):
+//!
+//! - **refused**, the filter keeps the state it had: a state that holds a non-finite number
+//!   (NaN, ±inf), or a quaternion whose norm is off 1 by more than
+//!   [`common::RESTORE_UNIT_TOL`] (10⁻³): a damaged or hand-made state, not one that `state()`
+//!   gave. Rust: `Err(`[`crate::StateError`]`)`; C: `ATT_ERR_STATE`; Python: `ValueError`.
+//! - **restored** otherwise, with the filter's invariants kept: a quaternion within the
+//!   tolerance as saved (Robust's, whose strapdown quaternion drifts from unit norm by rounding
+//!   over a long run) or renormalized when it is off by more than rounding (Mahony's and
+//!   Madgwick's, which normalize at every step); a bias beyond its bound clamped (Mahony's
+//!   anti-windup box, Robust's `bias_clip_rad_s` and scale-factor clip); a negative timer zeroed.
+//!
+//! The C API also refuses a buffer whose header, length or flag bytes are wrong
+//! (`crates/attitude-c/src/state.rs`).
 
 pub mod common;
 pub mod complementary;

@@ -44,7 +44,7 @@ use super::common::{self, Propagation};
 use super::mahony::{Mahony, MahonyParams, MahonyState};
 use super::ComplementaryState;
 use super::{ImuSample, OrientationFilter, Status};
-use crate::{ParamError, Quat, Real, Vec3};
+use crate::{ParamError, Quat, Real, StateError, Vec3};
 use nalgebra::Quaternion;
 
 /// One sample for each of the `N` filters, structure of arrays (index `[axis][lane]`), body
@@ -143,12 +143,13 @@ impl<T: Real, const N: usize> MahonyBank<T, N> {
         })
     }
 
-    /// Restores filter `i`'s state (sanitized as [`Mahony::set_state`] does); ignored past the
-    /// last lane.
-    pub fn set_state(&mut self, i: usize, state: MahonyState<T>) {
+    /// Restores filter `i`'s state under the restore policy, as [`Mahony::set_state`] does
+    /// (`Err` and lane `i` unchanged for a refused state); ignored past the last lane.
+    pub fn set_state(&mut self, i: usize, state: MahonyState<T>) -> Result<(), StateError> {
         let mut f = self.scalar.clone();
-        f.set_state(state);
+        f.set_state(state)?;
         self.put(i, &f.state());
+        Ok(())
     }
 
     /// The attitude `q_nav_body` of filter `i` (`None` past the last lane).

@@ -51,7 +51,7 @@ impl<T: Real> Subject<T> for Mahony<T> {
         self.state()
     }
     fn restore(&mut self, s: &Self::Saved) {
-        self.set_state(*s)
+        self.set_state(*s).expect("a saved state is restored")
     }
     fn invariants(&self) -> Result<(), String> {
         bias_in_box(&self.state(), self.params().bias_limit_rad_s)
@@ -65,7 +65,7 @@ impl<T: Real> Subject<T> for Madgwick<T> {
         self.state()
     }
     fn restore(&mut self, s: &Self::Saved) {
-        self.set_state(*s)
+        self.set_state(*s).expect("a saved state is restored")
     }
     fn invariants(&self) -> Result<(), String> {
         let s = self.state();
@@ -84,7 +84,7 @@ impl<T: Real> Subject<T> for Robust<T> {
         self.state()
     }
     fn restore(&mut self, s: &Self::Saved) {
-        self.set_state(s)
+        self.set_state(*s).expect("a saved state is restored")
     }
     fn invariants(&self) -> Result<(), String> {
         let s = self.state();
@@ -155,9 +155,9 @@ impl<T: Real, const N: usize> OrientationFilter<T> for BankLanes<T, N> {
         // The bank has no `set_attitude`: the scalar filter's, lane by lane.
         let mut f = Mahony::new(*self.0.params()).unwrap();
         for i in 0..N {
-            f.set_state(self.0.state(i).unwrap());
+            f.set_state(self.0.state(i).unwrap()).unwrap();
             f.set_attitude(q_nav_body);
-            self.0.set_state(i, f.state());
+            self.0.set_state(i, f.state()).unwrap();
         }
     }
     fn reset(&mut self) {
@@ -204,7 +204,7 @@ impl<T: Real, const N: usize> Subject<T> for BankLanes<T, N> {
     }
     fn restore(&mut self, s: &Self::Saved) {
         for (i, s) in s.iter().enumerate() {
-            self.0.set_state(i, *s);
+            self.0.set_state(i, *s).expect("a saved state is restored");
         }
     }
     fn lanes(&self) -> Vec<Quat<T>> {

@@ -102,8 +102,11 @@ impl<T: Real> MagState<T> {
             self.cur_dip_rad,
             self.ref_norm,
             self.ref_dip_rad,
+            self.undisturbed_time_s,
+            self.rejection_time_s,
             self.cand_norm,
             self.cand_dip_rad,
+            self.cand_time_s,
         ]
         .iter()
         .all(|c| c.is_finite_val())

@@ -73,7 +73,7 @@ pub use state::{MagState, RobustState};
 use super::common;
 use super::{ImuSample, OrientationFilter, Status};
 use crate::real::normalize_quat;
-use crate::{Mat3, ParamError, Quat, Real, Vec3};
+use crate::{Mat3, ParamError, Quat, Real, StateError, Vec3};
 
 type Vec6<T> = nalgebra::Vector6<T>;
 type Mat6<T> = nalgebra::Matrix6<T>;
@@ -200,32 +200,24 @@ impl<T: Real> Robust<T> {
     }
 
     /// Restores a state from [`Self::state`]: continuing from it reproduces the original run
-    /// bit-exactly (the cached coefficients depend only on `dt` and the parameters). A state
-    /// that breaks the invariants is repaired as [`Mahony::set_state`](super::Mahony::set_state)
-    /// does: a state with any non-finite number, or a zero quaternion, is replaced by the
-    /// initial state (uninitialized; the attitude is then set again by the sensors); a
-    /// quaternion whose squared norm is off 1 by more than 10⁻³ is renormalized (a state from
-    /// [`Self::state`] is kept as it is); the bias is clipped to `±bias_clip_rad_s`.
-    pub fn set_state(&mut self, state: &RobustState<T>) {
-        let mut s = *state;
-        let unit = |q: &Quat<T>| {
-            let n2 = q.as_ref().norm_squared();
-            if (n2 - T::one()).abs() <= T::lit(1e-3) {
-                Some(*q)
-            } else {
-                common::try_unit_quat(q.as_ref())
-            }
-        };
-        let qs = (unit(&s.q_i_b), unit(&s.q_e1_i));
-        match (s.is_finite(), qs) {
-            (true, (Some(q_i_b), Some(q_e1_i))) => {
-                s.q_i_b = q_i_b;
-                s.q_e1_i = q_e1_i;
-                s.bias.clip(&self.params);
-                self.state = s;
-            }
-            _ => self.state = initial_state(&self.params),
+    /// bit-exactly (the cached coefficients depend only on `dt` and the parameters). The
+    /// restore policy of every filter ([`crate::filter`], "Saving and restoring a state"):
+    /// refused (`Err`, the filter unchanged) when any number is not finite or a quaternion's
+    /// norm is off 1 by more than [`common::RESTORE_UNIT_TOL`]; otherwise restored as saved
+    /// (the strapdown quaternion's norm drifts by rounding over a long run and is kept as it
+    /// is), the bias and the scale-factor error clipped to their bounds.
+    pub fn set_state(&mut self, state: RobustState<T>) -> Result<(), StateError> {
+        let mut s = state;
+        if !s.is_finite() {
+            return Err(StateError::NON_FINITE);
         }
+        let rotation = |q: &Quat<T>| common::saved_unit_quat(q.as_ref()).is_some();
+        if !(rotation(&s.q_i_b) && rotation(&s.q_e1_i) && rotation(&s.gate.snap_q_e1_i)) {
+            return Err(StateError::NOT_A_ROTATION);
+        }
+        s.bias.clip(&self.params);
+        self.state = s;
+        Ok(())
     }
 
     /// The gyro bias estimate, rad/s, body frame.
