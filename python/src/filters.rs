@@ -110,9 +110,13 @@ pub fn params_from<P: attitude_io::params::Section>(
     kwargs: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<P> {
     let base: P = match params_file(kwargs)? {
-        Some(f) => f
-            .get::<P>()
-            .map_err(|e| PyValueError::new_err(format!("{class}: {e:#}")))?,
+        Some(f) => {
+            for w in f.deprecated_in::<P>() {
+                warn_deprecated(py, &format!("{class}: {w}"))?;
+            }
+            f.get::<P>()
+                .map_err(|e| PyValueError::new_err(format!("{class}: {e:#}")))?
+        }
         None => P::default(),
     };
     let defaults = pythonize::pythonize(py, &base)?;
@@ -130,11 +134,23 @@ pub fn params_from<P: attitude_io::params::Section>(
                     names.join(", ")
                 )));
             }
+            let name = k.to_string();
+            if let Some((_, note)) = P::DEPRECATED.iter().find(|(n, _)| *n == name) {
+                warn_deprecated(py, &format!("{class}: {name} is deprecated: {note}"))?;
+            }
             defaults.set_item(k, v)?;
         }
     }
     pythonize::depythonize(defaults.as_any())
         .map_err(|e| PyValueError::new_err(format!("{class}: {e}")))
+}
+
+/// A `DeprecationWarning` with `msg` (a parameter the core lists as no longer used,
+/// [`Section::DEPRECATED`](attitude_io::params::Section::DEPRECATED): still accepted).
+fn warn_deprecated(py: Python<'_>, msg: &str) -> PyResult<()> {
+    let msg = std::ffi::CString::new(msg).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let category = py.get_type::<pyo3::exceptions::PyDeprecationWarning>();
+    PyErr::warn(py, category.as_any(), &msg, 2)
 }
 
 /// A filter in `f32` or `f64`.
@@ -293,8 +309,19 @@ fn set_state_of<T: Float, F: Kind<T>>(f: &mut F, state: &Bound<'_, PyAny>) -> Py
         .map_err(|e| PyValueError::new_err(format!("{}.set_state: {e}", F::NAME)))
 }
 
+/// The parameters as a dict, without the deprecated ones (so that `cls(**f.params)` and
+/// unpickling do not warn).
 fn params_dict<'py, T: Float, F: Kind<T>>(py: Python<'py>, f: &F) -> PyResult<Bound<'py, PyAny>> {
-    Ok(pythonize::pythonize(py, &f.params_of())?)
+    use attitude_io::params::Section;
+    let d = pythonize::pythonize(py, &f.params_of())?;
+    if let Ok(dict) = d.downcast::<PyDict>() {
+        for (name, _) in <F::Params as Section>::DEPRECATED {
+            if dict.contains(*name)? {
+                dict.del_item(*name)?;
+            }
+        }
+    }
+    Ok(d)
 }
 
 fn quat_of<'py, T: Float, F: Kind<T>>(py: Python<'py>, f: &F) -> Bound<'py, PyAny> {

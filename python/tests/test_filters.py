@@ -3,6 +3,7 @@ bits, state round trip and pickling, float32, parameters."""
 
 import copy
 import pickle
+import warnings
 
 import numpy as np
 import pytest
@@ -110,6 +111,35 @@ def test_parameters():
     a = attitude.Mahony().update_batch(gyr, acc, mag, dt=dt)[0]
     b = attitude.Mahony(kp=0.5).update_batch(gyr, acc, mag, dt=dt)[0]
     assert not np.array_equal(a, b)
+
+
+def test_deprecated_keyword_warns_and_is_accepted():
+    """acc_gate_ref_tau_s does nothing (RobustParams::DEPRECATED): accepted with a
+    DeprecationWarning, and the filter is the default one."""
+    gyr, acc, mag, dt = synthetic(n=300)
+    with pytest.warns(DeprecationWarning, match="acc_gate_ref_tau_s"):
+        f = attitude.Robust(acc_gate_ref_tau_s=5.0)
+    a = f.update_batch(gyr, acc, mag, dt=dt)[0]
+    b = attitude.Robust().update_batch(gyr, acc, mag, dt=dt)[0]
+    assert np.array_equal(a, b)
+    # .params leaves it out, so rebuilding from it and unpickling do not warn.
+    assert "acc_gate_ref_tau_s" not in f.params
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        attitude.Robust(**f.params)
+        pickle.loads(pickle.dumps(f))
+
+
+def test_deprecated_key_in_a_params_file_warns(tmp_path):
+    """The same in params_file= (the file `attitude run --params` reads, which warns on stderr)."""
+    gyr, acc, mag, dt = synthetic(n=300)
+    path = tmp_path / "old.toml"
+    path.write_text("[robust]\nacc_gate_ref_tau_s = 5.0\n")
+    with pytest.warns(DeprecationWarning, match=r"\[robust\] acc_gate_ref_tau_s is deprecated"):
+        f = attitude.Robust(params_file=str(path))
+    a = f.update_batch(gyr, acc, mag, dt=dt)[0]
+    b = attitude.Robust().update_batch(gyr, acc, mag, dt=dt)[0]
+    assert np.array_equal(a, b)
 
 
 @pytest.mark.parametrize("cls", CLASSES)

@@ -100,10 +100,10 @@ pub struct Tuning {
     /// [default: 0].
     #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub mag_delay_s: Option<f64>,
-    /// Robust: the accelerometer gate (sustained linear acceleration that the gyro does not
-    /// confirm is rejected, see docs/robustness.md) is on by default; this flag is accepted so
-    /// that older command lines still run [default: on].
-    #[arg(long, help_heading = "Filter tuning", conflicts_with = "no_acc_gate")]
+    /// Deprecated, hidden from the help: the accelerometer gate is on by default, so this flag
+    /// only overrides `acc_gate = false` in a `--params` file. Accepted so that older command
+    /// lines still run, with a warning on stderr ([`Tuning::deprecations`]).
+    #[arg(long, hide = true, conflicts_with = "no_acc_gate")]
     pub acc_gate: bool,
     /// Robust: turn the accelerometer gate off (every specific-force sample goes into the
     /// inclination low-pass, as in VQF).
@@ -170,6 +170,32 @@ impl Tuning {
     /// defaults (the defaults without a file).
     pub fn base<P: crate::io::params::Section>(&self) -> Result<P> {
         crate::io::params::load_or_default(self.params.as_deref())
+    }
+
+    /// A warning for each deprecated option given: `--acc-gate` and the deprecated keys of the
+    /// `--params` file ([`ParamsFile::deprecations`](crate::io::params::ParamsFile::deprecations)).
+    /// Both still work as before; a command prints these once ([`Tuning::warn_deprecations`]).
+    pub fn deprecations(&self) -> Result<Vec<String>> {
+        let mut w = Vec::new();
+        if self.acc_gate {
+            w.push(
+                "--acc-gate is deprecated: the accelerometer gate is on by default \
+                 (--no-acc-gate turns it off); the flag is accepted so that old command lines run"
+                    .to_string(),
+            );
+        }
+        if let Some(f) = &self.params {
+            w.extend(crate::io::params::ParamsFile::load(f)?.deprecations());
+        }
+        Ok(w)
+    }
+
+    /// Prints [`Tuning::deprecations`] on stderr, one `warning:` line each.
+    pub fn warn_deprecations(&self) -> Result<()> {
+        for w in self.deprecations()? {
+            eprintln!("warning: {w}");
+        }
+        Ok(())
     }
 
     /// Refuses the options that belong to another filter than `name` (each filter-specific
@@ -331,11 +357,21 @@ mod tests {
     }
 
     /// The accelerometer gate is on by default; `--no-acc-gate` turns it off, `--acc-gate`
-    /// (the default since the drift envelope) is still accepted, the two together are refused,
-    /// and both belong to robust.
+    /// (the default since the drift envelope) is still accepted with a deprecation warning, the
+    /// two together are refused, and both belong to robust.
     #[test]
     fn acc_gate_flags() {
         assert!(robust_params::<f64>(&tuning(&[])).unwrap().acc_gate);
+        assert!(tuning(&[]).deprecations().unwrap().is_empty());
+        assert!(tuning(&["--no-acc-gate"])
+            .deprecations()
+            .unwrap()
+            .is_empty());
+        let w = tuning(&["--acc-gate"]).deprecations().unwrap();
+        assert!(
+            w.len() == 1 && w[0].contains("--acc-gate is deprecated"),
+            "{w:?}"
+        );
         assert!(
             robust_params::<f64>(&tuning(&["--acc-gate"]))
                 .unwrap()

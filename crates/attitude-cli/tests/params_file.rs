@@ -112,6 +112,38 @@ fn file_sections_equal_the_flags_and_flags_win() {
     ]);
 }
 
+/// The deprecated no-ops still run, with a warning on stderr and the estimate unchanged bit for
+/// bit: `acc_gate_ref_tau_s` in a `--params` file (`RobustParams::DEPRECATED`) and `--acc-gate`.
+#[test]
+fn deprecated_options_warn_and_change_nothing() {
+    let d = tempfile::tempdir().unwrap();
+    let log = coning(d.path());
+    let plain_out = p(d.path(), "plain.csv");
+    let o = run_ok(&["run", &log, "-o", &plain_out]);
+    assert!(!stderr(&o).contains("deprecated"), "{}", stderr(&o));
+    let plain = std::fs::read_to_string(&plain_out).unwrap();
+    let file = p(d.path(), "old.toml");
+    std::fs::write(&file, "[robust]\nacc_gate_ref_tau_s = 5.0\n").unwrap();
+    for (name, args) in [
+        ("file", vec!["--params", file.as_str()]),
+        ("flag", vec!["--acc-gate"]),
+    ] {
+        let out = p(d.path(), &format!("{name}.csv"));
+        let mut a = vec!["run", log.as_str()];
+        a.extend_from_slice(&args);
+        a.extend_from_slice(&["-o", &out]);
+        let o = run_ok(&a);
+        let e = stderr(&o);
+        let what = if name == "file" {
+            "[robust] acc_gate_ref_tau_s is deprecated"
+        } else {
+            "--acc-gate is deprecated"
+        };
+        assert!(e.contains("warning: ") && e.contains(what), "{name}: {e}");
+        assert!(std::fs::read_to_string(&out).unwrap() == plain, "{name}");
+    }
+}
+
 /// What `attitude noise -o` writes is a parameter file: run reads its [robust] section (on the
 /// static log itself, the implied bias_sigma_rest_rad_s changes the rest bias estimate) and
 /// skips its [gyr] and [acc] figures.

@@ -55,10 +55,14 @@ impl<T: Real + Serialize + DeserializeOwned> FileReal for T {}
 pub trait Section: Default + Serialize + DeserializeOwned {
     /// The section's name.
     const NAME: &'static str;
+    /// Its fields that no longer do anything, each with a note: accepted, ignored, and warned
+    /// about by the front ends ([`ParamsFile::deprecations`], Python's `DeprecationWarning`).
+    const DEPRECATED: &'static [(&'static str, &'static str)] = &[];
 }
 
 impl<T: FileReal> Section for RobustParams<T> {
     const NAME: &'static str = "robust";
+    const DEPRECATED: &'static [(&'static str, &'static str)] = RobustParams::<T>::DEPRECATED;
 }
 impl<T: FileReal> Section for MahonyParams<T> {
     const NAME: &'static str = "mahony";
@@ -181,6 +185,31 @@ impl ParamsFile {
             Some(toml::Value::Table(t)) => t.keys().cloned().collect(),
             _ => Vec::new(),
         }
+    }
+
+    /// A warning for each deprecated key ([`Section::DEPRECATED`]) the file sets in `P`'s
+    /// section: "FILE: [robust] acc_gate_ref_tau_s is deprecated: NOTE".
+    pub fn deprecated_in<P: Section>(&self) -> Vec<String> {
+        self.keys::<P>()
+            .iter()
+            .filter_map(|k| P::DEPRECATED.iter().find(|(name, _)| name == k))
+            .map(|(name, note)| {
+                format!(
+                    "{}: [{}] {name} is deprecated: {note}",
+                    self.path.display(),
+                    P::NAME
+                )
+            })
+            .collect()
+    }
+
+    /// [`ParamsFile::deprecated_in`] over every filter section.
+    pub fn deprecations(&self) -> Vec<String> {
+        let mut w = self.deprecated_in::<RobustParams<f64>>();
+        w.extend(self.deprecated_in::<MahonyParams<f64>>());
+        w.extend(self.deprecated_in::<MadgwickParams<f64>>());
+        w.extend(self.deprecated_in::<SmootherParams>());
+        w
     }
 
     /// `P`'s Rust defaults with the file's section on top (the defaults when it has none).

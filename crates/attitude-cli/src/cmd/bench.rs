@@ -82,6 +82,11 @@ fn time<T: registry::FileReal + 'static>(
 
 /// Runs `attitude bench`.
 pub fn run(a: &BenchArgs) -> Result<()> {
+    let tuning = Tuning {
+        params: a.params.clone(),
+        ..Tuning::default()
+    };
+    tuning.warn_deprecations()?;
     let samples = load(a)?;
     let names: Vec<FilterName> = match a.filter {
         Some(f) => vec![f],

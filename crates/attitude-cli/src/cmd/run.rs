@@ -20,6 +20,7 @@ pub use crate::io::pipeline::RUN_HEADER;
 /// Runs `attitude run`.
 pub fn run(a: &RunArgs) -> Result<()> {
     // The tuning validated and the calibration read once, before touching the inputs.
+    a.tuning.warn_deprecations()?;
     let spec = run_spec(a)?;
     let edge = input_edge(a)?;
     if !edge.mountings.is_identity() {

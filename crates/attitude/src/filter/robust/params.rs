@@ -150,9 +150,15 @@ pub struct RobustParams<T> {
     /// frame) that the accelerometer gate compares with the inclination low-pass, s.
     /// Default 0.2 s.
     pub acc_gate_tau_s: T,
-    /// Not used any more (kept so that existing configurations still load): the gate used to
-    /// compare with a reference mean of all samples of this delay, s; it now compares with the
-    /// inclination low-pass's own output and rewinds it. Default 20 s.
+    /// Not used (deprecated, kept so that existing configurations, Python keywords and saved
+    /// parameter sets still load; `attitude run --params` and Python warn when it is given):
+    /// the gate used to compare with a reference mean of all samples of this delay, s; it now
+    /// compares with the inclination low-pass's own output and rewinds it. Any value is
+    /// accepted. Default 20 s.
+    #[deprecated(
+        note = "not used: the accelerometer gate compares with the inclination low-pass \
+                         (RobustParams::DEPRECATED)"
+    )]
     pub acc_gate_ref_tau_s: T,
     /// Accelerometer gate: largest angle between the short-term mean and the low-passed
     /// specific force, rad. In the gyro-propagated frame a true tilt error changes both alike;
@@ -224,6 +230,8 @@ pub struct RobustParams<T> {
     pub common: CommonParams<T>,
 }
 
+// The deprecated field is still set to its old default (its only use).
+#[allow(deprecated)]
 impl<T: Real> Default for RobustParams<T> {
     fn default() -> Self {
         let deg = core::f64::consts::PI / 180.0;
@@ -284,6 +292,15 @@ impl<T: Real> Default for RobustParams<T> {
 }
 
 impl<T: Real> RobustParams<T> {
+    /// The parameters that no longer do anything, with what to know about each: accepted
+    /// and ignored (Rust: `#[deprecated]`; a `--params` file that sets one: a warning on
+    /// stderr; Python: a `DeprecationWarning` when one is given as a keyword or in
+    /// `params_file=`, and left out of `.params`).
+    pub const DEPRECATED: &'static [(&'static str, &'static str)] = &[(
+        "acc_gate_ref_tau_s",
+        "not used: the accelerometer gate compares with the inclination low-pass (since the gate's rewind); the value is ignored",
+    )];
+
     /// Checks the common block ([`CommonParams::validate`]), then that every time constant,
     /// threshold and noise level is finite and positive, that `mag_delay_s` is finite with
     /// `|mag_delay_s| ≤ 1 s` (negative delays, a lead, are allowed), and that the priors
@@ -336,7 +353,6 @@ impl<T: Real> RobustParams<T> {
             (self.acc_gate_tau_s, "acc_gate_tau_s"),
             (self.acc_gate_angle_rad, "acc_gate_angle_rad"),
             (self.acc_gate_scale_factor, "acc_gate_scale_factor"),
-            (self.acc_gate_ref_tau_s, "acc_gate_ref_tau_s"),
             (self.acc_gate_lever_arm_m, "acc_gate_lever_arm_m"),
             (self.acc_gate_norm, "acc_gate_norm"),
             (self.acc_gate_min_time_s, "acc_gate_min_time_s"),
