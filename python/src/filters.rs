@@ -501,6 +501,66 @@ macro_rules! filter_class {
     };
 }
 
+/// What the docstrings say of the common keywords (their defaults are appended from Rust).
+macro_rules! common_keywords {
+    () => {
+        concat!(
+            "propagation is \"rk1\" | \"rk2\" | \"rk4\" | \"exp\"; acc_rejection_m_s2 and the full\n",
+            "scales (gyr_full_scale_rad_s, acc_full_scale_m_s2, mag_full_scale) are None when off.\n",
+        )
+    };
+}
+
+/// The class docstring with its defaults: `intro` (the static text), then every keyword with
+/// its Rust default as `.params` gives it (deprecated ones left out), so that the defaults are
+/// written once, in Rust. Set on the classes at import ([`set_docs`]).
+fn doc_with_defaults<P: attitude_io::params::Section>(
+    py: Python<'_>,
+    intro: &str,
+) -> PyResult<String> {
+    let d = pythonize::pythonize(py, &P::default())?;
+    let d = d.downcast_into::<PyDict>()?;
+    let mut items = Vec::new();
+    for (k, v) in d.iter() {
+        let k = k.to_string();
+        if P::DEPRECATED.iter().any(|(n, _)| *n == k) {
+            continue;
+        }
+        items.push(format!("{k}={}", v.repr()?));
+    }
+    let mut out = format!(
+        "{}\n\nDefaults (from the Rust defaults):\n",
+        intro.trim_end()
+    );
+    let mut line = String::new();
+    for it in items {
+        if !line.is_empty() && line.len() + it.len() + 2 > 88 {
+            out.push_str(line.trim_end());
+            out.push('\n');
+            line.clear();
+        }
+        line.push_str(&it);
+        line.push_str(", ");
+    }
+    out.push_str(line.trim_end_matches([',', ' ']));
+    out.push('\n');
+    Ok(out)
+}
+
+/// Appends the defaults of `P` to the docstring of the class `name` of `m`.
+fn set_doc<P: attitude_io::params::Section>(m: &Bound<'_, PyModule>, name: &str) -> PyResult<()> {
+    let cls = m.getattr(name)?;
+    let intro: String = cls.getattr("__doc__")?.extract()?;
+    cls.setattr("__doc__", doc_with_defaults::<P>(m.py(), &intro)?)
+}
+
+/// Appends the defaults to the docstrings of `Mahony`, `Madgwick` and `Robust` in `m`.
+pub fn set_docs(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    set_doc::<MahonyParams<f64>>(m, "Mahony")?;
+    set_doc::<MadgwickParams<f64>>(m, "Madgwick")?;
+    set_doc::<RobustParams<f64>>(m, "Robust")
+}
+
 filter_class!(
     PyMahony,
     "Mahony",
@@ -508,14 +568,10 @@ filter_class!(
     concat!(
         "Mahony's PI complementary filter (Mahony, Hamel & Pflimlin, IEEE TAC 53(5), 2008), the\n",
         "tutorial's: attitude q_nav_body (ENU) from gyro, accelerometer and optional magnetometer.\n\n",
-        "Keywords (the Rust names and units of attitude::filter::MahonyParams): kp (1/s, default\n",
-        "2.0), ki (1/s², 0.1), mag_weight (1.0), bias_limit_rad_s (0.1745), init_kp (1/s, 10.0).\n",
-        "Common keywords (attitude::filter::CommonParams, shared by every filter): use_mag (True),\n",
-        "declination_rad (0.0), gravity_m_s2 (9.81), acc_rejection_m_s2 (None: off),\n",
-        "init_period_s (s, 0.0), propagation (\"rk1\" | \"rk2\" | \"rk4\" | \"exp\", default \"exp\"),\n",
-        "gyr_full_scale_rad_s (34.9 = 2000 °/s), acc_full_scale_m_s2 (156.9 = 16 g), mag_full_scale (None).\n",
-
-        "`attitude.Mahony().params` lists every parameter with its value.\n",
+        "Keywords: the fields of attitude::filter::MahonyParams (kp, 1/s; ki, 1/s²; mag_weight;\n",
+        "bias_limit_rad_s; init_kp, 1/s) and of CommonParams, shared by every filter.\n",
+        common_keywords!(),
+        "`attitude.Mahony().params` lists every parameter with its value; the defaults follow.\n",
         "dtype: float64 (default) or float32: the precision of the state and the outputs."
     ),
     {}
@@ -527,14 +583,10 @@ filter_class!(
     concat!(
         "Madgwick's gradient-descent filter (Madgwick, Harrison & Vaidyanathan, ICORR 2011),\n",
         "heading-only magnetometer gradient: attitude q_nav_body (ENU).\n\n",
-        "Keywords (the Rust names and units of attitude::filter::MadgwickParams): beta_rad_s\n",
-        "(rad/s, default 0.1), init_beta_rad_s (rad/s, 2.5).\n",
-        "Common keywords (attitude::filter::CommonParams, shared by every filter): use_mag (True),\n",
-        "declination_rad (0.0), gravity_m_s2 (9.81), acc_rejection_m_s2 (None: off),\n",
-        "init_period_s (s, 0.0), propagation (\"rk1\" | \"rk2\" | \"rk4\" | \"exp\", default \"exp\"),\n",
-        "gyr_full_scale_rad_s (34.9 = 2000 °/s), acc_full_scale_m_s2 (156.9 = 16 g), mag_full_scale (None).\n",
-
-        "`attitude.Madgwick().params` lists every parameter with its value.\n",
+        "Keywords: the fields of attitude::filter::MadgwickParams (beta_rad_s, init_beta_rad_s)\n",
+        "and of CommonParams, shared by every filter.\n",
+        common_keywords!(),
+        "`attitude.Madgwick().params` lists every parameter with its value; the defaults follow.\n",
         "dtype: float64 (default) or float32: the precision of the state and the outputs."
     ),
     {}
@@ -547,16 +599,11 @@ filter_class!(
         "The project's filter (the CLI's default): gyro-bias Kalman filter with rest detection,\n",
         "accelerometer low-pass in an almost-inertial frame, heading-only magnetometer correction\n",
         "with disturbance rejection (docs/robust_filter.md). Attitude q_nav_body (ENU).\n\n",
-        "Keywords (the Rust names and units of attitude::filter::robust::RobustParams), e.g.\n",
-        "tau_acc_s (s, default 3.0), tau_mag_s (s, 9.0), mag_delay_s (s, 0.0: the prior of the online\n",
-        "latency estimate), mag_delay_sigma_s (s, 0.01; 0 keeps mag_delay_s fixed),\n",
-        "bias_sigma_init_rad_s, rest_th_gyr_rad_s, mag_dist_rejection (True), max_dt_s (s, 1.0).\n",
-        "Common keywords (attitude::filter::CommonParams, shared by every filter): use_mag (True),\n",
-        "declination_rad (0.0), gravity_m_s2 (9.81), acc_rejection_m_s2 (None: off),\n",
-        "init_period_s (s, 0.0), propagation (\"rk1\" | \"rk2\" | \"rk4\" | \"exp\", default \"exp\"),\n",
-        "gyr_full_scale_rad_s (34.9 = 2000 °/s), acc_full_scale_m_s2 (156.9 = 16 g), mag_full_scale (None).\n",
-
-        "`attitude.Robust().params` lists every parameter with its value.\n",
+        "Keywords: the fields of attitude::filter::robust::RobustParams (units in the names;\n",
+        "mag_delay_s is the prior of the online latency estimate, mag_delay_sigma_s = 0 keeps it\n",
+        "fixed) and of CommonParams, shared by every filter.\n",
+        common_keywords!(),
+        "`attitude.Robust().params` lists every parameter with its value; the defaults follow.\n",
         "dtype: float64 (default) or float32: the precision of the state and the outputs."
     ),
     {

@@ -57,6 +57,7 @@ fn _attitude(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<filters::PyMahony>()?;
     m.add_class::<filters::PyMadgwick>()?;
     m.add_class::<filters::PyRobust>()?;
+    filters::set_docs(m)?;
     m.add_class::<filters::PySamples>()?;
     m.add_function(wrap_pyfunction!(filters::_prepare_samples, m)?)?;
     m.add_function(wrap_pyfunction!(filters::_rust_update_batch, m)?)?;

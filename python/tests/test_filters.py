@@ -341,3 +341,14 @@ def test_robust_offline_sigma():
     # 6D offline: the heading σ grows with time without a magnetometer.
     _, _, _, h6 = attitude.robust_offline(gyr, acc, None, dt=dt, return_sigma=True)
     assert h6[-1] > h6[len(h6) // 10]
+
+
+@pytest.mark.parametrize("cls", CLASSES)
+def test_docstring_shows_the_rust_defaults(cls):
+    """The docstring's defaults are appended at import from the Rust defaults (the values
+    .params gives), every keyword once; the deprecated ones are left out."""
+    doc = cls.__doc__
+    assert "Defaults (from the Rust defaults):" in doc
+    for k, v in cls().params.items():
+        assert f"{k}={v!r}" in doc, (k, v)
+    assert "acc_gate_ref_tau_s" not in doc

@@ -69,7 +69,8 @@
 // Status bit: the magnetometer corrected the heading.
 #define ATT_STATUS_MAG_USED (1 << 2)
 
-// Status bit: gyro NaN/infinite, attitude held for this sample.
+// Status bit: gyro NaN/infinite, not used for this sample: the robust filter extrapolates the
+// last valid rate, Mahony and Madgwick hold the attitude.
 #define ATT_STATUS_GYR_INVALID (1 << 3)
 
 // Status bit: accelerometer NaN/infinite, skipped.
@@ -78,7 +79,9 @@
 // Status bit: accelerometer (near) zero, skipped.
 #define ATT_STATUS_ACC_ZERO (1 << 5)
 
-// Status bit: accelerometer norm too far from gravity, rejected.
+// Status bit: accelerometer rejected as linear acceleration: its norm too far from gravity
+// (`acc_rejection_m_s2`, off by default), or, in the robust filter, the accelerometer gate
+// (sustained linear acceleration the gyro does not confirm; `acc_gate`, on by default).
 #define ATT_STATUS_ACC_REJECTED (1 << 6)
 
 // Status bit: magnetometer NaN/infinite, skipped.
@@ -90,22 +93,26 @@
 // Status bit: magnetometer judged disturbed, rejected.
 #define ATT_STATUS_MAG_REJECTED (1 << 9)
 
-// Status bit: `dt` NaN, <= 0 or too large; the whole sample rejected, state unchanged.
+// Status bit: `dt` NaN, below 1 µs or above the largest step (1 s; the robust filter's
+// `max_dt_s`): the whole sample rejected, state unchanged.
 #define ATT_STATUS_DT_INVALID (1 << 10)
 
 // Status bit: this sample initialized the attitude.
 #define ATT_STATUS_INITIALIZED (1 << 11)
 
-// Status bit: rest detected.
+// Status bit: rest detected (gyro and accelerometer steady; the robust filter learns the gyro
+// bias then). Set by the robust filter only.
 #define ATT_STATUS_REST (1 << 12)
 
-// Status bit: gyro reading at or beyond its full scale.
+// Status bit: gyro reading at or beyond its full scale: the rate is unknown, the last valid
+// rate is extrapolated and a recovery starts (`ATT_STATUS_RECOVERING`).
 #define ATT_STATUS_GYR_SATURATED (1 << 13)
 
-// Status bit: accelerometer (or magnetometer) reading at or beyond its full scale.
+// Status bit: accelerometer (or magnetometer) reading at or beyond its full scale: not used.
 #define ATT_STATUS_ACC_SATURATED (1 << 14)
 
-// Status bit: recovering from an event that made the attitude uncertain (raised gains).
+// Status bit: recovering from an event that made the attitude uncertain (a clipped gyro, a
+// data gap): the accelerometer and magnetometer correct with raised gains.
 #define ATT_STATUS_RECOVERING (1 << 15)
 
 // Alignment of every object type, bytes (they are arrays of `uint64_t`).

@@ -43,13 +43,16 @@ pub const ATT_STATUS_GYR_USED: i32 = 1 << 0;
 pub const ATT_STATUS_ACC_USED: i32 = 1 << 1;
 /// Status bit: the magnetometer corrected the heading.
 pub const ATT_STATUS_MAG_USED: i32 = 1 << 2;
-/// Status bit: gyro NaN/infinite, attitude held for this sample.
+/// Status bit: gyro NaN/infinite, not used for this sample: the robust filter extrapolates the
+/// last valid rate, Mahony and Madgwick hold the attitude.
 pub const ATT_STATUS_GYR_INVALID: i32 = 1 << 3;
 /// Status bit: accelerometer NaN/infinite, skipped.
 pub const ATT_STATUS_ACC_INVALID: i32 = 1 << 4;
 /// Status bit: accelerometer (near) zero, skipped.
 pub const ATT_STATUS_ACC_ZERO: i32 = 1 << 5;
-/// Status bit: accelerometer norm too far from gravity, rejected.
+/// Status bit: accelerometer rejected as linear acceleration: its norm too far from gravity
+/// (`acc_rejection_m_s2`, off by default), or, in the robust filter, the accelerometer gate
+/// (sustained linear acceleration the gyro does not confirm; `acc_gate`, on by default).
 pub const ATT_STATUS_ACC_REJECTED: i32 = 1 << 6;
 /// Status bit: magnetometer NaN/infinite, skipped.
 pub const ATT_STATUS_MAG_INVALID: i32 = 1 << 7;
@@ -57,17 +60,21 @@ pub const ATT_STATUS_MAG_INVALID: i32 = 1 << 7;
 pub const ATT_STATUS_MAG_ZERO: i32 = 1 << 8;
 /// Status bit: magnetometer judged disturbed, rejected.
 pub const ATT_STATUS_MAG_REJECTED: i32 = 1 << 9;
-/// Status bit: `dt` NaN, <= 0 or too large; the whole sample rejected, state unchanged.
+/// Status bit: `dt` NaN, below 1 µs or above the largest step (1 s; the robust filter's
+/// `max_dt_s`): the whole sample rejected, state unchanged.
 pub const ATT_STATUS_DT_INVALID: i32 = 1 << 10;
 /// Status bit: this sample initialized the attitude.
 pub const ATT_STATUS_INITIALIZED: i32 = 1 << 11;
-/// Status bit: rest detected.
+/// Status bit: rest detected (gyro and accelerometer steady; the robust filter learns the gyro
+/// bias then). Set by the robust filter only.
 pub const ATT_STATUS_REST: i32 = 1 << 12;
-/// Status bit: gyro reading at or beyond its full scale.
+/// Status bit: gyro reading at or beyond its full scale: the rate is unknown, the last valid
+/// rate is extrapolated and a recovery starts (`ATT_STATUS_RECOVERING`).
 pub const ATT_STATUS_GYR_SATURATED: i32 = 1 << 13;
-/// Status bit: accelerometer (or magnetometer) reading at or beyond its full scale.
+/// Status bit: accelerometer (or magnetometer) reading at or beyond its full scale: not used.
 pub const ATT_STATUS_ACC_SATURATED: i32 = 1 << 14;
-/// Status bit: recovering from an event that made the attitude uncertain (raised gains).
+/// Status bit: recovering from an event that made the attitude uncertain (a clipped gyro, a
+/// data gap): the accelerometer and magnetometer correct with raised gains.
 pub const ATT_STATUS_RECOVERING: i32 = 1 << 15;
 
 // The status bits are the core's `Status` flags (checked at compile time; literals so that

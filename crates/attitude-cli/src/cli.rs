@@ -13,6 +13,13 @@ pub struct Cli {
     pub command: Command,
 }
 
+/// The command line as parsed: [`Cli`] with the tuning options' defaults from the Rust
+/// defaults in `run`'s help ([`crate::registry::Tuning::show_defaults`]).
+pub fn command() -> clap::Command {
+    <Cli as clap::CommandFactory>::command()
+        .mut_subcommand("run", crate::registry::Tuning::show_defaults)
+}
+
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
@@ -211,15 +218,29 @@ pub struct RunArgs {
 const RUN_HELP: &str = "\
 One output row per input row. dt of row k is t_k − t_(k−1) (row 0: t_1 − t_0); the filter
 initializes its attitude from the first valid accelerometer (+ magnetometer) sample.
-The status column lists what the filter did with the row, joined by '|':
+The status column lists what the filter did with the row, joined by '|' (what the default
+filter, robust, does; mahony and madgwick where they differ):
   gyr, acc, mag          the sensor was used
-  gyr_invalid            gyro missing/NaN: attitude held
-  acc_invalid, acc_zero  accelerometer missing/NaN or zero: skipped
-  acc_rejected           |‖a‖ − g| above --acc-rejection-m-s2: skipped (linear acceleration)
-  mag_invalid, mag_zero, mag_rejected   the same for the magnetometer
-  dt_invalid             dt NaN, <= 0 or > 1 s, or the row's time missing or not after the
-                         previous valid time: row rejected, state unchanged, the previous
-                         valid time kept
+  gyr_invalid            gyro missing/NaN: the last valid rate is extrapolated over the row
+                         (mahony, madgwick: attitude held)
+  gyr_saturated          gyro at its full scale (--gyr-range-dps): the rate is unknown, the
+                         last valid rate is extrapolated and a recovery starts
+  acc_invalid, acc_zero  accelerometer missing/NaN or (near) zero: skipped
+  acc_saturated          accelerometer (or magnetometer) at its full scale (--acc-range-g):
+                         skipped
+  acc_rejected           linear acceleration, skipped: |‖a‖ − g| above --acc-rejection-m-s2
+                         (off by default), or robust's accelerometer gate (sustained linear
+                         acceleration the gyro does not confirm; --no-acc-gate turns it off)
+  mag_invalid, mag_zero  magnetometer missing/NaN, or (near) zero or (nearly) parallel to
+                         gravity: skipped
+  mag_rejected           magnetometer judged disturbed (norm or dip off its reference): skipped
+  rest                   rest detected (gyro and accelerometer steady): the gyro bias is learned
+                         (robust only)
+  recovering             after a clipped gyro or a data gap that left the attitude uncertain:
+                         the accelerometer and magnetometer correct with raised gains
+  dt_invalid             dt NaN, below 1 µs or above 1 s (robust: its max_dt_s), or the row's
+                         time missing or not after the previous valid time: row rejected, state
+                         unchanged, the previous valid time kept
   row_invalid            the row has another number of cells than the header: no value used,
                          attitude held (a row-level status of the CLI, printed alone)
   init                   this row initialized the attitude
@@ -309,13 +330,14 @@ pub enum MotionCmd {
     /// acceleration), mag_* (with --mag: (0, 20, −40) µT ENU in body), q_* (exact truth),
     /// dth_* (exact ∫ω dt over the interval ending at the row; row 0: (t0 − 1/R, t0]).
     Coning(ConingArgs),
-    /// A fault scenario with exact truth (issue 8): glitches, saturation, gaps, bad rows,
+    /// A fault scenario with exact truth: glitches, saturation, gaps, bad rows,
     /// jitter, linear-acceleration bursts, fast spin, vibration, gyro bias.
     ///
     /// Columns: t (the time stamp; NaN in `nan-row`'s bad row, jittered in `jitter-drop`),
     /// gyr_* (rad/s), acc_* (m/s²), mag_* (µT), q_* (exact truth at the true sample time), then
     /// t_true (the true sample time, s) and fault (1 on rows that carry an injected fault).
-    /// `--list` prints every scenario's name and its targets.
+    /// `--list` prints every scenario's name and duration (the targets the filters are held to
+    /// on each: docs/robustness.md).
     Faults(FaultsArgs),
     /// A vehicle flight with exact truth (docs/vehicles.md): IMU, GNSS velocity and position,
     /// airspeed.
@@ -414,7 +436,7 @@ pub struct FaultsArgs {
     /// Output file (`.csv`, or `.csv.gz` for gzip; `-` for stdout).
     #[arg(short, long, required_unless_present = "list")]
     pub output: Option<PathBuf>,
-    /// Print the scenarios (name, duration, targets) and exit.
+    /// Print the scenarios (name, duration) and exit.
     #[arg(long)]
     pub list: bool,
 }

@@ -1,8 +1,10 @@
 //! The `attitude` command-line tool.
-use clap::Parser;
+use clap::FromArgMatches;
 
 fn main() -> std::process::ExitCode {
-    let cli = attitude_cli::cli::Cli::parse();
+    // `Cli::parse` with the defaults of the tuning options shown from the Rust defaults.
+    let matches = attitude_cli::cli::command().get_matches();
+    let cli = attitude_cli::cli::Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     match attitude_cli::run(cli) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {

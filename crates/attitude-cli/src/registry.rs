@@ -51,13 +51,13 @@ const H: &str = "Filter tuning";
 /// out-of-range value reaches the filter's validation and its `ParamError`.
 #[derive(Clone, Debug, Default, clap::Args)]
 pub struct Tuning {
-    /// Mahony: proportional gain Kp, 1/s [default: 2.0].
+    /// Mahony: proportional gain Kp, 1/s.
     #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub kp: Option<f64>,
-    /// Mahony: integral gain Ki, 1/s² [default: 0.1 = the tutorial's 0.001 per sample at 100 Hz].
+    /// Mahony: integral gain Ki, 1/s² (the default is the tutorial's 0.001 per sample at 100 Hz).
     #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub ki: Option<f64>,
-    /// Madgwick: gain β, rad/s [default: 0.1].
+    /// Madgwick: gain β, rad/s.
     #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub beta: Option<f64>,
     /// Ignore the magnetometer (6D): heading from the gyro only (every filter).
@@ -67,37 +67,39 @@ pub struct Tuning {
     #[arg(long, value_enum, help_heading = H)]
     pub method: Option<PropagationArg>,
     /// Acceleration rejection: skip the accelerometer when |‖a‖ − g| exceeds this, m/s²
-    /// (e.g. 2.0) [default: off]; a negative value turns rejection off.
+    /// (e.g. 2.0); a negative value turns rejection off.
     #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub acc_rejection_m_s2: Option<f64>,
-    /// Magnetic declination, degrees east; heading is then referenced to true north
-    /// [default: 0, magnetic north].
+    /// Magnetic declination, degrees east; heading is then referenced to true north (0:
+    /// magnetic north).
     #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub declination_deg: Option<f64>,
-    /// Fast initial convergence for this many seconds after initialization [default: 0, off]
-    /// (Mahony: --kp becomes 10, bias learning frozen; Madgwick: β 2.5; robust: the start-up
-    /// running mean of the accelerometer lasts at least this long).
+    /// Fast initial convergence for this many seconds after initialization, 0: off (Mahony:
+    /// --kp becomes its init_kp, bias learning frozen; Madgwick: β becomes its init_beta_rad_s;
+    /// robust: the start-up running mean of the accelerometer lasts at least this long).
     #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub init_period_s: Option<f64>,
     /// The accelerometer's full scale per axis, g (e.g. 2 for a phone's ±2 g): readings at it
-    /// are flagged `acc_saturated` and not used for the inclination [default: 16]; 0 turns the
-    /// check off (every filter).
+    /// are flagged `acc_saturated` and not used for the inclination; 0 turns the check off
+    /// (every filter).
     #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub acc_range_g: Option<f64>,
     /// The gyro's full scale per axis, °/s (e.g. 250): readings at it are flagged
-    /// `gyr_saturated` (the rate is unknown: the filter extrapolates and recovers)
-    /// [default: 2000]; 0 turns the check off (every filter).
+    /// `gyr_saturated` (the rate is unknown: the filter extrapolates and recovers); 0 turns
+    /// the check off (every filter).
     #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub gyr_range_dps: Option<f64>,
-    /// Robust: time constant of the accelerometer low-pass in the almost-inertial frame, s
-    /// [default: 3.0].
+    /// Robust: time constant of the accelerometer low-pass in the almost-inertial frame, s.
     #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub tau_acc_s: Option<f64>,
-    /// Robust: time constant of the heading correction from the magnetometer, s [default: 9.0].
+    /// Robust: time constant of the heading correction from the magnetometer, s.
     #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub tau_mag_s: Option<f64>,
-    /// Robust: magnetometer latency behind the gyro, s (`--offline` estimates it per log)
-    /// [default: 0].
+    /// Robust: the magnetometer's latency behind the gyro, s: the starting value (prior) of the
+    /// filter's online latency estimate, which takes over as the log shows the latency (its
+    /// prior 1σ is `mag_delay_sigma_s`); to keep the latency fixed at this value, set
+    /// `mag_delay_sigma_s = 0` in a --params file. `--offline` measures it over the whole log
+    /// unless this option gives it.
     #[arg(long, allow_hyphen_values = true, help_heading = H)]
     pub mag_delay_s: Option<f64>,
     /// Deprecated, hidden from the help: the accelerometer gate is on by default, so this flag
@@ -118,6 +120,50 @@ pub struct Tuning {
 }
 
 pub use crate::io::params::FileReal;
+
+/// A default as the help shows it: 6 decimals at most, trailing zeros dropped (`2`, `0.1`).
+fn shown(x: f64) -> String {
+    let s = format!("{x:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".to_string()
+    } else {
+        s.to_string()
+    }
+}
+
+/// The defaults of the tuning options, each as the option's unit shows it, from the filters'
+/// Rust defaults (`MahonyParams`, `MadgwickParams`, `RobustParams`, `CommonParams`): the one
+/// source of the `[default: …]` of `attitude run --help` ([`Tuning::show_defaults`]).
+pub fn tuning_defaults() -> Vec<(&'static str, String)> {
+    let m = MahonyParams::<f64>::default();
+    let g = MadgwickParams::<f64>::default();
+    let r = RobustParams::<f64>::default();
+    let c = CommonParams::<f64>::default();
+    let range = |x: Option<f64>, unit: f64| x.map_or("off".to_string(), |x| shown(x / unit));
+    vec![
+        ("kp", shown(m.kp)),
+        ("ki", shown(m.ki)),
+        ("beta", shown(g.beta_rad_s)),
+        (
+            "acc_rejection_m_s2",
+            c.acc_rejection_m_s2.map_or("off".to_string(), shown),
+        ),
+        ("declination_deg", shown(c.declination_rad.to_degrees())),
+        ("init_period_s", shown(c.init_period_s)),
+        (
+            "acc_range_g",
+            range(c.limits.acc_full_scale_m_s2, STANDARD_GRAVITY_M_S2),
+        ),
+        (
+            "gyr_range_dps",
+            range(c.limits.gyr_full_scale_rad_s, core::f64::consts::PI / 180.0),
+        ),
+        ("tau_acc_s", shown(r.tau_acc_s)),
+        ("tau_mag_s", shown(r.tau_mag_s)),
+        ("mag_delay_s", shown(r.mag_delay_s)),
+    ]
+}
 
 impl Tuning {
     /// The options every filter has ([`CommonParams`]) from the command line, the one mapping
@@ -170,6 +216,22 @@ impl Tuning {
     /// defaults (the defaults without a file).
     pub fn base<P: crate::io::params::Section>(&self) -> Result<P> {
         crate::io::params::load_or_default(self.params.as_deref())
+    }
+
+    /// `cmd` (a command that flattens [`Tuning`]) with ` [default: X]` after the help of each
+    /// tuning option, X from [`tuning_defaults`] (the Rust defaults), so that the help cannot
+    /// drift from the code.
+    pub fn show_defaults(cmd: clap::Command) -> clap::Command {
+        tuning_defaults().into_iter().fold(cmd, |cmd, (id, value)| {
+            cmd.mut_arg(id, |a| {
+                let help = a.get_help().map(|h| h.to_string()).unwrap_or_default();
+                let a = a.help(format!("{help} [default: {value}]"));
+                match a.get_long_help().map(|h| h.to_string()) {
+                    Some(long) => a.long_help(format!("{long} [default: {value}]")),
+                    None => a,
+                }
+            })
+        })
     }
 
     /// A warning for each deprecated option given: `--acc-gate` and the deprecated keys of the
@@ -354,6 +416,29 @@ mod tests {
             let e = build::<f64>(name, &bad).err().map(|e| e.to_string());
             assert!(e.unwrap_or_default().contains("init_period_s"));
         }
+    }
+
+    /// The help's defaults are the Rust defaults: every entry names an option of `run` (else
+    /// `mut_arg` would panic), and the help shows them ("[default: 2]" for Mahony's kp = 2.0).
+    #[test]
+    fn help_shows_the_rust_defaults() {
+        let cmd = crate::cli::command();
+        let run = cmd.find_subcommand("run").expect("run");
+        for (id, value) in tuning_defaults() {
+            let arg = run
+                .get_arguments()
+                .find(|a| a.get_id() == id)
+                .unwrap_or_else(|| panic!("{id}"));
+            let h = arg.get_help().map(|h| h.to_string()).unwrap_or_default();
+            assert!(h.ends_with(&format!("[default: {value}]")), "{id}: {h}");
+        }
+        assert_eq!(shown(MahonyParams::<f64>::default().kp), "2");
+        assert!(tuning_defaults().contains(&("ki", "0.1".to_string())));
+        assert_eq!(
+            shown(16.0 * STANDARD_GRAVITY_M_S2 / STANDARD_GRAVITY_M_S2),
+            "16"
+        );
+        assert_eq!(shown(2000f64.to_radians().to_degrees()), "2000");
     }
 
     /// The accelerometer gate is on by default; `--no-acc-gate` turns it off, `--acc-gate`

@@ -678,3 +678,50 @@ fn increment_methods_use_dth_columns_when_present() {
         "{rc:?} {rr:?}"
     );
 }
+
+/// The help speaks to users: no "(issue N)" in any subcommand's help, and `run --help` lists
+/// every status flag of the status column (each bit's name as `Status` prints it), with the
+/// tuning defaults taken from Rust (Mahony's kp = 2.0 shown as `[default: 2]`).
+#[test]
+fn help_names_every_status_flag_and_no_issue_numbers() {
+    let subs = [
+        "simulate",
+        "integrate",
+        "run",
+        "eval",
+        "plot",
+        "bench",
+        "demo",
+        "info",
+        "calibrate",
+        "export",
+        "noise",
+    ];
+    for sub in subs {
+        let o = run(&[sub, "--help"]);
+        if !o.status.success() {
+            continue; // a subcommand this build does not have
+        }
+        let help = String::from_utf8_lossy(&o.stdout);
+        assert!(!help.contains("(issue "), "{sub} --help: {help}");
+    }
+    for sub in [["simulate", "faults"], ["simulate", "flight"]] {
+        let o = run_ok(&[sub[0], sub[1], "--help"]);
+        let help = String::from_utf8_lossy(&o.stdout);
+        assert!(!help.contains("(issue "), "{sub:?} --help: {help}");
+    }
+    let o = run_ok(&["run", "--help"]);
+    let help = String::from_utf8_lossy(&o.stdout);
+    for bit in 0..16 {
+        let name = attitude::filter::Status(1 << bit).to_string();
+        let listed = help
+            .lines()
+            .any(|l| l.trim_start().split([' ', ',']).any(|w| w == name));
+        assert!(listed, "run --help does not list `{name}`");
+    }
+    assert!(help.contains("[default: 2]"), "{help}");
+    assert!(
+        !help.contains("--acc-gate "),
+        "the deprecated flag is hidden"
+    );
+}

@@ -7,14 +7,18 @@ use attitude::filter::robust::{Robust, RobustParams};
 use attitude::filter::{
     ImuSample, Madgwick, MadgwickParams, Mahony, MahonyParams, OrientationFilter, Status,
 };
-use attitude::sim::faults::{evaluate, Scenario};
+use attitude::sim::faults::Scenario;
+
+#[path = "support/fault_targets.rs"]
+mod fault_targets;
 use attitude::Vec3;
+use fault_targets::{checks, evaluate, Worst};
 
 const RATES_HZ: [f64; 2] = [100.0, 400.0];
 
-fn report(name: &str, sc: &Scenario, rate: f64, w: &attitude::sim::faults::Worst) -> String {
+fn report(name: &str, sc: &Scenario, rate: f64, w: &Worst) -> String {
     let mut s = format!("{name} {} @ {rate} Hz:", sc.name());
-    for (c, d) in sc.checks().iter().zip(w.deg.iter()) {
+    for (c, d) in checks(sc).iter().zip(w.deg.iter()) {
         s += &format!(" [{}: {d:.3}° (< {}°)]", c.label, c.limit_deg);
     }
     s

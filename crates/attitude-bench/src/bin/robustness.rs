@@ -9,14 +9,20 @@
 //!
 //! Our filters run in-process on the generator's rows (the same values as the files that
 //! `attitude simulate faults` writes: shortest round-trip formatting), with `dt` from the time
-//! stamps as `attitude run` forms it ([`attitude::sim::faults::evaluate`]). VQF's files hold one
+//! stamps as `attitude run` forms it, and are held to the targets of the tests
+//! (`crates/attitude/tests/support/fault_targets.rs`: `evaluate`). VQF's files hold one
 //! `q_w,q_x,q_y,q_z` row per input row, read back in order.
 
 use anyhow::{bail, Context, Result};
 use attitude::filter::robust::{Robust, RobustParams};
 use attitude::filter::{Madgwick, MadgwickParams, Mahony, MahonyParams, OrientationFilter};
 use attitude::rotation::quat_from_wxyz;
-use attitude::sim::faults::{evaluate, Scenario, Worst};
+use attitude::sim::faults::Scenario;
+
+/// The targets and their evaluation: the tests' own file (test policy, not the core's).
+#[path = "../../../attitude/tests/support/fault_targets.rs"]
+mod fault_targets;
+use fault_targets::{checks, evaluate, Worst};
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
 
@@ -117,8 +123,7 @@ fn main() -> Result<()> {
     let mut passed = vec![0usize; filters.len() + 1];
     let mut total = 0usize;
     for sc in Scenario::all() {
-        let targets: Vec<String> = sc
-            .checks()
+        let targets: Vec<String> = checks(&sc)
             .iter()
             .map(|c| format!("{} < {}", c.label, c.limit_deg))
             .collect();

@@ -19,27 +19,10 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
 }
 
 fn faults(a: &FaultsArgs) -> Result<()> {
-    use attitude::sim::faults::{Quantity, Scenario};
+    use attitude::sim::faults::Scenario;
     if a.list {
         for s in Scenario::all() {
-            let checks: Vec<String> = s
-                .checks()
-                .iter()
-                .map(|c| {
-                    let q = match c.quantity {
-                        Quantity::Total => "total",
-                        Quantity::Inclination => "incl",
-                        Quantity::Heading => "heading",
-                    };
-                    let to = if c.to_s > 1e8 {
-                        "end".to_string()
-                    } else {
-                        format!("{}", c.to_s)
-                    };
-                    format!("{q} < {}° in [{}, {to}) s", c.limit_deg, c.from_s)
-                })
-                .collect();
-            println!("{}\t{} s\t{}", s.name(), s.duration_s(), checks.join("; "));
+            println!("{}\t{} s", s.name(), s.duration_s());
         }
         return Ok(());
     }

@@ -243,20 +243,24 @@ impl<T: Real, P: Correction<T>> super::OrientationFilter<T> for Complementary<T,
     }
 }
 
-/// One sample of a complementary filter (the steps in the [module docs](self)). Never panics;
-/// the attitude stays a finite unit quaternion.
-pub fn update<T: Real, P: Correction<T>>(
+/// The sensors of one sample as checked before any use: whether the gyro is finite and whether
+/// it is clipped, and the accelerometer and magnetometer directions that may be used (`None`:
+/// skipped, the reason in the status).
+struct Checked<T: Real> {
+    gyr_ok: bool,
+    gyr_saturated: bool,
+    acc: Option<Vec3<T>>,
+    mag: Option<Vec3<T>>,
+}
+
+/// Checks the sample's sensors against the common parameters (finite, full scale, zero,
+/// rejection) and keeps a finite, unclipped gyro reading as the last valid rate. A saturated
+/// accelerometer or magnetometer row is not used (`ACC_SATURATED`).
+fn check_sensors<T: Real>(
     s: &mut ComplementaryState<T>,
-    law: &P,
-    extra: &mut P::Extra,
-    north_nav: &Vec3<T>,
+    p: &CommonParams<T>,
     sample: &ImuSample<T>,
-) -> Status {
-    let p = law.common();
-    let dt = sample.dt_s;
-    if !common::dt_is_valid(dt) {
-        return Status::DT_INVALID;
-    }
+) -> (Status, Checked<T>) {
     let mut st = Status::empty();
     let gyr_ok = common::is_finite3(&sample.gyr_rad_s);
     let gyr_saturated = gyr_ok && p.limits.gyr_saturated(&sample.gyr_rad_s);
@@ -265,7 +269,6 @@ pub fn update<T: Real, P: Correction<T>>(
     } else if !gyr_saturated {
         s.last_gyr_rad_s = sample.gyr_rad_s;
     }
-    // A saturated accelerometer or magnetometer row is not used (ACC_SATURATED).
     let acc_raw = match sample.acc_m_s2 {
         Some(a) if common::is_finite3(&a) && p.limits.acc_saturated(&a) => {
             st |= Status::ACC_SATURATED;
@@ -283,22 +286,60 @@ pub fn update<T: Real, P: Correction<T>>(
         _ => (None, Status::empty()),
     };
     st |= fm;
-    if gyr_saturated {
-        // A clipped (or glitched) gyro: the rate is unknown, so the previous valid rate is
-        // extrapolated over this step, and the attitude is then uncertain by an unknown amount:
-        // recover with the fast-convergence gains for `recovery_time_s` (Fusion's angular-rate
-        // recovery, Madgwick et al., xioTechnologies Fusion README, "Angular rate recovery").
-        // The aiding sensors were checked above (their flags say what they held) but do not
-        // correct this step.
-        st |= Status::GYR_SATURATED;
-        s.recovery_s = p.recovery_time_s;
-        if s.initialized {
-            let w = law.predicted_rate(extra, &s.last_gyr_rad_s);
-            if let Some(q) = common::propagate(&s.q_nav_body, &w, dt, p.propagation) {
-                s.q_nav_body = q;
-            }
+    let checked = Checked {
+        gyr_ok,
+        gyr_saturated,
+        acc,
+        mag,
+    };
+    (st, checked)
+}
+
+/// The step of a clipped (or glitched) gyro: the rate is unknown, so the previous valid rate is
+/// extrapolated over this step, and the attitude is then uncertain by an unknown amount: recover
+/// with the fast-convergence gains for `recovery_time_s` (Fusion's angular-rate recovery,
+/// Madgwick et al., xioTechnologies Fusion README, "Angular rate recovery"). The aiding sensors
+/// were checked (their flags say what they held) but do not correct this step.
+fn extrapolate_clipped<T: Real, P: Correction<T>>(
+    s: &mut ComplementaryState<T>,
+    law: &P,
+    extra: &P::Extra,
+    dt: T,
+) -> Status {
+    let p = law.common();
+    s.recovery_s = p.recovery_time_s;
+    if s.initialized {
+        let w = law.predicted_rate(extra, &s.last_gyr_rad_s);
+        if let Some(q) = common::propagate(&s.q_nav_body, &w, dt, p.propagation) {
+            s.q_nav_body = q;
         }
-        return st | Status::RECOVERING;
+    }
+    Status::GYR_SATURATED | Status::RECOVERING
+}
+
+/// One sample of a complementary filter (the steps in the [module docs](self)). Never panics;
+/// the attitude stays a finite unit quaternion.
+pub fn update<T: Real, P: Correction<T>>(
+    s: &mut ComplementaryState<T>,
+    law: &P,
+    extra: &mut P::Extra,
+    north_nav: &Vec3<T>,
+    sample: &ImuSample<T>,
+) -> Status {
+    let p = law.common();
+    let dt = sample.dt_s;
+    if !common::dt_is_valid(dt) {
+        return Status::DT_INVALID;
+    }
+    let (mut st, c) = check_sensors(s, p, sample);
+    let Checked {
+        gyr_ok,
+        gyr_saturated,
+        acc,
+        mag,
+    } = c;
+    if gyr_saturated {
+        return st | extrapolate_clipped(s, law, extra, dt);
     }
     if s.recovery_s > T::zero() {
         st |= Status::RECOVERING;

@@ -95,7 +95,9 @@ impl Status {
     pub const ACC_INVALID: Status = Status(1 << 4);
     /// Accelerometer (near) zero: skipped.
     pub const ACC_ZERO: Status = Status(1 << 5);
-    /// Accelerometer norm too far from gravity (linear acceleration): rejected.
+    /// Accelerometer rejected as linear acceleration: its norm too far from gravity
+    /// ([`CommonParams::acc_rejection_m_s2`], off by default), or Robust's accelerometer gate
+    /// (sustained linear acceleration the gyro does not confirm, `RobustParams::acc_gate`).
     pub const ACC_REJECTED: Status = Status(1 << 6);
     /// Magnetometer NaN/infinite: skipped.
     pub const MAG_INVALID: Status = Status(1 << 7);
@@ -103,11 +105,13 @@ impl Status {
     pub const MAG_ZERO: Status = Status(1 << 8);
     /// Magnetometer judged disturbed: rejected.
     pub const MAG_REJECTED: Status = Status(1 << 9);
-    /// `dt` NaN, ≤ 0 or absurdly large: the whole sample rejected, state unchanged.
+    /// `dt` outside [`common::dt_is_valid_up_to`]'s rule (NaN, below 1 µs, above 1 s or Robust's
+    /// `max_dt_s`): the whole sample rejected, state unchanged.
     pub const DT_INVALID: Status = Status(1 << 10);
     /// This sample initialized the attitude (from accelerometer / magnetometer).
     pub const INITIALIZED: Status = Status(1 << 11);
-    /// The filter detected rest (gyro and accelerometer steady) during this sample.
+    /// The filter detected rest (gyro and accelerometer steady) during this sample (Robust
+    /// only; it learns the gyro bias then).
     pub const REST: Status = Status(1 << 12);
     /// Gyro reading at or beyond its full scale ([`SensorLimits`]): the true rate is unknown.
     pub const GYR_SATURATED: Status = Status(1 << 13);

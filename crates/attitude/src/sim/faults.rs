@@ -25,10 +25,12 @@
 //! (rates up to ~0.9 rad/s, tilts up to ~36°), after [`REST_START_S`] at rest and a 2 s smooth
 //! start. Faults start at [`FAULT_TIME_S`].
 //!
-//! [`Scenario::checks`] gives the targets for each scenario as time windows with error
-//! limits; the tests (`crates/attitude/tests/filter_faults.rs`) and the table in
-//! `docs/robustness.md` evaluate exactly these.
+//! The targets a filter is held to on each scenario (time windows with error limits) are test
+//! policy, not part of the simulation: `crates/attitude/tests/support/fault_targets.rs`, which
+//! the tests (`filter_faults.rs`) and the table of `docs/robustness.md` (`attitude-bench`'s
+//! `robustness`) share.
 
+use super::rng::SplitMix64;
 use super::{Coning, Motion, GRAVITY_M_S2, MAG_ENU_UT};
 use crate::rotation::{quat_from_rotvec, EulerZyx};
 use crate::{Quat, Real, Vec3};
@@ -109,44 +111,6 @@ pub enum Scenario {
     StaticBias,
 }
 
-/// The errors a [`Check`] bounds.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Quantity {
-    /// Total attitude error angle.
-    Total,
-    /// Inclination (tilt) error.
-    Inclination,
-    /// Heading error.
-    Heading,
-}
-
-/// One target: the largest `quantity` error over rows with true time in `[from_s, to_s)` must be
-/// below `limit_deg`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Check {
-    /// Window start (true time), s.
-    pub from_s: f64,
-    /// Window end (true time), s.
-    pub to_s: f64,
-    /// What is bounded.
-    pub quantity: Quantity,
-    /// The limit, degrees.
-    pub limit_deg: f64,
-    /// Short label for tables.
-    pub label: &'static str,
-}
-
-const fn check(from_s: f64, to_s: f64, q: Quantity, limit_deg: f64, label: &'static str) -> Check {
-    Check {
-        from_s,
-        to_s,
-        quantity: q,
-        limit_deg,
-        label,
-    }
-}
-
-const END: f64 = 1e9;
 const SENSORS: [Sensor; 3] = [Sensor::Gyr, Sensor::Acc, Sensor::Mag];
 const BADS: [Bad; 5] = [Bad::Nan, Bad::Inf, Bad::NegInf, Bad::Zero, Bad::Huge];
 /// Start times of the [`Scenario::AccBursts`] bursts, s (each 3 s long).
@@ -154,13 +118,17 @@ pub const ACC_BURST_STARTS_S: [f64; 3] = [10.0, 20.0, 30.0];
 const ACC_BURST_LEN_S: f64 = 3.0;
 const NORM_G_BURST_LEN_S: f64 = 4.0;
 const BURST_EDGE_S: f64 = 0.3;
-const GAP_LEN_S: f64 = 0.25;
+/// Length of the [`Scenario::Gap`] data gap, s.
+pub const GAP_LEN_S: f64 = 0.25;
 /// The base motion begins after this long at rest, s (a device switched on and left still, as
 /// every BROAD trial begins).
 pub const REST_START_S: f64 = 3.0;
-const SPIN_START_S: f64 = 5.0;
-const SPIN_RAMP_S: f64 = 1.0;
-const SPIN_HOLD_S: f64 = 2.0;
+/// [`Scenario::FastSpin`]: start of the spin, s.
+pub const SPIN_START_S: f64 = 5.0;
+/// [`Scenario::FastSpin`]: length of each rate ramp, s.
+pub const SPIN_RAMP_S: f64 = 1.0;
+/// [`Scenario::FastSpin`]: time at the top rate, s.
+pub const SPIN_HOLD_S: f64 = 2.0;
 const SPIN_MAX_RAD_S: f64 = 1900.0 * core::f64::consts::PI / 180.0;
 const SPIN: (f64, f64, f64, f64) = (SPIN_START_S, SPIN_RAMP_S, SPIN_HOLD_S, SPIN_MAX_RAD_S);
 /// The clipped flip: from [`FAULT_TIME_S`], 0.1 s ramps, 0.1 s at 50 rad/s (4 full turns
@@ -260,73 +228,6 @@ impl Scenario {
         )
     }
 
-    /// The targets for this scenario (9D, default filter). Windows are in true time.
-    pub fn checks(&self) -> &'static [Check] {
-        use Quantity::*;
-        const FEW: &[Check] = &[
-            check(3.0, END, Total, 2.0, "total from 3 s"),
-            check(3.0, END, Inclination, 1.0, "incl from 3 s"),
-        ];
-        const BURST: &[Check] = &[
-            check(3.0, END, Total, 2.0, "total from 3 s"),
-            check(3.0, END, Inclination, 1.0, "incl from 3 s"),
-            check(FAULT_TIME_S + 1.0, END, Total, 2.0, "total 1 s after"),
-        ];
-        const GAP_END: f64 = FAULT_TIME_S + GAP_LEN_S;
-        const ACC_B: &[Check] = &[
-            check(3.0, END, Inclination, 3.0, "incl"),
-            check(13.0, 20.0, Inclination, 1.5, "incl 3 s after #1"),
-            check(23.0, 30.0, Inclination, 1.5, "incl 3 s after #2"),
-            check(33.0, END, Inclination, 1.5, "incl 3 s after #3"),
-            check(3.0, END, Heading, 5.0, "heading"),
-        ];
-        const SPIN_STOP: f64 = SPIN_START_S + 2.0 * SPIN_RAMP_S + SPIN_HOLD_S;
-        const CLEAN: &[Check] = &[
-            check(3.0, END, Total, 2.0, "total from 3 s"),
-            check(3.0, END, Inclination, 1.0, "incl from 3 s"),
-        ];
-        const JITTER: &[Check] = &[check(3.0, END, Total, 1.0, "total from 3 s")];
-        const GAP: &[Check] = &[
-            check(3.0, END, Total, 3.0, "total"),
-            check(3.0, END, Inclination, 2.5, "incl"),
-            check(GAP_END + 2.25, END, Total, 1.0, "total 2.25 s after"),
-        ];
-        const NORM_G: &[Check] = &[
-            check(3.0, END, Total, 4.0, "total"),
-            check(3.0, END, Heading, 5.0, "heading"),
-        ];
-        const SPIN: &[Check] = &[
-            check(3.0, END, Total, 1.5, "total"),
-            check(SPIN_STOP, END, Inclination, 0.5, "incl after stop"),
-        ];
-        const FLIP_CHECKS: &[Check] = &[
-            check(3.0, FAULT_TIME_S, Total, 2.0, "total before"),
-            check(FAULT_TIME_S + 3.0, END, Total, 2.0, "total 3 s after"),
-        ];
-        const CONING: &[Check] = &[
-            check(3.0, END, Inclination, 1.0, "incl from 3 s"),
-            check(3.0, END, Total, 2.0, "total from 3 s"),
-        ];
-        const STATIC: &[Check] = &[
-            check(10.0, END, Inclination, 0.5, "incl after 10 s"),
-            check(30.0, END, Total, 2.0, "total after 30 s"),
-        ];
-        match self {
-            Scenario::GyrOverrangeBurst => BURST,
-            s if s.is_few_sample() => FEW,
-            Scenario::Clean | Scenario::MagMissing => CLEAN,
-            Scenario::JitterDrop => JITTER,
-            Scenario::Gap => GAP,
-            Scenario::AccBursts => ACC_B,
-            Scenario::AccBurstNormG => NORM_G,
-            Scenario::FastSpin => SPIN,
-            Scenario::GyrClippedFlip => FLIP_CHECKS,
-            Scenario::ConingVibration => CONING,
-            Scenario::StaticBias => STATIC,
-            _ => &[],
-        }
-    }
-
     /// The rows of this scenario at `rate_hz` (seeded: the same rows every time).
     pub fn rows<T: Real>(&self, rate_hz: f64) -> FaultRows<T> {
         let n = if rate_hz.is_finite() && rate_hz > 0.0 {
@@ -339,9 +240,7 @@ impl Scenario {
             rate_hz,
             k: 0,
             n,
-            rng: SplitMix(super::rng::SplitMix64::new(
-                0x5eed_0008 ^ (rate_hz.to_bits()),
-            )),
+            rng: SplitMix64::new(0x5eed_0008 ^ (rate_hz.to_bits())),
             _t: core::marker::PhantomData,
         }
     }
@@ -373,37 +272,8 @@ pub struct FaultRows<T> {
     rate_hz: f64,
     k: u64,
     n: u64,
-    rng: SplitMix,
+    rng: SplitMix64,
     _t: core::marker::PhantomData<T>,
-}
-
-/// The scenarios' noise: the project's generator ([`super::rng::SplitMix64`]) with draws in the
-/// scalar type `T`.
-#[derive(Clone, Debug)]
-struct SplitMix(super::rng::SplitMix64);
-
-impl SplitMix {
-    fn next_u64(&mut self) -> u64 {
-        self.0.next_u64()
-    }
-    /// Uniform in `[0, 1)`.
-    fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-    /// Standard normal (Box–Muller).
-    fn normal<T: Real>(&mut self) -> T {
-        let u1 = T::lit(1.0 - self.uniform());
-        let u2 = T::lit(self.uniform());
-        (T::lit(-2.0) * u1.ln()).sqrt() * (T::two_pi() * u2).cos()
-    }
-    fn normal3<T: Real>(&mut self, sigma: f64) -> Vec3<T> {
-        let s = T::lit(sigma);
-        Vec3::new(
-            self.normal::<T>() * s,
-            self.normal::<T>() * s,
-            self.normal::<T>() * s,
-        )
-    }
 }
 
 /// The base motion: truth, body rate and nav-frame linear acceleration at `t`.
@@ -590,16 +460,16 @@ impl<T: Real> Iterator for FaultRows<T> {
             let sc = self.scenario;
 
             // Random draws happen in the same order for every row (dropped or not).
-            let jitter = (self.rng.uniform() - 0.5) * 0.3;
-            let drop = self.rng.uniform() < 0.03;
+            let jitter = (self.rng.uniform_01() - 0.5) * 0.3;
+            let drop = self.rng.uniform_01() < 0.03;
             let acc_sigma = if sc == Scenario::ConingVibration {
                 0.09
             } else {
                 0.03
             };
-            let n_gyr: Vec3<T> = self.rng.normal3(0.003);
-            let n_acc: Vec3<T> = self.rng.normal3(acc_sigma);
-            let n_mag: Vec3<T> = self.rng.normal3(0.3);
+            let n_gyr: Vec3<T> = self.rng.normal3_in(0.003);
+            let n_acc: Vec3<T> = self.rng.normal3_in(acc_sigma);
+            let n_mag: Vec3<T> = self.rng.normal3_in(0.3);
 
             if sc == Scenario::JitterDrop && drop && k > 0 {
                 continue;
@@ -693,102 +563,6 @@ impl<T: Real> Iterator for FaultRows<T> {
             return Some(row);
         }
     }
-}
-
-/// Most checks a scenario has ([`Scenario::checks`]).
-pub const MAX_CHECKS: usize = 5;
-
-/// The largest error seen in each of a scenario's [`Check`] windows, degrees (in the order of
-/// [`Scenario::checks`]; unused entries 0). A non-finite estimate counts as 180°.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Worst {
-    /// Per check, the largest error in its window, degrees.
-    pub deg: [f64; MAX_CHECKS],
-    /// Number of checks.
-    pub n: usize,
-}
-
-impl Worst {
-    /// Empty: every window's maximum 0.
-    pub fn new(scenario: &Scenario) -> Self {
-        Self {
-            deg: [0.0; MAX_CHECKS],
-            n: scenario.checks().len().min(MAX_CHECKS),
-        }
-    }
-
-    /// Adds one row: its true time, the truth and the estimate.
-    pub fn push<T: Real>(
-        &mut self,
-        scenario: &Scenario,
-        t_true_s: f64,
-        truth: &Quat<T>,
-        est: &Quat<T>,
-    ) {
-        let e = crate::metrics::attitude_errors(est, truth);
-        for (c, w) in scenario.checks().iter().zip(self.deg.iter_mut()) {
-            if t_true_s < c.from_s || t_true_s >= c.to_s {
-                continue;
-            }
-            let v = match c.quantity {
-                Quantity::Total => e.total_rad,
-                Quantity::Inclination => e.inclination_rad,
-                Quantity::Heading => e.heading_rad,
-            }
-            .to_f64()
-            .to_degrees();
-            let v = if v.is_finite() { v } else { 180.0 };
-            if v > *w {
-                *w = v;
-            }
-        }
-    }
-
-    /// Every check below its limit.
-    pub fn passed(&self, scenario: &Scenario) -> bool {
-        scenario
-            .checks()
-            .iter()
-            .zip(self.deg.iter())
-            .all(|(c, w)| *w < c.limit_deg)
-    }
-}
-
-/// Runs a filter over a scenario's rows as `attitude run` does (`dt` from the time stamps; a
-/// NaN stamp gives a NaN `dt` and the previous valid stamp is kept; the first row's `dt` is the
-/// nominal step) and returns the worst errors of its checks. `use_mag: false` is 6D (then the
-/// heading checks compare an arbitrary heading; use them in 9D).
-pub fn evaluate<T: Real, F: crate::filter::OrientationFilter<T> + ?Sized>(
-    filter: &mut F,
-    scenario: &Scenario,
-    rate_hz: f64,
-    use_mag: bool,
-) -> Worst {
-    let mut worst = Worst::new(scenario);
-    let mut t_prev: Option<T> = None;
-    for r in scenario.rows::<T>(rate_hz) {
-        let dt_s = match t_prev {
-            Some(tp) => r.t_s - tp,
-            None => T::lit(1.0 / rate_hz),
-        };
-        if r.t_s.is_finite_val() {
-            t_prev = Some(r.t_s);
-        }
-        let sample = crate::filter::ImuSample {
-            dt_s,
-            gyr_rad_s: r.gyr_rad_s,
-            acc_m_s2: Some(r.acc_m_s2),
-            mag: if use_mag { Some(r.mag_ut) } else { None },
-        };
-        filter.update(&sample);
-        worst.push(
-            scenario,
-            r.t_true_s.to_f64(),
-            &r.q_nav_body,
-            &filter.attitude(),
-        );
-    }
-    worst
 }
 
 #[cfg(test)]

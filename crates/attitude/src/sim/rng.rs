@@ -12,7 +12,7 @@
 //! assert!(u > 0.0 && u <= 1.0);
 //! ```
 
-use crate::Vec3;
+use crate::{Real, Vec3};
 use nalgebra::ComplexField;
 
 /// SplitMix64: a 64-bit state advanced by the golden-ratio increment and mixed on output.
@@ -57,6 +57,32 @@ impl SplitMix64 {
     /// Three independent normals times `sigma`.
     pub fn normal3(&mut self, sigma: f64) -> Vec3<f64> {
         Vec3::new(self.normal(), self.normal(), self.normal()) * sigma
+    }
+
+    /// Uniform in `[0, 1)` (53 random bits; 0 included).
+    pub fn uniform_01(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    /// Standard normal in the scalar type `T` (the fault scenarios' draw, [`super::faults`]):
+    /// Box–Muller as [`Self::normal`], with `u₁ = 1 − u ∈ (0, 1]`, `u₂ ∈ [0, 1)` from
+    /// [`Self::uniform_01`] and the transform evaluated in `T`. Its bits differ from
+    /// [`Self::normal`]'s; the scenarios keep it so that their rows (and the margins of their
+    /// targets) stay what they were measured with.
+    pub fn normal_in<T: Real>(&mut self) -> T {
+        let u1 = T::lit(1.0 - self.uniform_01());
+        let u2 = T::lit(self.uniform_01());
+        (T::lit(-2.0) * u1.ln()).sqrt() * (T::two_pi() * u2).cos()
+    }
+
+    /// Three independent [`Self::normal_in`] draws times `sigma`.
+    pub fn normal3_in<T: Real>(&mut self, sigma: f64) -> Vec3<T> {
+        let s = T::lit(sigma);
+        Vec3::new(
+            self.normal_in::<T>() * s,
+            self.normal_in::<T>() * s,
+            self.normal_in::<T>() * s,
+        )
     }
 
     /// Three independent `[−1, 1)` uniforms times `scale`.
