@@ -217,6 +217,30 @@ fn mcap_lengths_of_4_gb_do_not_allocate_4_gb() {
     let (r, peak) = open_bytes(&dir, "chunk.mcap", &b);
     assert!(r.is_err());
     assert!(peak < BOUND, "{peak} bytes");
+    // An uncompressed chunk whose record is longer than the chunk (mcap's reader subtracted
+    // past zero: a panic, which the readers' last guard would report as an internal error).
+    let inner = record(0x05, &[0; 100]);
+    let mut chunk = vec![];
+    for v in [0u64, 0, 30] {
+        chunk.extend_from_slice(&v.to_le_bytes());
+    }
+    chunk.extend_from_slice(&0u32.to_le_bytes());
+    chunk.extend_from_slice(&0u32.to_le_bytes());
+    chunk.extend_from_slice(&30u64.to_le_bytes());
+    chunk.extend_from_slice(&inner[..30]);
+    let mut b = magic.to_vec();
+    b.extend(record(0x06, &chunk));
+    b.extend(record(0x06, &chunk));
+    // The same chunk cut (its record runs past the end of the file), more bytes after it.
+    let mut cut = record(0x06, &chunk);
+    cut[1..9].copy_from_slice(&10_000u64.to_le_bytes());
+    b.extend(cut);
+    b.extend_from_slice(&[0x55; 200]);
+    let (r, _) = open_bytes(&dir, "overlong.mcap", &b);
+    let e = format!("{:#}", r.unwrap_err());
+    assert!(!e.contains("internal error"), "{e}");
+    assert!(e.contains("2 chunks skipped"), "{e}");
+    assert!(e.contains("inside a record that starts at byte"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -737,12 +737,22 @@ impl LinearReader {
                             let len = u64::from_le_bytes(opcode_len_buf[1..].try_into().unwrap());
                             let len = check!(check_len(len, self.options.record_length_limit)
                                 .ok_or(McapError::RecordTooLarge { opcode, len }));
-                            let opcode_len_data = consume!(OPCODE_LEN_SIZE + len);
+                            // PATCHED: a record longer than what is left of its chunk ends the
+                            // chunk with an error (the subtraction below overflowed: a panic,
+                            // or in release a wrapped count that read on past the chunk), and
+                            // `OPCODE_LEN_SIZE + len` cannot overflow without a length limit.
+                            let Some(record_len) = OPCODE_LEN_SIZE
+                                .checked_add(len)
+                                .filter(|&n| n as u64 <= state.compressed_remaining)
+                            else {
+                                return Some(Err(McapError::UnexpectedEoc));
+                            };
+                            let opcode_len_data = consume!(record_len);
                             let data = &opcode_len_data[OPCODE_LEN_SIZE..];
                             if let Some(hasher) = state.uncompressed_data_hasher.as_mut() {
                                 hasher.update(opcode_len_data);
                             }
-                            state.compressed_remaining -= (OPCODE_LEN_SIZE + len) as u64;
+                            state.compressed_remaining -= record_len as u64;
                             return Some(Ok(LinearReadEvent::Record { data, opcode }));
                         }
                         Some(decompressor) => {
@@ -776,7 +786,11 @@ impl LinearReader {
                             let len = u64::from_le_bytes(len_buf);
                             let len = check!(check_len(len, self.options.record_length_limit)
                                 .ok_or(McapError::RecordTooLarge { opcode, len }));
-                            let _ = decompress!(OPCODE_LEN_SIZE + len, state, decompressor);
+                            // PATCHED: no overflow of `OPCODE_LEN_SIZE + len` without a limit.
+                            let Some(record_len) = OPCODE_LEN_SIZE.checked_add(len) else {
+                                return Some(Err(McapError::UnexpectedEoc));
+                            };
+                            let _ = decompress!(record_len, state, decompressor);
                             self.decompressed_content.mark_read(OPCODE_LEN_SIZE);
                             let data = self.decompressed_content.consume(len);
                             return Some(Ok(LinearReadEvent::Record { data, opcode }));
