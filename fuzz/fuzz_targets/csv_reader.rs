@@ -8,7 +8,9 @@
 //!   over the same bytes, which also skips blank lines); the reader's problem counts agree with
 //!   the problems of its records; an error (a broken file, or the first problem with `strict`)
 //!   ends the stream, names the file, and comes after no more items than there are rows; a file
-//!   the `csv` crate cannot read is never accepted without an error;
+//!   the `csv` crate cannot read is never accepted without an error; a gzip stream cut short
+//!   gives the rows of its complete lines and a note in the problem counts, exactly when it is
+//!   cut;
 //! - every record is sane: consecutive `index`, strictly increasing line numbers, finite sensor
 //!   vectors, a unit quaternion; the rows without `row_invalid`/`dt_invalid` have finite,
 //!   strictly increasing times; with `strict` no record has a problem;
@@ -63,9 +65,11 @@ fn options(k: u8) -> InputOptions {
 }
 
 /// Data rows as the `csv` crate counts them with the reader's settings (`None`: it cannot read
-/// the file).
+/// the file), over the same text as the reader: a gzip stream cut short ends after its last
+/// complete line (the reader notes the cut, [`check_records`] checks that it does).
 fn count_rows(path: &Path, no_header: bool) -> Option<usize> {
-    let src: Box<dyn Read> = attitude_io::csv::open_maybe_gz(path).ok()?;
+    let (src, _) = attitude_io::csv::open_maybe_gz_salvaging(path).ok()?;
+    let src: Box<dyn Read> = src;
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(false)
         .flexible(true)
@@ -77,6 +81,15 @@ fn count_rows(path: &Path, no_header: bool) -> Option<usize> {
         n += 1;
     }
     Some(if no_header { n } else { n.checked_sub(1)? })
+}
+
+/// The file is a gzip stream cut short (read to its end through the salvaging opener).
+fn gzip_is_cut(path: &Path) -> bool {
+    let Ok((mut src, cut)) = attitude_io::csv::open_maybe_gz_salvaging(path) else {
+        return false;
+    };
+    let _ = std::io::copy(&mut src, &mut std::io::sink());
+    cut.note().is_some()
 }
 
 /// The file the input is written to: in memory (`/dev/shm`) where there is one (3× more
@@ -154,7 +167,14 @@ fn check_records(
         n += 1;
     }
     if !err {
-        assert_eq!(reader.problems(), &counts, "problem counts");
+        let p = reader.problems();
+        assert_eq!((p.rows, &p.kinds), (counts.rows, &counts.kinds), "problem counts");
+        assert_eq!(
+            p.notes.iter().any(|n| n.contains("gzip stream ends early")),
+            gzip_is_cut(path),
+            "a cut gzip stream not noted, or a note without a cut: {:?}",
+            p.notes
+        );
     }
     (n, err)
 }

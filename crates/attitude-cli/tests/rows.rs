@@ -260,14 +260,17 @@ fn folder_lists_failures_at_the_end_and_leaves_no_partial_output() {
     std::fs::create_dir(&dir).unwrap();
     save(&p(&dir, "a_good.csv"), &clean);
     save(&p(&dir, "b_corrupt.csv"), &bad);
-    // A gzip stream cut in the middle: the file cannot be read to its end.
-    let gz = {
+    // A gzip stream corrupt in the middle: the file cannot be read to its end (a stream cut
+    // short is no failure: its complete rows are read, with a note; attitude-io salvage.rs).
+    let mut gz = {
         use std::io::Write;
         let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
         e.write_all((clean.join("\n") + "\n").as_bytes()).unwrap();
         e.finish().unwrap()
     };
-    std::fs::write(dir.join("c_cut.csv.gz"), &gz[..gz.len() / 2]).unwrap();
+    let mid = gz.len() / 2;
+    gz[mid..mid + 8].fill(0xFF);
+    std::fs::write(dir.join("c_cut.csv.gz"), &gz).unwrap();
     let out = d.path().join("out");
     let o = run(&["run", &dir.to_string_lossy(), "-o", &out.to_string_lossy()]);
     assert!(!o.status.success());

@@ -8,22 +8,134 @@ use std::io::{BufRead, BufReader, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 
 /// Opens a file for reading, decompressing gzip when the file starts with the gzip magic bytes
-/// (`1f 8b`) or its name ends in `.gz`.
+/// (`1f 8b`) or its name ends in `.gz`. A gzip stream cut short (a file that ends mid-stream)
+/// gives every complete line before the cut, never a partial one, and then an error saying so
+/// ([`open_maybe_gz_salvaging`] ends the text there instead, and notes it).
 pub fn open_maybe_gz(path: &Path) -> Result<Box<dyn Read + Send>> {
+    open_gz(path, false).map(|(r, _)| r)
+}
+
+/// Like [`open_maybe_gz`], but a gzip stream cut short ends the text after its last complete
+/// line, and [`GzipCut::note`] then says where the file ends and how many lines were read.
+pub fn open_maybe_gz_salvaging(path: &Path) -> Result<(Box<dyn Read + Send>, GzipCut)> {
+    open_gz(path, true)
+}
+
+fn open_gz(path: &Path, salvage: bool) -> Result<(Box<dyn Read + Send>, GzipCut)> {
     let f = File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    let file_len = f.metadata().map_or(0, |m| m.len());
     let mut r = BufReader::with_capacity(1 << 16, f);
     let magic = r
         .fill_buf()
         .with_context(|| format!("cannot read {}", path.display()))?;
     let gz = magic.starts_with(&[0x1f, 0x8b])
         || (magic.len() < 2 && path.extension().is_some_and(|e| e == "gz"));
+    let cut = GzipCut::default();
     if gz {
-        Ok(Box::new(BufReader::with_capacity(
-            1 << 16,
-            flate2::bufread::MultiGzDecoder::new(r),
-        )))
+        let lines = WholeLines {
+            inner: flate2::bufread::MultiGzDecoder::new(r),
+            pending: Vec::new(),
+            out: Vec::new(),
+            out_pos: 0,
+            ended: false,
+            lines: 0,
+            file_len,
+            salvage,
+            cut: cut.clone(),
+        };
+        Ok((Box::new(BufReader::with_capacity(1 << 16, lines)), cut))
     } else {
-        Ok(Box::new(r))
+        Ok((Box::new(r), cut))
+    }
+}
+
+/// Where a gzip stream was cut short, once the reader has met the cut (shared with the reader).
+#[derive(Clone, Debug, Default)]
+pub struct GzipCut(std::sync::Arc<std::sync::Mutex<Option<String>>>);
+
+impl GzipCut {
+    /// The note, if the stream was cut short: where the file ends and the lines read.
+    pub fn note(&self) -> Option<String> {
+        self.0.lock().map_or(None, |n| n.clone())
+    }
+}
+
+/// A decompressed stream handed on in whole lines: the bytes after the last `\n` are held until
+/// more data or the end of the stream shows they are a complete line. At a cut (the decoder's
+/// `UnexpectedEof`: the compressed file ends mid-stream) the held partial line is dropped: with
+/// `salvage` the text ends there (the cut noted in [`GzipCut`]), else the cut is an error. A
+/// line longer than 1 MiB is not held (it is no CSV row; memory stays bounded).
+struct WholeLines<R> {
+    inner: R,
+    pending: Vec<u8>,
+    out: Vec<u8>,
+    out_pos: usize,
+    ended: bool,
+    lines: u64,
+    file_len: u64,
+    salvage: bool,
+    cut: GzipCut,
+}
+
+impl<R: Read> Read for WholeLines<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        loop {
+            if self.out_pos < self.out.len() {
+                let n = buf.len().min(self.out.len() - self.out_pos);
+                buf[..n].copy_from_slice(&self.out[self.out_pos..self.out_pos + n]);
+                self.out_pos += n;
+                return Ok(n);
+            }
+            if self.ended {
+                return Ok(0);
+            }
+            let mut chunk = [0u8; 1 << 16];
+            match self.inner.read(&mut chunk) {
+                Ok(0) => {
+                    // A last line without its `\n` is complete: the stream ended cleanly.
+                    self.out = std::mem::take(&mut self.pending);
+                    self.out_pos = 0;
+                    self.ended = true;
+                }
+                Ok(k) => {
+                    self.pending.extend_from_slice(&chunk[..k]);
+                    let split = match self.pending.iter().rposition(|&b| b == b'\n') {
+                        Some(i) => i + 1,
+                        None if self.pending.len() > 1 << 20 => self.pending.len(),
+                        None => 0,
+                    };
+                    self.lines += self.pending[..split]
+                        .iter()
+                        .filter(|&&b| b == b'\n')
+                        .count() as u64;
+                    self.out = self.pending.drain(..split).collect();
+                    self.out_pos = 0;
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => {
+                    let note =
+                        format!(
+                        "the gzip stream ends early, at byte {} of the file (a cut file): the {} \
+                         complete lines before the cut are read{}",
+                        self.file_len,
+                        self.lines,
+                        if self.pending.is_empty() {
+                            String::new()
+                        } else {
+                            format!(", a partial last line of {} bytes dropped", self.pending.len())
+                        }
+                    );
+                    self.pending.clear();
+                    self.ended = true;
+                    if !self.salvage {
+                        return Err(std::io::Error::new(std::io::ErrorKind::UnexpectedEof, note));
+                    }
+                    if let Ok(mut n) = self.cut.0.lock() {
+                        *n = Some(note);
+                    }
+                }
+                Err(e) => return Err(e),
+            }
+        }
     }
 }
 
@@ -174,8 +286,9 @@ struct Cols {
 /// Every data row gives a record (a blank line is not a data row). What is wrong with a row is
 /// in [`Record::problems`] and counted in [`RecordReader::problems`]; with
 /// [`InputOptions::strict`] the first such problem is an error naming file, line and column
-/// instead. Errors that end the stream: the file cannot be read (I/O, a broken gzip stream), or a
-/// problem in strict mode.
+/// instead. Errors that end the stream: the file cannot be read (I/O, a corrupt gzip stream), or
+/// a problem in strict mode. A gzip stream cut short (a file that ends mid-stream) is no error:
+/// every complete row before the cut is read, and [`ProblemCounts::notes`] says where it ends.
 pub struct RecordReader {
     path: PathBuf,
     rdr: ::csv::Reader<Box<dyn Read + Send>>,
@@ -194,6 +307,8 @@ pub struct RecordReader {
     /// Cells a row must have: the header's count, or (`--no-header`) the first data row's.
     ncells: Option<usize>,
     problems: ProblemCounts,
+    /// Where a gzip stream was cut short (noted in `problems` at the end).
+    gzip_cut: GzipCut,
     done: bool,
 }
 
@@ -290,7 +405,8 @@ fn resolve_group<const N: usize>(
 impl RecordReader {
     /// Opens `path` (`.csv` or gzip) and resolves the columns from the header and `opts`.
     pub fn open(path: &Path, opts: &InputOptions) -> Result<Self> {
-        let src = UnixLineEnds::new(open_maybe_gz(path)?);
+        let (src, gzip_cut) = open_maybe_gz_salvaging(path)?;
+        let src = UnixLineEnds::new(src);
         let blank_lines = src.blank_lines();
         let src: Box<dyn Read + Send> = Box::new(src);
         let mut rdr = ::csv::ReaderBuilder::new()
@@ -420,6 +536,7 @@ impl RecordReader {
             index: 0,
             prev: None,
             problems: ProblemCounts::default(),
+            gzip_cut,
             done: false,
         })
     }
@@ -669,6 +786,7 @@ impl Iterator for RecordReader {
         match self.rdr.read_byte_record(&mut self.rec) {
             Ok(false) => {
                 self.done = true;
+                self.problems.notes.extend(self.gzip_cut.note());
                 None
             }
             Err(e) => {

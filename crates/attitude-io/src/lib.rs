@@ -221,6 +221,9 @@ pub struct ProblemCounts {
     /// Per kind (in [`ProblemKind`] order): rows with it, and its first
     /// [`ProblemCounts::FIRST_LINES`] line numbers.
     pub kinds: std::collections::BTreeMap<ProblemKind, (u64, Vec<u64>)>,
+    /// What the reader noted about the file as a whole: a gzip stream cut short (where, and
+    /// how many lines were read before the cut).
+    pub notes: Vec<String>,
 }
 
 impl ProblemCounts {
@@ -253,9 +256,9 @@ impl ProblemCounts {
         self.kinds.get(&k).map_or(0, |(n, _)| *n)
     }
 
-    /// No row had a problem.
+    /// No row had a problem, and nothing was noted.
     pub fn is_empty(&self) -> bool {
-        self.rows == 0
+        self.rows == 0 && self.notes.is_empty()
     }
 
     /// `3 rows with problems, all kept: row_invalid 1 (line 7), dt_invalid 2 (lines 9, 12)`.
@@ -274,11 +277,16 @@ impl ProblemCounts {
                 format!("{} {n} (line{s} {}{more})", k.as_str(), l.join(", "))
             })
             .collect();
-        format!(
+        let rows = format!(
             "{} row(s) with problems, all kept: {}",
             self.rows,
             parts.join(", ")
-        )
+        );
+        match (self.rows, self.notes.is_empty()) {
+            (_, true) => rows,
+            (0, false) => self.notes.join("; "),
+            _ => format!("{rows}; {}", self.notes.join("; ")),
+        }
     }
 }
 

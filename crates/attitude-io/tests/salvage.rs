@@ -418,3 +418,63 @@ fn real_bag_cut_at_90_percent_gives_at_least_85_percent_of_the_rows() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn gzip_csv_cut_mid_stream_gives_every_complete_row_and_a_note() {
+    use attitude_io::{InputOptions, RecordReader};
+    use std::io::Write;
+    let dir = scratch("salvage-gzip");
+    let mut text = String::from("t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n");
+    for k in 0..3000 {
+        text += &format!(
+            "{:.3},{:.6},0,0,0,0,9.81\n",
+            k as f64 * 0.01,
+            k as f64 * 1e-4
+        );
+    }
+    let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+    gz.write_all(text.as_bytes()).unwrap();
+    let bytes = gz.finish().unwrap();
+    let rows = |p: &Path| -> (Vec<attitude_io::Record>, attitude_io::ProblemCounts) {
+        let mut r = RecordReader::open(p, &InputOptions::default()).unwrap();
+        let v: Vec<_> = r.by_ref().map(|x| x.unwrap()).collect();
+        (v, r.problems().clone())
+    };
+    let (full, problems) = rows(&write_cut(&dir, "full.csv.gz", &bytes, bytes.len()));
+    assert_eq!(full.len(), 3000);
+    assert!(problems.is_empty());
+    let mut last = 0;
+    for k in 1..20 {
+        let n = bytes.len() * k / 20;
+        let p = write_cut(&dir, "cut.csv.gz", &bytes, n);
+        let (cut, problems) = rows(&p);
+        // Every complete row, unchanged; none after the cut.
+        assert!(
+            cut.len() < 3000 && cut.len() >= last,
+            "cut at {n}: {} rows",
+            cut.len()
+        );
+        for (a, b) in cut.iter().zip(&full) {
+            assert_eq!((a.t_s, a.gyr_rad_s), (b.t_s, b.gyr_rad_s), "cut at {n}");
+        }
+        last = cut.len();
+        let note = problems.describe();
+        assert!(
+            note.contains(&format!(
+                "the gzip stream ends early, at byte {n} of the file"
+            )) && note.contains(&format!("the {} complete lines", cut.len() + 1)),
+            "cut at {n}: {note}"
+        );
+        // Without salvage the cut is an error after the complete lines.
+        let mut s = String::new();
+        let e = std::io::Read::read_to_string(
+            &mut attitude_io::csv::open_maybe_gz(&p).unwrap(),
+            &mut s,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("ends early"), "{e}");
+        assert!(s.ends_with('\n') && s.lines().count() == cut.len() + 1);
+    }
+    assert!(last > 2500, "{last} rows at the last cut");
+    std::fs::remove_dir_all(&dir).ok();
+}
