@@ -168,7 +168,11 @@ fn check_records(
     }
     if !err {
         let p = reader.problems();
-        assert_eq!((p.rows, &p.kinds), (counts.rows, &counts.kinds), "problem counts");
+        assert_eq!(
+            (p.rows, &p.kinds),
+            (counts.rows, &counts.kinds),
+            "problem counts"
+        );
         assert_eq!(
             p.notes.iter().any(|n| n.contains("gzip stream ends early")),
             gzip_is_cut(path),

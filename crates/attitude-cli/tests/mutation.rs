@@ -332,8 +332,8 @@ fn mutated_logs_end_with_rows_or_a_clear_error() {
     let started = Instant::now();
     std::thread::scope(|sc| {
         for w in 0..jobs.max(1) {
-            let (srcs, base_est, tasks, next, tallies, failures, bin, work) = (
-                &srcs, &base_est, &tasks, &next, &tallies, &failures, &bin, &work,
+            let (srcs, base_est, tasks, next, tallies, failures, bin, work, started) = (
+                &srcs, &base_est, &tasks, &next, &tallies, &failures, &bin, &work, &started,
             );
             sc.spawn(move || {
                 let dir = work.join(format!("w{w}"));
@@ -402,6 +402,14 @@ fn mutated_logs_end_with_rows_or_a_clear_error() {
                     let o = run(bin, &a, &dir);
                     outcomes.push(("eval", judge(&o, None), o));
                     let mut tl = tallies.lock().unwrap();
+                    let done = tl.values().map(|t| t.logs).sum::<usize>() + 1;
+                    if done % 500 == 0 {
+                        eprintln!(
+                            "{done} of {} mutated logs, {:.0} s",
+                            tasks.len(),
+                            started.elapsed().as_secs_f64()
+                        );
+                    }
                     let tally = tl.entry(s.format).or_default();
                     tally.logs += 1;
                     for (name, verdict, o) in &outcomes {
