@@ -2,6 +2,7 @@
 
 use super::{parse_cols, ColSpec, InputOptions, ProblemCounts, Record, RowProblem};
 use anyhow::{anyhow, bail, Context, Result};
+use attitude::geo::Geodetic;
 use attitude::{rotation::try_quat_from_wxyz, Vec3};
 use std::fs::File;
 use std::io::{BufRead, BufReader, BufWriter, Read, Write};
@@ -140,6 +141,17 @@ pub enum Group {
     Dth,
     /// movement.
     Movement,
+    /// vel_e, vel_n, vel_u (GNSS velocity, ENU, m/s).
+    Vel,
+    /// vel_sigma_m_s (the receiver's 1σ speed accuracy).
+    VelSigma,
+    /// lat_deg, lon_deg, alt_m (GNSS position, WGS-84).
+    Pos,
+    /// airspeed_m_s (true airspeed along body x).
+    Airspeed,
+    /// gnss_delay_s (the project's extension: the GNSS sample's latency, written by
+    /// `attitude simulate flight` and `attitude export`).
+    GnssDelay,
 }
 
 impl Group {
@@ -152,6 +164,11 @@ impl Group {
             Group::Q => "q",
             Group::Dth => "dth",
             Group::Movement => "movement",
+            Group::Vel => "vel",
+            Group::VelSigma => "vel_sigma",
+            Group::Pos => "pos",
+            Group::Airspeed => "airspeed",
+            Group::GnssDelay => "gnss_delay",
         }
     }
 }
@@ -166,6 +183,11 @@ struct Cols {
     q: Option<[usize; 4]>,
     dth: Option<[usize; 3]>,
     movement: Option<usize>,
+    vel: Option<[usize; 3]>,
+    vel_sigma: Option<usize>,
+    pos: Option<[usize; 3]>,
+    airspeed: Option<usize>,
+    gnss_delay: Option<usize>,
 }
 
 /// Streams the [`Record`]s of an IMU log, one row at a time (an iterator of `Result<Record>`;
@@ -384,17 +406,39 @@ impl RecordReader {
             path,
             "dth",
         )?;
-        let movement = match &opts.col_movement {
-            Some(s) => Some(resolve_one(
-                &ColSpec::parse_one(s),
-                &header,
-                nh,
-                path,
-                "movement",
-            )?),
-            None if nh => None,
-            None => header.iter().position(|h| h == "movement"),
+        let single = |flag: &Option<String>, default: &str, what: &str| -> Result<Option<usize>> {
+            match flag {
+                Some(s) => Ok(Some(resolve_one(
+                    &ColSpec::parse_one(s),
+                    &header,
+                    nh,
+                    path,
+                    what,
+                )?)),
+                None if nh => Ok(None),
+                None => Ok(header.iter().position(|h| h == default)),
+            }
         };
+        let movement = single(&opts.col_movement, "movement", "movement")?;
+        let vel = resolve_group(
+            &opts.col_vel,
+            ["vel_e", "vel_n", "vel_u"],
+            &header,
+            nh,
+            path,
+            "vel",
+        )?;
+        let pos = resolve_group(
+            &opts.col_pos,
+            ["lat_deg", "lon_deg", "alt_m"],
+            &header,
+            nh,
+            path,
+            "pos",
+        )?;
+        let vel_sigma = single(&opts.col_vel_sigma, "vel_sigma_m_s", "vel-sigma")?;
+        let airspeed = single(&opts.col_airspeed, "airspeed_m_s", "airspeed")?;
+        let gnss_delay = single(&None, "gnss_delay_s", "gnss-delay")?;
         let ncells = (!opts.no_header).then_some(header.len());
         Ok(Self {
             path: path.to_path_buf(),
@@ -409,6 +453,11 @@ impl RecordReader {
                 q,
                 dth,
                 movement,
+                vel,
+                vel_sigma,
+                pos,
+                airspeed,
+                gnss_delay,
             },
             header,
             gyr_scale: opts.gyr_scale(),
@@ -460,6 +509,14 @@ impl RecordReader {
     pub fn has_movement(&self) -> bool {
         self.cols.movement.is_some()
     }
+    /// The file has GNSS velocity or position columns.
+    pub fn has_gnss(&self) -> bool {
+        self.cols.vel.is_some() || self.cols.pos.is_some()
+    }
+    /// The file has an airspeed column.
+    pub fn has_airspeed(&self) -> bool {
+        self.cols.airspeed.is_some()
+    }
 
     /// Stops reading a group of columns (its cells are then neither parsed nor checked, and the
     /// group is `None` in every record). Speeds up commands that need few columns.
@@ -471,6 +528,11 @@ impl RecordReader {
             Group::Q => self.cols.q = None,
             Group::Dth => self.cols.dth = None,
             Group::Movement => self.cols.movement = None,
+            Group::Vel => self.cols.vel = None,
+            Group::VelSigma => self.cols.vel_sigma = None,
+            Group::Pos => self.cols.pos = None,
+            Group::Airspeed => self.cols.airspeed = None,
+            Group::GnssDelay => self.cols.gnss_delay = None,
         }
     }
 
@@ -533,6 +595,58 @@ impl RecordReader {
         (ok && v.iter().all(|x| x.is_finite())).then_some(v)
     }
 
+    /// One optional cell: `None` when the column is absent, the cell empty or NaN, or not a
+    /// number (a problem then).
+    fn scalar(
+        &self,
+        c: Option<usize>,
+        group: Group,
+        problems: &mut Vec<RowProblem>,
+    ) -> Option<f64> {
+        match self.cell(c?) {
+            Ok(v) => v.is_finite().then_some(v),
+            Err(text) => {
+                problems.push(RowProblem::NotANumber {
+                    group,
+                    column: c?,
+                    text,
+                });
+                None
+            }
+        }
+    }
+
+    /// The cells of an aiding group (GNSS velocity, position), FORMAT.md's slower sensors: all
+    /// empty is no sample in this row; some empty while the others have values is a missing
+    /// sample and a problem ([`RowProblem::Incomplete`]).
+    fn aiding_cells(
+        &self,
+        c: Option<[usize; 3]>,
+        group: Group,
+        problems: &mut Vec<RowProblem>,
+    ) -> Option<[f64; 3]> {
+        let cols = c?;
+        let n0 = problems.len();
+        let v = self.cells(c, group, problems);
+        if v.is_none() && problems.len() == n0 {
+            let finite: Vec<bool> = cols
+                .iter()
+                .map(|&i| self.cell(i).is_ok_and(f64::is_finite))
+                .collect();
+            if let Some(k) = finite
+                .iter()
+                .position(|f| !f)
+                .filter(|_| finite.contains(&true))
+            {
+                problems.push(RowProblem::Incomplete {
+                    group,
+                    column: cols[k],
+                });
+            }
+        }
+        v
+    }
+
     fn vec3(
         &self,
         c: Option<[usize; 3]>,
@@ -587,6 +701,11 @@ impl RecordReader {
             q: None,
             dth_rad: None,
             movement: None,
+            vel_enu_m_s: None,
+            vel_sigma_m_s: None,
+            pos: None,
+            airspeed_m_s: None,
+            gnss_delay_s: None,
             problems: Vec::new(),
         };
         self.index += 1;
@@ -629,6 +748,25 @@ impl RecordReader {
         let acc_m_s2 = self.vec3(self.cols.acc, self.acc_scale, Group::Acc, &mut problems);
         let mag = self.vec3(self.cols.mag, self.mag_scale, Group::Mag, &mut problems);
         let dth_rad = self.vec3(self.cols.dth, 1.0, Group::Dth, &mut problems);
+        let vel_enu_m_s = self
+            .aiding_cells(self.cols.vel, Group::Vel, &mut problems)
+            .map(|v| Vec3::new(v[0], v[1], v[2]));
+        let pos = self
+            .aiding_cells(self.cols.pos, Group::Pos, &mut problems)
+            .map(|p| Geodetic::new(p[0], p[1], p[2]))
+            .filter(|p| {
+                let ok = p.is_valid_origin();
+                if !ok {
+                    problems.push(RowProblem::Incomplete {
+                        group: Group::Pos,
+                        column: self.cols.pos.map_or(0, |c| c[0]),
+                    });
+                }
+                ok
+            });
+        let vel_sigma_m_s = self.scalar(self.cols.vel_sigma, Group::VelSigma, &mut problems);
+        let airspeed_m_s = self.scalar(self.cols.airspeed, Group::Airspeed, &mut problems);
+        let gnss_delay_s = self.scalar(self.cols.gnss_delay, Group::GnssDelay, &mut problems);
         Record {
             gyr_rad_s,
             acc_m_s2,
@@ -636,6 +774,11 @@ impl RecordReader {
             q,
             dth_rad,
             movement,
+            vel_enu_m_s,
+            vel_sigma_m_s,
+            pos,
+            airspeed_m_s,
+            gnss_delay_s,
             problems,
             ..empty
         }

@@ -99,7 +99,8 @@ pub enum ProblemKind {
 
 impl ProblemKind {
     /// `row_invalid`, `dt_invalid`, `gyr_invalid`, `acc_invalid`, `mag_invalid`, `q_invalid`,
-    /// `dth_invalid`, `movement_invalid`.
+    /// `dth_invalid`, `movement_invalid`, `vel_invalid`, `vel_sigma_invalid`, `pos_invalid`,
+    /// `airspeed_invalid`, `gnss_delay_invalid`.
     pub fn as_str(self) -> &'static str {
         match self {
             ProblemKind::RowInvalid => "row_invalid",
@@ -111,6 +112,11 @@ impl ProblemKind {
                 Group::Q => "q_invalid",
                 Group::Dth => "dth_invalid",
                 Group::Movement => "movement_invalid",
+                Group::Vel => "vel_invalid",
+                Group::VelSigma => "vel_sigma_invalid",
+                Group::Pos => "pos_invalid",
+                Group::Airspeed => "airspeed_invalid",
+                Group::GnssDelay => "gnss_delay_invalid",
             },
         }
     }
@@ -128,6 +134,14 @@ pub enum RowProblem {
         column: usize,
         /// The cell's text.
         text: String,
+    },
+    /// A GNSS group (velocity, position) only partly filled, or a position outside WGS-84's
+    /// range: the sample is missing in this row.
+    Incomplete {
+        /// The group.
+        group: Group,
+        /// Its first missing (or out-of-range) column.
+        column: usize,
     },
     /// The row has `cells` cells, the header `expected`.
     CellCount {
@@ -160,7 +174,9 @@ impl RowProblem {
     /// Its kind.
     pub fn kind(&self) -> ProblemKind {
         match self {
-            RowProblem::NotANumber { group, .. } => ProblemKind::CellInvalid(*group),
+            RowProblem::NotANumber { group, .. } | RowProblem::Incomplete { group, .. } => {
+                ProblemKind::CellInvalid(*group)
+            }
             RowProblem::CellCount { .. } => ProblemKind::RowInvalid,
             RowProblem::TimeMissing { .. } | RowProblem::TimeNotIncreasing { .. } => {
                 ProblemKind::DtInvalid
@@ -173,6 +189,7 @@ impl RowProblem {
     pub fn column(&self) -> Option<usize> {
         match self {
             RowProblem::NotANumber { column, .. }
+            | RowProblem::Incomplete { column, .. }
             | RowProblem::TimeMissing { column, .. }
             | RowProblem::TimeNotIncreasing { column, .. } => Some(*column),
             RowProblem::CellCount { cells, expected } => Some(*cells.min(expected)),
@@ -189,6 +206,12 @@ impl RowProblem {
             RowProblem::NotANumber { column, text, .. } => {
                 format!("{}: '{text}' is not a number", col(*column))
             }
+            RowProblem::Incomplete { column, group } => format!(
+                "{}: the {} sample is incomplete or out of range (the sample is missing in \
+                 this row)",
+                col(*column),
+                group.as_str()
+            ),
             RowProblem::CellCount { cells, expected } => {
                 format!("the row has {cells} cells, the header {expected}")
             }
@@ -454,6 +477,32 @@ pub struct InputOptions {
         arg(long, value_name = "X,Y,Z", help_heading = "Input format")
     )]
     pub col_dth: Option<String>,
+    /// GNSS velocity columns east,north,up, m/s, valid at the row's time [default:
+    /// vel_e,vel_n,vel_u, optional; empty on rows without a new sample].
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "E,N,U", help_heading = "Input format")
+    )]
+    pub col_vel: Option<String>,
+    /// GNSS position columns latitude,longitude (WGS-84 degrees),height above the ellipsoid
+    /// (m) [default: lat_deg,lon_deg,alt_m, optional].
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "LAT,LON,ALT", help_heading = "Input format")
+    )]
+    pub col_pos: Option<String>,
+    /// The receiver's 1σ speed accuracy column, m/s [default: vel_sigma_m_s, optional].
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "COL", help_heading = "Input format")
+    )]
+    pub col_vel_sigma: Option<String>,
+    /// True airspeed column (along body x, m/s) [default: airspeed_m_s, optional].
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "COL", help_heading = "Input format")
+    )]
+    pub col_airspeed: Option<String>,
     /// Movement-mask column (1 = evaluated) [default: movement, optional].
     #[cfg_attr(
         feature = "clap",
@@ -555,6 +604,16 @@ pub struct Record {
     pub dth_rad: Option<Vec3<f64>>,
     /// Movement mask (`cell != 0`).
     pub movement: Option<bool>,
+    /// GNSS velocity, ENU, m/s (a new sample in this row, valid at its time).
+    pub vel_enu_m_s: Option<Vec3<f64>>,
+    /// The receiver's 1σ speed accuracy, m/s.
+    pub vel_sigma_m_s: Option<f64>,
+    /// GNSS position (WGS-84).
+    pub pos: Option<attitude::geo::Geodetic>,
+    /// True airspeed along body x, m/s.
+    pub airspeed_m_s: Option<f64>,
+    /// The GNSS sample's latency (`gnss_delay_s`), s.
+    pub gnss_delay_s: Option<f64>,
     /// What is wrong with this row (empty for a clean row); see the crate's row rules.
     pub problems: Vec<RowProblem>,
 }

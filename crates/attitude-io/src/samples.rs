@@ -2,6 +2,7 @@
 //! --offline`, `bench --input`, the benches and the bindings).
 
 use super::{Group, InputOptions, ProblemCounts, Record, RecordReader};
+use crate::log::{AirspeedRow, GnssRow};
 use anyhow::{bail, Result};
 use attitude::filter::ImuSample;
 use attitude::Vec3;
@@ -46,6 +47,14 @@ pub struct SampleRow {
     /// [`RowStatus::Ok`] has `dt_s` and every sensor NaN: any filter of the project rejects it
     /// with `dt_invalid` and leaves its state unchanged (callers may as well skip it).
     pub sample: ImuSample<f64>,
+    /// A new GNSS sample in this row (FORMAT.md: valid at the row's time; velocity and / or
+    /// position, with the speed accuracy): `t_arrival_s` is the row's time plus its
+    /// `gnss_delay_s` cell where the file has one, else plus the reader's default delay
+    /// ([`SampleRows::with_gnss_delay`], 0 unless set). `None` in a row that is not
+    /// [`RowStatus::Ok`] (the row's values are not used).
+    pub gnss: Option<GnssRow>,
+    /// A new airspeed sample in this row (at the row's time).
+    pub airspeed: Option<AirspeedRow>,
 }
 
 /// Streams a log as filter samples ([`SampleRow`]): `dt` of a row is its time minus the
@@ -59,6 +68,7 @@ pub struct SampleRows {
     has_mag: bool,
     prev_t: Option<f64>,
     ahead: VecDeque<Record>,
+    gnss_delay_s: f64,
 }
 
 impl std::fmt::Debug for SampleRows {
@@ -86,7 +96,15 @@ impl SampleRows {
             has_mag,
             prev_t: None,
             ahead: VecDeque::new(),
+            gnss_delay_s: 0.0,
         })
+    }
+
+    /// GNSS samples arrive `delay_s` after their time of validity (the row's time) where a row
+    /// has no `gnss_delay_s` cell (`--gnss-delay-s`; default 0).
+    pub fn with_gnss_delay(mut self, delay_s: f64) -> Self {
+        self.gnss_delay_s = delay_s;
+        self
     }
 
     /// The reader's row problems so far (after the last row: of the whole file).
@@ -149,11 +167,28 @@ impl SampleRows {
                 mag: has_mag.then(|| rec.mag.unwrap_or(nan3)),
             }
         };
+        let ok = row == RowStatus::Ok;
+        let gnss = (ok && (rec.vel_enu_m_s.is_some() || rec.pos.is_some())).then(|| GnssRow {
+            t_s: rec.t_s,
+            t_arrival_s: rec.t_s + rec.gnss_delay_s.unwrap_or(self.gnss_delay_s).max(0.0),
+            vel_enu_m_s: rec.vel_enu_m_s,
+            vel_sigma_m_s: rec.vel_sigma_m_s.filter(|s| *s > 0.0),
+            pos: rec.pos,
+        });
+        let airspeed = rec
+            .airspeed_m_s
+            .filter(|_| ok)
+            .map(|airspeed_m_s| AirspeedRow {
+                t_s: rec.t_s,
+                airspeed_m_s,
+            });
         Ok(Some(SampleRow {
             t_s: rec.t_s,
             line: rec.line,
             row,
             sample,
+            gnss,
+            airspeed,
         }))
     }
 

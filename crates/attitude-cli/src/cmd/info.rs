@@ -57,6 +57,30 @@ pub fn describe(log: &FlightLog) -> String {
             let _ = writeln!(s, "  mag        none (6D)");
         }
     }
+    match &log.gnss_source {
+        Some(g) => {
+            let vel = log.gnss.iter().filter(|r| r.vel_enu_m_s.is_some()).count();
+            let delay = log.gnss.first().map_or(0.0, |r| r.delay_s());
+            let _ = writeln!(
+                s,
+                "  gnss       {g}: {} samples with a 3D fix ({vel} with velocity), valid {:.3} s \
+                 before their arrival",
+                log.gnss.len(),
+                delay
+            );
+        }
+        None => {
+            let _ = writeln!(s, "  gnss       none");
+        }
+    }
+    match &log.airspeed_source {
+        Some(a) => {
+            let _ = writeln!(s, "  airspeed   {a}: {} samples", log.airspeed.len());
+        }
+        None => {
+            let _ = writeln!(s, "  airspeed   none");
+        }
+    }
     match &log.reference {
         Some(r) => {
             let _ = writeln!(

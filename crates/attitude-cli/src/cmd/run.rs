@@ -289,6 +289,9 @@ pub fn run_file(
     if let Some(log) = input_log.flight_log() {
         eprintln!("{}", flight_summary(log, spec, &report));
     }
+    if let Some(s) = report.aiding.describe() {
+        eprintln!("{}: {s}", input.display());
+    }
     Ok(report.rows)
 }
 

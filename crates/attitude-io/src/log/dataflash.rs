@@ -7,16 +7,19 @@
 //! - Magnetometer: `MAG` (`MagX..Z`, milligauss, offsets already applied), instances likewise
 //!   (`I` field, or `MAG2`, `MAG3`).
 //! - Reference: `ATT` (`Roll`, `Pitch`, `Yaw`, degrees: ZYX Euler angles of body FRD in NED).
+//! - GNSS: `GPS` with `GPA` (see [`read_gnss`]); airspeed: `ARSP` ([`read_airspeed`]).
 //! - Declination: parameter `COMPASS_DEC` (radians) from the `PARM` messages.
 
 use super::{
-    frd_to_flu, guard, span, FlightLog, ImuRow, LogFormat, LogOptions, MagRow, RefRow, Reference,
-    ReferenceKind, StreamInfo,
+    frd_to_flu, guard, span, AirspeedRow, FlightLog, GnssRow, ImuRow, LogFormat, LogOptions,
+    MagRow, RefRow, Reference, ReferenceKind, StreamInfo,
 };
 use anyhow::{anyhow, bail, Context, Result};
 use ardupilot_binlog::Entry;
+use attitude::geo::Geodetic;
 use attitude::rotation::frames::ned_frd_to_enu_flu;
 use attitude::rotation::EulerZyx;
+use attitude::Vec3;
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -191,6 +194,9 @@ pub fn read(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
         ));
     }
 
+    read_gnss(&by_key, &params, opts, &mut log)?;
+    read_airspeed(&by_key, opts, &mut log)?;
+
     let imu_key = ik;
     let mag_key = log.mag_source.clone();
     log.streams = counts
@@ -201,6 +207,10 @@ pub fn read(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
                 Some("imu")
             } else if mag_key.as_deref() == Some(&k) {
                 Some("mag")
+            } else if log.gnss_source.as_deref() == Some(&k) {
+                Some("gnss")
+            } else if log.airspeed_source.as_deref() == Some(&k) {
+                Some("airspeed")
             } else if name == "ATT" && log.reference.is_some() {
                 Some("reference")
             } else {
@@ -219,9 +229,173 @@ pub fn read(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
     Ok(log)
 }
 
+/// ArduPilot's generic GNSS lag when `GPS_DELAY_MS` is 0 (`AP_GPS_Backend::get_lag`), s.
+pub const ARDUPILOT_DEFAULT_GPS_LAG_S: f64 = 0.2;
+
+/// Seconds from the Unix epoch to the GPS epoch (1980-01-06); GPS time has no leap seconds
+/// (18 s ahead of UTC since 2017), irrelevant for a date.
+const GPS_EPOCH_UNIX_S: f64 = 315_964_800.0;
+
+/// The GNSS samples: `GPS` instance `--instance` (`Status` ≥ 3: a 3D fix; `Lat`, `Lng` in 1e-7
+/// degrees, `Alt` m above mean sea level — taken as the ellipsoidal height: the geoid is
+/// within ±110 m of it, which moves the World Magnetic Model's declination by far less than
+/// its uncertainty —, ground speed `Spd` along course `GCrs` (degrees) and `VZ` (m/s, down)
+/// as ENU `(Spd·sin GCrs, Spd·cos GCrs, −VZ)`), with the `GPA` record of the same `TimeUS`
+/// (`SAcc`: speed accuracy, m/s; `SMS`: the sample's time, ms since boot). Arrival: `SMS`
+/// where logged, else `TimeUS`; validity = arrival − the lag (`--gnss-delay-s`, else
+/// `GPS_DELAY_MS` / `GPS1_DELAY_MS` when not 0, else the EKF's own parameter of older firmware,
+/// `EK3_GPS_DELAY` / `EK2_GPS_DELAY` (ms; ArduPilot 3.x, default 220 ms), else
+/// [`ARDUPILOT_DEFAULT_GPS_LAG_S`]).
+fn read_gnss(
+    by_key: &BTreeMap<(String, u32), Vec<Entry>>,
+    params: &BTreeMap<String, f64>,
+    opts: &LogOptions,
+    log: &mut FlightLog,
+) -> Result<()> {
+    let name = opts.gnss_topic.as_deref().unwrap_or("GPS");
+    if name == "none" {
+        return Ok(());
+    }
+    let inst = opts.instance();
+    let Some(gk) = stream_key(by_key, name, inst) else {
+        if opts.gnss_topic.is_some() {
+            bail!("{}: no {name} instance {inst}", log.path.display());
+        }
+        return Ok(());
+    };
+    let (delay_s, delay_from) = match opts.gnss_delay_s {
+        Some(d) => (d, "--gnss-delay-s".to_string()),
+        None => match [
+            "GPS_DELAY_MS",
+            "GPS1_DELAY_MS",
+            "EK3_GPS_DELAY",
+            "EK2_GPS_DELAY",
+        ]
+        .iter()
+        .find_map(|p| params.get(*p).filter(|v| **v > 0.0).map(|v| (*p, *v)))
+        {
+            Some((p, ms)) => (ms * 1e-3, format!("{p} = {ms} ms")),
+            None => (
+                ARDUPILOT_DEFAULT_GPS_LAG_S,
+                "ArduPilot's default GNSS lag 0.2 s".into(),
+            ),
+        },
+    };
+    super::check_delay(delay_s, &log.path)?;
+    // GPA of the same instance, by TimeUS.
+    let gpa_key = (format!("GPA{}", gk.0.get(3..).unwrap_or("")), gk.1);
+    let gpa: BTreeMap<u64, &Entry> = by_key
+        .get(&gpa_key)
+        .into_iter()
+        .flatten()
+        .filter_map(|e| Some((e.timestamp_usec?, e)))
+        .collect();
+    let mut no_fix = 0;
+    for e in &by_key[&gk] {
+        let Some(t_us) = e.timestamp_usec else {
+            no_fix += 1;
+            continue;
+        };
+        if e.get_f64("Status").map_or(true, |s| s.is_nan() || s < 3.0) {
+            no_fix += 1;
+            continue;
+        }
+        let a = gpa.get(&t_us);
+        let vel_enu_m_s = match (e.get_f64("Spd"), e.get_f64("GCrs"), e.get_f64("VZ")) {
+            (Some(s), Some(c), Some(vz)) => {
+                let c = c.to_radians();
+                Some(Vec3::new(s * c.sin(), s * c.cos(), -vz))
+            }
+            _ => None,
+        }
+        .filter(|v| v.iter().all(|x| x.is_finite()));
+        let pos = match (e.get_f64("Lat"), e.get_f64("Lng"), e.get_f64("Alt")) {
+            (Some(la), Some(lo), Some(h)) => Some(Geodetic::new(la * 1e-7, lo * 1e-7, h))
+                .filter(|p| p.is_valid_origin() && !(p.lat_deg == 0.0 && p.lon_deg == 0.0)),
+            _ => None,
+        };
+        if vel_enu_m_s.is_none() && pos.is_none() {
+            no_fix += 1;
+            continue;
+        }
+        if log.gnss.is_empty() {
+            if let (Some(w), Some(ms)) = (e.get_f64("GWk"), e.get_f64("GMS")) {
+                log.gnss_date_unix_s =
+                    Some(GPS_EPOCH_UNIX_S + w * 604_800.0 + ms * 1e-3).filter(|_| w > 0.0);
+            }
+        }
+        let arrival = a
+            .and_then(|a| a.get_f64("SMS"))
+            .filter(|ms| *ms > 0.0)
+            .map_or(t_us as f64 * 1e-6, |ms| ms * 1e-3);
+        log.gnss.push(GnssRow {
+            t_s: arrival - delay_s,
+            t_arrival_s: arrival,
+            vel_enu_m_s,
+            vel_sigma_m_s: a
+                .and_then(|a| a.get_f64("SAcc"))
+                .filter(|s| s.is_finite() && *s > 0.0),
+            pos,
+        });
+    }
+    if !log.gnss.is_empty() {
+        let src = format!("{}[{}]", gk.0, gk.1);
+        log.notes.push(format!(
+            "GNSS from {src}: {} samples with a 3D fix, {no_fix} without (not used); valid \
+             {delay_s:.3} s before their time stamp ({delay_from})",
+            log.gnss.len()
+        ));
+        log.gnss_source = Some(src);
+    }
+    Ok(())
+}
+
+/// The airspeed samples: `ARSP` instance `--instance` (`Airspeed`, m/s: ArduPilot's
+/// equivalent airspeed, taken as the true airspeed — they differ by the square root of the
+/// air density ratio, 1.5 % per 300 m of altitude; a record with `U` = 0, a sensor the
+/// autopilot does not use, is skipped).
+fn read_airspeed(
+    by_key: &BTreeMap<(String, u32), Vec<Entry>>,
+    opts: &LogOptions,
+    log: &mut FlightLog,
+) -> Result<()> {
+    let name = opts.airspeed_topic.as_deref().unwrap_or("ARSP");
+    if name == "none" {
+        return Ok(());
+    }
+    let inst = opts.instance();
+    let Some(ak) = stream_key(by_key, name, inst) else {
+        if opts.airspeed_topic.is_some() {
+            bail!("{}: no {name} instance {inst}", log.path.display());
+        }
+        return Ok(());
+    };
+    let mut bad = 0;
+    for e in &by_key[&ak] {
+        match (e.timestamp_usec, e.get_f64("Airspeed")) {
+            (Some(t), Some(v)) if v.is_finite() && v >= 0.0 && e.get_f64("U") != Some(0.0) => {
+                log.airspeed.push(AirspeedRow {
+                    t_s: t as f64 * 1e-6,
+                    airspeed_m_s: v,
+                })
+            }
+            _ => bad += 1,
+        }
+    }
+    if bad > 0 {
+        log.notes.push(format!(
+            "{bad} {name} records without a usable airspeed skipped"
+        ));
+    }
+    if !log.airspeed.is_empty() {
+        log.airspeed_source = Some(format!("{}[{}]", ak.0, ak.1));
+    }
+    Ok(())
+}
+
 /// What [`decode_all`] read.
 struct Decoded {
-    /// The IMU, MAG and ATT records by (name, instance).
+    /// The IMU, MAG, ATT, GPS, GPA and ARSP records by (name, instance).
     by_key: BTreeMap<(String, u32), Vec<Entry>>,
     /// Every stream's record count and time stamps.
     counts: BTreeMap<(String, u32), (usize, Vec<f64>)>,
@@ -283,7 +457,7 @@ fn decode_all<R: std::io::Read>(mut reader: ardupilot_binlog::Reader<R>) -> Deco
             c.1.push(t as f64 * 1e-6);
         }
         let base = e.name.trim_end_matches(|c: char| c.is_ascii_digit());
-        if matches!(base, "IMU" | "MAG" | "ATT") {
+        if matches!(base, "IMU" | "MAG" | "ATT" | "GPS" | "GPA" | "ARSP") {
             d.by_key.entry(k).or_default().push(e);
         }
     }

@@ -16,6 +16,21 @@
 //! The magnetometer keeps its own time stamps ([`FlightLog::mag`]): a filter takes it as
 //! separate updates at those times ([`FlightLog::events`], the order of the estimation
 //! pipeline's events, [`crate::pipeline`]), not repeated or interpolated onto the IMU rows.
+//!
+//! GNSS ([`FlightLog::gnss`]: velocity ENU, WGS-84 position, the receiver's speed accuracy) and
+//! airspeed ([`FlightLog::airspeed`]) samples keep their own times too. A GNSS sample has two:
+//! its **time of validity** (when the receiver measured, [`GnssRow::t_s`]) and its **arrival**
+//! (when the flight controller had it, [`GnssRow::t_arrival_s`]). The readers take the arrival
+//! from the log's sample time stamp (PX4 `timestamp_sample` where logged, else `timestamp`;
+//! ArduPilot `GPA.SMS` where logged, else `TimeUS`; a ROS 2 message's receive time) and the
+//! validity as the arrival minus the receiver's latency ([`LogOptions::gnss_delay_s`], else the
+//! log's parameter — PX4 `EKF2_GPS_DELAY`, ArduPilot `GPS_DELAY_MS` / `GPS1_DELAY_MS` when
+//! not 0, else older firmware's `EK3_GPS_DELAY` / `EK2_GPS_DELAY` — else the autopilot's
+//! default: PX4 110 ms, ArduPilot's generic 0.2 s), as the
+//! autopilots' own estimators do (PX4 EKF2 subtracts `EKF2_GPS_DELAY` from the sample time,
+//! ArduPilot's EKF the driver's lag). A ROS 2 `NavSatFix` / `TwistStamped` carries its time of
+//! validity in its header stamp (REP-145). Only a 3D fix (fix type ≥ 3) is a sample; the others
+//! are counted in [`FlightLog::notes`].
 
 #[cfg(feature = "dataflash")]
 pub mod dataflash;
@@ -30,6 +45,7 @@ pub mod ros2;
 pub mod ulog;
 
 use anyhow::{bail, Context, Result};
+use attitude::geo::Geodetic;
 use attitude::rotation::quat_from_axis_angle;
 use attitude::{Quat, Vec3};
 use std::io::Read;
@@ -133,6 +149,38 @@ pub struct LogOptions {
         arg(long, value_name = "TOPIC", help_heading = "Flight logs")
     )]
     pub mag_topic: Option<String>,
+    /// Flight logs: the GNSS topic or message (PX4 `vehicle_gps_position` or `sensor_gps`,
+    /// ArduPilot `GPS`, ROS 2 a `sensor_msgs/NavSatFix` topic), or `none` [default: the first
+    /// that has data].
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "TOPIC", help_heading = "Flight logs")
+    )]
+    pub gnss_topic: Option<String>,
+    /// ROS 2 bags: the GNSS velocity topic (`geometry_msgs/TwistStamped` or
+    /// `TwistWithCovarianceStamped`, linear velocity in ENU) [default: none; a NavSatFix has no
+    /// velocity].
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "TOPIC", help_heading = "Flight logs")
+    )]
+    pub vel_topic: Option<String>,
+    /// Flight logs: the airspeed topic or message (PX4 `airspeed_validated` or `airspeed`,
+    /// ArduPilot `ARSP`), or `none` [default: the first that has data].
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "TOPIC", help_heading = "Flight logs")
+    )]
+    pub airspeed_topic: Option<String>,
+    /// Flight logs: the GNSS receiver's latency, s: a sample is valid this long before the log's
+    /// time stamp of it [default: the log's parameter (PX4 `EKF2_GPS_DELAY`, ArduPilot
+    /// `GPS_DELAY_MS`), else PX4's 0.11 s or ArduPilot's 0.2 s; ROS 2: 0, the header stamp is
+    /// the time of validity].
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "S", help_heading = "Flight logs")
+    )]
+    pub gnss_delay_s: Option<f64>,
 }
 
 impl LogOptions {
@@ -160,6 +208,39 @@ pub struct MagRow {
     pub t_s: f64,
     /// Magnetic field, µT.
     pub mag_ut: Vec3<f64>,
+}
+
+/// One GNSS sample at its time of validity (navigation frame ENU; see the [module
+/// docs](self) for the two times). Velocity and position may come alone (a ROS 2 `NavSatFix`
+/// has no velocity).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GnssRow {
+    /// Time of validity (the receiver's measurement), s.
+    pub t_s: f64,
+    /// Arrival (when a filter running on board could first use it), s; `≥ t_s`.
+    pub t_arrival_s: f64,
+    /// Velocity over ground, m/s, ENU.
+    pub vel_enu_m_s: Option<Vec3<f64>>,
+    /// The receiver's reported 1σ speed accuracy, m/s.
+    pub vel_sigma_m_s: Option<f64>,
+    /// WGS-84 position (height above the ellipsoid).
+    pub pos: Option<Geodetic>,
+}
+
+impl GnssRow {
+    /// The latency, `t_arrival_s − t_s`, s.
+    pub fn delay_s(&self) -> f64 {
+        self.t_arrival_s - self.t_s
+    }
+}
+
+/// One airspeed sample at its own time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AirspeedRow {
+    /// Time, s.
+    pub t_s: f64,
+    /// True airspeed along body x, m/s.
+    pub airspeed_m_s: f64,
 }
 
 /// One reference attitude.
@@ -226,7 +307,8 @@ pub struct StreamInfo {
     pub count: usize,
     /// First and last time stamp, s (when the messages carry one).
     pub span_s: Option<(f64, f64)>,
-    /// What `run` / `eval` use it for (`imu`, `mag`, `reference`), if anything.
+    /// What `run` / `eval` use it for (`imu`, `mag`, `reference`, `gnss`, `airspeed`), if
+    /// anything.
     pub role: Option<&'static str>,
 }
 
@@ -253,6 +335,17 @@ pub struct FlightLog {
     pub mag: Vec<MagRow>,
     /// Where [`Self::mag`] came from (`None`: the log has no magnetometer, or `--mag-topic none`).
     pub mag_source: Option<String>,
+    /// GNSS samples (3D fixes), time of validity strictly increasing.
+    pub gnss: Vec<GnssRow>,
+    /// Where [`Self::gnss`] came from (`None`: no GNSS, or `--gnss-topic none`).
+    pub gnss_source: Option<String>,
+    /// The UTC date of the first GNSS fix, when the log has the receiver's time (PX4
+    /// `time_utc_usec`, ArduPilot `GWk`/`GMS`): the World Magnetic Model's date.
+    pub gnss_date_unix_s: Option<f64>,
+    /// Airspeed samples, time strictly increasing.
+    pub airspeed: Vec<AirspeedRow>,
+    /// Where [`Self::airspeed`] came from.
+    pub airspeed_source: Option<String>,
     /// The best reference attitude of the log (ground truth over onboard estimate).
     pub reference: Option<Reference>,
     /// Magnetic declination (east positive), rad, and where it came from.
@@ -300,6 +393,11 @@ impl FlightLog {
             imu_source: String::new(),
             mag: vec![],
             mag_source: None,
+            gnss: vec![],
+            gnss_source: None,
+            gnss_date_unix_s: None,
+            airspeed: vec![],
+            airspeed_source: None,
             reference: None,
             declination: None,
             resets: vec![],
@@ -336,6 +434,18 @@ impl FlightLog {
                 "{d} magnetometer samples with a repeated or invalid time stamp skipped"
             ));
         }
+        let d = strictly_increasing(&mut self.gnss, |r| r.t_s);
+        if d > 0 {
+            self.notes.push(format!(
+                "{d} GNSS samples with a repeated or invalid time stamp skipped"
+            ));
+        }
+        let d = strictly_increasing(&mut self.airspeed, |r| r.t_s);
+        if d > 0 {
+            self.notes.push(format!(
+                "{d} airspeed samples with a repeated or invalid time stamp skipped"
+            ));
+        }
         if let Some(r) = &mut self.reference {
             let d = strictly_increasing(&mut r.rows, |r| r.t_s);
             if d > 0 {
@@ -370,26 +480,25 @@ impl FlightLog {
         }
     }
 
-    /// The samples in time order as filter events: every IMU row, and every magnetometer row
-    /// at its own time (an IMU row before a magnetometer row at the same time).
+    /// The samples in time order as filter events: every IMU row and magnetometer row at its
+    /// own time, every airspeed sample at its time, every GNSS sample at its **arrival** (an
+    /// online filter cannot use it earlier; it carries its time of validity). At equal times:
+    /// IMU, magnetometer, airspeed, GNSS.
     pub fn events(&self) -> Vec<Event> {
-        let mut ev = Vec::with_capacity(self.imu.len() + self.mag.len());
-        let (mut i, mut m) = (0, 0);
-        while i < self.imu.len() || m < self.mag.len() {
-            let take_imu = match (self.imu.get(i), self.mag.get(m)) {
-                (Some(a), Some(b)) => a.t_s <= b.t_s,
-                (Some(_), None) => true,
-                _ => false,
-            };
-            if take_imu {
-                ev.push(Event::Imu(i));
-                i += 1;
-            } else {
-                ev.push(Event::Mag(m));
-                m += 1;
-            }
-        }
-        ev
+        let n = self.imu.len() + self.mag.len() + self.gnss.len() + self.airspeed.len();
+        let mut ev = Vec::with_capacity(n);
+        ev.extend((0..self.imu.len()).map(|i| (self.imu[i].t_s, 0u8, Event::Imu(i))));
+        ev.extend((0..self.mag.len()).map(|i| (self.mag[i].t_s, 1, Event::Mag(i))));
+        ev.extend((0..self.airspeed.len()).map(|i| (self.airspeed[i].t_s, 2, Event::Airspeed(i))));
+        ev.extend((0..self.gnss.len()).map(|i| (self.gnss[i].t_arrival_s, 3, Event::Gnss(i))));
+        // Stable: each stream stays in its own order.
+        ev.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        ev.into_iter().map(|(_, _, e)| e).collect()
+    }
+
+    /// The first GNSS sample with a position (the World Magnetic Model's place).
+    pub fn first_fix(&self) -> Option<&GnssRow> {
+        self.gnss.iter().find(|g| g.pos.is_some())
     }
 
     /// The time span of the IMU samples, s.
@@ -435,6 +544,10 @@ pub enum Event {
     Imu(usize),
     /// `FlightLog::mag[i]`.
     Mag(usize),
+    /// `FlightLog::gnss[i]` (at its arrival).
+    Gnss(usize),
+    /// `FlightLog::airspeed[i]`.
+    Airspeed(usize),
 }
 
 /// Jumps of an onboard attitude that the gyro does not confirm: between consecutive reference
@@ -512,6 +625,17 @@ pub fn ned_frd_wxyz_to_enu_flu(wxyz: [f64; 4]) -> Option<Quat<f64>> {
 /// up.
 pub fn magnetic_to_true(q_enu_body: &Quat<f64>, declination_rad: f64) -> Quat<f64> {
     quat_from_axis_angle(&Vec3::z(), -declination_rad) * q_enu_body
+}
+
+/// A GNSS latency must be finite, ≥ 0 and below 10 s (an error naming the file otherwise).
+pub(crate) fn check_delay(delay_s: f64, path: &Path) -> Result<()> {
+    if !(delay_s.is_finite() && (0.0..10.0).contains(&delay_s)) {
+        bail!(
+            "{}: GNSS delay {delay_s} s: expected a latency of 0 to 10 s",
+            path.display()
+        );
+    }
+    Ok(())
 }
 
 /// The reader's notes for an error message that ends a damaged log (`""` without notes): what

@@ -8,12 +8,22 @@
 //! `sensor_msgs/msg/MagneticField` (`magnetic_field`, tesla → µT). Times are the header stamps
 //! (`sec + nanosec·10⁻⁹`). Default topics: the first topic of each type, in name order;
 //! `--imu-topic`, `--mag-topic` choose others.
+//!
+//! GNSS: `sensor_msgs/msg/NavSatFix` (`--gnss-topic`, default the first; `latitude`,
+//! `longitude` degrees, `altitude` m above the WGS-84 ellipsoid; `status.status` < 0, no fix,
+//! is not a sample) and, with `--vel-topic`, `geometry_msgs/msg/TwistStamped` or
+//! `TwistWithCovarianceStamped` (`twist.linear` = east, north, up in m/s, as GNSS drivers
+//! publish it, e.g. `nmea_navsat_driver`'s `/vel`; the speed accuracy `√max(σ²_xx, σ²_yy)` from
+//! the covariance where given). The header stamp is the time of validity (REP-145); the
+//! arrival is it plus `--gnss-delay-s` (default 0). A position and a velocity with the same
+//! stamp are one sample.
 
 use super::{
-    guard, span, FlightLog, ImuRow, LogFormat, LogOptions, MagRow, RefRow, Reference,
+    guard, span, FlightLog, GnssRow, ImuRow, LogFormat, LogOptions, MagRow, RefRow, Reference,
     ReferenceKind, StreamInfo,
 };
 use anyhow::{anyhow, bail, Context, Result};
+use attitude::geo::Geodetic;
 use attitude::Vec3;
 use mcap::parse_record;
 use mcap::read::ChannelAccumulator;
@@ -25,6 +35,63 @@ use std::path::{Component, Path, PathBuf};
 
 const IMU_TYPE: &str = "sensor_msgs/msg/Imu";
 const MAG_TYPE: &str = "sensor_msgs/msg/MagneticField";
+const NAVSAT_TYPE: &str = "sensor_msgs/msg/NavSatFix";
+const TWIST_TYPE: &str = "geometry_msgs/msg/TwistStamped";
+const TWIST_COV_TYPE: &str = "geometry_msgs/msg/TwistWithCovarianceStamped";
+
+#[derive(Deserialize)]
+struct NavSatStatus {
+    status: i8,
+    #[allow(dead_code)]
+    service: u16,
+}
+
+#[derive(Deserialize)]
+struct NavSatFix {
+    header: Header,
+    status: NavSatStatus,
+    latitude: f64,
+    longitude: f64,
+    altitude: f64,
+    #[allow(dead_code)]
+    position_covariance: [f64; 9],
+    #[allow(dead_code)]
+    position_covariance_type: u8,
+}
+
+#[derive(Deserialize)]
+struct Twist {
+    linear: Vector3,
+    #[allow(dead_code)]
+    angular: Vector3,
+}
+
+#[derive(Deserialize)]
+struct TwistStamped {
+    header: Header,
+    twist: Twist,
+}
+
+#[derive(Deserialize)]
+struct TwistWithCovariance {
+    twist: Twist,
+    /// The 6×6 row-major covariance (x, y, z, rot x, rot y, rot z) in two halves (serde's
+    /// arrays stop at 32 elements; CDR lays a fixed array out element by element either way).
+    covariance: ([f64; 18], [f64; 18]),
+}
+
+#[derive(Deserialize)]
+struct TwistWithCovarianceStamped {
+    header: Header,
+    twist: TwistWithCovariance,
+}
+
+/// A GNSS velocity message: its stamp, ENU velocity and speed accuracy.
+struct VelMsg {
+    t_s: f64,
+    vel_enu_m_s: Vec3<f64>,
+    sigma_m_s: Option<f64>,
+}
 
 #[derive(Deserialize)]
 struct Time {
@@ -162,6 +229,8 @@ struct Messages {
     topics: BTreeMap<String, Topic>,
     imu: BTreeMap<String, Vec<Imu>>,
     mag: BTreeMap<String, Vec<MagneticField>>,
+    navsat: BTreeMap<String, Vec<NavSatFix>>,
+    vel: BTreeMap<String, Vec<VelMsg>>,
     /// Messages of a known type that CDR could not decode, per topic.
     bad: BTreeMap<String, usize>,
     /// Messages whose channel was never defined (its record lost with a skipped chunk).
@@ -203,9 +272,139 @@ impl Messages {
                 }
                 Err(_) => *self.bad.entry(channel.topic.clone()).or_default() += 1,
             },
+            NAVSAT_TYPE if cdr_ok => match cdr::deserialize::<NavSatFix>(data) {
+                Ok(v) => {
+                    topic.t.push(stamp_s(&v.header));
+                    self.navsat
+                        .entry(channel.topic.clone())
+                        .or_default()
+                        .push(v);
+                }
+                Err(_) => *self.bad.entry(channel.topic.clone()).or_default() += 1,
+            },
+            TWIST_TYPE | TWIST_COV_TYPE if cdr_ok => {
+                let v = if kind == TWIST_TYPE {
+                    cdr::deserialize::<TwistStamped>(data).map(|m| VelMsg {
+                        t_s: stamp_s(&m.header),
+                        vel_enu_m_s: v3(&m.twist.linear),
+                        sigma_m_s: None,
+                    })
+                } else {
+                    cdr::deserialize::<TwistWithCovarianceStamped>(data).map(|m| {
+                        let c = &m.twist.covariance.0;
+                        VelMsg {
+                            t_s: stamp_s(&m.header),
+                            vel_enu_m_s: v3(&m.twist.twist.linear),
+                            sigma_m_s: Some(c[0].max(c[7]).sqrt())
+                                .filter(|s| s.is_finite() && *s > 0.0),
+                        }
+                    })
+                };
+                match v {
+                    Ok(v) => {
+                        topic.t.push(v.t_s);
+                        self.vel.entry(channel.topic.clone()).or_default().push(v);
+                    }
+                    Err(_) => *self.bad.entry(channel.topic.clone()).or_default() += 1,
+                }
+            }
             _ => topic.t.push(log_time as f64 * 1e-9),
         }
     }
+}
+
+/// The GNSS samples of a bag (see the module docs): the NavSatFix topic's fixes and the
+/// velocity topic's messages, one sample per stamp.
+fn read_gnss(
+    navsat: &BTreeMap<String, Vec<NavSatFix>>,
+    vel: &BTreeMap<String, Vec<VelMsg>>,
+    opts: &LogOptions,
+    log: &mut FlightLog,
+) -> Result<(Option<String>, Option<String>)> {
+    let delay_s = opts.gnss_delay_s.unwrap_or(0.0);
+    super::check_delay(delay_s, &log.path)?;
+    let fix_topic = match opts.gnss_topic.as_deref() {
+        Some("none") => None,
+        Some(t) => {
+            if !navsat.contains_key(t) {
+                bail!("{}: no {NAVSAT_TYPE} messages on {t}", log.path.display());
+            }
+            Some(t.to_string())
+        }
+        None => navsat.keys().next().cloned(),
+    };
+    let vel_topic = match opts.vel_topic.as_deref() {
+        None | Some("none") => None,
+        Some(t) => {
+            if !vel.contains_key(t) {
+                bail!(
+                    "{}: no {TWIST_TYPE} or {TWIST_COV_TYPE} messages on {t}",
+                    log.path.display()
+                );
+            }
+            Some(t.to_string())
+        }
+    };
+    // One sample per stamp (ns), position and velocity merged.
+    let mut by_stamp: BTreeMap<i64, GnssRow> = BTreeMap::new();
+    let mut no_fix = 0;
+    if let Some(t) = &fix_topic {
+        for m in &navsat[t] {
+            let p = Geodetic::new(m.latitude, m.longitude, m.altitude);
+            if m.status.status < 0 || !p.is_valid_origin() {
+                no_fix += 1;
+                continue;
+            }
+            let t_s = stamp_s(&m.header);
+            gnss_slot(&mut by_stamp, t_s, delay_s).pos = Some(p);
+        }
+    }
+    let mut bad_vel = 0;
+    if let Some(t) = &vel_topic {
+        for m in &vel[t] {
+            if !m.vel_enu_m_s.iter().all(|x| x.is_finite()) {
+                bad_vel += 1;
+                continue;
+            }
+            let g = gnss_slot(&mut by_stamp, m.t_s, delay_s);
+            g.vel_enu_m_s = Some(m.vel_enu_m_s);
+            g.vel_sigma_m_s = m.sigma_m_s;
+        }
+    }
+    log.gnss = by_stamp.into_values().collect();
+    if no_fix > 0 {
+        log.notes.push(format!(
+            "{no_fix} {NAVSAT_TYPE} messages without a fix (status < 0) or position skipped"
+        ));
+    }
+    if bad_vel > 0 {
+        log.notes.push(format!(
+            "{bad_vel} velocity messages with a non-finite velocity skipped"
+        ));
+    }
+    if !log.gnss.is_empty() {
+        log.gnss_source = Some(
+            [fix_topic.as_deref(), vel_topic.as_deref()]
+                .into_iter()
+                .flatten()
+                .collect::<Vec<_>>()
+                .join(" + "),
+        );
+    }
+    Ok((fix_topic, vel_topic))
+}
+
+/// The sample of stamp `t_s` (created empty).
+fn gnss_slot(by_stamp: &mut BTreeMap<i64, GnssRow>, t_s: f64, delay_s: f64) -> &mut GnssRow {
+    by_stamp
+        .entry((t_s * 1e9).round() as i64)
+        .or_insert(GnssRow {
+            t_s,
+            t_arrival_s: t_s + delay_s,
+            vel_enu_m_s: None,
+            vel_sigma_m_s: None,
+            pos: None,
+        })
 }
 
 /// Reads a ROS 2 bag (see the module docs for the messages and conversions, and
@@ -231,6 +430,8 @@ pub fn read(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
         topics,
         imu: imu_msgs,
         mag: mag_msgs,
+        navsat,
+        vel,
         bad,
         ..
     } = msgs;
@@ -300,6 +501,11 @@ pub fn read(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
         }
         log.mag_source = Some(t.clone());
     }
+    let (fix_topic, vel_topic) = read_gnss(&navsat, &vel, opts, &mut log)?;
+    let gnss_role = |name: &str| {
+        log.gnss_source.is_some()
+            && (fix_topic.as_deref() == Some(name) || vel_topic.as_deref() == Some(name))
+    };
     log.streams = topics
         .into_iter()
         .map(|(name, t)| {
@@ -311,6 +517,8 @@ pub fn read(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
                 })
             } else if mag_topic.as_deref() == Some(name.as_str()) {
                 Some("mag")
+            } else if gnss_role(&name) {
+                Some("gnss")
             } else {
                 None
             };

@@ -12,14 +12,27 @@
 //! - Reference: `vehicle_attitude_groundtruth` (a simulator's truth; at `timestamp`, its
 //!   `timestamp_sample` is 0 in SITL logs) over `vehicle_attitude` (`q[4]` = w, x, y, z of
 //!   body FRD → NED). Resets: `quat_reset_counter` increments (with `delta_q_reset`).
+//! - GNSS: `vehicle_gps_position` (the receiver PX4 selected or blended), else `sensor_gps`
+//!   instance `--instance` (PX4's `SensorGps` message): `fix_type` (3 = 3D fix; lower is not a
+//!   sample, counted in the notes), velocity `vel_n_m_s, vel_e_m_s, vel_d_m_s` (NED → ENU) where
+//!   `vel_ned_valid`, position `lat, lon` (1e-7 degrees; `latitude_deg, longitude_deg` in newer
+//!   logs) and `alt_ellipsoid` (mm; `altitude_ellipsoid_m`), `s_variance_m_s` (despite the name
+//!   the receiver's 1σ speed accuracy, m/s), `time_utc_usec` (the WMM's date). Time: arrival
+//!   `timestamp_sample` where logged (> 0), else `timestamp`; validity = arrival −
+//!   `--gnss-delay-s`, else `EKF2_GPS_DELAY` (ms), else PX4's default 110 ms (EKF2 does the same
+//!   subtraction).
+//! - Airspeed: `airspeed_validated` (`true_airspeed_m_s`), else `airspeed` (`true_airspeed_m_s`);
+//!   `timestamp_sample` where logged (> 0), else `timestamp`; NaN or negative values skipped.
 //! - Declination: the parameter `EKF2_MAG_DECL` (degrees; EKF2 saves its learned declination
 //!   there), else `ATT_MAG_DECL` (attitude_estimator_q), else `LPE`'s none.
 
 use super::{
-    frd_to_flu, guard, ned_frd_wxyz_to_enu_flu, span, FlightLog, ImuRow, LogFormat, LogOptions,
-    MagRow, RefRow, Reference, ReferenceKind, ResetEvent, StreamInfo,
+    frd_to_flu, guard, ned_frd_wxyz_to_enu_flu, span, AirspeedRow, FlightLog, GnssRow, ImuRow,
+    LogFormat, LogOptions, MagRow, RefRow, Reference, ReferenceKind, ResetEvent, StreamInfo,
 };
 use anyhow::{anyhow, bail, Context, Result};
+use attitude::geo::Geodetic;
+use attitude::Vec3;
 use px4_ulog::stream_parser::model::{FlattenedFieldType, FlattenedFormat};
 use px4_ulog::stream_parser::{DataMessage, LogParser, ParameterMessage};
 use std::collections::{BTreeMap, HashMap, HashSet};
@@ -27,14 +40,21 @@ use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
 /// Topics whose fields are kept (the others are only counted).
-const DECODED: [&str; 6] = [
+const DECODED: [&str; 10] = [
     "sensor_combined",
     "vehicle_imu",
     "vehicle_magnetometer",
     "sensor_mag",
     "vehicle_attitude",
     "vehicle_attitude_groundtruth",
+    "vehicle_gps_position",
+    "sensor_gps",
+    "airspeed_validated",
+    "airspeed",
 ];
+
+/// PX4's default `EKF2_GPS_DELAY`, s.
+pub const PX4_DEFAULT_GPS_DELAY_S: f64 = 0.110;
 
 /// PX4's marker for "no sample" in a `*_timestamp_relative` field.
 const RELATIVE_TIMESTAMP_INVALID: f64 = 2147483647.0;
@@ -283,6 +303,9 @@ pub fn read(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
         }
     }
 
+    read_gnss(&tables, &params, opts, &mut log)?;
+    read_airspeed(&tables, opts, &mut log)?;
+
     // Reference attitude and resets.
     for (topic, kind) in [
         ("vehicle_attitude_groundtruth", ReferenceKind::Groundtruth),
@@ -367,6 +390,12 @@ pub fn read(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
     let used = |name: &str, i: u8, log: &FlightLog| -> Option<&'static str> {
         let key = format!("{name}[{i}]");
         let mag = log.mag_source.as_deref() == Some(&key);
+        if log.gnss_source.as_deref() == Some(&key) {
+            return Some("gnss");
+        }
+        if log.airspeed_source.as_deref() == Some(&key) {
+            return Some("airspeed");
+        }
         if log.imu_source == key && mag {
             Some("imu+mag")
         } else if log.imu_source == key {
@@ -397,6 +426,167 @@ pub fn read(path: &Path, opts: &LogOptions) -> Result<FlightLog> {
         .collect();
     log.streams = streams;
     Ok(log)
+}
+
+/// The GNSS samples (see the module docs): the first topic of the choice with a 3D fix.
+fn read_gnss(
+    tables: &BTreeMap<(String, u8), Table>,
+    params: &BTreeMap<String, f64>,
+    opts: &LogOptions,
+    log: &mut FlightLog,
+) -> Result<()> {
+    let inst = opts.instance() as u8;
+    let choice: Vec<(&str, u8)> = match opts.gnss_topic.as_deref() {
+        Some("none") => return Ok(()),
+        Some(t @ ("vehicle_gps_position" | "sensor_gps")) => vec![(t, inst)],
+        Some(other) => bail!(
+            "{}: --gnss-topic {other}: use vehicle_gps_position, sensor_gps or none",
+            log.path.display()
+        ),
+        None => vec![("vehicle_gps_position", 0), ("sensor_gps", inst)],
+    };
+    let (delay_s, delay_from) = match opts.gnss_delay_s {
+        Some(d) => (d, "--gnss-delay-s".to_string()),
+        None => match params.get("EKF2_GPS_DELAY") {
+            Some(ms) => (ms * 1e-3, format!("EKF2_GPS_DELAY = {ms} ms")),
+            None => (PX4_DEFAULT_GPS_DELAY_S, "PX4's default 110 ms".into()),
+        },
+    };
+    super::check_delay(delay_s, &log.path)?;
+    for (topic, i) in choice {
+        let Some(tab) = tables.get(&(topic.to_string(), i)).filter(|t| t.count > 0) else {
+            continue;
+        };
+        let Some(t) = tab.col("timestamp") else {
+            continue;
+        };
+        let ts = tab
+            .col("timestamp_sample")
+            .filter(|c| c.iter().all(|v| *v > 0.0))
+            .unwrap_or(t);
+        let fix = tab.col("fix_type");
+        let vel = match (
+            tab.col("vel_n_m_s"),
+            tab.col("vel_e_m_s"),
+            tab.col("vel_d_m_s"),
+        ) {
+            (Some(n), Some(e), Some(d)) => Some([n, e, d]),
+            _ => None,
+        };
+        let vel_valid = tab.col("vel_ned_valid");
+        let (lat, lon, alt, deg_scale, alt_scale) = match (
+            tab.col("latitude_deg"),
+            tab.col("longitude_deg"),
+            tab.col("altitude_ellipsoid_m"),
+        ) {
+            (Some(a), Some(b), Some(c)) => (Some(a), Some(b), Some(c), 1.0, 1.0),
+            _ => (
+                tab.col("lat"),
+                tab.col("lon"),
+                tab.col("alt_ellipsoid"),
+                1e-7,
+                1e-3,
+            ),
+        };
+        let sigma = tab.col("s_variance_m_s");
+        let utc = tab.col("time_utc_usec");
+        let n0 = log.gnss.len();
+        let mut no_fix = 0;
+        for k in 0..t.len() {
+            if fix.map_or(true, |f| f[k].is_nan() || f[k] < 3.0) {
+                no_fix += 1;
+                continue;
+            }
+            let vel_enu_m_s = vel
+                .filter(|_| vel_valid.map_or(true, |v| v[k] != 0.0))
+                .map(|[n, e, d]| Vec3::new(e[k], n[k], -d[k]))
+                .filter(|v| v.iter().all(|x| x.is_finite()));
+            let pos = match (lat, lon, alt) {
+                (Some(a), Some(b), Some(c)) => Some(Geodetic::new(
+                    a[k] * deg_scale,
+                    b[k] * deg_scale,
+                    c[k] * alt_scale,
+                ))
+                .filter(|p| p.is_valid_origin() && !(p.lat_deg == 0.0 && p.lon_deg == 0.0)),
+                _ => None,
+            };
+            if vel_enu_m_s.is_none() && pos.is_none() {
+                no_fix += 1;
+                continue;
+            }
+            if log.gnss.len() == n0 {
+                log.gnss_date_unix_s = utc.map(|u| u[k] * 1e-6).filter(|u| *u > 0.0);
+            }
+            let arrival = ts[k] * 1e-6;
+            log.gnss.push(GnssRow {
+                t_s: arrival - delay_s,
+                t_arrival_s: arrival,
+                vel_enu_m_s,
+                vel_sigma_m_s: sigma.map(|s| s[k]).filter(|s| s.is_finite() && *s > 0.0),
+                pos,
+            });
+        }
+        if log.gnss.len() > n0 {
+            log.gnss_source = Some(format!("{topic}[{i}]"));
+            log.notes.push(format!(
+                "GNSS from {topic}[{i}]: {} samples with a 3D fix, {no_fix} without (not \
+                 used); valid {delay_s:.3} s before their time stamp ({delay_from})",
+                log.gnss.len() - n0,
+            ));
+            break;
+        }
+    }
+    Ok(())
+}
+
+/// The airspeed samples (see the module docs).
+fn read_airspeed(
+    tables: &BTreeMap<(String, u8), Table>,
+    opts: &LogOptions,
+    log: &mut FlightLog,
+) -> Result<()> {
+    let choice: Vec<&str> = match opts.airspeed_topic.as_deref() {
+        Some("none") => return Ok(()),
+        Some(t @ ("airspeed_validated" | "airspeed")) => vec![t],
+        Some(other) => bail!(
+            "{}: --airspeed-topic {other}: use airspeed_validated, airspeed or none",
+            log.path.display()
+        ),
+        None => vec!["airspeed_validated", "airspeed"],
+    };
+    for topic in choice {
+        let Some(tab) = tables.get(&(topic.to_string(), 0)).filter(|t| t.count > 0) else {
+            continue;
+        };
+        let (Some(t), Some(v)) = (tab.col("timestamp"), tab.col("true_airspeed_m_s")) else {
+            continue;
+        };
+        let ts = tab
+            .col("timestamp_sample")
+            .filter(|c| c.iter().all(|v| *v > 0.0))
+            .unwrap_or(t);
+        let mut bad = 0;
+        for k in 0..t.len() {
+            if v[k].is_finite() && v[k] >= 0.0 {
+                log.airspeed.push(AirspeedRow {
+                    t_s: ts[k] * 1e-6,
+                    airspeed_m_s: v[k],
+                });
+            } else {
+                bad += 1;
+            }
+        }
+        if bad > 0 {
+            log.notes.push(format!(
+                "{bad} {topic} samples without a valid airspeed skipped"
+            ));
+        }
+        if !log.airspeed.is_empty() {
+            log.airspeed_source = Some(format!("{topic}[0]"));
+            break;
+        }
+    }
+    Ok(())
 }
 
 /// The ULog file header: the magic, the version byte, the start time (µs).

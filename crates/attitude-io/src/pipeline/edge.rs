@@ -13,6 +13,10 @@
 //!    every separate sample) by its own, after the calibration that was estimated in the
 //!    sensor's axes. A right-angle alignment changes no bit but signs (docs/mounting.md).
 //!
+//! GNSS velocity and position are in the navigation frame (ENU, WGS-84) and airspeed is a speed
+//! along the body's x axis: the edge passes them through unchanged (no calibration, no mounting
+//! rotation applies to them).
+//!
 //! Every route (online, offline, CLI, Python) goes through [`InputEdge::apply`], so a
 //! transform added here reaches them all.
 
@@ -147,7 +151,9 @@ impl InputEdge {
                 e.mag = self.mountings.mag.apply(&e.mag);
                 Some(Event::Mag(e))
             }
-            Event::Rejected(r) => Some(Event::Rejected(r)),
+            // GNSS (navigation frame) and airspeed (a speed along the body x axis the mounting
+            // defines) are not rotated or calibrated.
+            Event::Gnss(_) | Event::Airspeed(_) | Event::Rejected(_) => Some(ev),
         }
     }
 }

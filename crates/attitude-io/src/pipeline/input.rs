@@ -4,10 +4,12 @@
 //! found once, by content ([`crate::log::detect`]).
 
 use crate::log::{self, FlightLog, LogFormat, LogOptions};
+pub use crate::log::{AirspeedRow, GnssRow};
 use crate::{InputOptions, ProblemCounts, RowStatus, SampleRow, SampleRows};
 use anyhow::Result;
 use attitude::filter::ImuSample;
 use attitude::Vec3;
+use std::collections::VecDeque;
 use std::path::Path;
 
 /// One sensor event of an input, in time order.
@@ -23,6 +25,12 @@ pub enum Event {
     Imu(ImuEvent),
     /// A magnetometer sample at its own time stamp (flight logs; µT, body FLU).
     Mag(MagEvent),
+    /// A GNSS sample (velocity ENU and/or WGS-84 position), emitted at its arrival and
+    /// carrying its time of validity ([`GnssRow::t_s`]; see [`crate::log`] for where each
+    /// format's two times come from, and [`Input`] for a CSV's).
+    Gnss(GnssRow),
+    /// An airspeed sample at its own time (true airspeed along body x, m/s).
+    Airspeed(AirspeedRow),
     /// An input row the reader rejected ([`RowStatus::RowInvalid`], [`RowStatus::DtInvalid`]):
     /// an output row with no filter input (the attitude is held).
     Rejected(RejectedRow),
@@ -58,8 +66,10 @@ pub struct RejectedRow {
     pub row: RowStatus,
 }
 
-impl From<SampleRow> for Event {
-    fn from(r: SampleRow) -> Self {
+impl From<&SampleRow> for Event {
+    /// The row's IMU event (or its rejection); its GNSS and airspeed samples are events of
+    /// their own ([`CsvEvents`]).
+    fn from(r: &SampleRow) -> Self {
         match r.row {
             RowStatus::Ok => Event::Imu(ImuEvent {
                 t_s: r.t_s,
@@ -67,6 +77,41 @@ impl From<SampleRow> for Event {
             }),
             row => Event::Rejected(RejectedRow { t_s: r.t_s, row }),
         }
+    }
+}
+
+/// A CSV's rows as events: each row's IMU event, then its airspeed sample, then every GNSS
+/// sample that has arrived by the row's time (a sample of this row with no delay, or an
+/// earlier row's whose `t + delay` has passed), each carrying its time of validity. GNSS
+/// samples still to arrive at the end of the file come after the last row.
+struct CsvEvents {
+    rows: Box<SampleRows>,
+    ready: VecDeque<Event>,
+    waiting: VecDeque<GnssRow>,
+}
+
+impl CsvEvents {
+    fn next(&mut self) -> Result<Option<Event>> {
+        if let Some(e) = self.ready.pop_front() {
+            return Ok(Some(e));
+        }
+        let Some(r) = self.rows.next().transpose()? else {
+            return Ok(self.waiting.pop_front().map(Event::Gnss));
+        };
+        self.ready.push_back(Event::from(&r));
+        if let Some(a) = r.airspeed {
+            self.ready.push_back(Event::Airspeed(a));
+        }
+        if let Some(g) = r.gnss {
+            self.waiting.push_back(g);
+        }
+        if r.row == RowStatus::Ok {
+            while self.waiting.front().is_some_and(|g| g.t_arrival_s <= r.t_s) {
+                let g = self.waiting.pop_front().map(Event::Gnss);
+                self.ready.extend(g);
+            }
+        }
+        Ok(self.ready.pop_front())
     }
 }
 
@@ -90,7 +135,7 @@ pub struct Input {
 
 enum Source {
     /// A CSV log, streamed.
-    Csv(Box<SampleRows>),
+    Csv(CsvEvents),
     /// Events already in memory (a simulation, arrays from Python).
     Memory(std::vec::IntoIter<Event>),
     /// A flight log in memory, and the position in its time-ordered samples.
@@ -123,7 +168,15 @@ impl Input {
         logs: &LogOptions,
     ) -> Result<Self> {
         let source = match format {
-            LogFormat::Csv => Source::Csv(Box::new(SampleRows::open(path, csv, false)?)),
+            LogFormat::Csv => {
+                let delay = logs.gnss_delay_s.unwrap_or(0.0);
+                log::check_delay(delay, path)?;
+                Source::Csv(CsvEvents {
+                    rows: Box::new(SampleRows::open(path, csv, false)?.with_gnss_delay(delay)),
+                    ready: VecDeque::new(),
+                    waiting: VecDeque::new(),
+                })
+            }
             _ => Self::flight_source(FlightLog::open(path, logs)?),
         };
         Ok(Self { source })
@@ -155,7 +208,7 @@ impl Input {
     /// The file (or bag folder).
     pub fn path(&self) -> &Path {
         match &self.source {
-            Source::Csv(r) => r.path(),
+            Source::Csv(r) => r.rows.path(),
             Source::Flight { log, .. } => &log.path,
             Source::Memory(_) => Path::new("-"),
         }
@@ -174,14 +227,14 @@ impl Input {
     /// a flight log (its reader's notes say what it skipped).
     pub fn problems(&self) -> ProblemCounts {
         match &self.source {
-            Source::Csv(r) => r.problems().clone(),
+            Source::Csv(r) => r.rows.problems().clone(),
             Source::Flight { .. } | Source::Memory(_) => ProblemCounts::default(),
         }
     }
 
     fn next_event(&mut self) -> Result<Option<Event>> {
         match &mut self.source {
-            Source::Csv(rows) => Ok(rows.next().transpose()?.map(Event::from)),
+            Source::Csv(rows) => rows.next(),
             Source::Memory(events) => Ok(events.next()),
             Source::Flight { log, order, next } => {
                 let Some(ev) = order.get(*next) else {
@@ -206,6 +259,8 @@ impl Input {
                         dt_s: interval_s(|k| log.mag[k].t_s, log.mag.len(), m),
                         mag: log.mag[m].mag_ut,
                     }),
+                    log::Event::Gnss(g) => Event::Gnss(log.gnss[g]),
+                    log::Event::Airspeed(a) => Event::Airspeed(log.airspeed[a]),
                 }))
             }
         }

@@ -14,12 +14,18 @@
 //!   samples (a separate magnetometer sample on the next IMU row, as per row), a rejected row
 //!   holding the attitude of the row before it; the rows are written after the smoother.
 //!
+//! - **GNSS and airspeed** ([`Event::Gnss`], [`Event::Airspeed`]): every sample counted in
+//!   [`RunReport::aiding`]. No online filter of the project takes them yet (issue 26: the
+//!   robust filter's aiding), so online they are counted as not used; the offline runner
+//!   collects them (with the index of the IMU sample at or after their time of validity) for
+//!   the smoother, which does not use them yet either.
+//!
 //! Online, every output row goes to the [`Sink`] as soon as its input row has been processed:
-//! nothing is buffered beyond one held magnetometer sample. A new event kind (issue 25's GNSS
-//! and airspeed) is one arm in [`Runner::push`]: online filters that take it get an update
-//! call, the offline runner collects it for the smoother.
+//! nothing is buffered beyond one held magnetometer sample. A new event kind is one arm in
+//! [`Runner::push`]: online filters that take it get an update call, the offline runner
+//! collects it for the smoother.
 
-use super::input::{Event, ImuEvent, MagEvent, RejectedRow};
+use super::input::{AirspeedRow, Event, GnssRow, ImuEvent, MagEvent, RejectedRow};
 use super::output::{EstimateRow, RowOutcome, Sink};
 use crate::{ProblemCounts, ProblemKind};
 use anyhow::{anyhow, bail, Result};
@@ -278,6 +284,62 @@ pub struct RunReport {
     /// Offline: the magnetometer latency measured from the log, s (`None`: not measured or no
     /// clear estimate).
     pub mag_delay_s: Option<f64>,
+    /// The GNSS and airspeed samples of the input and what became of them.
+    pub aiding: AidingSummary,
+}
+
+/// Counts of the aiding samples of one run (every one accounted for).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct AidingSummary {
+    /// GNSS samples that reached the runner.
+    pub gnss: u64,
+    /// Of them, with a velocity.
+    pub gnss_vel: u64,
+    /// Of them, used by the filter.
+    pub gnss_used: u64,
+    /// Airspeed samples that reached the runner.
+    pub airspeed: u64,
+    /// Of them, used by the filter.
+    pub airspeed_used: u64,
+}
+
+impl AidingSummary {
+    /// `GNSS N samples (N with velocity), N used; airspeed N samples, N used`, with why none
+    /// is used; `None` without any aiding sample.
+    pub fn describe(&self) -> Option<String> {
+        if self.gnss == 0 && self.airspeed == 0 {
+            return None;
+        }
+        let mut parts = vec![];
+        if self.gnss > 0 {
+            parts.push(format!(
+                "GNSS {} samples ({} with velocity), {} used",
+                self.gnss, self.gnss_vel, self.gnss_used
+            ));
+        }
+        if self.airspeed > 0 {
+            parts.push(format!(
+                "airspeed {} samples, {} used",
+                self.airspeed, self.airspeed_used
+            ));
+        }
+        let mut s = parts.join("; ");
+        if self.gnss_used + self.airspeed_used == 0 {
+            s += " (no filter of the project takes GNSS or airspeed yet)";
+        }
+        Some(s)
+    }
+
+    fn count(&mut self, ev: &Event) {
+        match ev {
+            Event::Gnss(g) => {
+                self.gnss += 1;
+                self.gnss_vel += u64::from(g.vel_enu_m_s.is_some());
+            }
+            Event::Airspeed(_) => self.airspeed += 1,
+            _ => {}
+        }
+    }
 }
 
 impl RunReport {
@@ -336,6 +398,13 @@ struct Offline {
     stash: Option<Vec3<f64>>,
     /// Separate magnetometer samples given with an IMU row.
     mag_on_rows: u64,
+    /// The GNSS samples, for the smoother: each with the index of the first IMU sample at or
+    /// after its time of validity (not used by the smoother yet).
+    #[allow(dead_code)] // the smoother's input once it takes GNSS (issue 26)
+    gnss: Vec<(usize, GnssRow)>,
+    /// The airspeed samples, likewise.
+    #[allow(dead_code)]
+    airspeed: Vec<(usize, AirspeedRow)>,
 }
 
 impl Runner {
@@ -351,6 +420,8 @@ impl Runner {
                 rows: vec![],
                 stash: None,
                 mag_on_rows: 0,
+                gnss: vec![],
+                airspeed: vec![],
             })),
             (Some(_), other) => bail!("offline estimation is {}", NoOffline(other.name())),
             (None, FilterSpec::Robust(p)) => Mode::Online(Online::new(OnlineFilter::Robust(
@@ -368,6 +439,7 @@ impl Runner {
 
     /// Takes one event; online, the row it completes goes to `sink` now.
     pub fn push(&mut self, ev: Event, sink: &mut dyn Sink) -> Result<()> {
+        self.report.aiding.count(&ev);
         let row = match &mut self.mode {
             Mode::Online(o) => match ev {
                 Event::Imu(e) => Some(o.imu(e, &mut self.report.mag_status)),
@@ -375,6 +447,8 @@ impl Runner {
                     o.mag(m, &mut self.report.mag_status);
                     None
                 }
+                // No online filter takes them yet (counted in `aiding`).
+                Event::Gnss(_) | Event::Airspeed(_) => None,
                 Event::Rejected(r) => Some(o.rejected(r)),
             },
             Mode::Offline(o) => {
@@ -514,8 +588,31 @@ impl Offline {
                 self.rows.push(Slot::Sample(e.t_s));
             }
             Event::Mag(m) => self.stash = Some(m.mag),
+            Event::Gnss(g) => {
+                let k = self.first_sample_at_or_after(g.t_s);
+                self.gnss.push((k, g));
+            }
+            Event::Airspeed(a) => {
+                let k = self.first_sample_at_or_after(a.t_s);
+                self.airspeed.push((k, a));
+            }
             Event::Rejected(r) => self.rows.push(Slot::Rejected(r)),
         }
+    }
+
+    /// The index of the first IMU sample at or after `t_s` among those collected so far and
+    /// the ones to come (`samples.len()` when it is still to come). The sample times are the
+    /// `Slot::Sample` rows, increasing.
+    fn first_sample_at_or_after(&self, t_s: f64) -> usize {
+        let mut k = self.samples.len();
+        for slot in self.rows.iter().rev() {
+            match slot {
+                Slot::Sample(t) if *t >= t_s => k -= 1,
+                Slot::Sample(_) => break,
+                Slot::Rejected(_) => {}
+            }
+        }
+        k
     }
 
     /// The rows, the latency measured, and the separate magnetometer samples given with a row.

@@ -161,3 +161,175 @@ pub fn write_bag(path: &Path, layout: BagLayout) {
     }
     w.finish().unwrap();
 }
+
+#[derive(Serialize)]
+struct NavSatStatus {
+    status: i8,
+    service: u16,
+}
+#[derive(Serialize)]
+struct NavSatFix {
+    header: Header,
+    status: NavSatStatus,
+    latitude: f64,
+    longitude: f64,
+    altitude: f64,
+    position_covariance: [f64; 9],
+    position_covariance_type: u8,
+}
+#[derive(Serialize)]
+struct Twist {
+    linear: V3,
+    angular: V3,
+}
+#[derive(Serialize)]
+struct TwistStamped {
+    header: Header,
+    twist: Twist,
+}
+#[derive(Serialize)]
+struct TwistWithCovarianceStamped {
+    header: Header,
+    twist: Twist,
+    // geometry_msgs/TwistWithCovariance's float64[36], in two halves (serde's arrays stop at 32;
+    // CDR writes a fixed array element by element either way).
+    covariance: ([f64; 18], [f64; 18]),
+}
+
+/// The GNSS messages of [`write_gnss_bag`]: fix `k` at `1 s + k·200 ms`, position
+/// (47 + k·10⁻⁵ °, 8.5 °, 500 + k m), velocity ENU (1, 2 + k, −0.5) m/s.
+pub fn gnss_fix(k: u64) -> (f64, [f64; 3], [f64; 3]) {
+    let kf = k as f64;
+    (
+        1.0 + 0.2 * kf,
+        [47.0 + kf * 1e-5, 8.5, 500.0 + kf],
+        [1.0, 2.0 + kf, -0.5],
+    )
+}
+
+/// Writes a bag with `/imu` (100 Hz from 1 s, 200 rows), `/fix` (`sensor_msgs/NavSatFix` at
+/// 5 Hz from 1 s, 10 messages [`gnss_fix`]; message 3 has status −1, no fix), `/vel`
+/// (`geometry_msgs/TwistStamped`, the same stamps and values) and `/vel_cov`
+/// (`TwistWithCovarianceStamped`: σ²_xx = 0.04, σ²_yy = 0.09, so σ = 0.3 m/s).
+pub fn write_gnss_bag(path: &Path) {
+    let f = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    let mut w = mcap::WriteOptions::new().create(f).unwrap();
+    let meta = BTreeMap::new();
+    let si = w.add_schema("sensor_msgs/msg/Imu", "ros2msg", b"").unwrap();
+    let sf = w
+        .add_schema("sensor_msgs/msg/NavSatFix", "ros2msg", b"")
+        .unwrap();
+    let st = w
+        .add_schema("geometry_msgs/msg/TwistStamped", "ros2msg", b"")
+        .unwrap();
+    let sc = w
+        .add_schema(
+            "geometry_msgs/msg/TwistWithCovarianceStamped",
+            "ros2msg",
+            b"",
+        )
+        .unwrap();
+    let ci = w.add_channel(si, "/imu", "cdr", &meta).unwrap();
+    let cf = w.add_channel(sf, "/fix", "cdr", &meta).unwrap();
+    let cv = w.add_channel(st, "/vel", "cdr", &meta).unwrap();
+    let cc = w.add_channel(sc, "/vel_cov", "cdr", &meta).unwrap();
+    let mut put = |ch: u16, t: u64, data: Vec<u8>| {
+        let h = mcap::records::MessageHeader {
+            channel_id: ch,
+            sequence: 0,
+            log_time: t,
+            publish_time: t,
+        };
+        w.write_to_known_channel(&h, &data).unwrap();
+    };
+    let ser = |m: &dyn erased::Ser| m.cdr();
+    for k in 0..200u64 {
+        let t = 1_000_000_000 + k * 10_000_000;
+        let m = Imu {
+            header: header(t),
+            orientation: Q {
+                x: 0.0,
+                y: 0.0,
+                z: 0.0,
+                w: 1.0,
+            },
+            orientation_covariance: [-1.0; 9],
+            angular_velocity: V3 {
+                x: 0.0,
+                y: 0.0,
+                z: 0.0,
+            },
+            angular_velocity_covariance: [0.0; 9],
+            linear_acceleration: V3 {
+                x: 0.0,
+                y: 0.0,
+                z: 9.81,
+            },
+            linear_acceleration_covariance: [0.0; 9],
+        };
+        put(ci, t, ser(&m));
+        if k % 20 == 0 {
+            let j = k / 20;
+            let (ts, p, v) = gnss_fix(j);
+            let tn = (ts * 1e9).round() as u64;
+            let fix = NavSatFix {
+                header: header(tn),
+                status: NavSatStatus {
+                    status: if j == 3 { -1 } else { 0 },
+                    service: 1,
+                },
+                latitude: p[0],
+                longitude: p[1],
+                altitude: p[2],
+                position_covariance: [0.0; 9],
+                position_covariance_type: 0,
+            };
+            put(cf, tn, ser(&fix));
+            let twist = || Twist {
+                linear: V3 {
+                    x: v[0],
+                    y: v[1],
+                    z: v[2],
+                },
+                angular: V3 {
+                    x: 0.0,
+                    y: 0.0,
+                    z: 0.0,
+                },
+            };
+            put(
+                cv,
+                tn,
+                ser(&TwistStamped {
+                    header: header(tn),
+                    twist: twist(),
+                }),
+            );
+            let mut cov = ([0.0; 18], [0.0; 18]);
+            cov.0[0] = 0.04;
+            cov.0[7] = 0.09;
+            put(
+                cc,
+                tn,
+                ser(&TwistWithCovarianceStamped {
+                    header: header(tn),
+                    twist: twist(),
+                    covariance: cov,
+                }),
+            );
+        }
+    }
+    w.finish().unwrap();
+}
+
+/// CDR serialization behind one object type (the messages are different types).
+mod erased {
+    pub trait Ser {
+        fn cdr(&self) -> Vec<u8>;
+    }
+    impl<T: serde::Serialize> Ser for T {
+        fn cdr(&self) -> Vec<u8> {
+            cdr::serialize::<_, _, cdr::CdrLe>(self, cdr::Infinite).unwrap()
+        }
+    }
+}

@@ -1,0 +1,146 @@
+//! GNSS and airspeed through the CLI (issue 25): `info` marks the streams, `export` writes
+//! FORMAT.md's columns, `run` reads them back and accounts for every sample, and a run's
+//! estimate does not change with GNSS in the input (no filter takes it yet). The real logs of
+//! `../shared/testdata` (or `$ATTITUDE_TESTDATA`); counts from pyulog / pymavlink, as in
+//! attitude-io's tests/gnss.rs.
+
+mod common;
+use common::{lines, p, run_ok, stderr, testdata};
+
+fn stdout(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+#[test]
+fn info_marks_the_gnss_stream() {
+    for (rel, stream, n) in [
+        ("px4/sitl_with_groundtruth.ulg", "vehicle_gps_position", 30),
+        ("px4/sample-small.ulg", "vehicle_gps_position", 36),
+        ("ardupilot/test.BIN", "GPS", 5),
+    ] {
+        let Some(f) = testdata(rel) else {
+            return;
+        };
+        let out = stdout(&run_ok(&["info", f.to_str().unwrap()]));
+        let line = out
+            .lines()
+            .find(|l| l.starts_with(stream))
+            .unwrap_or_else(|| panic!("{rel}: no {stream} line:\n{out}"));
+        assert!(line.trim_end().ends_with("gnss"), "{rel}: {line}");
+        assert!(
+            out.contains(&format!(
+                "  gnss       {stream}[0]: {n} samples with a 3D fix"
+            )),
+            "{rel}:\n{out}"
+        );
+        assert!(out.contains("  airspeed   none"), "{rel}:\n{out}");
+    }
+    let Some(f) = testdata("px4/sample.ulg") else {
+        return;
+    };
+    let out = stdout(&run_ok(&["info", f.to_str().unwrap()]));
+    assert!(out.contains("  gnss       none"), "{out}");
+}
+
+#[test]
+fn export_writes_format_columns_and_run_reads_them_back() {
+    let Some(f) = testdata("px4/sitl_with_groundtruth.ulg") else {
+        return;
+    };
+    let d = tempfile::tempdir().unwrap();
+    let csv = p(d.path(), "sitl.csv");
+    let e = run_ok(&["export", f.to_str().unwrap(), "-o", &csv]);
+    assert!(
+        stderr(&e).contains("30 of 30 GNSS samples (vehicle_gps_position[0]) written"),
+        "{}",
+        stderr(&e)
+    );
+    let l = lines(&csv);
+    let header: Vec<&str> = l[0].split(',').collect();
+    assert_eq!(
+        header,
+        [
+            "t",
+            "gyr_x",
+            "gyr_y",
+            "gyr_z",
+            "acc_x",
+            "acc_y",
+            "acc_z",
+            "mag_x",
+            "mag_y",
+            "mag_z",
+            "vel_e",
+            "vel_n",
+            "vel_u",
+            "vel_sigma_m_s",
+            "lat_deg",
+            "lon_deg",
+            "alt_m",
+            "gnss_delay_s"
+        ]
+    );
+    let with_gnss: Vec<Vec<&str>> = l[1..]
+        .iter()
+        .map(|r| r.split(',').collect::<Vec<_>>())
+        .filter(|c| !c[10].is_empty())
+        .collect();
+    assert_eq!(with_gnss.len(), 30, "each sample once");
+    // The first 3D fix arrived at 9.536 s and was valid 110 ms before: on the first IMU row
+    // at or after 9.426 s.
+    let first: Vec<f64> = with_gnss[0].iter().map(|c| c.parse().unwrap()).collect();
+    let t_rows: Vec<f64> = l[1..]
+        .iter()
+        .map(|r| r.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    let k = t_rows.partition_point(|t| *t < 9.536 - 0.110);
+    assert_eq!(first[0], t_rows[k]);
+    assert_eq!(&first[13..17], &[0.25, 47.3977419, 8.5455939, 488.01]);
+    assert!((first[17] - 0.110).abs() < 1e-9);
+    // The rows without a sample have empty GNSS cells (FORMAT.md), not NaN.
+    assert!(l[1].ends_with(",,,,,,,,"), "{}", l[1]);
+
+    // run reads the export's GNSS columns (every sample accounted for), and the estimate is
+    // the same as the log's with and without GNSS.
+    let out_csv = p(d.path(), "est_csv.csv");
+    let r = run_ok(&["run", &csv, "-o", &out_csv]);
+    assert!(
+        stderr(&r).contains("GNSS 30 samples (30 with velocity), 0 used"),
+        "{}",
+        stderr(&r)
+    );
+    let out_log = p(d.path(), "est_log.csv");
+    let out_none = p(d.path(), "est_none.csv");
+    let r = run_ok(&["run", f.to_str().unwrap(), "-o", &out_log]);
+    assert!(stderr(&r).contains("GNSS 30 samples"), "{}", stderr(&r));
+    run_ok(&[
+        "run",
+        f.to_str().unwrap(),
+        "--gnss-topic",
+        "none",
+        "-o",
+        &out_none,
+    ]);
+    assert_eq!(
+        std::fs::read(&out_log).unwrap(),
+        std::fs::read(&out_none).unwrap(),
+        "GNSS in the input does not change the estimate"
+    );
+}
+
+#[test]
+fn a_csv_without_gnss_runs_as_before() {
+    let Some(f) = testdata("px4/sample.ulg") else {
+        return;
+    };
+    let d = tempfile::tempdir().unwrap();
+    let csv = p(d.path(), "s.csv");
+    run_ok(&["export", f.to_str().unwrap(), "-o", &csv]);
+    let l = lines(&csv);
+    assert_eq!(
+        l[0], "t,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z",
+        "no GNSS columns without GNSS"
+    );
+    let r = run_ok(&["run", &csv, "-o", &p(d.path(), "e.csv")]);
+    assert!(!stderr(&r).contains("GNSS"), "{}", stderr(&r));
+}
