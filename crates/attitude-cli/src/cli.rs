@@ -132,6 +132,12 @@ pub struct InfoArgs {
     /// The mountings `run` would apply (said in the report).
     #[command(flatten)]
     pub mounting: crate::io::pipeline::MountingOptions,
+    /// The declination `eval` would use (shown with its source): as `eval --declination-deg`.
+    #[arg(long, allow_hyphen_values = true)]
+    pub declination_deg: Option<f64>,
+    /// The position and date for the World Magnetic Model (as `eval`'s).
+    #[command(flatten)]
+    pub geo: crate::io::wmm::GeoArgs,
 }
 
 /// The navigation frame of output attitudes.
@@ -564,9 +570,15 @@ pub struct EvalArgs {
     #[command(flatten)]
     pub log_opts: crate::io::log::LogOptions,
     /// Flight logs, 9d: magnetic declination, degrees east, turning the estimate (magnetic
-    /// north) to the reference's true north [default: from the log's parameters; 0 = none].
+    /// north) to the reference's true north [default: the World Magnetic Model at
+    /// --lat-deg/--lon-deg or the log's first 3D GNSS fix, on --date or the log's GNSS date,
+    /// else the log's parameter (`EKF2_MAG_DECL`, `COMPASS_DEC`), else 0; 0 = none].
     #[arg(long, allow_hyphen_values = true)]
     pub declination_deg: Option<f64>,
+    /// Flight logs, 9d: the position and date for the World Magnetic Model's declination
+    /// instead of the log's GNSS fix and date.
+    #[command(flatten)]
+    pub geo: crate::io::wmm::GeoArgs,
 }
 
 const EVAL_HELP: &str = "\

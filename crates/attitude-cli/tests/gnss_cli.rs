@@ -144,3 +144,65 @@ fn a_csv_without_gnss_runs_as_before() {
     let r = run_ok(&["run", &csv, "-o", &p(d.path(), "e.csv")]);
     assert!(!stderr(&r).contains("GNSS"), "{}", stderr(&r));
 }
+
+/// The heading RMSE of `attitude eval LOG ARGS` (its table's `heading` line, degrees).
+fn eval_heading(log: &str, args: &[&str]) -> (f64, String) {
+    let mut a = vec!["eval", log];
+    a.extend_from_slice(args);
+    let o = run_ok(&a);
+    let out = stdout(&o);
+    let line = out.lines().find(|l| l.starts_with("heading ")).unwrap();
+    let rmse = line.split_whitespace().nth(1).unwrap().parse().unwrap();
+    (rmse, stderr(&o))
+}
+
+/// 9D heading against the simulator's exact truth: the World Magnetic Model's declination at
+/// the log's first 3D fix (3.129° ± 0.368°, WMM2020, 2022-04-29) is the default; without a
+/// declination the heading is off by about the declination.
+#[test]
+fn eval_scores_9d_heading_with_wmm_at_the_first_fix() {
+    let Some(f) = testdata("px4/sitl_with_groundtruth.ulg") else {
+        return;
+    };
+    let f = f.to_str().unwrap();
+    let (wmm, err) = eval_heading(f, &[]);
+    assert!(
+        err.contains("declination 3.129° ± 0.368° from WMM2020 at 47.39774°, 8.54559°, 488 m (the log's first GNSS fix) on 2022-04-29"),
+        "{err}"
+    );
+    let (none, _) = eval_heading(f, &["--declination-deg", "0"]);
+    println!("sitl 9D heading RMSE: WMM {wmm:.3}°, none {none:.3}°");
+    assert!(wmm <= 0.3, "heading with WMM {wmm}°");
+    assert!(none > 2.5, "heading without declination {none}°");
+    // A position given instead of the fix (the other hemisphere: another declination).
+    let (_, err) = eval_heading(f, &["--lat-deg", "-35.36", "--lon-deg", "149.17"]);
+    assert!(err.contains("(--lat-deg/--lon-deg)"), "{err}");
+    // info shows the same, and says the log's parameter comes after it.
+    let out = stdout(&run_ok(&["info", f]));
+    assert!(
+        out.contains("  declination 3.129° (± 0.368° from WMM2020"),
+        "{out}"
+    );
+    assert!(out.contains("EKF2_MAG_DECL = 2.981°) is not used"), "{out}");
+}
+
+/// A log whose GNSS date is outside the model (test.BIN, 2017) keeps its parameter, and says
+/// why.
+#[test]
+fn eval_falls_back_to_the_log_parameter_outside_the_model() {
+    let Some(f) = testdata("ardupilot/test.BIN") else {
+        return;
+    };
+    let (_, err) = eval_heading(f.to_str().unwrap(), &[]);
+    assert!(
+        err.contains("declination 11.811° from the log's parameter COMPASS_DEC")
+            && err.contains("outside of model validity"),
+        "{err}"
+    );
+    // With a date inside the model, WMM at the log's fix (Canberra: about 12°).
+    let (_, err) = eval_heading(f.to_str().unwrap(), &["--date", "2025-06-01"]);
+    assert!(
+        err.contains("from WMM2025 at -35.36263°, 149.16530°"),
+        "{err}"
+    );
+}

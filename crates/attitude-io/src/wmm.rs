@@ -252,6 +252,53 @@ pub fn declination(inputs: &DeclinationInputs, today: Date) -> Declination {
     }
 }
 
+/// Today's UTC date from the system clock (the last date of the rule in [`declination`]);
+/// 2026-01-01 if the clock is before 1970.
+pub fn today() -> Date {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .ok()
+        .and_then(|d| date_from_unix_s(d.as_secs_f64()))
+        .unwrap_or_else(|| parse_date("2026-01-01").expect("a valid date"))
+}
+
+/// The declination of a flight log by the rule of [`declination`]: `option_deg`
+/// (`--declination-deg`), else WMM at `position` (`--lat-deg/--lon-deg`) or the log's first
+/// GNSS fix ([`crate::log::FlightLog::first_fix`], a 3D fix) on `date` (`--date`) or the log's
+/// GNSS date or `today`, else the log's parameter ([`crate::log::FlightLog::declination`] as
+/// the reader found it), else 0.
+pub fn log_declination(
+    log: &crate::log::FlightLog,
+    option_deg: Option<f64>,
+    position: Option<Geodetic>,
+    date: Option<Date>,
+    today: Date,
+) -> Declination {
+    declination(
+        &DeclinationInputs {
+            option_deg,
+            position_option: position,
+            log_fix: log.first_fix().and_then(|g| g.pos),
+            date_option: date,
+            log_date: log.gnss_date_unix_s.and_then(date_from_unix_s),
+            log_parameter: log.declination.clone(),
+        },
+        today,
+    )
+}
+
+/// Sets the log's declination ([`crate::log::FlightLog::declination`], what `eval` and `plot`
+/// turn the estimate by in 9D) to `d` when it comes from the World Magnetic Model; the other
+/// sources leave it as it is (the log's parameter is already there, and `--declination-deg` is
+/// given to the evaluation itself).
+pub fn apply_to_log(log: &mut crate::log::FlightLog, d: &Declination) {
+    if let DeclinationSource::Wmm(_) = d.source {
+        // The note without its leading `declination X°` (the value is printed beside it).
+        let src = d.note.split_once("° ").map_or(d.note.as_str(), |(_, s)| s);
+        log.declination = Some((d.rad, src.to_string()));
+    }
+}
+
 /// The position and date options, `--lat-deg --lon-deg --alt-m --date`, for the commands that
 /// use the World Magnetic Model (`simulate flight` now; `run`, `eval`, `info` through
 /// [`declination`]).

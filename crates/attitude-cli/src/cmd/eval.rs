@@ -4,7 +4,7 @@
 //! [`crate::io::eval`], the metric [`attitude::metrics::evaluate`]; this module maps the
 //! command line onto them, runs batches in parallel, and prints.
 
-use crate::cli::EvalArgs;
+use crate::cli::{EvalArgs, EvalMode};
 use crate::io::eval::{
     evaluate_files, evaluate_reference, EvalOptions, EvalResult, MaskMode, RefComparison,
 };
@@ -403,9 +403,35 @@ pub fn default_estimate(input: &mut Input) -> Result<(Vec<f64>, Vec<Quat<f64>>)>
     Ok(rows.iter().map(|r| (r.t_s, r.q_nav_body)).unzip())
 }
 
+/// The declination of a flight log for `eval`, `plot` and `info` by the one rule
+/// ([`crate::io::wmm::declination`]: `--declination-deg`, then the World Magnetic Model at
+/// `--lat-deg/--lon-deg` or the log's first 3D GNSS fix, then the log's parameter, then 0), set
+/// as the log's declination (what 9D scoring turns the estimate by).
+pub fn resolve_declination(
+    log: &mut FlightLog,
+    option_deg: Option<f64>,
+    geo: &crate::io::wmm::GeoArgs,
+) -> Result<crate::io::wmm::Declination> {
+    let d = crate::io::wmm::log_declination(
+        log,
+        option_deg,
+        geo.position()?,
+        geo.date,
+        crate::io::wmm::today(),
+    );
+    crate::io::wmm::apply_to_log(log, &d);
+    Ok(d)
+}
+
 /// `attitude eval LOG` (the default filter run on the log) or `attitude eval EST --truth LOG`.
+/// 9D: the declination by [`resolve_declination`], said on stderr.
 fn eval_log(a: &EvalArgs, log_path: &Path, est: Option<&Path>) -> Result<()> {
-    let mut input = Input::from_flight_log(FlightLog::open(log_path, &a.log_opts)?);
+    let mut log = FlightLog::open(log_path, &a.log_opts)?;
+    if a.mode == EvalMode::NineD {
+        let d = resolve_declination(&mut log, a.declination_deg, &a.geo)?;
+        eprintln!("{}: {}", log_path.display(), d.note);
+    }
+    let mut input = Input::from_flight_log(log);
     let (t, q, name) = match est {
         Some(p) => {
             let tr = super::plot::read_track(p, &Default::default())?;

@@ -137,9 +137,25 @@ pub fn mounting_line(m: &crate::io::pipeline::Mountings) -> String {
 }
 
 /// Runs `attitude info`.
+/// The declination line is `eval`'s (9D) by the one rule, with its source.
 pub fn run(a: &InfoArgs) -> Result<()> {
     let mountings = a.mounting.mountings()?;
-    let log = FlightLog::open(&a.input, &a.log_opts)?;
+    use crate::io::wmm::DeclinationSource;
+    let mut log = FlightLog::open(&a.input, &a.log_opts)?;
+    let param = log.declination.clone();
+    let d = super::eval::resolve_declination(&mut log, a.declination_deg, &a.geo)?;
+    if let Some(x) = a.declination_deg {
+        log.declination = Some((x.to_radians(), format!("--declination-deg {x}")));
+    }
+    if let (DeclinationSource::Wmm(_) | DeclinationSource::Option, Some((rad, what))) =
+        (&d.source, param)
+    {
+        log.notes.push(format!(
+            "the log's declination {:.3}° ({what}) is not used: --declination-deg, then the World \
+             Magnetic Model at the log's first GNSS fix, come before it",
+            rad.to_degrees()
+        ));
+    }
     let mut report = describe(&log);
     report += &mounting_line(&mountings);
     use std::io::Write;

@@ -100,7 +100,11 @@ pub fn reference_track(log: &FlightLog) -> Result<Track> {
 /// `attitude plot LOG [EST…] -o OUT`: the log's reference as the truth; without estimates, the
 /// default filter's estimate on the log (declination applied, as `eval` does).
 fn plot_log(a: &PlotArgs) -> Result<()> {
-    let mut input = Input::from_flight_log(FlightLog::open(&a.input, &a.log_opts)?);
+    let mut log = FlightLog::open(&a.input, &a.log_opts)?;
+    // eval's declination (WMM at the log's fix, else its parameter), said on stderr.
+    let d = super::eval::resolve_declination(&mut log, None, &Default::default())?;
+    eprintln!("{}: {}", a.input.display(), d.note);
+    let mut input = Input::from_flight_log(log);
     let Some(log) = input.flight_log() else {
         bail!("internal error: {} is not a flight log", a.input.display());
     };
