@@ -66,3 +66,22 @@ pub fn samples<T: Real>(raw: &[Raw], nine_d: bool) -> Vec<ImuSample<T>> {
         })
         .collect()
 }
+
+/// Our Mahony in the tutorial's configuration at the inputs' rate: first-order Runge-Kutta
+/// ([`Propagation::Rk1`](attitude::filter::common::Propagation)) and the tutorial's gains
+/// ([`MahonyParams::from_tutorial`](attitude::filter::mahony::MahonyParams::from_tutorial):
+/// `Kp = 2 s⁻¹`, `Ki = 0.001 · 200 = 0.2 s⁻²`), the configuration the `ahrs` crate's Mahony
+/// implements; everything else default.
+pub fn mahony_tutorial<T: Real>() -> attitude::filter::mahony::MahonyParams<T> {
+    let mut p = attitude::filter::mahony::MahonyParams::from_tutorial(T::lit(1.0 / DT_S));
+    p.common.propagation = attitude::filter::common::Propagation::Rk1;
+    p
+}
+
+/// Our Madgwick in the same configuration: first-order Runge-Kutta, `β = 0.1 rad/s` (the
+/// default, the `ahrs` crate's Madgwick gain here); everything else default.
+pub fn madgwick_tutorial<T: Real>() -> attitude::filter::madgwick::MadgwickParams<T> {
+    let mut p = attitude::filter::madgwick::MadgwickParams::default();
+    p.common.propagation = attitude::filter::common::Propagation::Rk1;
+    p
+}

@@ -9,8 +9,8 @@ cd "$(dirname "$0")/../../.."
 probe=target/release/probe
 names=("$@")
 if [ ${#names[@]} -eq 0 ]; then
-    names=(mahony6 mahony9 madgwick6 madgwick9 mahony6_f64 madgwick6_f64 mahony6_batch
-        bank6 bank9 ahrs_mahony6 ahrs_mahony9 ahrs_madgwick6 ahrs_madgwick9 imu_fusion6 vqf6 dcmimu6)
+    names=(mahony6 mahony9 madgwick6 madgwick9 mahony6_rk1 mahony9_rk1 madgwick6_rk1 madgwick9_rk1 mahony6_f64 madgwick6_f64 mahony6_batch
+        bank6 bank9 ahrs_mahony6 ahrs_mahony9 ahrs_mahony6_tutorial ahrs_mahony9_tutorial ahrs_madgwick6 ahrs_madgwick9 imu_fusion6 vqf6 dcmimu6)
 fi
 printf '| workload | instructions | updates | instructions/update |\n|---|---|---|---|\n'
 for n in "${names[@]}"; do

@@ -265,10 +265,12 @@ pub struct BenchArgs {
     /// Measurements per filter, precision and mode; the best is printed.
     #[arg(long, default_value_t = 3)]
     pub repeats: usize,
-    /// A parameter file (TOML, a section per filter; `run --params`): the timed filters'
-    /// parameters.
-    #[arg(long, value_name = "PARAMS.toml")]
-    pub params: Option<PathBuf>,
+    /// The filters' tuning, the options and names of `run` (`--method rk1`, `--kp`, `--ki`,
+    /// `--beta`, `--params FILE`, ...), so that any configuration is timed as it runs.
+    /// `--no-mag` times 6D only. Without `--filter`, a filter-specific option (`--kp`) restricts
+    /// the timing to the filters it belongs to.
+    #[command(flatten)]
+    pub tuning: crate::registry::Tuning,
     /// Input format options (apply to --input).
     #[command(flatten)]
     pub input_opts: InputOptions,

@@ -174,7 +174,7 @@ impl Tuning {
 
     /// Refuses the options that belong to another filter than `name` (each filter-specific
     /// option has one owner).
-    fn check_owner(&self, name: FilterName) -> Result<()> {
+    pub(crate) fn check_owner(&self, name: FilterName) -> Result<()> {
         let owned = [
             ("--kp", self.kp.is_some(), FilterName::Mahony),
             ("--ki", self.ki.is_some(), FilterName::Mahony),

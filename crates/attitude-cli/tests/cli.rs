@@ -678,3 +678,54 @@ fn increment_methods_use_dth_columns_when_present() {
         "{rc:?} {rr:?}"
     );
 }
+
+/// `attitude bench` takes `run`'s tuning options: they reach the filter's construction (an
+/// invalid value is refused by the filter's validation, naming the field), a filter-specific
+/// option restricts the timing to its filter, and `--no-mag` times 6D only.
+#[test]
+fn bench_takes_the_filters_options() {
+    let quick = ["--min-time-s", "0.001", "--repeats", "1"];
+    let bench = |extra: &[&str]| {
+        let mut a = vec!["bench"];
+        a.extend_from_slice(&quick);
+        a.extend_from_slice(extra);
+        run(&a)
+    };
+    let rows = |o: &Output| -> Vec<Vec<String>> {
+        String::from_utf8_lossy(&o.stdout)
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(str::to_string).collect())
+            .collect()
+    };
+    // The tutorial's configuration (rk1, Kp 2, Ki 0.001 per sample at 100 Hz) times mahony only.
+    let o = bench(&["--method", "rk1", "--kp", "2", "--ki", "0.1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r = rows(&o);
+    assert_eq!(r.len(), 4, "f32/f64 × 6d/9d: {r:?}");
+    assert!(r
+        .iter()
+        .all(|c| c[0] == "mahony" && c[3].parse::<f64>().unwrap() > 0.0));
+    // --beta: madgwick only; --no-mag: 6d only.
+    let r = rows(&bench(&["--beta", "0.2", "--no-mag"]));
+    assert_eq!(r.len(), 2, "{r:?}");
+    assert!(r.iter().all(|c| c[0] == "madgwick" && c[2] == "6d"));
+    // Values reach the validation; options of another filter are refused.
+    let o = bench(&["-f", "mahony", "--kp", "-1"]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("kp"),
+        "{}",
+        stderr(&o)
+    );
+    let o = bench(&["-f", "robust", "--beta", "0.2"]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("--beta"),
+        "{}",
+        stderr(&o)
+    );
+    let o = bench(&["--kp", "2", "--beta", "0.2"]);
+    assert!(!o.status.success(), "{}", stderr(&o));
+    // A common option applies to every filter.
+    let r = rows(&bench(&["--method", "rk2", "--no-mag"]));
+    assert_eq!(r.len(), 6, "{r:?}");
+}

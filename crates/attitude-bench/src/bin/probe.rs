@@ -10,9 +10,12 @@
 //! times (default 4) and prints the number of updates; callgrind's `Ir` total divided by that is
 //! instructions per update. Only the `run_*` loop is collected, so input generation is excluded.
 //! Names: `mahony6`, `mahony9`, `madgwick6`, `madgwick9` (f32), `mahony6_f64`, `madgwick6_f64`,
+//! `mahony6_rk1`, `mahony9_rk1`, `madgwick6_rk1`, `madgwick9_rk1` (f32, the tutorial's
+//! configuration: [`attitude_bench::mahony_tutorial`], [`attitude_bench::madgwick_tutorial`]),
 //! `mahony6_batch` (f32 `update_batch`), `madgwick9_f64_batch`, `kinematics` (every method, f64),
 //! `bank6`, `bank9` (`MahonyBank<f32, 8>`; prints the number of filter updates),
-//! `ahrs_mahony6`, `ahrs_madgwick6`, `ahrs_mahony9`, `ahrs_madgwick9`, `imu_fusion6`, `vqf6`,
+//! `ahrs_mahony6`, `ahrs_madgwick6`, `ahrs_mahony9`, `ahrs_madgwick9`,
+//! `ahrs_mahony6_tutorial`, `ahrs_mahony9_tutorial` (Kp 2, Ki = the tutorial's at 200 Hz), `imu_fusion6`, `vqf6`,
 //! `dcmimu6`.
 
 use attitude::filter::madgwick::{Madgwick, MadgwickParams};
@@ -193,6 +196,13 @@ fn run_dcmimu(d: &[Raw], reps: usize) {
     }
 }
 
+/// The `ahrs` crate's Mahony with the gains of [`attitude_bench::mahony_tutorial`] (its `ki`
+/// multiplies `∫e dt`, so it is our `Ki` in s⁻²).
+fn ahrs_mahony_tutorial() -> ahrs::Mahony<f32> {
+    let p = attitude_bench::mahony_tutorial::<f32>();
+    ahrs::Mahony::new(DT_S as f32, p.kp, p.ki)
+}
+
 fn main() {
     let mut args = std::env::args().skip(1);
     let name = args.next().unwrap_or_else(|| "mahony6".into());
@@ -203,6 +213,12 @@ fn main() {
     }
     fn madgwick<T: Real>() -> Madgwick<T> {
         Madgwick::new(MadgwickParams::default()).expect("valid")
+    }
+    fn mahony_tutorial<T: Real>() -> Mahony<T> {
+        Mahony::new(attitude_bench::mahony_tutorial()).expect("valid")
+    }
+    fn madgwick_tutorial<T: Real>() -> Madgwick<T> {
+        Madgwick::new(attitude_bench::madgwick_tutorial()).expect("valid")
     }
     fn robust<T: Real>() -> attitude::filter::robust::Robust<T> {
         attitude::filter::robust::Robust::new(attitude::filter::robust::RobustParams::default())
@@ -215,6 +231,10 @@ fn main() {
         "mahony9" => run_ours::<f32, _>(&mut mahony(), &samples(&d, true), reps),
         "madgwick6" => run_ours::<f32, _>(&mut madgwick(), &samples(&d, false), reps),
         "madgwick9" => run_ours::<f32, _>(&mut madgwick(), &samples(&d, true), reps),
+        "mahony6_rk1" => run_ours::<f32, _>(&mut mahony_tutorial(), &samples(&d, false), reps),
+        "mahony9_rk1" => run_ours::<f32, _>(&mut mahony_tutorial(), &samples(&d, true), reps),
+        "madgwick6_rk1" => run_ours::<f32, _>(&mut madgwick_tutorial(), &samples(&d, false), reps),
+        "madgwick9_rk1" => run_ours::<f32, _>(&mut madgwick_tutorial(), &samples(&d, true), reps),
         "mahony6_batch" => run_batch::<f32, _>(&mut mahony(), &samples(&d, false), reps),
         "madgwick9_f64_batch" => run_batch::<f64, _>(&mut madgwick(), &samples(&d, true), reps),
         "bank6" => {
@@ -233,6 +253,8 @@ fn main() {
         "madgwick6_f64" => run_ours::<f64, _>(&mut madgwick(), &samples(&d, false), reps),
         "ahrs_mahony6" => run_ahrs(|| ahrs::Mahony::new(DT_S as f32, 2.0, 0.1), &d, false, reps),
         "ahrs_mahony9" => run_ahrs(|| ahrs::Mahony::new(DT_S as f32, 2.0, 0.1), &d, true, reps),
+        "ahrs_mahony6_tutorial" => run_ahrs(ahrs_mahony_tutorial, &d, false, reps),
+        "ahrs_mahony9_tutorial" => run_ahrs(ahrs_mahony_tutorial, &d, true, reps),
         "ahrs_madgwick6" => run_ahrs(|| ahrs::Madgwick::new(DT_S as f32, 0.1), &d, false, reps),
         "ahrs_madgwick9" => run_ahrs(|| ahrs::Madgwick::new(DT_S as f32, 0.1), &d, true, reps),
         "imu_fusion6" => run_imu_fusion(&d, reps),

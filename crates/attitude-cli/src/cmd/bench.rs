@@ -6,8 +6,13 @@
 //! warm-up pass; the best of `--repeats` measurements is reported (the least disturbed by other
 //! processes). It includes the virtual call (about 1 ns) and the input validation every update
 //! does. For statistically careful numbers use the criterion benches (docs/performance.md).
+//!
+//! The filters are built from the tuning options exactly as `run` builds them
+//! ([`registry::build`] over the same [`Tuning`]): `attitude bench -f mahony --method rk1 --ki
+//! 0.2` times the configuration that `attitude run -f mahony --method rk1 --ki 0.2` runs.
 
 use crate::cli::BenchArgs;
+use crate::io::pipeline::FilterSpec;
 use crate::registry::{self, FilterName, Tuning};
 use anyhow::{bail, Result};
 use attitude::filter::ImuSample;
@@ -47,6 +52,20 @@ fn convert<T: Real>(s: &[ImuSample<f64>], nine_d: bool) -> Vec<ImuSample<T>> {
         .collect()
 }
 
+/// The timed filter's specification: `run`'s mapping ([`registry::spec`]) of the tuning
+/// options, 6D (`--no-mag`) unless `nine_d` and the options allow the magnetometer.
+fn spec<T: registry::FileReal + 'static>(
+    name: FilterName,
+    nine_d: bool,
+    a: &BenchArgs,
+) -> Result<FilterSpec<T>> {
+    let tuning = Tuning {
+        no_mag: a.tuning.no_mag || !nine_d,
+        ..a.tuning.clone()
+    };
+    registry::spec::<T>(name, &tuning)
+}
+
 /// ns per update of one filter, precision and mode.
 fn time<T: registry::FileReal + 'static>(
     name: FilterName,
@@ -54,13 +73,10 @@ fn time<T: registry::FileReal + 'static>(
     nine_d: bool,
     a: &BenchArgs,
 ) -> Result<f64> {
-    let tuning = Tuning {
-        no_mag: !nine_d,
-        params: a.params.clone(),
-        ..Tuning::default()
-    };
     let data = convert::<T>(samples, nine_d);
-    let mut f = registry::build::<T>(name, &tuning)?;
+    let mut f = spec::<T>(name, nine_d, a)?
+        .build()
+        .map_err(|e| anyhow::anyhow!("{}: {e}", name.resolve().as_str()))?;
     for s in &data {
         black_box(f.update(black_box(s)));
     }
@@ -80,14 +96,31 @@ fn time<T: registry::FileReal + 'static>(
     Ok(best)
 }
 
+/// The filters to time: `--filter`, else every filter that takes the given options (a
+/// filter-specific option such as `--kp` belongs to one filter); an error when none does.
+fn filters(a: &BenchArgs) -> Result<Vec<FilterName>> {
+    if let Some(f) = a.filter {
+        return Ok(vec![f]);
+    }
+    let mut names = vec![];
+    let mut refused = None;
+    for name in FilterName::ALL {
+        match a.tuning.check_owner(name) {
+            Ok(()) => names.push(name),
+            Err(e) => refused = Some(e),
+        }
+    }
+    match (names.is_empty(), refused) {
+        (true, Some(e)) => Err(e),
+        _ => Ok(names),
+    }
+}
+
 /// Runs `attitude bench`.
 pub fn run(a: &BenchArgs) -> Result<()> {
     let samples = load(a)?;
-    let names: Vec<FilterName> = match a.filter {
-        Some(f) => vec![f],
-        None => FilterName::ALL.to_vec(),
-    };
-    let has_mag = samples.iter().any(|s| s.mag.is_some());
+    let names = filters(a)?;
+    let has_mag = samples.iter().any(|s| s.mag.is_some()) && !a.tuning.no_mag;
     println!("filter,precision,mode,ns_per_update");
     for name in names {
         let modes: &[bool] = if has_mag { &[false, true] } else { &[false] };
@@ -100,4 +133,94 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use attitude::filter::common::Propagation;
+    use attitude::filter::mahony::{Mahony, MahonyParams};
+    use attitude::filter::OrientationFilter;
+    use clap::Parser;
+
+    fn args(extra: &[&str]) -> BenchArgs {
+        let argv = ["attitude", "bench"]
+            .into_iter()
+            .chain(extra.iter().copied());
+        match crate::cli::Cli::try_parse_from(argv).unwrap().command {
+            crate::cli::Command::Bench(a) => a,
+            _ => unreachable!(),
+        }
+    }
+
+    /// The options change what is timed: `bench --method rk1 --kp 2 --ki 0.2` builds the
+    /// Mahony filter `run` would (the parameters set field by field here), and that filter's
+    /// estimates differ from the default configuration's on the timed samples.
+    #[test]
+    fn options_change_the_timed_filter() {
+        let a = args(&[
+            "-f", "mahony", "--method", "rk1", "--kp", "2.5", "--ki", "0.2",
+        ]);
+        let d = MahonyParams::<f32>::default();
+        let want = MahonyParams {
+            kp: 2.5,
+            ki: 0.2,
+            common: attitude::filter::CommonParams {
+                propagation: Propagation::Rk1,
+                use_mag: false,
+                ..d.common
+            },
+            ..d
+        };
+        assert_eq!(
+            spec::<f32>(FilterName::Mahony, false, &a).unwrap(),
+            FilterSpec::Mahony(want)
+        );
+        let default = spec::<f32>(FilterName::Mahony, false, &args(&[])).unwrap();
+        assert_ne!(default, FilterSpec::Mahony(want));
+
+        let samples = convert::<f32>(&load(&a).unwrap(), false);
+        let run = |s: FilterSpec<f32>| -> Vec<attitude::Quat<f32>> {
+            let mut f = s.build().unwrap();
+            samples
+                .iter()
+                .map(|x| {
+                    f.update(x);
+                    f.attitude()
+                })
+                .collect()
+        };
+        let tuned = run(spec::<f32>(FilterName::Mahony, false, &a).unwrap());
+        let mut direct = Mahony::<f32>::new(want).unwrap();
+        let direct: Vec<attitude::Quat<f32>> = samples
+            .iter()
+            .map(|x| {
+                direct.update(x);
+                direct.attitude()
+            })
+            .collect();
+        assert_eq!(
+            tuned, direct,
+            "bench's filter is the one the options describe"
+        );
+        assert_ne!(tuned, run(default), "the options change the estimates");
+    }
+
+    /// `--no-mag` and a filter-specific option narrow what is timed; options of two filters
+    /// together leave nothing and are refused.
+    #[test]
+    fn options_choose_the_timed_filters() {
+        assert_eq!(filters(&args(&[])).unwrap(), FilterName::ALL.to_vec());
+        assert_eq!(
+            filters(&args(&["--kp", "3"])).unwrap(),
+            vec![FilterName::Mahony]
+        );
+        assert_eq!(
+            filters(&args(&["--no-acc-gate"])).unwrap(),
+            vec![FilterName::Robust]
+        );
+        assert!(filters(&args(&["--kp", "3", "--beta", "0.2"])).is_err());
+        let s = spec::<f64>(FilterName::Robust, true, &args(&["--no-mag"])).unwrap();
+        assert!(matches!(s, FilterSpec::Robust(p) if !p.common.use_mag));
+    }
 }
