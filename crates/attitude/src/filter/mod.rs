@@ -19,7 +19,12 @@
 //! shared validation, initialization and propagation are in [`common`]. 9D means a
 //! magnetometer is in the sample (and `use_mag` is on); it corrects the heading only,
 //! referenced to magnetic north (ENU y axis) unless a declination is given.
+//!
+//! [`aiding`] is a stage before any filter: it removes the body's known acceleration (from GNSS
+//! velocity at its time of validity, or the centripetal term from airspeed) from the specific
+//! force that the filter then takes ([`Aiding`]).
 
+pub mod aiding;
 pub mod common;
 pub mod complementary;
 pub mod limits;
@@ -28,6 +33,7 @@ pub mod mahony;
 pub mod multi;
 pub mod params;
 
+pub use aiding::{AidStatus, Aiding, AidingParams};
 pub use common::Propagation;
 pub use complementary::ComplementaryState;
 pub use limits::SensorLimits;

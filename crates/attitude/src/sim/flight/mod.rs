@@ -34,6 +34,7 @@
 pub mod fixed_wing;
 pub mod ground;
 pub mod multirotor;
+pub mod online;
 pub mod presets;
 pub mod profile;
 pub mod sensors;
