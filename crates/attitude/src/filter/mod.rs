@@ -40,7 +40,11 @@
 //!
 //! The C API also refuses a buffer whose header, length or flag bytes are wrong
 //! (`crates/attitude-c/src/state.rs`).
+//! [`aiding`] is a stage before any filter: it removes the body's known acceleration (from GNSS
+//! velocity at its time of validity, or the centripetal term from airspeed) from the specific
+//! force that the filter then takes ([`Aiding`]).
 
+pub mod aiding;
 pub mod common;
 pub mod complementary;
 pub mod limits;
@@ -49,6 +53,7 @@ pub mod mahony;
 pub mod multi;
 pub mod params;
 
+pub use aiding::{AidStatus, Aiding, AidingParams};
 pub use common::Propagation;
 pub use complementary::ComplementaryState;
 pub use limits::SensorLimits;
