@@ -730,7 +730,7 @@ impl std::fmt::Debug for CsvWriter {
 }
 
 /// The temporary file beside `path` that [`CsvWriter`] writes before renaming.
-fn temp_beside(path: &Path) -> PathBuf {
+pub(crate) fn temp_beside(path: &Path) -> PathBuf {
     use std::sync::atomic::{AtomicU64, Ordering};
     static N: AtomicU64 = AtomicU64::new(0);
     let name = path

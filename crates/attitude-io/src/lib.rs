@@ -41,7 +41,12 @@
 pub mod calib;
 pub mod csv;
 pub mod eval;
+pub mod live;
 pub mod log;
+#[cfg(feature = "mavlink")]
+pub mod mav;
+#[cfg(feature = "ros2")]
+pub mod mcap_out;
 #[cfg(feature = "params")]
 pub mod params;
 pub mod pipeline;
