@@ -183,8 +183,21 @@ pub struct RunArgs {
     pub offline_vel_sigma_m_s: Option<f64>,
     /// Input IMU log (`.csv`, `.csv.gz`, or a flight log: ULog, DataFlash, ROS 2 bag), or a
     /// folder of logs (processed in parallel; flight logs found by content, output
-    /// `<name>.csv`, e.g. `flight.ulg` → `flight.ulg.csv`).
+    /// `<name>.csv`, e.g. `flight.ulg` → `flight.ulg.csv`); or a live input of CSV lines: `-`
+    /// (standard input), `udp://HOST:PORT` (datagrams received on exactly that address),
+    /// `tcp://HOST:PORT` (a connection to a sender), a growing file with --follow; each output
+    /// row is written and flushed as soon as it is computed, Ctrl-C or the end of the stream
+    /// ends the run with the output complete (docs/cli.md, "Live inputs").
     pub input: PathBuf,
+    /// Follow a growing CSV file: read it to its end, then the rows appended to it, until
+    /// Ctrl-C (a live input).
+    #[arg(long)]
+    pub follow: bool,
+    /// The `udp://HOST:PORT` input carries MAVLink (1 or 2) from a live autopilot:
+    /// HIGHRES_IMU, SCALED_IMU/2/3 or RAW_IMU, with their units, FRD turned to FLU
+    /// (docs/cli.md, "MAVLink").
+    #[arg(long)]
+    pub mavlink: bool,
     /// Output file (`.gz` → gzip, `-` → stdout), or a folder when the input is a folder.
     /// Columns: t,q_w,q_x,q_y,q_z,roll_deg,pitch_deg,yaw_deg,sigma_tilt_deg,sigma_heading_deg,status
     /// (the 1σ of inclination and heading, degrees, from the robust filter and `--offline`; NaN

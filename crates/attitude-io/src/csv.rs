@@ -290,7 +290,19 @@ fn resolve_group<const N: usize>(
 impl RecordReader {
     /// Opens `path` (`.csv` or gzip) and resolves the columns from the header and `opts`.
     pub fn open(path: &Path, opts: &InputOptions) -> Result<Self> {
-        let src = UnixLineEnds::new(open_maybe_gz(path)?);
+        Self::from_reader(path, open_maybe_gz(path)?, opts)
+    }
+
+    /// Reads the CSV lines of `src` (a live input's stream, [`crate::live`]) as [`open`] reads
+    /// a file; `path` names it in messages. Blocks until the header line arrives.
+    ///
+    /// [`open`]: Self::open
+    pub fn from_reader(
+        path: &Path,
+        src: Box<dyn Read + Send>,
+        opts: &InputOptions,
+    ) -> Result<Self> {
+        let src = UnixLineEnds::new(src);
         let blank_lines = src.blank_lines();
         let src: Box<dyn Read + Send> = Box::new(src);
         let mut rdr = ::csv::ReaderBuilder::new()
@@ -764,13 +776,28 @@ fn push_number(line: &mut String, b: &mut ryu::Buffer, v: f64) {
 impl CsvWriter {
     /// Creates the (temporary) file for `path` and writes the header.
     pub fn create(path: &Path, header: &[&str]) -> Result<Self> {
+        Self::create_as(path, header, true)
+    }
+
+    /// Creates `path` itself (not a temporary file renamed at the end) and writes the header:
+    /// a live input's output, whose rows are seen in the file as they are flushed
+    /// ([`CsvWriter::flush`]); a run that fails leaves the rows written so far.
+    pub fn create_live(path: &Path, header: &[&str]) -> Result<Self> {
+        Self::create_as(path, header, false)
+    }
+
+    fn create_as(path: &Path, header: &[&str], atomic: bool) -> Result<Self> {
         let (sink, tmp) = if path.as_os_str() == "-" {
             (Sink::Stdout(BufWriter::new(std::io::stdout())), None)
         } else {
             if path.is_dir() {
                 bail!("cannot create {}: it is a folder", path.display());
             }
-            let tmp = temp_beside(path);
+            let tmp = if atomic {
+                temp_beside(path)
+            } else {
+                path.to_path_buf()
+            };
             let f =
                 File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
             let w = BufWriter::with_capacity(1 << 16, f);
@@ -782,7 +809,7 @@ impl CsvWriter {
             } else {
                 Sink::Plain(w)
             };
-            (sink, Some(tmp))
+            (sink, atomic.then_some(tmp))
         };
         let mut w = Self {
             sink: Some(sink),

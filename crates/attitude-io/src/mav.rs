@@ -18,8 +18,13 @@
 //! read; IMU messages of any other (a second vehicle, a second IMU's `SCALED_IMU2`) and every
 //! other message (HEARTBEAT, ATTITUDE, …) are counted ([`LiveStats::mavlink_ignored`]), not
 //! rows. A datagram without a single CRC-valid frame is one flagged row ([`BAD_DATAGRAM`]).
-//! The decoder was fed 300 000 random and mutated inputs (truncated and corrupted frames,
-//! garbage, stray start bytes) without a panic; the fuzz target `mavlink_reader` keeps it so.
+//!
+//! **Bad bytes.** The `mavlink` crate's reader returns errors for bad frames; in case a byte
+//! pattern makes it panic all the same, [`frames`] runs it under `catch_unwind` and a datagram
+//! whose decoding panicked is a flagged row like garbage (never a dead input thread), and its
+//! loop is bounded by the datagram's length (a reader that stops advancing cannot spin).
+//! `tests/live.rs` feeds it random bytes and mutated frames (truncated, bit flips, stray start
+//! bytes) and fails on a panic caught here, so a panic of the crate is seen, not hidden.
 //!
 //! [`LiveStats::mavlink_ignored`]: crate::live::LiveStats::mavlink_ignored
 
@@ -144,20 +149,29 @@ pub fn csv_line(m: &ImuMessage) -> Vec<u8> {
     s.into_bytes()
 }
 
-/// The messages of one datagram: `(system, component, message)` of every CRC-valid frame.
-pub fn frames(datagram: &[u8]) -> Vec<(u8, u8, MavMessage)> {
-    let mut r = mavlink::MavlinkReader::new(Cursor::new(datagram));
-    let mut out = Vec::new();
-    loop {
-        match r.read_any_message::<MavMessage>() {
-            Ok((h, m)) => out.push((h.system_id, h.component_id, m)),
-            Err(mavlink::error::MessageReadError::Io(_)) => break,
-            // A frame with a valid CRC whose payload does not parse: not a message.
-            Err(_) => {}
+/// The messages of one datagram: `(system, component, message)` of every CRC-valid frame;
+/// `Err` when the decoder panicked on these bytes (see the module docs).
+pub fn frames(datagram: &[u8]) -> Result<Vec<(u8, u8, MavMessage)>, DecoderPanicked> {
+    std::panic::catch_unwind(|| {
+        let mut r = mavlink::MavlinkReader::new(Cursor::new(datagram));
+        let mut out = Vec::new();
+        // Each message or error consumes at least one byte: at most one step per byte.
+        for _ in 0..=datagram.len() {
+            match r.read_any_message::<MavMessage>() {
+                Ok((h, m)) => out.push((h.system_id, h.component_id, m)),
+                Err(mavlink::error::MessageReadError::Io(_)) => break,
+                // A frame with a valid CRC whose payload does not parse: not a message.
+                Err(_) => {}
+            }
         }
-    }
-    out
+        out
+    })
+    .map_err(|_| DecoderPanicked)
 }
+
+/// The MAVLink decoder panicked on a datagram (it is then a flagged row).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DecoderPanicked;
 
 /// Reads datagrams until the stop flag (see the module docs).
 pub(crate) fn read_udp(s: &UdpSocket, feed: &MavFeed) {
@@ -190,7 +204,7 @@ pub(crate) fn read_udp(s: &UdpSocket, feed: &MavFeed) {
             feed.stats().overlong_datagrams += 1;
             lines.push(OVERLONG_LINE.to_vec());
         } else {
-            let msgs = frames(&buf[..n]);
+            let msgs = frames(&buf[..n]).unwrap_or_default();
             if msgs.is_empty() {
                 feed.stats().mavlink_bad_datagrams += 1;
                 lines.push(BAD_DATAGRAM.to_vec());

@@ -72,7 +72,20 @@ impl std::fmt::Debug for SampleRows {
 impl SampleRows {
     /// Opens `input`; errors when it has no gyro columns.
     pub fn open(input: &Path, opts: &InputOptions, no_mag: bool) -> Result<Self> {
-        let mut rows = RecordReader::open(input, opts)?;
+        Self::from_records(RecordReader::open(input, opts)?, input, no_mag)
+    }
+
+    /// The rows of a live input's CSV stream ([`RecordReader::from_reader`]); `name` names it.
+    pub fn from_reader(
+        name: &Path,
+        src: Box<dyn std::io::Read + Send>,
+        opts: &InputOptions,
+        no_mag: bool,
+    ) -> Result<Self> {
+        Self::from_records(RecordReader::from_reader(name, src, opts)?, name, no_mag)
+    }
+
+    fn from_records(mut rows: RecordReader, input: &Path, no_mag: bool) -> Result<Self> {
         rows.ignore(Group::Q);
         rows.ignore(Group::Dth);
         rows.ignore(Group::Movement);

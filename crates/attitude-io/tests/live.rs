@@ -243,5 +243,71 @@ fn mavlink_over_udp() {
     let s = stats.lock().unwrap().clone();
     assert_eq!(s.mavlink_imu, [("SCALED_IMU".to_string(), 3)]);
     assert_eq!((s.mavlink_ignored, s.mavlink_bad_datagrams), (3, 2));
-    assert_eq!(frames(b"").len(), 0);
+    assert_eq!(frames(b"").unwrap().len(), 0);
+}
+
+/// Random bytes and mutated frames (truncated, bits flipped, stray start bytes, frames glued
+/// together) never make the decoder panic: `frames` catches a panic as `Err`, which fails here.
+#[test]
+fn mavlink_decoder_survives_bad_bytes() {
+    let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed
+    };
+    let good: Vec<Vec<u8>> = [MavlinkVersion::V1, MavlinkVersion::V2]
+        .iter()
+        .flat_map(|&v| {
+            [
+                frame(
+                    v,
+                    1,
+                    &MavMessage::SCALED_IMU(SCALED_IMU_DATA {
+                        time_boot_ms: 7,
+                        zacc: -1000,
+                        ..Default::default()
+                    }),
+                ),
+                frame(v, 1, &MavMessage::HIGHRES_IMU(HIGHRES_IMU_DATA::default())),
+                frame(v, 1, &MavMessage::HEARTBEAT(HEARTBEAT_DATA::default())),
+            ]
+        })
+        .collect();
+    let prev = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let mut panicked = 0;
+    for i in 0..20_000 {
+        let r = next();
+        let mut d = good[(r % good.len() as u64) as usize].clone();
+        match i % 5 {
+            0 => d = (0..(r % 300)).map(|_| next() as u8).collect(),
+            1 => d.truncate((r as usize / 7) % d.len()),
+            2 => {
+                for _ in 0..1 + r % 4 {
+                    let k = (next() as usize) % d.len();
+                    d[k] ^= 1 << (next() % 8);
+                }
+            }
+            3 => {
+                let k = (next() as usize) % d.len();
+                d[k] = if r & 1 == 0 { 0xfd } else { 0xfe };
+            }
+            _ => {
+                let other = good[(next() % good.len() as u64) as usize].clone();
+                let cut = (next() as usize) % d.len();
+                d.truncate(cut);
+                d.extend(other);
+            }
+        }
+        if frames(&d).is_err() {
+            panicked += 1;
+        }
+    }
+    std::panic::set_hook(prev);
+    assert_eq!(
+        panicked, 0,
+        "the MAVLink decoder panicked on {panicked} inputs"
+    );
 }

@@ -3,6 +3,7 @@
 //! runner, sink), the summaries on stderr, folders in parallel.
 
 use crate::cli::RunArgs;
+use crate::io::live::{LiveSource, Protocol};
 use crate::io::log::{self, LogFormat};
 use crate::io::log_files;
 use crate::io::pipeline::{
@@ -13,6 +14,8 @@ use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 /// The columns of `attitude run`'s output (one list, in the pipeline beside the row it names).
 pub use crate::io::pipeline::RUN_HEADER;
@@ -24,6 +27,17 @@ pub fn run(a: &RunArgs) -> Result<()> {
     let edge = input_edge(a)?;
     if !edge.mountings.is_identity() {
         eprintln!("{}: {}", a.input.display(), edge.mountings.describe());
+    }
+    let protocol = if a.mavlink {
+        Protocol::Mavlink
+    } else {
+        Protocol::Csv
+    };
+    if let Some(source) = LiveSource::parse(&a.input, a.follow)? {
+        return run_live(a, &spec, &edge, &source, protocol);
+    }
+    if a.mavlink {
+        bail!("--mavlink reads a live autopilot's datagrams: give udp://HOST:PORT as the input");
     }
     let format = log::detect(&a.input)?;
     if a.input.is_dir() && format == LogFormat::Csv {
@@ -40,6 +54,56 @@ pub fn run(a: &RunArgs) -> Result<()> {
         a.input.display(),
         a.filter.resolve().as_str(),
         s.describe()
+    );
+    Ok(())
+}
+
+/// A live input (`-`, `--follow FILE`, `udp://`, `tcp://`, `--mavlink`): the pipeline of every
+/// input with each row flushed as soon as it is computed, until the stream ends or Ctrl-C.
+fn run_live(
+    a: &RunArgs,
+    spec: &RunSpec,
+    edge: &InputEdge,
+    source: &LiveSource,
+    protocol: Protocol,
+) -> Result<()> {
+    if a.offline {
+        bail!(
+            "--offline smooths a whole log: it cannot run on a live input ({}); record the \
+             stream to a file and run that",
+            source.describe()
+        );
+    }
+    if source.listens_on_every_interface() {
+        eprintln!(
+            "warning: {} listens on every interface: any host that reaches this machine can feed \
+             the estimate (give 127.0.0.1 or the one interface the sender uses)",
+            source.describe()
+        );
+    }
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed))
+            .context("cannot catch Ctrl-C")?;
+    }
+    let (reader, stats) = crate::io::live::open(source, protocol, stop)?;
+    let local = stats.lock().ok().and_then(|s| s.local_addr);
+    if let Some(addr) = local {
+        eprintln!("{}: listening on udp://{addr}", source.describe());
+    }
+    let mut input = Input::live(reader, source, protocol, &a.input_opts)?;
+    let mut sink = CsvSink::create_live(&a.output, a.nav.into())?;
+    let report = pipeline::run(&mut input, edge, spec, &mut sink);
+    let finished = sink.finish();
+    let stats = stats.lock().map(|s| s.describe()).unwrap_or_default();
+    let report = report?;
+    finished?;
+    eprintln!(
+        "{} ({}): {}; stream: {stats}",
+        source.describe(),
+        a.filter.resolve().as_str(),
+        report.rows.describe()
     );
     Ok(())
 }

@@ -137,6 +137,29 @@ impl Input {
         }
     }
 
+    /// A live input ([`crate::live`]: standard input, a growing file, UDP or TCP lines, MAVLink
+    /// over UDP): its CSV lines read by the one CSV reader as a file's rows are (MAVLink
+    /// messages become such lines in SI units, so `csv` applies to CSV streams only), then the
+    /// route of every input (`reader` from [`crate::live::open`]). Blocks until the header line
+    /// arrives; ends at the end of the stream or when the stop flag of `open` is set.
+    pub fn live(
+        reader: crate::live::LiveReader,
+        source: &crate::live::LiveSource,
+        protocol: crate::live::Protocol,
+        csv: &InputOptions,
+    ) -> Result<Self> {
+        let opts = match protocol {
+            crate::live::Protocol::Csv => csv.clone(),
+            crate::live::Protocol::Mavlink => InputOptions::default(),
+        };
+        let name = std::path::PathBuf::from(source.describe());
+        let rows = SampleRows::from_reader(&name, Box::new(reader), &opts, false)
+            .map_err(|e| e.context(format!("{}: no CSV header line", source.describe())))?;
+        Ok(Self {
+            source: Source::Csv(Box::new(rows)),
+        })
+    }
+
     /// A flight log already read, as an input.
     pub fn from_flight_log(log: FlightLog) -> Self {
         Self {

@@ -120,6 +120,16 @@ impl CsvSink {
         })
     }
 
+    /// A live input's output: `path` itself written (not renamed at the end,
+    /// [`CsvWriter::create_live`]), each row flushed as soon as it is written.
+    pub fn create_live(path: &std::path::Path, nav: NavFrame) -> Result<Self> {
+        Ok(Self {
+            w: CsvWriter::create_live(path, &RUN_HEADER)?,
+            nav,
+            flush_each_row: true,
+        })
+    }
+
     /// Completes the file ([`CsvWriter::finish`]).
     pub fn finish(self) -> Result<()> {
         self.w.finish()
