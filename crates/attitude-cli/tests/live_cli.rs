@@ -21,6 +21,10 @@ fn coning(dir: &std::path::Path) -> String {
     run_ok(&[
         "simulate",
         "coning",
+        "--half-angle-deg",
+        "25",
+        "--freq-hz",
+        "0.4",
         "--rate-hz",
         "100",
         "--duration-s",
@@ -79,7 +83,8 @@ fn stdin_and_tcp_give_the_files_rows() {
     let d = tempfile::tempdir().unwrap();
     let log = coning(d.path());
     let want = String::from_utf8(run_ok(&["run", &log, "-o", "-"]).stdout).unwrap();
-    assert_eq!(want.lines().count(), 401);
+    let n_in = std::fs::read_to_string(&log).unwrap().lines().count();
+    assert_eq!(want.lines().count(), n_in, "one output row per input row");
     let mut child = attitude()
         .args(["run", "-", "-o", "-"])
         .stdin(Stdio::piped())
@@ -94,10 +99,14 @@ fn stdin_and_tcp_give_the_files_rows() {
     writer.join().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
-        String::from_utf8(o.stdout).unwrap() == want,
+        String::from_utf8(o.stdout.clone()).unwrap() == want,
         "stdin differs"
     );
-    assert!(stderr(&o).contains("400 rows"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&format!("{} rows", n_in - 1)),
+        "{}",
+        stderr(&o)
+    );
 
     let listener = TcpListener::bind("127.0.0.1:0").unwrap();
     let addr = listener.local_addr().unwrap();
@@ -134,7 +143,7 @@ fn follow_a_growing_file_until_ctrl_c() {
     let grow = p(d.path(), "grow.csv");
     std::fs::write(&grow, lines[..200].join("\n") + "\n").unwrap();
     let out = p(d.path(), "follow.csv");
-    let mut child = attitude()
+    let child = attitude()
         .args(["run", "--follow", &grow, "-o", &out])
         .stderr(Stdio::piped())
         .spawn()
