@@ -428,6 +428,27 @@ impl RecordReader {
     /// Opens `path` (`.csv` or gzip) and resolves the columns from the header and `opts`.
     pub fn open(path: &Path, opts: &InputOptions) -> Result<Self> {
         let (src, gzip_cut) = open_maybe_gz_salvaging(path)?;
+        Self::from_source(path, src, gzip_cut, opts)
+    }
+
+    /// Reads the CSV lines of `src` (a live input's stream, [`crate::live`]) as [`open`] reads
+    /// a file; `path` names it in messages. Blocks until the header line arrives.
+    ///
+    /// [`open`]: Self::open
+    pub fn from_reader(
+        path: &Path,
+        src: Box<dyn Read + Send>,
+        opts: &InputOptions,
+    ) -> Result<Self> {
+        Self::from_source(path, src, GzipCut::default(), opts)
+    }
+
+    fn from_source(
+        path: &Path,
+        src: Box<dyn Read + Send>,
+        gzip_cut: GzipCut,
+        opts: &InputOptions,
+    ) -> Result<Self> {
         let src = UnixLineEnds::new(src);
         let blank_lines = src.blank_lines();
         let src: Box<dyn Read + Send> = Box::new(src);
@@ -991,7 +1012,7 @@ impl std::fmt::Debug for CsvWriter {
 }
 
 /// The temporary file beside `path` that [`CsvWriter`] writes before renaming.
-fn temp_beside(path: &Path) -> PathBuf {
+pub(crate) fn temp_beside(path: &Path) -> PathBuf {
     use std::sync::atomic::{AtomicU64, Ordering};
     static N: AtomicU64 = AtomicU64::new(0);
     let name = path
@@ -1025,13 +1046,28 @@ fn push_number(line: &mut String, b: &mut ryu::Buffer, v: f64) {
 impl CsvWriter {
     /// Creates the (temporary) file for `path` and writes the header.
     pub fn create(path: &Path, header: &[&str]) -> Result<Self> {
+        Self::create_as(path, header, true)
+    }
+
+    /// Creates `path` itself (not a temporary file renamed at the end) and writes the header:
+    /// a live input's output, whose rows are seen in the file as they are flushed
+    /// ([`CsvWriter::flush`]); a run that fails leaves the rows written so far.
+    pub fn create_live(path: &Path, header: &[&str]) -> Result<Self> {
+        Self::create_as(path, header, false)
+    }
+
+    fn create_as(path: &Path, header: &[&str], atomic: bool) -> Result<Self> {
         let (sink, tmp) = if path.as_os_str() == "-" {
             (Sink::Stdout(BufWriter::new(std::io::stdout())), None)
         } else {
             if path.is_dir() {
                 bail!("cannot create {}: it is a folder", path.display());
             }
-            let tmp = temp_beside(path);
+            let tmp = if atomic {
+                temp_beside(path)
+            } else {
+                path.to_path_buf()
+            };
             let f =
                 File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
             let w = BufWriter::with_capacity(1 << 16, f);
@@ -1043,7 +1079,7 @@ impl CsvWriter {
             } else {
                 Sink::Plain(w)
             };
-            (sink, Some(tmp))
+            (sink, atomic.then_some(tmp))
         };
         let mut w = Self {
             sink: Some(sink),

@@ -40,6 +40,7 @@
 //!
 //! The C API also refuses a buffer whose header, length or flag bytes are wrong
 //! (`crates/attitude-c/src/state.rs`).
+//!
 //! [`aiding`] is a stage before any filter: it removes the body's known acceleration (from GNSS
 //! velocity at its time of validity, or the centripetal term from airspeed) from the specific
 //! force that the filter then takes ([`Aiding`]).
