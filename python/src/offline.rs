@@ -140,7 +140,9 @@ pub(crate) fn smoother_params(
         None => SmootherParams::default(),
     };
     if let Some(v) = vel_sigma_m_s {
+        // A bound given is the bound: no search from the log.
         sp.vel_sigma_m_s = v;
+        sp.vel_sigma_max_m_s = v;
     }
     sp.validate().map_err(|e| {
         PyValueError::new_err(format!(

@@ -88,7 +88,11 @@ fn file_sections_equal_the_flags_and_flags_win() {
     assert!(gate_file == gate_flag, "acc_rejection_m_s2");
     // The offline smoother's section.
     let off = p(d.path(), "off.toml");
-    std::fs::write(&off, "[offline]\nvel_sigma_m_s = 5\n").unwrap();
+    std::fs::write(
+        &off,
+        "[offline]\nvel_sigma_m_s = 5\nvel_sigma_max_m_s = 5\n",
+    )
+    .unwrap();
     let o_file = est(d.path(), "of.csv", &[&log, "--offline", "--params", &off]);
     let o_flag = est(
         d.path(),

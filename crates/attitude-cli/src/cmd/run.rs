@@ -281,6 +281,9 @@ pub fn run_file(
             d * 1e3
         );
     }
+    if let Some(v) = report.vel_sigma_m_s {
+        eprintln!("{}: smoother's velocity bound: {v} m/s", input.display());
+    }
     if let Some(log) = input_log.flight_log() {
         eprintln!("{}", flight_summary(log, spec, &report));
     }
@@ -328,7 +331,8 @@ impl Sink for Progress<'_> {
 }
 
 /// The smoother's parameters of `run --offline`: the defaults, with the `--params` file's
-/// `[offline]` section and then `--offline-vel-sigma-m-s` on top, validated before the log is
+/// `[offline]` section and then `--offline-vel-sigma-m-s` on top (a fixed bound: `vel_sigma_m_s` and
+/// `vel_sigma_max_m_s`), validated before the log is
 /// read (`SmootherParams::validate`; the error names the flag, `--offline-` and the field's name,
 /// or the file and its key).
 pub fn smoother_params(a: &RunArgs) -> Result<attitude::filter::smoother::SmootherParams> {
@@ -336,7 +340,9 @@ pub fn smoother_params(a: &RunArgs) -> Result<attitude::filter::smoother::Smooth
         .tuning
         .base::<attitude::filter::smoother::SmootherParams>()?;
     if let Some(v) = a.offline_vel_sigma_m_s {
+        // A bound given is the bound: no search from the log.
         p.vel_sigma_m_s = v;
+        p.vel_sigma_max_m_s = v;
     }
     p.validate().map_err(|e| match &a.tuning.params {
         Some(file) if !(e.name == "vel_sigma_m_s" && a.offline_vel_sigma_m_s.is_some()) => {

@@ -278,6 +278,9 @@ pub struct RunReport {
     /// Offline: the magnetometer latency measured from the log, s (`None`: not measured or no
     /// clear estimate).
     pub mag_delay_s: Option<f64>,
+    /// Offline: the smoother's velocity bound in motion, m/s (the one given, or the one it chose
+    /// from the log: `SmootherParams::vel_sigma_max_m_s`).
+    pub vel_sigma_m_s: Option<f64>,
 }
 
 impl RunReport {
@@ -401,8 +404,9 @@ impl Runner {
                 }
             }
             Mode::Offline(o) => {
-                let (rows, mag_delay_s, mag_on_rows) = o.finish()?;
+                let (rows, (mag_delay_s, vel_sigma_m_s), mag_on_rows) = o.finish()?;
                 report.mag_delay_s = mag_delay_s;
+                report.vel_sigma_m_s = Some(vel_sigma_m_s);
                 report.mag_on_rows = mag_on_rows;
                 for row in &rows {
                     count(&mut report.rows, row);
@@ -518,8 +522,9 @@ impl Offline {
         }
     }
 
-    /// The rows, the latency measured, and the separate magnetometer samples given with a row.
-    fn finish(self) -> Result<(Vec<EstimateRow>, Option<f64>, u64)> {
+    /// The rows, the latency measured and the velocity bound used, and the separate magnetometer
+    /// samples given with a row.
+    fn finish(self) -> Result<(Vec<EstimateRow>, (Option<f64>, f64), u64)> {
         let smoothed = attitude::filter::smoother::smooth_log(
             &self.spec.smoother,
             self.robust,
@@ -566,7 +571,8 @@ impl Offline {
                 outcome,
             });
         }
-        Ok((out, smoothed.mag_delay_s, self.mag_on_rows))
+        let found = (smoothed.mag_delay_s, e.vel_sigma_m_s);
+        Ok((out, found, self.mag_on_rows))
     }
 }
 

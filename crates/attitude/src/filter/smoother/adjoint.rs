@@ -7,7 +7,7 @@
 // The small matrix kernels index rows and columns as the equations do (`P[i][j]`).
 #![allow(clippy::needless_range_loop)]
 
-use super::kernels::{ATT, BIAS, DELAY, ME, NE, SCALE, VE, VEL};
+use super::kernels::{ATT, BIAS, DELAY, GRAV, ME, NE, SCALE, VE, VEL};
 use super::model::Step;
 use super::update::{Update, MAX_UPDATES};
 
@@ -53,7 +53,7 @@ pub(super) fn adjoint_update(lam: &mut VE, big: &mut ME, up: &Update, ph: &VE) {
 /// `δd` and `δθ`, `Fᵀ(Λ F)` the same rows (each from the columns or rows of `δθ` and `δv`, so
 /// those of `δθ` last).
 pub(super) fn adjoint_step(st: &Step, lam: &mut VE, big: &mut ME) {
-    let (a, b, ak, ad) = (&st.a, &st.b, &st.ak, &st.ad);
+    let (a, b, ak, ad, ag) = (&st.a, &st.b, &st.ak, &st.ad, &st.ag);
     let fv = |v: &mut VE| {
         for j in 0..3 {
             v[BIAS + j] += a[0][j] * v[ATT] + a[1][j] * v[ATT + 1] + a[2][j] * v[ATT + 2];
@@ -62,6 +62,7 @@ pub(super) fn adjoint_step(st: &Step, lam: &mut VE, big: &mut ME) {
             v[SCALE + j] += akj[0] * v[ATT] + akj[1] * v[ATT + 1] + akj[2] * v[ATT + 2];
         }
         v[DELAY] += ad[0] * v[VEL] + ad[1] * v[VEL + 1] + ad[2] * v[VEL + 2];
+        v[GRAV] += ag[0] * v[VEL] + ag[1] * v[VEL + 1] + ag[2] * v[VEL + 2];
         for j in 0..3 {
             v[ATT + j] += b[0][j] * v[VEL] + b[1][j] * v[VEL + 1] + b[2][j] * v[VEL + 2];
         }
@@ -82,6 +83,7 @@ pub(super) fn adjoint_step(st: &Step, lam: &mut VE, big: &mut ME) {
                 akj[0] * big[ATT][c] + akj[1] * big[ATT + 1][c] + akj[2] * big[ATT + 2][c];
         }
         big[DELAY][c] += ad[0] * big[VEL][c] + ad[1] * big[VEL + 1][c] + ad[2] * big[VEL + 2][c];
+        big[GRAV][c] += ag[0] * big[VEL][c] + ag[1] * big[VEL + 1][c] + ag[2] * big[VEL + 2][c];
     }
     for j in 0..3 {
         for c in 0..NE {

@@ -20,7 +20,7 @@
 
 use super::kernels::{
     f_rows, mirror_upper, pack, propagate_consts, propagate_cov, ConstCov, ConstPrior, Packed, ATT,
-    BIAS, KD, M9, N9, NK, V9, VEL,
+    BIAS, KD, KG, M9, N9, NK, V9, VEL,
 };
 use super::model::{dt_ok, predict, propagates, step_ends, v3, vec_ok, Nominal, Step};
 use super::params::SmootherParams;
@@ -140,6 +140,7 @@ fn prior(p: &SmootherParams, online: &Online) -> (Nominal, ConstCov, M9) {
         v: Vec3::zeros(),
         k: Vec3::zeros(),
         d: p.acc_delay_s,
+        g: online.g,
     };
     let mut sc = ConstCov {
         c: [[0.0; N9]; NK],
@@ -153,6 +154,7 @@ fn prior(p: &SmootherParams, online: &Online) -> (Nominal, ConstCov, M9) {
         sc.p[j][j] += p.gyr_scale_axis_sigma * p.gyr_scale_axis_sigma;
     }
     sc.p[KD][KD] = p.acc_delay_sigma_s * p.acc_delay_sigma_s;
+    sc.p[KG][KG] = p.gravity_sigma_m_s2 * p.gravity_sigma_m_s2;
     let mut pm: M9 = [[0.0; N9]; N9];
     let t2 = p.tilt_sigma_init_rad * p.tilt_sigma_init_rad;
     pm[ATT][ATT] = t2;
@@ -234,6 +236,7 @@ pub(super) fn run(
         x = x.plus(&dx);
         x.k += v3(&sc.dk, 0);
         x.d += sc.dk[KD];
+        x.g += sc.dk[KG];
         mirror_upper(&mut pm);
         xf.push(x);
         inputs.next_step();

@@ -30,10 +30,12 @@ pub(super) type M9 = [[f64; N9]; N9];
 pub(super) type V9 = [f64; N9];
 pub(super) type M3 = [[f64; 3]; 3];
 /// The constants of the log in the error state: the gyro's scale-factor error per body axis
-/// `δk` (three) and the accelerometer's latency `δd`.
-pub(super) const NK: usize = 4;
+/// `δk` (three), the accelerometer's latency `δd` and the gravity it measures `δg`.
+pub(super) const NK: usize = 5;
 /// The index of the accelerometer latency `δd` among the constants (after the three `δk`).
 pub(super) const KD: usize = 3;
+/// The index of the measured gravity `δg` among the constants.
+pub(super) const KG: usize = 4;
 /// The thirteen errors `(δθ, δb, δv, δk, δd)` of the backward pass: the constants follow the
 /// nine.
 pub(super) const NE: usize = N9 + NK;
@@ -41,6 +43,8 @@ pub(super) const NE: usize = N9 + NK;
 pub(super) const SCALE: usize = N9;
 /// The index of the latency error `δd` among the thirteen.
 pub(super) const DELAY: usize = N9 + KD;
+/// The index of the gravity error `δg` among the fourteen.
+pub(super) const GRAV: usize = N9 + KG;
 pub(super) type VE = [f64; NE];
 pub(super) type ME = [[f64; NE]; NE];
 
@@ -190,12 +194,13 @@ pub(super) type ConstPrior = ([V9; NK], [[f64; NK]; NK]);
 /// The columns of `κ` in `F`, each as its non-zero part and that part's first row: each `δk_j`
 /// enters the rows of `δθ` (`a_k,j`, rows 0..3), `δd` those of `δv` (`a_d`, rows 6..9).
 fn const_cols(st: &Step) -> [(&[f64; 3], usize); NK] {
-    // In the order of κ: the three `δk`, then `δd` (index `KD`).
+    // In the order of κ: the three `δk`, then `δd` (index `KD`), then `δg` (index `KG`).
     [
         (&st.ak[0], ATT),
         (&st.ak[1], ATT),
         (&st.ak[2], ATT),
         (&st.ad, VEL),
+        (&st.ag, VEL),
     ]
 }
 

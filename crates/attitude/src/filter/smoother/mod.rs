@@ -60,7 +60,7 @@ use crate::filter::robust::{Robust, RobustParams};
 use crate::filter::{ImuSample, OrientationFilter, Status};
 use crate::{Quat, Vec3};
 use alloc::vec::Vec;
-use kernels::KD;
+use kernels::{KD, KG};
 use model::vec_ok;
 
 /// The smoothed estimate, one entry per input sample.
@@ -90,6 +90,15 @@ pub struct SmoothedEstimate {
     /// Its 1σ after the whole log, s (the prior `acc_delay_sigma_s` where the log does not
     /// inform it, e.g. without rotation under gravity).
     pub acc_delay_sigma_s: f64,
+    /// The gravity the accelerometer measures, estimated from the whole log, m/s² (the mean
+    /// vertical specific force of a bounded velocity: local gravity through the accelerometer's
+    /// scale and offset along the vertical).
+    pub gravity_m_s2: f64,
+    /// Its 1σ after the whole log, m/s².
+    pub gravity_sigma_m_s2: f64,
+    /// The velocity bound in motion the smoother used, m/s: `vel_sigma_m_s`, or the one chosen
+    /// from the log (`SmootherParams::vel_sigma_max_m_s`).
+    pub vel_sigma_m_s: f64,
 }
 
 /// What [`smooth_log`] returns.
@@ -206,13 +215,12 @@ pub fn smooth(
         declination_rad: robust.common.declination_rad,
     };
     let online = online_pass(robust, samples)?;
-    let fwd = forward::run(&p, samples, &online, mag);
-    // The constants κ = (k, d) (gyro scale-factor error per axis, accelerometer latency): their
-    // smoothed value is the filter's at the end, `κ_N` (the nominal state after the last sample,
-    // the prior for an empty log), with covariance `P_κκ,N`.
+    let (p, fwd, s) = vel_sigma_from_log(&p, samples, &online, mag);
+    // The constants κ = (k, d, g) (gyro scale-factor error per axis, accelerometer latency,
+    // measured gravity): their smoothed value is the filter's at the end, `κ_N` (the nominal
+    // state after the last sample, the prior for an empty log), with covariance `P_κκ,N`.
     let (k_n, d_n) = (fwd.x_end.k, fwd.x_end.d);
     let sd_n = |m: usize| fwd.consts.p[m][m].max(0.0).sqrt();
-    let s = backward::run(&p, samples, &online, &fwd);
     Ok(SmoothedEstimate {
         attitude: s.attitude,
         bias_rad_s: s.bias,
@@ -224,5 +232,75 @@ pub fn smooth(
         gyr_scale_error_sigma: Vec3::new(sd_n(0), sd_n(1), sd_n(2)),
         acc_delay_s: d_n,
         acc_delay_sigma_s: sd_n(KD),
+        gravity_m_s2: fwd.x_end.g,
+        gravity_sigma_m_s2: sd_n(KG),
+        vel_sigma_m_s: p.vel_sigma_m_s,
     })
+}
+
+/// The velocity bound chosen from the log (with `vel_sigma_max_m_s` above `vel_sigma_m_s`):
+/// from `σ₀ = vel_sigma_m_s`, the smoother (forward and backward pass) with the bound `σ_n`, then
+/// `σ_{n+1} = clamp(c·r(σ_n), vel_sigma_m_s, vel_sigma_max_m_s)` with `r` the RMS per axis of the
+/// *smoothed* velocity (no search when `r(σ₀)` is at most `vel_rms_hand_max_m_s`: the motion of a
+/// hand-held or body-worn device) over the samples in motion and `c = vel_sigma_rms_factor`, until the bound
+/// changes by less than [`VEL_SIGMA_REL_TOL`] or after [`VEL_SIGMA_ITER_MAX`] passes; the
+/// parameters with the last bound, its forward pass and its smoothed trajectory. A
+/// covariance-matching estimate of the bound (the noise parameter matched to the second moment of
+/// what the smoother estimates: Mehra, *Approaches to adaptive filtering*, IEEE TAC 17(5), 1972;
+/// Myers & Tapley, *Adaptive sequential estimation with unknown noise statistics*, IEEE TAC
+/// 21(4), 1976). The smoothed velocity, not the filtered one: a looser bound lets the filtered
+/// velocity drift with every small tilt and bias error (BROAD's slow-rotation trial 01: `c·r`
+/// climbs to 6.7 m/s on a hand-held log), while the smoothed one, fixed at both ends of each
+/// motion, grows slowly with the bound on hand-held data (0.10 → 0.15 m/s for 0.5 → 1 m/s on
+/// trial 01) and settles at the motion's own scale on a vehicle's (1.45 → 1.78 m/s on the
+/// demo's multirotor; docs/offline.md, "The velocity bound chosen from the log").
+fn vel_sigma_from_log(
+    p: &SmootherParams,
+    samples: &[ImuSample<f64>],
+    online: &Online,
+    mag: forward::MagModel,
+) -> (SmootherParams, forward::Forward, backward::Smoothed) {
+    let mut pv = *p;
+    let mut fwd = forward::run(&pv, samples, online, mag);
+    let mut sm = backward::run(&pv, samples, online, &fwd);
+    if !(p.vel_sigma_max_m_s > p.vel_sigma_m_s) {
+        return (pv, fwd, sm);
+    }
+    // Hand-held or body-worn: the smoothed velocity stays within the hand's scale.
+    match motion_vel_rms(&sm.vel, &online.status) {
+        Some(r) if r > p.vel_rms_hand_max_m_s => {}
+        _ => return (pv, fwd, sm),
+    }
+    for _ in 1..VEL_SIGMA_ITER_MAX {
+        let Some(r) = motion_vel_rms(&sm.vel, &online.status) else {
+            break;
+        };
+        let next = (p.vel_sigma_rms_factor * r).clamp(p.vel_sigma_m_s, p.vel_sigma_max_m_s);
+        if !((next - pv.vel_sigma_m_s).abs() > VEL_SIGMA_REL_TOL * pv.vel_sigma_m_s) {
+            break;
+        }
+        pv.vel_sigma_m_s = next;
+        fwd = forward::run(&pv, samples, online, mag);
+        sm = backward::run(&pv, samples, online, &fwd);
+    }
+    (pv, fwd, sm)
+}
+
+/// The relative change of the velocity bound below which its search stops.
+const VEL_SIGMA_REL_TOL: f64 = 0.1;
+/// The most smoother passes of the search (the first with `vel_sigma_m_s` included).
+const VEL_SIGMA_ITER_MAX: usize = 6;
+
+/// The RMS per axis of the velocity `vel` over the samples in motion (not at rest), m/s; `None`
+/// without such a sample or with a non-finite velocity.
+fn motion_vel_rms(vel: &[Vec3<f64>], status: &[Status]) -> Option<f64> {
+    let (mut sum, mut n) = (0.0, 0usize);
+    for (v, st) in vel.iter().zip(status) {
+        if !st.contains(Status::REST) {
+            sum += v.norm_squared();
+            n += 1;
+        }
+    }
+    let r = (sum / (3 * n.max(1)) as f64).sqrt();
+    (n > 0 && r.is_finite()).then_some(r)
 }

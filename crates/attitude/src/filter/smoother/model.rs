@@ -65,6 +65,9 @@ pub(super) struct Nominal {
     pub(super) k: Vec3<f64>,
     /// The accelerometer's latency, s.
     pub(super) d: f64,
+    /// The gravity the accelerometer measures, m/s² (local gravity through the accelerometer's
+    /// scale and offset along the vertical).
+    pub(super) g: f64,
 }
 
 impl Nominal {
@@ -114,6 +117,8 @@ pub(super) struct Step {
     pub(super) ak: [[f64; 3]; 3],
     /// `−(ω_n × f_n)·dt`, the velocity error from the accelerometer latency error `δd`.
     pub(super) ad: [f64; 3],
+    /// `(0, 0, −dt)`, the velocity error from the measured gravity's error `δg`.
+    pub(super) ag: [f64; 3],
 }
 
 impl Step {
@@ -146,6 +151,7 @@ impl Step {
                 self.ak[j][i] += next.ak[j][i];
             }
             self.ad[i] += next.ad[i];
+            self.ag[i] += next.ag[i];
         }
     }
 }
@@ -162,7 +168,7 @@ pub(super) fn predict(
     online: &Online,
     p: &SmootherParams,
 ) -> Step {
-    let (g, has_mag) = (online.g, online.has_mag);
+    let (g, has_mag) = (x.g, online.has_mag);
     let dt = s.dt_s;
     // The specific force of sample k is measured at t_k: rotate it with the attitude at t_k
     // (after this step's rotation), not the one before it (at 95 Hz and 7 rad/s the difference
@@ -224,6 +230,7 @@ pub(super) fn predict(
             v: x.v + (f_n - Vec3::new(0.0, 0.0, g)) * dt,
             k: x.k,
             d: x.d,
+            g: x.g,
         },
         a,
         b: coupling(&f_n, dt, has_mag),
@@ -232,6 +239,7 @@ pub(super) fn predict(
         q_vel,
         ak,
         ad,
+        ag: [0.0, 0.0, -dt],
     }
 }
 

@@ -31,8 +31,26 @@ pub struct SmootherParams {
     pub acc_sync_sigma_s: f64,
     /// Correlation time of that acceleration error, s.
     pub acc_sync_tau_s: f64,
-    /// Velocity bound in motion: 1σ of the velocity averaged over `vel_tau_s`, m/s.
+    /// Velocity bound in motion: 1σ of the velocity averaged over `vel_tau_s`, m/s; with
+    /// `vel_sigma_max_m_s` above it, the smallest bound of the search (the scale of hand-held
+    /// motion).
     pub vel_sigma_m_s: f64,
+    /// The largest velocity bound the smoother chooses from the log, m/s: from `vel_sigma_m_s`,
+    /// the bound becomes `vel_sigma_rms_factor` times the RMS of the velocity it lets the filter
+    /// estimate, until that settles, within `[vel_sigma_m_s, vel_sigma_max_m_s]`
+    /// (docs/offline.md, "The velocity bound chosen from the log"); at most `vel_sigma_m_s`
+    /// (e.g. 0) keeps `vel_sigma_m_s`.
+    pub vel_sigma_max_m_s: f64,
+    /// The chosen bound per RMS of the estimated velocity (per axis, in motion): 3 puts the
+    /// velocity's usual excursions (a sinusoid's peak is 1.4× its RMS, a dash's 2–3×) within
+    /// one σ of the bound, so that the bound does not pull them back through the tilt.
+    pub vel_sigma_rms_factor: f64,
+    /// The largest RMS per axis of the smoothed velocity (in motion, with the bound
+    /// `vel_sigma_m_s`) of a hand-held or body-worn device, m/s: at most this, the bound stays
+    /// `vel_sigma_m_s`; above it the log is a vehicle's and the bound is chosen from it. A device
+    /// moves about its holder within an arm's reach and at walking pace (BROAD's trials: 0.5–0.8
+    /// m/s; the demo's multirotor 1.45 m/s, the simulated car 2.7 m/s).
+    pub vel_rms_hand_max_m_s: f64,
     /// Correlation time of the velocity, s.
     pub vel_tau_s: f64,
     /// Velocity 1σ at detected rest (zero-velocity update), m/s, as an average over `vel_tau_s`.
@@ -59,6 +77,12 @@ pub struct SmootherParams {
     /// Prior 1σ of that latency, s: `d` is a constant estimated per log (as `k`); 0 disables the
     /// estimate and keeps `acc_delay_s`.
     pub acc_delay_sigma_s: f64,
+    /// Prior 1σ of the gravity the accelerometer measures, m/s² (a constant estimated per log,
+    /// as `k` and `d`: local gravity through the accelerometer's scale and offset along the
+    /// vertical; prior mean the online filter's rest gravity, else `common.gravity_m_s2`);
+    /// 0 (the default) keeps the prior mean: with 0.3 m/s² BROAD's offline 6D total was 0.03°
+    /// worse (`broad_eval --smoother --sset gravity_sigma=0.3`, 2026-12-25).
+    pub gravity_sigma_m_s2: f64,
     /// Longest interval of one covariance step, s. Consecutive samples (same rest flag, valid
     /// `dt` and gyro) are combined into one step of the error-state model, `F = I + Σ E_j`,
     /// `Q = Σ Q_j` (first order in `dt`, the order of the per-sample `F`), and the measurements
@@ -92,6 +116,10 @@ impl SmootherParams {
             ("gyr_scale_error_sigma", self.gyr_scale_error_sigma),
             ("gyr_scale_axis_sigma", self.gyr_scale_axis_sigma),
             ("acc_delay_sigma_s", self.acc_delay_sigma_s),
+            ("gravity_sigma_m_s2", self.gravity_sigma_m_s2),
+            ("vel_sigma_max_m_s", self.vel_sigma_max_m_s),
+            ("vel_sigma_rms_factor", self.vel_sigma_rms_factor),
+            ("vel_rms_hand_max_m_s", self.vel_rms_hand_max_m_s),
             ("cov_step_s", self.cov_step_s),
         ] {
             check_ge(name, v, 0.0, ge0)?;
@@ -132,6 +160,9 @@ impl Default for SmootherParams {
             acc_sync_sigma_s: 0.002,
             acc_sync_tau_s: 1.0,
             vel_sigma_m_s: 0.5,
+            vel_sigma_max_m_s: 64.0,
+            vel_sigma_rms_factor: 3.0,
+            vel_rms_hand_max_m_s: 1.0,
             vel_tau_s: 1.0,
             rest_vel_sigma_m_s: 0.01,
             mag_sigma_rad: 6.0 * DEG,
@@ -143,6 +174,7 @@ impl Default for SmootherParams {
             gyr_scale_axis_sigma: 0.002,
             acc_delay_s: 0.0,
             acc_delay_sigma_s: 0.002,
+            gravity_sigma_m_s2: 0.0,
             cov_step_s: 0.033,
         }
     }

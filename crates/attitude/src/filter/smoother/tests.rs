@@ -1,7 +1,7 @@
 //! Unit tests of the smoother's kernels against their textbook forms.
 
 use super::adjoint::{adjoint_step, adjoint_update, attitude_variances, update_gains};
-use super::kernels::{mirror_upper, ConstCov, KD, M3, M9, ME, NE, NK, V9, VE};
+use super::kernels::{mirror_upper, ConstCov, KD, KG, M3, M9, ME, NE, NK, V9, VE};
 use super::model::{step_ends, Nominal, Step};
 use super::update::{scalar_update, unit_update, Update, MAX_UPDATES};
 use crate::filter::{ImuSample, Status};
@@ -40,6 +40,7 @@ fn random_steps(rng: &mut SplitMix64, n: usize) -> Vec<Step> {
                     v: Vec3::zeros(),
                     k: Vec3::zeros(),
                     d: 0.0,
+                    g: 9.81,
                 },
                 a: m3(rng, 0.3),
                 b: m3(rng, 0.3),
@@ -57,6 +58,7 @@ fn random_steps(rng: &mut SplitMix64, n: usize) -> Vec<Step> {
                 ],
                 ak: m3(rng, 0.5),
                 ad: core::array::from_fn(|_| 0.5 * rng.uniform_pm1()),
+                ag: core::array::from_fn(|_| 0.5 * rng.uniform_pm1()),
             }
         })
         .collect()
@@ -74,6 +76,7 @@ fn dense_f(st: &Step) -> Mx {
             f[(i, 9 + j)] = st.ak[j][i];
         }
         f[(6 + i, 9 + KD)] = st.ad[i];
+        f[(6 + i, 9 + KG)] = st.ag[i];
     }
     f
 }
