@@ -263,7 +263,7 @@ fn vel_sigma_from_log(
     let mut pv = *p;
     let mut fwd = forward::run(&pv, samples, online, mag);
     let mut sm = backward::run(&pv, samples, online, &fwd);
-    if !(p.vel_sigma_max_m_s > p.vel_sigma_m_s) {
+    if p.vel_sigma_max_m_s <= p.vel_sigma_m_s {
         return (pv, fwd, sm);
     }
     // Hand-held or body-worn: the smoothed velocity stays within the hand's scale.
@@ -276,7 +276,7 @@ fn vel_sigma_from_log(
             break;
         };
         let next = (p.vel_sigma_rms_factor * r).clamp(p.vel_sigma_m_s, p.vel_sigma_max_m_s);
-        if !((next - pv.vel_sigma_m_s).abs() > VEL_SIGMA_REL_TOL * pv.vel_sigma_m_s) {
+        if (next - pv.vel_sigma_m_s).abs() <= VEL_SIGMA_REL_TOL * pv.vel_sigma_m_s {
             break;
         }
         pv.vel_sigma_m_s = next;
