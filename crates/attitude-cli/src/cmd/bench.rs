@@ -118,11 +118,7 @@ fn filters(a: &BenchArgs) -> Result<Vec<FilterName>> {
 
 /// Runs `attitude bench`.
 pub fn run(a: &BenchArgs) -> Result<()> {
-    let tuning = Tuning {
-        params: a.params.clone(),
-        ..Tuning::default()
-    };
-    tuning.warn_deprecations()?;
+    a.tuning.warn_deprecations()?;
     let samples = load(a)?;
     let names = filters(a)?;
     let has_mag = samples.iter().any(|s| s.mag.is_some()) && !a.tuning.no_mag;

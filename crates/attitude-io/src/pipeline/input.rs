@@ -209,7 +209,11 @@ impl Input {
         let rows = SampleRows::from_reader(&name, Box::new(reader), &opts, false)
             .map_err(|e| e.context(format!("{}: no CSV header line", source.describe())))?;
         Ok(Self {
-            source: Source::Csv(Box::new(rows)),
+            source: Source::Csv(CsvEvents {
+                rows: Box::new(rows),
+                ready: VecDeque::new(),
+                waiting: VecDeque::new(),
+            }),
         })
     }
 
