@@ -49,10 +49,10 @@ fn main() {
         };
         let e = smooth(&sp, rp, &samples).unwrap();
         let (mut si, mut st, mut n, mut v2) = (0.0, 0.0, 0usize, 0.0);
-        for i in 0..samples.len() {
-            v2 += e.vel_m_s[i].norm_squared() / 3.0;
-            if let Some(g) = gt[i] {
-                let x = attitude::metrics::attitude_errors(&e.attitude[i], &g);
+        for ((v, q), g) in e.vel_m_s.iter().zip(&e.attitude).zip(&gt) {
+            v2 += v.norm_squared() / 3.0;
+            if let Some(g) = g {
+                let x = attitude::metrics::attitude_errors(q, g);
                 si += x.inclination_rad.powi(2);
                 st += x.total_rad.powi(2);
                 n += 1;

@@ -579,6 +579,10 @@ impl Online {
     }
 }
 
+/// What the offline pass hands back: the rows, (the magnetometer latency measured, s; the
+/// velocity bound used, m/s), and the separate magnetometer samples given with a row.
+type OfflineFinished = (Vec<EstimateRow>, (Option<f64>, f64), u64);
+
 impl Offline {
     fn push(&mut self, ev: Event) {
         match ev {
@@ -621,7 +625,7 @@ impl Offline {
 
     /// The rows, the latency measured and the velocity bound used, and the separate magnetometer
     /// samples given with a row.
-    fn finish(self) -> Result<(Vec<EstimateRow>, (Option<f64>, f64), u64)> {
+    fn finish(self) -> Result<OfflineFinished> {
         let smoothed = attitude::filter::smoother::smooth_log(
             &self.spec.smoother,
             self.robust,
