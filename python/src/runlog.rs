@@ -103,6 +103,7 @@ fn run_log<'py>(
         instance,
         imu_topic,
         mag_topic,
+        ..attitude_io::log::LogOptions::default()
     };
     let spec = run_spec(py, filter, offline, vel_sigma_m_s, &params)?;
     let edge = InputEdge {

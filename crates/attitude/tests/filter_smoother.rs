@@ -656,7 +656,13 @@ fn clipped_accelerometer_rows_are_flagged_and_do_not_tilt_the_smoother() {
     let run = |range_g: Option<f64>| {
         let mut rp = RobustParams::default();
         rp.common.limits.acc_full_scale_m_s2 = range_g.map(|r| r * g);
-        let e = smooth(&SmootherParams::default(), rp, &s).unwrap();
+        // The velocity bound fixed at its hand-held value (no search from the log), so that
+        // the comparison isolates what the clip model does.
+        let sp = SmootherParams {
+            vel_sigma_max_m_s: 0.0,
+            ..SmootherParams::default()
+        };
+        let e = smooth(&sp, rp, &s).unwrap();
         let flagged = e
             .status
             .iter()
