@@ -263,7 +263,7 @@ fn demo_runs_every_filter_and_method_and_filters_beat_gyro_only_at_the_end() {
 /// seconds, far beyond the smoother's default velocity bound (0.5 m/s, handheld motion), which
 /// then pulls the attitude (and the gyro scale factor) to explain a velocity the vehicle really
 /// has. With a bound of the vehicle's scale the smoother follows the exact truth much closer, in
-/// 9D and in 6D. Invalid values are errors, and the option needs `--offline`.
+/// 9D and in 6D, and the default (the bound chosen from the log) does as well without the flag. Invalid values are errors, and the option needs `--offline`.
 #[test]
 fn offline_velocity_bound_of_the_vehicles_scale_follows_the_flight() {
     let dir = tempfile::tempdir().unwrap();
@@ -280,14 +280,24 @@ fn offline_velocity_bound_of_the_vehicles_scale_follows_the_flight() {
         eval_total_rmse_with(&est, &log, &["--mode", mode])
     };
     for mode in ["9d", "6d"] {
-        let (default, vehicle) = (
-            total(mode, &[]),
+        let (handheld, vehicle, default) = (
+            total(mode, &["--offline-vel-sigma-m-s", "0.5"]),
             total(mode, &["--offline-vel-sigma-m-s", "5"]),
+            total(mode, &[]),
         );
-        println!("{mode}: total RMSE {default:.3}° with 0.5 m/s, {vehicle:.3}° with 5 m/s");
+        println!(
+            "{mode}: total RMSE {handheld:.3}° with 0.5 m/s, {vehicle:.3}° with 5 m/s, \
+             {default:.3}° with the bound chosen from the log"
+        );
         assert!(
-            vehicle < 0.5 * default && vehicle < 0.5,
-            "{mode}: {vehicle}° with 5 m/s, {default}° with the default"
+            vehicle < 0.5 * handheld && vehicle < 0.5,
+            "{mode}: {vehicle}° with 5 m/s, {handheld}° with 0.5 m/s"
+        );
+        // The default chooses the bound from the log (docs/offline.md): as good as the
+        // vehicle's bound given by hand, without the flag.
+        assert!(
+            default < 0.5 * handheld && default < 1.2 * vehicle,
+            "{mode}: {default}° by default, {vehicle}° with 5 m/s, {handheld}° with 0.5 m/s"
         );
     }
     for bad in ["0", "-1", "nan", "inf"] {

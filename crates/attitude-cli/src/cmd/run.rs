@@ -413,6 +413,10 @@ pub fn smoother_params(a: &RunArgs) -> Result<attitude::filter::smoother::Smooth
         .tuning
         .base::<attitude::filter::smoother::SmootherParams>()?;
     if let Some(v) = a.offline_vel_sigma_m_s {
+        // Checked here, so that the error names the flag given (it sets two fields).
+        if !(v.is_finite() && v > 0.0) {
+            anyhow::bail!("--offline-vel-sigma-m-s must be finite and > 0, got {v}");
+        }
         // A bound given is the bound: no search from the log.
         p.vel_sigma_m_s = v;
         p.vel_sigma_max_m_s = v;
