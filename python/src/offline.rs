@@ -140,6 +140,12 @@ pub(crate) fn smoother_params(
         None => SmootherParams::default(),
     };
     if let Some(v) = vel_sigma_m_s {
+        // Checked here, so that the error names the keyword given (it sets two fields).
+        if !(v.is_finite() && v > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "{caller}: vel_sigma_m_s must be finite and > 0, got {v}"
+            )));
+        }
         // A bound given is the bound: no search from the log.
         sp.vel_sigma_m_s = v;
         sp.vel_sigma_max_m_s = v;

@@ -230,13 +230,15 @@ def test_allan_equals_the_cli(tmp_path, cli):
 def test_params_file_is_the_cli_parameter_file(tmp_path):
     # params_file= reads the CLI's --params file: the section of the class, under the keywords.
     f = tmp_path / "p.toml"
-    f.write_text("[robust]\ntau_acc_s = 5.0\n\n[mahony]\nkp = 1.5\n\n[offline]\nvel_sigma_m_s = 4.0\n\n[gyr]\narw_rad_s_sqrt_hz = [1e-4, 1e-4, 1e-4]\n")
+    f.write_text("[robust]\ntau_acc_s = 5.0\n\n[mahony]\nkp = 1.5\n\n[offline]\nvel_sigma_m_s = 4.0\nvel_sigma_max_m_s = 4.0\n\n[gyr]\narw_rad_s_sqrt_hz = [1e-4, 1e-4, 1e-4]\n")
     r = attitude.Robust(params_file=f)
     assert r.params["tau_acc_s"] == 5.0 and r.params["tau_mag_s"] == 9.0
     assert attitude.Robust(params_file=str(f), tau_acc_s=2.0).params["tau_acc_s"] == 2.0
     assert attitude.Mahony(params_file=f).params["kp"] == 1.5
     assert attitude.Madgwick(params_file=f).params == attitude.Madgwick().params
     gyr, acc, mag, dt = synthetic(300)
+    # The file's [offline] fixes the bound as the keyword does (vel_sigma_max_m_s = vel_sigma_m_s:
+    # no search from the log; with vel_sigma_m_s alone the file sets the search's lower bound).
     q_file, _ = attitude.robust_offline(gyr, acc, mag, dt=dt, params_file=f)
     q_kw, _ = attitude.robust_offline(gyr, acc, mag, dt=dt, tau_acc_s=5.0, vel_sigma_m_s=4.0)
     assert np.array_equal(q_file, q_kw)
