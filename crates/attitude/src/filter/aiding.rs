@@ -292,20 +292,7 @@ impl core::ops::BitOrAssign for AidStatus {
 /// The flags' names joined by `|` (`none` when empty), as [`super::Status`] prints.
 impl core::fmt::Display for AidStatus {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        let mut first = true;
-        for (flag, name) in Self::NAMES {
-            if self.contains(flag) {
-                if !first {
-                    f.write_str("|")?;
-                }
-                f.write_str(name)?;
-                first = false;
-            }
-        }
-        if first {
-            f.write_str("none")?;
-        }
-        Ok(())
+        super::write_flag_names(f, &Self::NAMES, |flag| self.contains(flag))
     }
 }
 

@@ -173,24 +173,34 @@ impl core::ops::BitOrAssign for Status {
     }
 }
 
+/// Writes the names of the flags that `is_set` (in `names`' order) joined by `|`, or `none`:
+/// the one format of [`Status`] and [`aiding::AidStatus`].
+pub(crate) fn write_flag_names<F: Copy>(
+    f: &mut core::fmt::Formatter<'_>,
+    names: &[(F, &str)],
+    is_set: impl Fn(F) -> bool,
+) -> core::fmt::Result {
+    let mut first = true;
+    for &(flag, name) in names {
+        if is_set(flag) {
+            if !first {
+                f.write_str("|")?;
+            }
+            f.write_str(name)?;
+            first = false;
+        }
+    }
+    if first {
+        f.write_str("none")?;
+    }
+    Ok(())
+}
+
 /// Formats as the flags' names joined by `|`, e.g. `gyr|acc|mag_rejected` (`none` when empty).
 /// This is the `status` column of `attitude run`.
 impl core::fmt::Display for Status {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        let mut first = true;
-        for (flag, name) in Self::NAMES {
-            if self.contains(flag) {
-                if !first {
-                    f.write_str("|")?;
-                }
-                f.write_str(name)?;
-                first = false;
-            }
-        }
-        if first {
-            f.write_str("none")?;
-        }
-        Ok(())
+        write_flag_names(f, &Self::NAMES, |flag| self.contains(flag))
     }
 }
 
