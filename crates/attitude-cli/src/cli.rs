@@ -166,6 +166,16 @@ impl From<NavArg> for attitude::rotation::NavFrame {
     }
 }
 
+/// The format of `attitude run`'s output file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum OutputFormat {
+    /// `attitude run`'s CSV columns.
+    Csv,
+    /// MCAP for Foxglove Studio and ROS 2 tools: `sensor_msgs/Imu` with the estimate, the
+    /// input and the covariance of its σ, `foxglove.FrameTransform` (docs/cli.md, "MCAP output").
+    Mcap,
+}
+
 /// `attitude run`.
 #[derive(Debug, Args)]
 #[command(after_long_help = RUN_HELP)]
@@ -217,6 +227,11 @@ pub struct RunArgs {
     /// for filters without an uncertainty model).
     #[arg(short, long)]
     pub output: PathBuf,
+    /// The output's format; default by -o's name: `.mcap` → mcap (`sensor_msgs/Imu` with the
+    /// estimate, its input and the covariance of its σ, a `foxglove.FrameTransform`, and a
+    /// flight log's own IMU and reference attitude; docs/cli.md, "MCAP output"), else csv.
+    #[arg(long, value_enum)]
+    pub format: Option<OutputFormat>,
     /// Folder input: worker threads (default: all cores).
     #[arg(long)]
     pub jobs: Option<usize>,

@@ -50,6 +50,8 @@ pub mod mcap_out;
 #[cfg(feature = "params")]
 pub mod params;
 pub mod pipeline;
+#[cfg(feature = "ros2")]
+pub mod ros2_msg;
 pub mod samples;
 #[cfg(feature = "wmm")]
 pub mod wmm;

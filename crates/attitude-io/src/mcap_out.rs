@@ -10,24 +10,28 @@
 //! | `/log/reference` | `foxglove.FrameTransform` (JSON) | a flight log's reference attitude (its onboard estimate or the simulator's truth) from `enu` to `body_reference`, beside ours in the 3D panel |
 //!
 //! **Covariance.** The robust filter and the smoother give the 1σ of the inclination
-//! (`σ_tilt`, the RMS of the two horizontal components of the attitude error `δθ`, with
-//! `q_true = exp(δθ) ⊗ q_est` in the navigation frame) and of the heading (`σ_heading`, about
-//! the vertical). `sensor_msgs/Imu` wants a 3×3 covariance, row major about x, y, z: it is
-//! `diag(σ_tilt²/2, σ_tilt²/2, σ_heading²)` in rad² about the navigation axes (the two
-//! horizontal errors taken as equal and uncorrelated; their sum is what the filter models).
-//! Mahony and Madgwick model no uncertainty: all zeros, which the message definition reads as
-//! "covariance unknown"; −1 in element 0 is for a message without an orientation (the log's
-//! raw IMU), as the definition says. The rate and acceleration covariances are zeros
-//! (unknown).
+//! (`σ_tilt`, the RMS length of the horizontal part of the attitude error `δθ`, with
+//! `q_true = exp(δθ) ⊗ q_est` in the navigation frame: `σ_tilt² = σ_x² + σ_y²`, the sum of
+//! the two horizontal variances, `robust::uncertainty`) and of the heading (`σ_heading`, about
+//! the vertical). `sensor_msgs/Imu` wants a 3×3 covariance, row major about x, y, z (roll,
+//! pitch, yaw for most consumers, e.g. `robot_localization`): it is
+//! `diag(σ_tilt²/2, σ_tilt²/2, σ_heading²)` in rad², the tilt's variance shared equally by the
+//! two horizontal axes (the model does not tell them apart; an isotropic horizontal covariance
+//! is the same about any pair of horizontal axes, so about east/north as about roll/pitch for a
+//! small tilt) and the heading's on the vertical. Where there is no σ (Mahony and Madgwick
+//! model none, and the log's own IMU has no orientation) element 0 is −1 and the rest zeros,
+//! as the message definition asks for "no estimate". The rate and acceleration covariances
+//! are zeros ("unknown"), or −1 in element 0 where the row's sensor value is missing (the
+//! vector then zeros).
 //!
 //! Times: `header.stamp` and the MCAP log time are the row's time (`t` s → ns; a negative
 //! time gets log time 0, its stamp keeps the sign). The file is written atomically (a
 //! temporary file renamed by [`McapOut::finish`]), as the CSV output is.
 
+use crate::ros2_msg::{to_cdr, Header, Imu, Quaternion, Time};
 use anyhow::{anyhow, Context, Result};
 use attitude::rotation::quat_to_wxyz;
 use attitude::{Quat, Vec3};
-use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
@@ -70,64 +74,9 @@ pub const FRAME_TRANSFORM_SCHEMA: &str = r#"{"title":"foxglove.FrameTransform","
 /// The JSON schema of `/attitude/estimate` (the CSV row).
 pub const ESTIMATE_SCHEMA: &str = r#"{"title":"attitude.Estimate","type":"object","properties":{"t":{"type":"number"},"q_w":{"type":"number"},"q_x":{"type":"number"},"q_y":{"type":"number"},"q_z":{"type":"number"},"roll_deg":{"type":"number"},"pitch_deg":{"type":"number"},"yaw_deg":{"type":"number"},"sigma_tilt_deg":{"type":["number","null"]},"sigma_heading_deg":{"type":["number","null"]},"status":{"type":"string"}}}"#;
 
-#[derive(Serialize)]
-struct Time {
-    sec: i32,
-    nanosec: u32,
-}
-#[derive(Serialize)]
-struct Header {
-    stamp: Time,
-    frame_id: String,
-}
-#[derive(Serialize)]
-struct V3 {
-    x: f64,
-    y: f64,
-    z: f64,
-}
-#[derive(Serialize)]
-struct Q {
-    x: f64,
-    y: f64,
-    z: f64,
-    w: f64,
-}
-#[derive(Serialize)]
-struct Imu {
-    header: Header,
-    orientation: Q,
-    orientation_covariance: [f64; 9],
-    angular_velocity: V3,
-    angular_velocity_covariance: [f64; 9],
-    linear_acceleration: V3,
-    linear_acceleration_covariance: [f64; 9],
-}
-
-fn v3(v: &Vec3<f64>) -> V3 {
-    V3 {
-        x: v.x,
-        y: v.y,
-        z: v.z,
-    }
-}
-
-fn q_of(q: &Quat<f64>) -> Q {
+fn q_of(q: &Quat<f64>) -> Quaternion {
     let [w, x, y, z] = quat_to_wxyz(q);
-    Q { x, y, z, w }
-}
-
-/// `(sec, nanosec)` of a time in seconds (floor, so nanosec is in [0, 1e9)).
-fn sec_nsec(t_s: f64) -> (i32, u32) {
-    if !t_s.is_finite() {
-        return (0, 0);
-    }
-    let sec = t_s.floor();
-    let ns = ((t_s - sec) * 1e9).round().min(999_999_999.0);
-    (
-        sec.clamp(i32::MIN as f64, i32::MAX as f64) as i32,
-        ns as u32,
-    )
+    Quaternion { x, y, z, w }
 }
 
 /// The MCAP log time of a row, ns.
@@ -139,16 +88,24 @@ fn log_time(t_s: f64) -> u64 {
     }
 }
 
-/// The orientation covariance of a σ pair (see the module docs).
+/// The orientation covariance of a σ pair (see the module docs): `diag(σ_tilt²/2,
+/// σ_tilt²/2, σ_heading²)`, or −1 in element 0 (the rest zeros) without a σ.
 pub fn orientation_covariance(sigma_rad: Option<(f64, f64)>) -> [f64; 9] {
     match sigma_rad {
         Some((tilt, heading)) if tilt.is_finite() && heading.is_finite() => {
             let h = tilt * tilt / 2.0;
             [h, 0.0, 0.0, 0.0, h, 0.0, 0.0, 0.0, heading * heading]
         }
-        _ => [0.0; 9],
+        _ => NO_ESTIMATE,
     }
 }
+
+/// A covariance that says "no estimate" (element 0 = −1, the message definition).
+pub const NO_ESTIMATE: [f64; 9] = [-1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+
+/// The filter's input of a row: rate and specific force (`None` for a row the reader rejected;
+/// a missing specific force `None`, a missing rate NaN, as the filter gets them).
+pub type FilterInput = Option<(Vec3<f64>, Option<Vec3<f64>>)>;
 
 /// One output row for [`McapOut::estimate`].
 #[derive(Clone, Copy, Debug)]
@@ -159,8 +116,8 @@ pub struct McapRow<'a> {
     pub q_nav_body: Quat<f64>,
     /// The filter's σ of inclination and heading, rad.
     pub sigma_rad: Option<(f64, f64)>,
-    /// The filter's input rate and specific force (`None` for a rejected row).
-    pub input: Option<(Vec3<f64>, Vec3<f64>)>,
+    /// The filter's input rate and specific force.
+    pub input: FilterInput,
     /// `attitude run`'s ten values of the row (`run_row`).
     pub values: [f64; 10],
     /// The status text.
@@ -278,35 +235,32 @@ impl McapOut {
         q: Option<&Quat<f64>>,
         cov: [f64; 9],
         gyr: &Vec3<f64>,
-        acc: &Vec3<f64>,
+        acc: Option<&Vec3<f64>>,
     ) -> Result<Vec<u8>> {
-        let (sec, nanosec) = sec_nsec(t_s);
+        // A missing or non-finite vector: zeros with "no estimate" (−1) in its covariance.
+        let vec_cov = |v: Option<&Vec3<f64>>| match v {
+            Some(v) if v.iter().all(|x| x.is_finite()) => (v.into(), [0.0; 9]),
+            _ => ((&Vec3::<f64>::zeros()).into(), NO_ESTIMATE),
+        };
+        let (angular_velocity, angular_velocity_covariance) = vec_cov(Some(gyr));
+        let (linear_acceleration, linear_acceleration_covariance) = vec_cov(acc);
         let m = Imu {
             header: Header {
-                stamp: Time { sec, nanosec },
+                stamp: Time::from_seconds(t_s),
                 frame_id: "body".into(),
             },
-            orientation: q.map_or(
-                Q {
-                    x: 0.0,
-                    y: 0.0,
-                    z: 0.0,
-                    w: 1.0,
-                },
-                q_of,
-            ),
+            orientation: q.map_or(Quaternion::IDENTITY, q_of),
             orientation_covariance: cov,
-            angular_velocity: v3(gyr),
-            angular_velocity_covariance: [0.0; 9],
-            linear_acceleration: v3(acc),
-            linear_acceleration_covariance: [0.0; 9],
+            angular_velocity,
+            angular_velocity_covariance,
+            linear_acceleration,
+            linear_acceleration_covariance,
         };
-        cdr::serialize::<_, _, cdr::CdrLe>(&m, cdr::Infinite)
-            .map_err(|e| anyhow!("cannot encode an Imu message: {e}"))
+        to_cdr(&m).map_err(|e| anyhow!("cannot encode an Imu message: {e}"))
     }
 
     fn transform_json(t_s: f64, parent: &str, child: &str, q: &Quat<f64>) -> Vec<u8> {
-        let (sec, nsec) = sec_nsec(t_s);
+        let Time { sec, nanosec: nsec } = Time::from_seconds(t_s);
         let [w, x, y, z] = quat_to_wxyz(q);
         serde_json::json!({
             "timestamp": {"sec": sec, "nsec": nsec},
@@ -338,7 +292,7 @@ impl McapOut {
         self.write(self.estimate, r.t_s, row.to_string().as_bytes())?;
         if let Some((gyr, acc)) = &r.input {
             let cov = orientation_covariance(r.sigma_rad);
-            let m = Self::imu_message(r.t_s, Some(&r.q_nav_body), cov, gyr, acc)?;
+            let m = Self::imu_message(r.t_s, Some(&r.q_nav_body), cov, gyr, acc.as_ref())?;
             self.write(self.imu, r.t_s, &m)?;
             let tf = Self::transform_json(r.t_s, self.nav_frame, "body", &r.q_nav_body);
             self.write(self.transform, r.t_s, &tf)?;
@@ -351,9 +305,7 @@ impl McapOut {
         let Some(ch) = self.log_imu else {
             return Ok(());
         };
-        let mut cov = [0.0; 9];
-        cov[0] = -1.0;
-        let m = Self::imu_message(t_s, None, cov, gyr, acc)?;
+        let m = Self::imu_message(t_s, None, NO_ESTIMATE, gyr, Some(acc))?;
         self.write(ch, t_s, &m)
     }
 

@@ -2,7 +2,7 @@
 //! command line mapped onto the estimation pipeline ([`crate::io::pipeline`]: input, edge,
 //! runner, sink), the summaries on stderr, folders in parallel.
 
-use crate::cli::RunArgs;
+use crate::cli::{OutputFormat, RunArgs};
 use crate::io::live::{LiveSource, Protocol};
 use crate::io::log::{self, LogFormat};
 use crate::io::log_files;
@@ -42,6 +42,12 @@ pub fn run(a: &RunArgs) -> Result<()> {
     }
     let format = log::detect(&a.input)?;
     if a.input.is_dir() && format == LogFormat::Csv {
+        if a.format == Some(OutputFormat::Mcap) {
+            bail!(
+                "--format mcap writes one file: give one log as the input (a folder's outputs \
+                 are CSV files)"
+            );
+        }
         return run_folder(a, &spec, &edge);
     }
     let output = a.output.clone();
@@ -94,7 +100,12 @@ fn run_live(
         eprintln!("{}: listening on udp://{addr}", source.describe());
     }
     let mut input = Input::live(reader, source, protocol, &a.input_opts)?;
-    let mut sink = CsvSink::create_live(&a.output, a.nav.into())?;
+    let mut sink = match output_format(a, &a.output) {
+        OutputFormat::Csv => {
+            FileSink::Csv(Box::new(CsvSink::create_live(&a.output, a.nav.into())?))
+        }
+        OutputFormat::Mcap => FileSink::mcap(&a.output, a, None)?,
+    };
     let report = pipeline::run(&mut input, edge, spec, &mut sink);
     let finished = sink.finish();
     let stats = stats.lock().map(|s| s.describe()).unwrap_or_default();
@@ -333,7 +344,10 @@ pub fn run_file(
             eprintln!("{}: {n}", input.display());
         }
     }
-    let mut sink = CsvSink::create(out, a.nav.into(), false)?;
+    let mut sink = match output_format(a, out) {
+        OutputFormat::Csv => FileSink::Csv(Box::new(CsvSink::create(out, a.nav.into(), false)?)),
+        OutputFormat::Mcap => FileSink::mcap(out, a, input_log.flight_log())?,
+    };
     let report = pipeline::run(
         &mut input_log,
         edge,
@@ -387,6 +401,73 @@ fn flight_summary(log: &log::FlightLog, spec: &RunSpec, report: &RunReport) -> S
     )
 }
 
+/// The output format of `out`: `--format`, else by the name (`.mcap`, any case → MCAP), else CSV.
+pub fn output_format(a: &RunArgs, out: &Path) -> OutputFormat {
+    a.format.unwrap_or_else(|| {
+        let mcap = out
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("mcap"));
+        if mcap {
+            OutputFormat::Mcap
+        } else {
+            OutputFormat::Csv
+        }
+    })
+}
+
+/// `run`'s output file: CSV or MCAP.
+enum FileSink {
+    Csv(Box<CsvSink>),
+    #[cfg(feature = "ros2")]
+    Mcap(Box<crate::io::pipeline::McapSink>),
+}
+
+impl FileSink {
+    /// The MCAP output of `a` at `out` (with a flight log: its own IMU and reference too).
+    #[cfg(feature = "ros2")]
+    fn mcap(out: &Path, a: &RunArgs, log: Option<&log::FlightLog>) -> Result<Self> {
+        Ok(Self::Mcap(Box::new(crate::io::pipeline::McapSink::create(
+            out,
+            a.nav.into(),
+            log,
+        )?)))
+    }
+
+    #[cfg(not(feature = "ros2"))]
+    fn mcap(out: &Path, _: &RunArgs, _: Option<&log::FlightLog>) -> Result<Self> {
+        bail!(
+            "{}: MCAP output needs the `ros2` feature of attitude-cli",
+            out.display()
+        )
+    }
+
+    fn finish(self) -> Result<()> {
+        match self {
+            Self::Csv(s) => s.finish(),
+            #[cfg(feature = "ros2")]
+            Self::Mcap(s) => s.finish(),
+        }
+    }
+}
+
+impl Sink for FileSink {
+    fn row(&mut self, r: &EstimateRow) -> Result<()> {
+        match self {
+            Self::Csv(s) => s.row(r),
+            #[cfg(feature = "ros2")]
+            Self::Mcap(s) => s.row(r),
+        }
+    }
+
+    fn input(&mut self, ev: &pipeline::Event) -> Result<()> {
+        match self {
+            Self::Csv(s) => s.input(ev),
+            #[cfg(feature = "ros2")]
+            Self::Mcap(s) => s.input(ev),
+        }
+    }
+}
+
 /// A sink that ticks the progress bar after each row.
 struct Progress<'a> {
     inner: &'a mut dyn Sink,
@@ -394,6 +475,10 @@ struct Progress<'a> {
 }
 
 impl Sink for Progress<'_> {
+    fn input(&mut self, ev: &pipeline::Event) -> Result<()> {
+        self.inner.input(ev)
+    }
+
     fn row(&mut self, r: &EstimateRow) -> Result<()> {
         self.inner.row(r)?;
         if let Some(b) = self.bar {

@@ -22,13 +22,15 @@ use super::{
     guard, span, FlightLog, GnssRow, ImuRow, LogFormat, LogOptions, MagRow, RefRow, Reference,
     ReferenceKind, StreamInfo,
 };
+use crate::ros2_msg::{
+    Header, Imu, MagneticField, NavSatFix, TwistStamped, TwistWithCovarianceStamped, Vector3,
+};
 use anyhow::{anyhow, bail, Context, Result};
 use attitude::geo::Geodetic;
 use attitude::Vec3;
 use mcap::parse_record;
 use mcap::read::ChannelAccumulator;
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
-use serde::Deserialize;
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::path::{Component, Path, PathBuf};
@@ -39,53 +41,6 @@ const NAVSAT_TYPE: &str = "sensor_msgs/msg/NavSatFix";
 const TWIST_TYPE: &str = "geometry_msgs/msg/TwistStamped";
 const TWIST_COV_TYPE: &str = "geometry_msgs/msg/TwistWithCovarianceStamped";
 
-#[derive(Deserialize)]
-struct NavSatStatus {
-    status: i8,
-    #[allow(dead_code)]
-    service: u16,
-}
-
-#[derive(Deserialize)]
-struct NavSatFix {
-    header: Header,
-    status: NavSatStatus,
-    latitude: f64,
-    longitude: f64,
-    altitude: f64,
-    #[allow(dead_code)]
-    position_covariance: [f64; 9],
-    #[allow(dead_code)]
-    position_covariance_type: u8,
-}
-
-#[derive(Deserialize)]
-struct Twist {
-    linear: Vector3,
-    #[allow(dead_code)]
-    angular: Vector3,
-}
-
-#[derive(Deserialize)]
-struct TwistStamped {
-    header: Header,
-    twist: Twist,
-}
-
-#[derive(Deserialize)]
-struct TwistWithCovariance {
-    twist: Twist,
-    /// The 6×6 row-major covariance (x, y, z, rot x, rot y, rot z) in two halves (serde's
-    /// arrays stop at 32 elements; CDR lays a fixed array out element by element either way).
-    covariance: ([f64; 18], [f64; 18]),
-}
-
-#[derive(Deserialize)]
-struct TwistWithCovarianceStamped {
-    header: Header,
-    twist: TwistWithCovariance,
-}
-
 /// A GNSS velocity message: its stamp, ENU velocity and speed accuracy.
 struct VelMsg {
     t_s: f64,
@@ -93,61 +48,12 @@ struct VelMsg {
     sigma_m_s: Option<f64>,
 }
 
-#[derive(Deserialize)]
-struct Time {
-    sec: i32,
-    nanosec: u32,
-}
-
-#[derive(Deserialize)]
-struct Header {
-    stamp: Time,
-    #[allow(dead_code)]
-    frame_id: String,
-}
-
-#[derive(Deserialize)]
-struct Vector3 {
-    x: f64,
-    y: f64,
-    z: f64,
-}
-
-#[derive(Deserialize)]
-struct Quaternion {
-    x: f64,
-    y: f64,
-    z: f64,
-    w: f64,
-}
-
-#[derive(Deserialize)]
-struct Imu {
-    header: Header,
-    orientation: Quaternion,
-    orientation_covariance: [f64; 9],
-    angular_velocity: Vector3,
-    #[allow(dead_code)]
-    angular_velocity_covariance: [f64; 9],
-    linear_acceleration: Vector3,
-    #[allow(dead_code)]
-    linear_acceleration_covariance: [f64; 9],
-}
-
-#[derive(Deserialize)]
-struct MagneticField {
-    header: Header,
-    magnetic_field: Vector3,
-    #[allow(dead_code)]
-    magnetic_field_covariance: [f64; 9],
-}
-
 fn stamp_s(h: &Header) -> f64 {
-    h.stamp.sec as f64 + h.stamp.nanosec as f64 * 1e-9
+    h.stamp.seconds()
 }
 
 fn v3(v: &Vector3) -> Vec3<f64> {
-    Vec3::new(v.x, v.y, v.z)
+    v.into()
 }
 
 /// The MCAP files of a bag: the file itself, or the `relative_file_paths` of a bag folder's

@@ -20,7 +20,8 @@
 //!   robust filter's separate magnetometer updates; the offline smoother), one
 //!   [`EstimateRow`] per IMU or rejected row.
 //! - [`Sink`] ([`output`]): where the rows go — [`CsvSink`] (`attitude run`'s file, the columns
-//!   [`RUN_HEADER`]) or a `Vec` (Python, `eval LOG`).
+//!   [`RUN_HEADER`]), `McapSink` (`-o est.mcap`, feature `ros2`: the rows with the filter's
+//!   input, which a sink sees through [`Sink::input`]) or a `Vec` (Python, `eval LOG`).
 //!
 //! Online the route is streaming: one event in, at most one row out, written before the next
 //! event is read (a live input, issue 29, is one more [`Input`] source; [`CsvSink`] flushes
@@ -38,6 +39,8 @@ pub mod runner;
 
 pub use edge::{InputEdge, MountingOptions, Mountings};
 pub use input::{Event, ImuEvent, Input, MagEvent, RejectedRow};
+#[cfg(feature = "ros2")]
+pub use output::McapSink;
 pub use output::{run_row, CsvSink, EstimateRow, RowOutcome, Sink, RUN_HEADER};
 pub use runner::{
     FilterName, FilterSpec, NoOffline, OfflineSpec, RunReport, RunSpec, RunSummary, Runner,
@@ -58,6 +61,7 @@ pub fn run(
     let use_mag = spec.filter.use_mag();
     for ev in input.by_ref() {
         if let Some(ev) = edge.apply(ev?, use_mag) {
+            sink.input(&ev)?;
             runner.push(ev, sink)?;
         }
     }

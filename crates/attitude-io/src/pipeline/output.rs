@@ -1,6 +1,7 @@
 //! The estimate, row by row: one [`EstimateRow`] per input row, in `attitude run`'s columns
 //! ([`RUN_HEADER`], [`EstimateRow::values`]), handed to a [`Sink`] as soon as it is computed.
 
+use super::Event;
 use crate::{CsvWriter, RowStatus};
 use anyhow::Result;
 use attitude::filter::Status;
@@ -91,6 +92,14 @@ impl EstimateRow {
 pub trait Sink {
     /// Takes one row.
     fn row(&mut self, r: &EstimateRow) -> Result<()>;
+
+    /// Sees each event after the input edge, just before the runner takes it: the filter's
+    /// input, for a sink that writes it beside the estimate ([`McapSink`]). The rows that
+    /// follow are those of the [`Event::Imu`] and [`Event::Rejected`] events in their order,
+    /// one each ([`super::Runner`]). By default nothing.
+    fn input(&mut self, _ev: &Event) -> Result<()> {
+        Ok(())
+    }
 }
 
 /// Collects the rows (Python, `eval LOG`, `plot LOG`).
@@ -144,5 +153,118 @@ impl Sink for CsvSink {
             self.w.flush()?;
         }
         Ok(())
+    }
+}
+
+/// Writes `attitude run -o est.mcap` ([`crate::mcap_out`]: `sensor_msgs/Imu` with the estimate,
+/// the filter's input and the covariance of its σ, a `foxglove.FrameTransform`, every row as
+/// JSON; a flight log's own IMU and reference attitude beside them, in time order).
+#[cfg(feature = "ros2")]
+#[derive(Debug)]
+pub struct McapSink {
+    out: crate::mcap_out::McapOut,
+    nav: NavFrame,
+    /// The filter inputs (rate, specific force) of the events whose rows are still to come;
+    /// `None` for a rejected row. Online at most one or two; offline the whole log's, as the
+    /// smoother collects it.
+    inputs: std::collections::VecDeque<crate::mcap_out::FilterInput>,
+    log_imu: Vec<crate::log::ImuRow>,
+    log_ref: Vec<crate::log::RefRow>,
+    /// The next of `log_imu` and `log_ref` to write.
+    next: (usize, usize),
+}
+
+#[cfg(feature = "ros2")]
+impl McapSink {
+    /// Creates the file (atomically); the attitude in `nav`; with `log`, its IMU samples
+    /// (`/log/imu`) and reference attitude (`/log/reference`) are written too.
+    pub fn create(
+        path: &std::path::Path,
+        nav: NavFrame,
+        log: Option<&crate::log::FlightLog>,
+    ) -> Result<Self> {
+        let frame = match nav {
+            NavFrame::Enu => "enu",
+            NavFrame::Ned => "ned",
+        };
+        Ok(Self {
+            out: crate::mcap_out::McapOut::create(path, frame, log.is_some())?,
+            nav,
+            inputs: Default::default(),
+            log_imu: log.map(|l| l.imu.clone()).unwrap_or_default(),
+            log_ref: log
+                .and_then(|l| l.reference.as_ref())
+                .map(|r| r.rows.clone())
+                .unwrap_or_default(),
+            next: (0, 0),
+        })
+    }
+
+    /// Writes the log's samples up to `t_s` (all of them for `+∞`), the two series merged in
+    /// time order.
+    fn log_until(&mut self, t_s: f64) -> Result<()> {
+        loop {
+            let imu = self
+                .log_imu
+                .get(self.next.0)
+                .filter(|r| r.t_s <= t_s)
+                .copied();
+            let rf = self
+                .log_ref
+                .get(self.next.1)
+                .filter(|r| r.t_s <= t_s)
+                .copied();
+            match (imu, rf) {
+                (Some(i), r) if r.map_or(true, |r| i.t_s <= r.t_s) => {
+                    self.out.log_imu(i.t_s, &i.gyr_rad_s, &i.acc_m_s2)?;
+                    self.next.0 += 1;
+                }
+                (_, Some(r)) => {
+                    let q = convert_nav(&r.q_nav_body, NavFrame::Enu, self.nav);
+                    self.out.reference(r.t_s, &q)?;
+                    self.next.1 += 1;
+                }
+                _ => return Ok(()),
+            }
+        }
+    }
+
+    /// Writes the log's remaining samples and completes the file.
+    pub fn finish(mut self) -> Result<()> {
+        self.log_until(f64::INFINITY)?;
+        self.out.finish()
+    }
+}
+
+#[cfg(feature = "ros2")]
+impl Sink for McapSink {
+    fn input(&mut self, ev: &Event) -> Result<()> {
+        match ev {
+            Event::Imu(e) => self
+                .inputs
+                .push_back(Some((e.sample.gyr_rad_s, e.sample.acc_m_s2))),
+            Event::Rejected(_) => self.inputs.push_back(None),
+            Event::Mag(_) | Event::Gnss(_) | Event::Airspeed(_) => {}
+        }
+        Ok(())
+    }
+
+    fn row(&mut self, r: &EstimateRow) -> Result<()> {
+        if r.t_s.is_finite() {
+            self.log_until(r.t_s)?;
+        }
+        let input = self.inputs.pop_front().ok_or_else(|| {
+            anyhow::anyhow!("MCAP output: a row without its input event (a pipeline bug)")
+        })?;
+        let values = r.values(self.nav);
+        let q = convert_nav(&r.q_nav_body, NavFrame::Enu, self.nav);
+        self.out.estimate(&crate::mcap_out::McapRow {
+            t_s: r.t_s,
+            q_nav_body: q,
+            sigma_rad: r.sigma_rad,
+            input,
+            values,
+            status: &r.outcome.text(),
+        })
     }
 }

@@ -3,49 +3,12 @@
 //! (`fuzz/fuzz_targets/ros2_metadata.rs` includes this file).
 #![allow(dead_code)]
 
-use serde::Serialize;
+use attitude_io::ros2_msg::{
+    to_cdr, Header, Imu, MagneticField, NavSatFix, NavSatStatus, Quaternion as Q, Time, Twist,
+    TwistStamped, TwistWithCovariance, TwistWithCovarianceStamped, Vector3 as V3,
+};
 use std::collections::BTreeMap;
 use std::path::Path;
-
-#[derive(Serialize)]
-struct Time {
-    sec: i32,
-    nanosec: u32,
-}
-#[derive(Serialize)]
-struct Header {
-    stamp: Time,
-    frame_id: String,
-}
-#[derive(Serialize)]
-struct V3 {
-    x: f64,
-    y: f64,
-    z: f64,
-}
-#[derive(Serialize)]
-struct Q {
-    x: f64,
-    y: f64,
-    z: f64,
-    w: f64,
-}
-#[derive(Serialize)]
-struct Imu {
-    header: Header,
-    orientation: Q,
-    orientation_covariance: [f64; 9],
-    angular_velocity: V3,
-    angular_velocity_covariance: [f64; 9],
-    linear_acceleration: V3,
-    linear_acceleration_covariance: [f64; 9],
-}
-#[derive(Serialize)]
-struct Mag {
-    header: Header,
-    magnetic_field: V3,
-    magnetic_field_covariance: [f64; 9],
-}
 
 fn header(t_ns: u64) -> Header {
     Header {
@@ -130,7 +93,7 @@ pub fn write_bag(path: &Path, layout: BagLayout) {
                 },
                 linear_acceleration_covariance: [0.0; 9],
             };
-            let data = cdr::serialize::<_, _, cdr::CdrLe>(&m, cdr::Infinite).unwrap();
+            let data = to_cdr(&m).unwrap();
             let h = mcap::records::MessageHeader {
                 channel_id: ch,
                 sequence: k as u32,
@@ -140,7 +103,7 @@ pub fn write_bag(path: &Path, layout: BagLayout) {
             w.write_to_known_channel(&h, &data).unwrap();
         }
         if k % 4 == 1 {
-            let m = Mag {
+            let m = MagneticField {
                 header: header(t + 3_000_000),
                 magnetic_field: V3 {
                     x: 0.0,
@@ -149,7 +112,7 @@ pub fn write_bag(path: &Path, layout: BagLayout) {
                 },
                 magnetic_field_covariance: [0.0; 9],
             };
-            let data = cdr::serialize::<_, _, cdr::CdrLe>(&m, cdr::Infinite).unwrap();
+            let data = to_cdr(&m).unwrap();
             let h = mcap::records::MessageHeader {
                 channel_id: cm,
                 sequence: k as u32,
@@ -160,40 +123,6 @@ pub fn write_bag(path: &Path, layout: BagLayout) {
         }
     }
     w.finish().unwrap();
-}
-
-#[derive(Serialize)]
-struct NavSatStatus {
-    status: i8,
-    service: u16,
-}
-#[derive(Serialize)]
-struct NavSatFix {
-    header: Header,
-    status: NavSatStatus,
-    latitude: f64,
-    longitude: f64,
-    altitude: f64,
-    position_covariance: [f64; 9],
-    position_covariance_type: u8,
-}
-#[derive(Serialize)]
-struct Twist {
-    linear: V3,
-    angular: V3,
-}
-#[derive(Serialize)]
-struct TwistStamped {
-    header: Header,
-    twist: Twist,
-}
-#[derive(Serialize)]
-struct TwistWithCovarianceStamped {
-    header: Header,
-    twist: Twist,
-    // geometry_msgs/TwistWithCovariance's float64[36], in two halves (serde's arrays stop at 32;
-    // CDR writes a fixed array element by element either way).
-    covariance: ([f64; 18], [f64; 18]),
 }
 
 /// The GNSS messages of [`write_gnss_bag`]: fix `k` at `1 s + k·200 ms`, position
@@ -233,7 +162,8 @@ pub fn write_gnss_bag(path: &Path) {
     let cf = w.add_channel(sf, "/fix", "cdr", &meta).unwrap();
     let cv = w.add_channel(st, "/vel", "cdr", &meta).unwrap();
     let cc = w.add_channel(sc, "/vel_cov", "cdr", &meta).unwrap();
-    let mut put = |ch: u16, t: u64, data: Vec<u8>| {
+    let mut put = |ch: u16, t: u64, data: Result<Vec<u8>, cdr::Error>| {
+        let data = data.unwrap();
         let h = mcap::records::MessageHeader {
             channel_id: ch,
             sequence: 0,
@@ -242,7 +172,6 @@ pub fn write_gnss_bag(path: &Path) {
         };
         w.write_to_known_channel(&h, &data).unwrap();
     };
-    let ser = |m: &dyn erased::Ser| m.cdr();
     for k in 0..200u64 {
         let t = 1_000_000_000 + k * 10_000_000;
         let m = Imu {
@@ -267,7 +196,7 @@ pub fn write_gnss_bag(path: &Path) {
             },
             linear_acceleration_covariance: [0.0; 9],
         };
-        put(ci, t, ser(&m));
+        put(ci, t, to_cdr(&m));
         if k % 20 == 0 {
             let j = k / 20;
             let (ts, p, v) = gnss_fix(j);
@@ -284,7 +213,7 @@ pub fn write_gnss_bag(path: &Path) {
                 position_covariance: [0.0; 9],
                 position_covariance_type: 0,
             };
-            put(cf, tn, ser(&fix));
+            put(cf, tn, to_cdr(&fix));
             let twist = || Twist {
                 linear: V3 {
                     x: v[0],
@@ -300,7 +229,7 @@ pub fn write_gnss_bag(path: &Path) {
             put(
                 cv,
                 tn,
-                ser(&TwistStamped {
+                to_cdr(&TwistStamped {
                     header: header(tn),
                     twist: twist(),
                 }),
@@ -311,25 +240,15 @@ pub fn write_gnss_bag(path: &Path) {
             put(
                 cc,
                 tn,
-                ser(&TwistWithCovarianceStamped {
+                to_cdr(&TwistWithCovarianceStamped {
                     header: header(tn),
-                    twist: twist(),
-                    covariance: cov,
+                    twist: TwistWithCovariance {
+                        twist: twist(),
+                        covariance: cov,
+                    },
                 }),
             );
         }
     }
     w.finish().unwrap();
-}
-
-/// CDR serialization behind one object type (the messages are different types).
-mod erased {
-    pub trait Ser {
-        fn cdr(&self) -> Vec<u8>;
-    }
-    impl<T: serde::Serialize> Ser for T {
-        fn cdr(&self) -> Vec<u8> {
-            cdr::serialize::<_, _, cdr::CdrLe>(self, cdr::Infinite).unwrap()
-        }
-    }
 }
