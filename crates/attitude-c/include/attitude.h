@@ -28,6 +28,44 @@
 #include <stddef.h>
 #include <stdint.h>
 
+// Size of `AttAidingF32`, bytes (5 768 used on x86-64, the core's 192-slot history; the rest
+// is room for the stage to grow without changing the header).
+#define ATT_AIDING_F32_SIZE 6144
+
+// Size of `AttAidingF64`, bytes.
+#define ATT_AIDING_F64_SIZE 12288
+
+// Aid status bit: the specific force was corrected with a GNSS reference.
+#define ATT_AID_GNSS_USED (1 << 0)
+
+// Aid status bit: a GNSS fix was matched at its time of validity during this sample.
+#define ATT_AID_GNSS_UPDATE (1 << 1)
+
+// Aid status bit: the centripetal term from airspeed was removed.
+#define ATT_AID_AIRSPEED_USED (1 << 2)
+
+// Aid status bit: the GNSS reference is older than its maximum age (1 s): an outage.
+#define ATT_AID_GNSS_STALE (1 << 3)
+
+// Aid status bit: a fix failed the jump gate and was not used.
+#define ATT_AID_GNSS_REJECTED (1 << 4)
+
+// Aid status bit: after repeated rejections the GNSS history restarted from the current fix.
+#define ATT_AID_GNSS_RESET (1 << 5)
+
+// Aid status bit: the online check says the GNSS delay (the ages given) is off.
+#define ATT_AID_GNSS_DELAY_SUSPECT (1 << 6)
+
+// Aid status bit: a fix was non-finite or not later than the previous one: not used.
+#define ATT_AID_GNSS_INVALID (1 << 7)
+
+// Aid status bit: a fix was older than the stage's history (about 1.9 s): not used.
+#define ATT_AID_GNSS_HISTORY_SHORT (1 << 8)
+
+// Aid status bit: the first GNSS-corrected sample after an outage (the filter is re-levelled
+// when it is more than 3° off).
+#define ATT_AID_GNSS_RESUMED (1 << 9)
+
 // Success.
 #define ATT_OK 0
 
@@ -203,6 +241,31 @@
 // `AttCommonSettings.propagation`: exponential map, exact for a constant rate (default).
 #define ATT_PROPAGATION_EXP 3
 
+// GNSS and airspeed aiding of the robust filter, single precision (caller-allocated;
+// initialize with `att_aiding_f32_init`).
+typedef struct AttAidingF32 {
+  // Opaque storage.
+  uint64_t opaque[768];
+} AttAidingF32;
+
+// The robust filter, single precision (caller-allocated; initialize with `att_robust_f32_init`).
+typedef struct AttRobustF32 {
+  // Opaque storage.
+  uint64_t opaque[160];
+} AttRobustF32;
+
+// GNSS and airspeed aiding of the robust filter, double precision.
+typedef struct AttAidingF64 {
+  // Opaque storage.
+  uint64_t opaque[1536];
+} AttAidingF64;
+
+// The robust filter, double precision.
+typedef struct AttRobustF64 {
+  // Opaque storage.
+  uint64_t opaque[304];
+} AttRobustF64;
+
 // Full-scale ranges of the sensors, per axis; a reading at or beyond 0.999 × full scale counts
 // as clipped (`ATT_STATUS_GYR_SATURATED`, `ATT_STATUS_ACC_SATURATED`). 0 = no limit.
 typedef struct AttSensorLimits_f32 {
@@ -283,12 +346,6 @@ typedef struct AttRobustSettings_f32 {
 // Single-precision robust settings.
 typedef struct AttRobustSettings_f32 AttRobustSettingsF32;
 
-// The robust filter, single precision (caller-allocated; initialize with `att_robust_f32_init`).
-typedef struct AttRobustF32 {
-  // Opaque storage.
-  uint64_t opaque[160];
-} AttRobustF32;
-
 // Full-scale ranges of the sensors, per axis; a reading at or beyond 0.999 × full scale counts
 // as clipped (`ATT_STATUS_GYR_SATURATED`, `ATT_STATUS_ACC_SATURATED`). 0 = no limit.
 typedef struct AttSensorLimits_f64 {
@@ -368,12 +425,6 @@ typedef struct AttRobustSettings_f64 {
 
 // Double-precision robust settings.
 typedef struct AttRobustSettings_f64 AttRobustSettingsF64;
-
-// The robust filter, double precision.
-typedef struct AttRobustF64 {
-  // Opaque storage.
-  uint64_t opaque[304];
-} AttRobustF64;
 
 // Settings of Mahony's PI complementary filter (the tutorial's).
 typedef struct AttMahonySettings_f32 {
@@ -527,6 +578,67 @@ typedef struct AttMounting {
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
+
+// Initializes `*aiding` (any previous content is overwritten): empty, its clock at 0.
+// `nav_from_enu_yaw_rad`: the yaw of the filter's navigation frame from ENU, rad — 0 when the
+// filter's heading is against true north (its `declination_rad` set), the declination (east
+// positive) when it is against magnetic north; the GNSS velocity (ENU) is turned by it.
+// `ATT_ERR_PARAM` when it is not finite.
+int32_t att_aiding_f32_init(struct AttAidingF32 *aiding, float nav_from_enu_yaw_rad);
+
+// A GNSS velocity fix as it arrives: `age_s` (≥ 0) before the last sample given to
+// `att_robust_f32_update_aided` (the receiver's latency), `vel_enu_m_s` east, north, up in m/s,
+// `sigma_m_s` its 1σ speed accuracy (≤ 0 or not finite: 0.1 m/s). `ATT_ERR_VALUE` for an age
+// that is negative or not finite; a non-finite velocity is flagged `ATT_AID_GNSS_INVALID` by
+// the next update.
+int32_t att_aiding_f32_push_gnss(struct AttAidingF32 *aiding,
+                                 float age_s,
+                                 const float *vel_enu_m_s,
+                                 float sigma_m_s);
+
+// A true-airspeed sample (along body x, m/s, ≥ 0), `age_s` (≥ 0) before the last sample given
+// to `att_robust_f32_update_aided`. `ATT_ERR_VALUE` for a bad value or age.
+int32_t att_aiding_f32_push_airspeed(struct AttAidingF32 *aiding, float age_s, float airspeed_m_s);
+
+// Back to the state right after `att_aiding_f32_init` (its yaw kept; the clock at 0).
+int32_t att_aiding_f32_reset(struct AttAidingF32 *aiding);
+
+// `att_robust_f32_update` with the aiding between its gyro and accelerometer steps: the same
+// arguments, the same `ATT_STATUS_*` return, and `*aid_status` (may be `NULL`) the
+// `ATT_AID_*` bits. Before any push the result is bit for bit `att_robust_f32_update`'s.
+int32_t att_robust_f32_update_aided(struct AttRobustF32 *filter,
+                                    struct AttAidingF32 *aiding,
+                                    const float *gyr_rad_s,
+                                    const float *acc_m_s2,
+                                    const float *mag,
+                                    float dt_s,
+                                    int32_t *aid_status);
+
+// `att_aiding_f32_init`, double precision.
+int32_t att_aiding_f64_init(struct AttAidingF64 *aiding, double nav_from_enu_yaw_rad);
+
+// `att_aiding_f32_push_gnss`, double precision.
+int32_t att_aiding_f64_push_gnss(struct AttAidingF64 *aiding,
+                                 double age_s,
+                                 const double *vel_enu_m_s,
+                                 double sigma_m_s);
+
+// `att_aiding_f32_push_airspeed`, double precision.
+int32_t att_aiding_f64_push_airspeed(struct AttAidingF64 *aiding,
+                                     double age_s,
+                                     double airspeed_m_s);
+
+// `att_aiding_f32_reset`, double precision.
+int32_t att_aiding_f64_reset(struct AttAidingF64 *aiding);
+
+// `att_robust_f32_update_aided`, double precision.
+int32_t att_robust_f64_update_aided(struct AttRobustF64 *filter,
+                                    struct AttAidingF64 *aiding,
+                                    const double *gyr_rad_s,
+                                    const double *acc_m_s2,
+                                    const double *mag,
+                                    double dt_s,
+                                    int32_t *aid_status);
 
 // Fills `*settings` with the defaults of the robust filter (float).
 int32_t att_robust_f32_default_settings(AttRobustSettingsF32 *settings);

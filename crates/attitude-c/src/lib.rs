@@ -21,12 +21,14 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 #![allow(clippy::missing_safety_doc)]
 
+mod aiding;
 mod api;
 mod mounting;
 mod object;
 mod settings;
 mod state;
 
+pub use aiding::*;
 pub use api::*;
 pub use mounting::*;
 pub use settings::*;

@@ -13,6 +13,9 @@
  *    filter's sigma_tilt_rad and sigma_heading_rad; the Rust test compares both with the Rust
  *    filters.
  *
+ * 3. Feeds GNSS to the robust filter in a closed-form coordinated turn (aided_turn): the
+ *    inclination is better with it.
+ *
  * Exit status 0 only when every check passed.
  */
 #include "attitude.h"
@@ -549,6 +552,97 @@ static void mounting_checks(void) {
     CHECK_EQ(att_mounting_apply_f64(&m, v, w), ATT_ERR_VALUE);
 }
 
+/*
+ * GNSS aiding (att_aiding_f32_*, att_robust_f32_update_aided), as firmware feeds it: a level
+ * coordinated turn in closed form at 20 m/s, bank phi = atan(v*rate/g) = 22.2 deg at 0.2 rad/s,
+ * rolled in over 20-22 s (coordinated throughout: yaw rate -g*tan(roll)/v), held to 80 s.
+ * Attitude q = Rz(psi)*Rx(roll); body rate (roll', psi'*sin(roll), psi'*cos(roll)); specific
+ * force along body z, g/cos(roll); field (0, 20, -40) uT turned into the body; GNSS velocity
+ * v*(cos psi, sin psi, 0) at 10 Hz, pushed 0.1 s after its time of validity with age 0.1 s. The
+ * accelerometer sees no horizontal force in the turn, so an unaided filter drifts towards level
+ * by the bank; aided, the inclination error stays small. Returns the worst inclination error
+ * over 40-80 s, rad.
+ */
+#define ATT_TEST_PI 3.14159265358979323846
+
+static double aided_turn(int with_gnss) {
+    AttRobustF32 f;
+    AttRobustSettingsF32 rs;
+    AttAidingF32 aid;
+    const double dt = 0.01, v = 20.0, g = 9.81, rate = 0.2;
+    const double phi = atan(v * rate / g);
+    double psi = ATT_TEST_PI / 2, roll = 0.0, worst = 0.0;
+    double vel_hist[11][3] = {{0}};
+    att_robust_f32_default_settings(&rs);
+    CHECK_EQ(att_robust_f32_init(&f, &rs), ATT_OK);
+    CHECK_EQ(att_aiding_f32_init(&aid, 0.0f), ATT_OK);
+    for (int k = 0; k < 8000; k++) {
+        const double t = k * dt;
+        const double roll_next = t < 20.0 ? 0.0 : (t < 22.0 ? -phi * (t - 20.0) / 2.0 : -phi);
+        const double roll_rate = (roll_next - roll) / dt;
+        const double psi_rate = -g * tan(roll) / v;
+        const double sr = sin(roll), cr = cos(roll), sp = sin(psi), cp = cos(psi);
+        const float gyr[3] = {(float)roll_rate, (float)(psi_rate * sr), (float)(psi_rate * cr)};
+        const float acc[3] = {0.0f, 0.0f, (float)(g / cr)};
+        /* m_body = Rx(roll)^T Rz(psi)^T m_nav, m_nav = (0, 20, -40) */
+        const double ux = sp * 20.0, uy = cp * 20.0, uz = -40.0;
+        const float mag[3] = {(float)ux, (float)(cr * uy + sr * uz), (float)(-sr * uy + cr * uz)};
+        int aid_st = 0;
+        const int st = att_robust_f32_update_aided(&f, &aid, gyr, acc, mag, (float)dt, &aid_st);
+        CHECK(st >= 0);
+        /* this sample's velocity; the one of 0.1 s ago arrives now */
+        memmove(vel_hist[1], vel_hist[0], 10 * sizeof vel_hist[0]);
+        vel_hist[0][0] = v * cp;
+        vel_hist[0][1] = v * sp;
+        vel_hist[0][2] = 0.0;
+        if (with_gnss && k >= 10 && (k - 10) % 10 == 0) {
+            const float vel[3] = {(float)vel_hist[10][0], (float)vel_hist[10][1], 0.0f};
+            CHECK_EQ(att_aiding_f32_push_gnss(&aid, 0.1f, vel, 0.1f), ATT_OK);
+        }
+        if (t >= 40.0) {
+            float q[4];
+            att_robust_f32_get_quaternion(&f, q);
+            /* the estimated and the true up vector in the body: row 3 of R(q), and (0, sr, cr) */
+            const double ex = 2.0 * (q[1] * q[3] - q[0] * q[2]);
+            const double ey = 2.0 * (q[2] * q[3] + q[0] * q[1]);
+            const double ez = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]);
+            const double n = sqrt(ex * ex + ey * ey + ez * ez);
+            const double c = (ey * sin(roll_next) + ez * cos(roll_next)) / n;
+            const double e = acos(c > 1.0 ? 1.0 : c);
+            if (e > worst) worst = e;
+            if (with_gnss) CHECK(aid_st & ATT_AID_GNSS_USED);
+        }
+        psi += psi_rate * dt;
+        roll = roll_next;
+    }
+    return worst;
+}
+
+static void aiding_checks(void) {
+    const double without = aided_turn(0), with = aided_turn(1);
+    printf("C aiding: worst inclination error in the turn %.2f deg without GNSS, %.2f deg with\n",
+           without * 180.0 / ATT_TEST_PI, with * 180.0 / ATT_TEST_PI);
+    CHECK(without * 180.0 / ATT_TEST_PI > 10.0);
+    CHECK(with * 180.0 / ATT_TEST_PI < 2.0 && with < without / 5.0);
+    /* bad arguments */
+    AttAidingF32 aid;
+    const float v[3] = {1, 2, 0};
+    CHECK_EQ(att_aiding_f32_init(NULL, 0.0f), ATT_ERR_NULL);
+    CHECK_EQ(att_aiding_f32_init(&aid, NAN), ATT_ERR_PARAM);
+    CHECK_EQ(att_aiding_f32_init(&aid, 0.05f), ATT_OK);
+    CHECK_EQ(att_aiding_f32_push_gnss(&aid, -1.0f, v, 0.1f), ATT_ERR_VALUE);
+    CHECK_EQ(att_aiding_f32_push_gnss(&aid, 0.1f, NULL, 0.1f), ATT_ERR_NULL);
+    CHECK_EQ(att_aiding_f32_push_airspeed(&aid, 0.0f, -3.0f), ATT_ERR_VALUE);
+    CHECK_EQ(att_aiding_f32_push_airspeed(&aid, 0.0f, 20.0f), ATT_OK);
+    CHECK_EQ(att_aiding_f32_reset(&aid), ATT_OK);
+    /* an object of another type is not an aiding object */
+    AttRobustF32 r;
+    AttRobustSettingsF32 rs;
+    att_robust_f32_default_settings(&rs);
+    CHECK_EQ(att_robust_f32_init(&r, &rs), ATT_OK);
+    CHECK_EQ(att_aiding_f32_reset((AttAidingF32 *)(void *)&r), ATT_ERR_NOT_INITIALIZED);
+}
+
 int main(int argc, char **argv) {
     if (argc != 3) {
         fprintf(stderr, "usage: %s SAMPLES.txt OUT_DIR\n", argv[0]);
@@ -572,6 +666,7 @@ int main(int argc, char **argv) {
     integrator_f32_checks();
     integrator_f64_checks();
     mounting_checks();
+    aiding_checks();
     robust_f32_run(smp, n, argv[2]);
     robust_f64_run(smp, n, argv[2]);
     mahony_f32_run(smp, n, argv[2]);
