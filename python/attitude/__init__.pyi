@@ -178,7 +178,10 @@ def read_log(path: Union[str, PathLike[str]], **column_options: Any) -> Dict[str
 
     Flight logs (.ulg, DataFlash .bin, ROS 2 bags) also give mag_t/mag_samples at the
     magnetometer's own time stamps, quat_t/quat_ref (the reference attitude), reference,
-    declination_rad, resets, notes and format."""
+    declination_rad, resets, notes and format; with GNSS (3D fixes) gnss_t (time of validity),
+    gnss_t_arrival, vel_enu (G, 3) m/s, pos_lla (G, 3), vel_sigma (G,), gnss_source; with
+    airspeed airspeed_t, airspeed. A CSV with FORMAT.md's GNSS/airspeed columns gives the same
+    keys (col_vel, col_pos, col_vel_sigma, col_airspeed, gnss_delay_s)."""
 
 def run_log(
     path: Union[str, PathLike[str]],

@@ -2,7 +2,7 @@
 //! reader), so a log gives the same numbers here as in `attitude run`.
 
 use attitude::rotation::quat_to_wxyz;
-use attitude_io::log::{detect, FlightLog, LogFormat, LogOptions};
+use attitude_io::log::{detect, AirspeedRow, FlightLog, GnssRow, LogFormat, LogOptions};
 use attitude_io::{
     AccUnit, Group, GyrUnit, InputOptions, MagUnit, RecordReader, SampleRows, TimeUnit,
 };
@@ -42,7 +42,7 @@ fn cols(name: &str, v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<String>> {
 
 /// The keywords of `read_log` (the CLI's input options with `_` for `-`, and its flight-log
 /// stream selection); `run_log` takes them too.
-pub(crate) const OPTION_NAMES: [&str; 17] = [
+pub(crate) const OPTION_NAMES: [&str; 25] = [
     "col_t",
     "col_gyr",
     "col_acc",
@@ -50,6 +50,10 @@ pub(crate) const OPTION_NAMES: [&str; 17] = [
     "col_q",
     "col_dth",
     "col_movement",
+    "col_vel",
+    "col_pos",
+    "col_vel_sigma",
+    "col_airspeed",
     "gyr_unit",
     "acc_unit",
     "mag_unit",
@@ -60,6 +64,10 @@ pub(crate) const OPTION_NAMES: [&str; 17] = [
     "instance",
     "imu_topic",
     "mag_topic",
+    "gnss_topic",
+    "vel_topic",
+    "airspeed_topic",
+    "gnss_delay_s",
 ];
 
 /// `InputOptions` from `read_log`'s keyword arguments (the CLI's `--col-*`, `--*-unit`,
@@ -78,6 +86,10 @@ pub(crate) fn input_options(kw: Option<&Bound<'_, PyDict>>) -> PyResult<InputOpt
             "col_q" => o.col_q = cols(&key, Some(v))?,
             "col_dth" => o.col_dth = cols(&key, Some(v))?,
             "col_movement" => o.col_movement = cols(&key, Some(v))?,
+            "col_vel" => o.col_vel = cols(&key, Some(v))?,
+            "col_pos" => o.col_pos = cols(&key, Some(v))?,
+            "col_vel_sigma" => o.col_vel_sigma = cols(&key, Some(v))?,
+            "col_airspeed" => o.col_airspeed = cols(&key, Some(v))?,
             "gyr_unit" => {
                 o.gyr_unit = match v.extract::<String>()?.as_str() {
                     "rad/s" => GyrUnit::RadS,
@@ -124,7 +136,8 @@ pub(crate) fn input_options(kw: Option<&Bound<'_, PyDict>>) -> PyResult<InputOpt
             "no_header" => o.no_header = v.extract()?,
             "strict" => o.strict = v.extract()?,
             // Flight-log stream selection (the CLI's --instance, --imu-topic, --mag-topic).
-            "instance" | "imu_topic" | "mag_topic" => {}
+            "instance" | "imu_topic" | "mag_topic" | "gnss_topic" | "vel_topic"
+            | "airspeed_topic" | "gnss_delay_s" => {}
             other => {
                 return Err(PyValueError::new_err(format!(
                     "read_log: unknown option {other:?} ({})",
@@ -149,7 +162,60 @@ pub(crate) fn log_options(kw: Option<&Bound<'_, PyDict>>) -> PyResult<LogOptions
     if let Some(v) = kw.get_item("mag_topic")? {
         o.mag_topic = v.extract()?;
     }
+    if let Some(v) = kw.get_item("gnss_topic")? {
+        o.gnss_topic = v.extract()?;
+    }
+    if let Some(v) = kw.get_item("vel_topic")? {
+        o.vel_topic = v.extract()?;
+    }
+    if let Some(v) = kw.get_item("airspeed_topic")? {
+        o.airspeed_topic = v.extract()?;
+    }
+    if let Some(v) = kw.get_item("gnss_delay_s")? {
+        o.gnss_delay_s = v.extract()?;
+    }
     Ok(o)
+}
+
+/// GNSS (3D fixes) and airspeed at their own times into `read_log`'s dict (nothing when the
+/// log has none): `gnss_t` the time of validity, `gnss_t_arrival` when an onboard filter had
+/// it, `vel_enu`, `pos_lla`, `vel_sigma` (NaN where a sample has no velocity, position or
+/// accuracy), `gnss_source`; `airspeed_t`, `airspeed`.
+fn aiding_items(
+    py: Python<'_>,
+    d: &Bound<'_, PyDict>,
+    g: &[GnssRow],
+    source: Option<String>,
+    airspeed: &[AirspeedRow],
+) -> PyResult<()> {
+    let rows = |v: Vec<f64>, w: usize| crate::arrays::out_rows(py, v, w, false);
+    if !g.is_empty() {
+        let nan3 = [f64::NAN; 3];
+        let vel: Vec<f64> = g
+            .iter()
+            .flat_map(|r| r.vel_enu_m_s.map_or(nan3, |v| [v.x, v.y, v.z]))
+            .collect();
+        let pos: Vec<f64> = g
+            .iter()
+            .flat_map(|r| r.pos.map_or(nan3, |p| [p.lat_deg, p.lon_deg, p.alt_m]))
+            .collect();
+        let col = |f: &dyn Fn(&GnssRow) -> f64| {
+            Array1::from_vec(g.iter().map(f).collect()).into_pyarray(py)
+        };
+        d.set_item("gnss_t", col(&|r| r.t_s))?;
+        d.set_item("gnss_t_arrival", col(&|r| r.t_arrival_s))?;
+        d.set_item("vel_enu", rows(vel, 3))?;
+        d.set_item("pos_lla", rows(pos, 3))?;
+        d.set_item("vel_sigma", col(&|r| r.vel_sigma_m_s.unwrap_or(f64::NAN)))?;
+        d.set_item("gnss_source", source)?;
+    }
+    if !airspeed.is_empty() {
+        let at: Vec<f64> = airspeed.iter().map(|r| r.t_s).collect();
+        let av: Vec<f64> = airspeed.iter().map(|r| r.airspeed_m_s).collect();
+        d.set_item("airspeed_t", Array1::from_vec(at).into_pyarray(py))?;
+        d.set_item("airspeed", Array1::from_vec(av).into_pyarray(py))?;
+    }
+    Ok(())
 }
 
 /// A flight log (PX4 ULog, ArduPilot DataFlash, ROS 2 bag) as `read_log`'s dict: the IMU rows
@@ -210,6 +276,7 @@ fn flight_log_dict<'py>(py: Python<'py>, log: FlightLog) -> PyResult<Bound<'py, 
         d.set_item("reference", format!("{:?}", r.kind).to_lowercase())?;
         d.set_item("reference_source", &r.source)?;
     }
+    aiding_items(py, &d, &log.gnss, log.gnss_source.clone(), &log.airspeed)?;
     d.set_item("declination_rad", log.declination.as_ref().map(|x| x.0))?;
     let resets: Vec<(f64, String, f64)> = log
         .resets
@@ -234,6 +301,8 @@ struct Columns {
     dth: Vec<f64>,
     movement: Vec<bool>,
     has: [bool; 6],
+    gnss: Vec<GnssRow>,
+    airspeed: Vec<AirspeedRow>,
 }
 
 fn v3(v: Option<&attitude::Vec3<f64>>) -> [f64; 3] {
@@ -243,7 +312,7 @@ fn v3(v: Option<&attitude::Vec3<f64>>) -> [f64; 3] {
 /// The log as the CLI's filters see it (`attitude_io::SampleRows`: times, `dt`, sensors, the
 /// row verdicts), and the truth / increments / movement columns from a second pass of the
 /// record reader when the file has them.
-fn read(path: &std::path::Path, o: &InputOptions) -> anyhow::Result<Columns> {
+fn read(path: &std::path::Path, o: &InputOptions, gnss_delay_s: f64) -> anyhow::Result<Columns> {
     let mut rec = RecordReader::open(path, o)?;
     let mut c = Columns {
         has: [
@@ -257,8 +326,10 @@ fn read(path: &std::path::Path, o: &InputOptions) -> anyhow::Result<Columns> {
         ..Columns::default()
     };
     if c.has[0] {
-        for r in SampleRows::open(path, o, false)? {
+        for r in SampleRows::open(path, o, false)?.with_gnss_delay(gnss_delay_s) {
             let r = r?;
+            c.gnss.extend(r.gnss);
+            c.airspeed.extend(r.airspeed);
             c.t.push(r.t_s);
             c.dt.push(r.sample.dt_s);
             c.row.push(r.row.as_str().unwrap_or("ok"));
@@ -326,8 +397,11 @@ fn read(path: &std::path::Path, o: &InputOptions) -> anyhow::Result<Columns> {
 /// the magnetometer's own time stamps; the reference attitude (`reference`: "groundtruth" or
 /// "onboard") as `quat_t` (K,), `quat_ref` (K, 4) w, x, y, z at its own time stamps;
 /// `declination_rad` (None if not logged), `resets` [(t_s, source, angle_rad)] of the onboard
-/// estimator, `notes`, `format`. Options: instance, imu_topic, mag_topic (as the CLI's
-/// `--instance`, `--imu-topic`, `--mag-topic`).
+/// estimator, `notes`, `format`; with GNSS (3D fixes only) `gnss_t` (G,) the time of validity,
+/// `gnss_t_arrival` (G,), `vel_enu` (G, 3) m/s, `pos_lla` (G, 3) degrees, degrees, m (WGS-84),
+/// `vel_sigma` (G,) m/s (NaN where not given), `gnss_source`; with airspeed `airspeed_t` (A,),
+/// `airspeed` (A,) m/s. Options: instance, imu_topic, mag_topic, gnss_topic, vel_topic,
+/// airspeed_topic, gnss_delay_s (as the CLI's `--instance`, `--imu-topic`, ...).
 /// Errors: FileNotFoundError; ValueError for an unreadable log (the CLI's message, with the
 /// line). Without `strict`, bad rows are kept and marked as the CLI keeps them: every row of the
 /// file is one row of the arrays.
@@ -353,8 +427,14 @@ fn read_log<'py>(
             .map_err(|e| PyValueError::new_err(format!("{e:#}")))?;
         return flight_log_dict(py, log);
     }
+    let delay = log_options(column_options)?.gnss_delay_s.unwrap_or(0.0);
+    if !(delay.is_finite() && (0.0..10.0).contains(&delay)) {
+        return Err(PyValueError::new_err(format!(
+            "gnss_delay_s must be a latency of 0 to 10 s, got {delay}"
+        )));
+    }
     let c = py
-        .detach(|| read(&path, &o))
+        .detach(|| read(&path, &o, delay))
         .map_err(|e| PyValueError::new_err(format!("{e:#}")))?;
     let d = PyDict::new(py);
     let rows = |v: Vec<f64>, w: usize| crate::arrays::out_rows(py, v, w, false);
@@ -376,6 +456,8 @@ fn read_log<'py>(
     if has_dth {
         d.set_item("dth", rows(c.dth, 3))?;
     }
+    let source = (!c.gnss.is_empty()).then(|| "csv".to_string());
+    aiding_items(py, &d, &c.gnss, source, &c.airspeed)?;
     Ok(d)
 }
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import attitude
-from conftest import REPO, _absent
+from conftest import REPO, _absent, run_cli
 
 
 def log_path(*parts):
@@ -61,6 +61,58 @@ def test_dataflash_options():
     assert len(d1["t"]) > 0 and not np.array_equal(d0["gyr"][: len(d1["t"])], d1["gyr"][: len(d0["t"])])
     with pytest.raises(ValueError):
         attitude.read_log(log_path("ardupilot", "test.BIN"), instance=7)
+
+
+def test_gnss_of_a_ulog():
+    # Values read with pyulog 1.2 (vehicle_gps_position: 30 of 190 messages with fix_type >= 3;
+    # the first at timestamp 9.536 s, 47.3977419, 8.5455939, alt_ellipsoid 488010 mm,
+    # s_variance_m_s 0.25); EKF2_GPS_DELAY = 110 ms.
+    d = attitude.read_log(log_path("px4", "sitl_with_groundtruth.ulg"))
+    g = len(d["gnss_t"])
+    assert g == 30 and d["gnss_source"] == "vehicle_gps_position[0]"
+    assert d["vel_enu"].shape == (g, 3) and d["pos_lla"].shape == (g, 3) and d["vel_sigma"].shape == (g,)
+    assert abs(d["gnss_t_arrival"][0] - 9.536) < 1e-9
+    assert np.allclose(d["gnss_t_arrival"] - d["gnss_t"], 0.110, atol=1e-9)
+    assert np.allclose(d["pos_lla"][0], [47.3977419, 8.5455939, 488.010], rtol=0, atol=1e-6)
+    assert d["vel_sigma"][0] == 0.25
+    d2 = attitude.read_log(log_path("px4", "sitl_with_groundtruth.ulg"), gnss_delay_s=0.2, gnss_topic="sensor_gps")
+    assert len(d2["gnss_t"]) == 2 and np.allclose(d2["gnss_t_arrival"] - d2["gnss_t"], 0.2)
+    assert "gnss_t" not in attitude.read_log(log_path("px4", "sample.ulg"))
+    assert "airspeed_t" not in d
+
+
+def test_gnss_and_airspeed_of_a_csv(cli, tmp_path):
+    # The simulated fixed-wing's FORMAT.md columns, read back cell by cell with Python's csv.
+    import csv
+
+    log = tmp_path / "fw.csv"
+    run_cli(cli, "simulate", "flight", "--vehicle", "fixed-wing", "--duration-s", "3", "-o", log)
+    with open(log) as f:
+        rows = list(csv.DictReader(f))
+    fix = [r for r in rows if r["vel_e"] != ""]
+    air = [r for r in rows if r["airspeed_m_s"] != ""]
+    assert 20 < len(fix) < len(air) < len(rows)
+    d = attitude.read_log(log)
+    assert np.array_equal(d["gnss_t"], [float(r["t"]) for r in fix])
+    assert np.array_equal(d["vel_enu"], [[float(r[k]) for k in ("vel_e", "vel_n", "vel_u")] for r in fix])
+    assert np.array_equal(d["pos_lla"], [[float(r[k]) for k in ("lat_deg", "lon_deg", "alt_m")] for r in fix])
+    assert np.array_equal(d["vel_sigma"], [float(r["vel_sigma_m_s"]) for r in fix])
+    delay = [float(r["gnss_delay_s"]) for r in fix]
+    assert np.allclose(d["gnss_t_arrival"] - d["gnss_t"], delay, rtol=0, atol=1e-12)
+    assert np.array_equal(d["airspeed_t"], [float(r["t"]) for r in air])
+    assert np.array_equal(d["airspeed"], [float(r["airspeed_m_s"]) for r in air])
+    # Columns by other names through the column options, as the CLI's --col-vel / --col-airspeed.
+    renamed = tmp_path / "renamed.csv"
+    text = log.read_text().split("\n", 1)
+    head = text[0].replace("vel_e,vel_n,vel_u", "ve,vn,vu").replace("airspeed_m_s", "tas")
+    renamed.write_text(head + "\n" + text[1])
+    d2 = attitude.read_log(renamed, col_vel="ve,vn,vu", col_airspeed="tas")
+    assert np.array_equal(d2["vel_enu"], d["vel_enu"]) and np.array_equal(d2["airspeed"], d["airspeed"])
+    # Without --col-vel the velocity columns are not found: position-only samples.
+    d3 = attitude.read_log(renamed, col_airspeed="tas")
+    assert np.all(np.isnan(d3["vel_enu"])) and np.array_equal(d3["pos_lla"], d["pos_lla"])
+    with pytest.raises(ValueError, match="gnss_delay_s"):
+        attitude.read_log(log, gnss_delay_s=-1.0)
 
 
 RUN_COLUMNS = ["t", "q_w", "q_x", "q_y", "q_z", "roll_deg", "pitch_deg", "yaw_deg", "sigma_tilt_deg", "sigma_heading_deg"]
