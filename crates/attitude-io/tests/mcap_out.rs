@@ -336,3 +336,64 @@ fn mcap_output_is_atomic_and_refuses_stdout() {
         "no temporary file left"
     );
 }
+
+/// The log's IMU and reference series have their own stamps (a reference before the first IMU
+/// sample, at other rates, after the last): the file holds them merged with the rows in time
+/// order, every sample once.
+#[test]
+fn log_series_are_merged_in_time_order() {
+    use attitude::filter::{ImuSample, Status};
+    use attitude_io::log::{ImuRow, RefRow, Reference, ReferenceKind};
+    use attitude_io::pipeline::{Event, ImuEvent, Sink};
+    let dir = tempfile::tempdir().unwrap();
+    let mut log = FlightLog::empty(&dir.path().join("x.ulg"), LogFormat::Ulog);
+    let z = attitude::Vec3::zeros();
+    let q = attitude::Quat::identity();
+    log.imu = (0..20)
+        .map(|k| ImuRow {
+            t_s: 1.0 + 0.01 * k as f64,
+            gyr_rad_s: z,
+            acc_m_s2: attitude::Vec3::new(0.0, 0.0, 9.81),
+        })
+        .collect();
+    log.reference = Some(Reference {
+        kind: ReferenceKind::Onboard,
+        source: "vehicle_attitude".into(),
+        rows: (0..9)
+            .map(|k| RefRow {
+                t_s: 0.985 + 0.027 * k as f64, // from before the first IMU sample to after the last
+                q_nav_body: q,
+            })
+            .collect(),
+    });
+    let out = dir.path().join("m.mcap");
+    let mut sink = McapSink::create(&out, NavFrame::Enu, Some(&log)).unwrap();
+    for r in &log.imu[..15] {
+        let sample = ImuSample {
+            dt_s: 0.01,
+            gyr_rad_s: r.gyr_rad_s,
+            acc_m_s2: Some(r.acc_m_s2),
+            mag: None,
+        };
+        sink.input(&Event::Imu(ImuEvent { t_s: r.t_s, sample }))
+            .unwrap();
+        sink.row(&EstimateRow {
+            t_s: r.t_s,
+            q_nav_body: q,
+            sigma_rad: None,
+            outcome: RowOutcome::Filter(Status::GYR_USED),
+        })
+        .unwrap();
+    }
+    sink.finish().unwrap();
+    let (t, order) = read_mcap(&out);
+    assert!(order.windows(2).all(|w| w[0] <= w[1]), "{order:?}");
+    assert_eq!(
+        t["/log/imu"].len(),
+        20,
+        "the samples after the last row too"
+    );
+    assert_eq!(t["/log/reference"].len(), 9);
+    assert_eq!(t["/attitude/imu"].len(), 15);
+    assert_eq!(order[0], 985_000_000, "the early reference first");
+}
