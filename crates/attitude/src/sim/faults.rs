@@ -115,8 +115,8 @@ const SENSORS: [Sensor; 3] = [Sensor::Gyr, Sensor::Acc, Sensor::Mag];
 const BADS: [Bad; 5] = [Bad::Nan, Bad::Inf, Bad::NegInf, Bad::Zero, Bad::Huge];
 /// Start times of the [`Scenario::AccBursts`] bursts, s (each 3 s long).
 pub const ACC_BURST_STARTS_S: [f64; 3] = [10.0, 20.0, 30.0];
-const ACC_BURST_LEN_S: f64 = 3.0;
-const NORM_G_BURST_LEN_S: f64 = 4.0;
+pub(super) const ACC_BURST_LEN_S: f64 = 3.0;
+pub(super) const NORM_G_BURST_LEN_S: f64 = 4.0;
 const BURST_EDGE_S: f64 = 0.3;
 /// Length of the [`Scenario::Gap`] data gap, s.
 pub const GAP_LEN_S: f64 = 0.25;
@@ -129,7 +129,7 @@ pub const SPIN_START_S: f64 = 5.0;
 pub const SPIN_RAMP_S: f64 = 1.0;
 /// [`Scenario::FastSpin`]: time at the top rate, s.
 pub const SPIN_HOLD_S: f64 = 2.0;
-const SPIN_MAX_RAD_S: f64 = 1900.0 * core::f64::consts::PI / 180.0;
+pub(super) const SPIN_MAX_RAD_S: f64 = 1900.0 * core::f64::consts::PI / 180.0;
 const SPIN: (f64, f64, f64, f64) = (SPIN_START_S, SPIN_RAMP_S, SPIN_HOLD_S, SPIN_MAX_RAD_S);
 /// The clipped flip: from [`FAULT_TIME_S`], 0.1 s ramps, 0.1 s at 50 rad/s (4 full turns
 /// minus a little: 10 rad).
@@ -276,27 +276,65 @@ pub struct FaultRows<T> {
     _t: core::marker::PhantomData<T>,
 }
 
-/// The base motion: truth, body rate and nav-frame linear acceleration at `t`.
+/// The wandering motion's parameters: ZYX Euler angles `φ = A_φ sin(2π f_φ t + p_φ)`,
+/// `θ = A_θ sin(2π f_θ t + p_θ)`, `ψ = ψ₀ + A_ψ sin(2π f_ψ t + p_ψ)` (amplitudes and `ψ₀` in
+/// degrees, frequencies in Hz, phases in rad).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Wander {
+    /// `A_φ, f_φ, p_φ`.
+    pub roll: (f64, f64, f64),
+    /// `A_θ, f_θ, p_θ`.
+    pub pitch: (f64, f64, f64),
+    /// `ψ₀`, degrees.
+    pub yaw0_deg: f64,
+    /// `A_ψ, f_ψ, p_ψ`.
+    pub yaw: (f64, f64, f64),
+}
+
+impl Wander {
+    /// The catalogue's base motion (the module documentation's).
+    pub const CATALOGUE: Wander = Wander {
+        roll: (30.0, 0.23, 0.0),
+        pitch: (20.0, 0.17, 0.5),
+        yaw0_deg: 40.0,
+        yaw: (60.0, 0.11, 0.0),
+    };
+
+    /// Truth and body rate at `t` (the Euler-rate kinematics of the module documentation).
+    pub fn at<T: Real>(&self, t: T) -> (Quat<T>, Vec3<T>) {
+        let deg = T::lit(core::f64::consts::PI / 180.0);
+        let w = |f: f64| T::two_pi() * T::lit(f);
+        let (ar, wr, pr) = (
+            T::lit(self.roll.0) * deg,
+            w(self.roll.1),
+            T::lit(self.roll.2),
+        );
+        let (ap, wp, pp) = (
+            T::lit(self.pitch.0) * deg,
+            w(self.pitch.1),
+            T::lit(self.pitch.2),
+        );
+        let (ay, wy, py) = (T::lit(self.yaw.0) * deg, w(self.yaw.1), T::lit(self.yaw.2));
+        let phi = ar * (wr * t + pr).sin();
+        let dphi = ar * wr * (wr * t + pr).cos();
+        let theta = ap * (wp * t + pp).sin();
+        let dtheta = ap * wp * (wp * t + pp).cos();
+        let psi = T::lit(self.yaw0_deg) * deg + ay * (wy * t + py).sin();
+        let dpsi = ay * wy * (wy * t + py).cos();
+        let (sf, cf) = phi.sin_cos();
+        let (st, ct) = theta.sin_cos();
+        let rate = Vec3::new(
+            dphi - dpsi * st,
+            dtheta * cf + dpsi * sf * ct,
+            -dtheta * sf + dpsi * cf * ct,
+        );
+        (EulerZyx::new(phi, theta, psi).to_quat(), rate)
+    }
+}
+
+/// The base motion: truth and body rate at `t`.
 fn wander<T: Real>(t: T) -> (Quat<T>, Vec3<T>) {
-    let deg = T::lit(core::f64::consts::PI / 180.0);
-    let w = |f: f64| T::two_pi() * T::lit(f);
-    let (ar, wr) = (T::lit(30.0) * deg, w(0.23));
-    let (ap, wp, pp) = (T::lit(20.0) * deg, w(0.17), T::lit(0.5));
-    let (ay, wy) = (T::lit(60.0) * deg, w(0.11));
-    let phi = ar * (wr * t).sin();
-    let dphi = ar * wr * (wr * t).cos();
-    let theta = ap * (wp * t + pp).sin();
-    let dtheta = ap * wp * (wp * t + pp).cos();
-    let psi = T::lit(40.0) * deg + ay * (wy * t).sin();
-    let dpsi = ay * wy * (wy * t).cos();
-    let (sf, cf) = phi.sin_cos();
-    let (st, ct) = theta.sin_cos();
-    let rate = Vec3::new(
-        dphi - dpsi * st,
-        dtheta * cf + dpsi * sf * ct,
-        -dtheta * sf + dpsi * cf * ct,
-    );
-    (EulerZyx::new(phi, theta, psi).to_quat(), rate)
+    Wander::CATALOGUE.at(t)
 }
 
 /// The base motion starts at rest: time warp `s(t)` with `ṡ = 0` for `t < T₀`, a raised-cosine
@@ -320,7 +358,7 @@ fn start_warp(t: f64) -> (f64, f64) {
 }
 
 /// Smooth 0 → 1 → 0 window of length `len` starting at `t0` with raised-cosine edges.
-fn burst_window(t: f64, t0: f64, len: f64) -> f64 {
+pub(super) fn burst_window(t: f64, t0: f64, len: f64) -> f64 {
     let e = BURST_EDGE_S;
     let x = t - t0;
     if x <= 0.0 || x >= len {
@@ -334,7 +372,7 @@ fn burst_window(t: f64, t0: f64, len: f64) -> f64 {
     }
 }
 
-fn cos_f64(x: f64) -> f64 {
+pub(super) fn cos_f64(x: f64) -> f64 {
     <f64 as nalgebra::ComplexField>::cos(x)
 }
 
@@ -342,7 +380,7 @@ fn cos_f64(x: f64) -> f64 {
 /// (raised-cosine rate) ramps of `T_r`, so the rate is `ω(t) = Ω·(1 − cos(π(t − t0)/T_r))/2` on
 /// the way up, a hold of `T_h` at `Ω`, the mirrored ramp down; the angle is the rate's integral
 /// in closed form.
-fn spin_angle(t: f64, (t0, tr, th, w): (f64, f64, f64, f64)) -> f64 {
+pub(super) fn spin_angle(t: f64, (t0, tr, th, w): (f64, f64, f64, f64)) -> f64 {
     use core::f64::consts::PI;
     // ∫ Ω(1 − cos(πx/T))/2 dx = Ω/2·(x − T/π·sin(πx/T))
     let ramp = |x: f64| 0.5 * w * (x - tr / PI * <f64 as nalgebra::ComplexField>::sin(PI * x / tr));

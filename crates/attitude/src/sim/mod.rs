@@ -13,6 +13,7 @@ pub mod faults;
 #[cfg(feature = "alloc")]
 pub mod flight;
 pub mod rng;
+pub mod sequence;
 
 pub use coning::Coning;
 pub use constant_rate::ConstantRate;
