@@ -101,12 +101,12 @@ const _: () = {
 /// Alignment of every object type, bytes (they are arrays of `uint64_t`).
 pub const ATT_OBJECT_ALIGN: usize = 8;
 /// Version of the saved-state byte format (bytes 4-5 of a saved state, little-endian).
-pub const ATT_STATE_VERSION: u16 = 6;
+pub const ATT_STATE_VERSION: u16 = 7;
 
 /// Size of `AttRobustF32`, bytes.
-pub const ATT_ROBUST_F32_SIZE: usize = 1280;
+pub const ATT_ROBUST_F32_SIZE: usize = 1408;
 /// Size of `AttRobustF64`, bytes.
-pub const ATT_ROBUST_F64_SIZE: usize = 2432;
+pub const ATT_ROBUST_F64_SIZE: usize = 2688;
 /// Size of `AttMahonyF32`, bytes.
 pub const ATT_MAHONY_F32_SIZE: usize = 192;
 /// Size of `AttMahonyF64`, bytes.
@@ -137,13 +137,13 @@ pub const ATT_MADGWICK_F64_STATE_SIZE: usize = 82;
 #[repr(C)]
 pub struct AttRobustF32 {
     /// Opaque storage.
-    pub opaque: [u64; 160],
+    pub opaque: [u64; 176],
 }
 /// The robust filter, double precision.
 #[repr(C)]
 pub struct AttRobustF64 {
     /// Opaque storage.
-    pub opaque: [u64; 304],
+    pub opaque: [u64; 336],
 }
 /// Mahony's filter, single precision.
 #[repr(C)]

@@ -20,7 +20,7 @@ pub const ATT_PROPAGATION_RK4: u32 = 2;
 /// `AttCommonSettings.propagation`: exponential map, exact for a constant rate (default).
 pub const ATT_PROPAGATION_EXP: u32 = 3;
 
-/// Full-scale ranges of the sensors, per axis; a reading at or beyond 0.999 × full scale counts
+/// Full-scale ranges of the sensors, per axis; a reading at or beyond 0.98 × full scale counts
 /// as clipped (`ATT_STATUS_GYR_SATURATED`, `ATT_STATUS_ACC_SATURATED`). 0 = no limit.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -82,7 +82,8 @@ pub struct AttRobustSettings<T> {
     pub rest_bias_estimation: bool,
     /// Reject disturbed magnetic field samples. Default `true`.
     pub mag_dist_rejection: bool,
-    /// Initial standard deviation of the gyro bias, rad/s. Default 0.5 °/s.
+    /// Initial standard deviation of the gyro bias, rad/s. Default 2 °/s (an uncalibrated MEMS
+    /// gyro's zero-rate offset; 0.5 °/s for one calibrated before use).
     pub bias_sigma_init_rad_s: T,
     /// Prior 1σ of the gyro's scale-factor error per axis, estimated in motion (0: off).
     /// Default 0.002.
@@ -101,6 +102,18 @@ pub struct AttRobustSettings<T> {
     /// Default `true` (it closes on none of BROAD's hand-held trials; docs/robustness.md);
     /// `false` is VQF's design, every sample into the low-pass.
     pub acc_gate: bool,
+    /// Estimate the bias component about the vertical from the magnetometer's heading while the
+    /// field is undisturbed. Default `true`.
+    pub mag_bias_estimation: bool,
+    /// Largest gyro bias considered possible (the estimate's clip), rad/s. Default 20 °/s.
+    pub bias_clip_rad_s: T,
+    /// The longest the magnetometer is rejected in one piece, s; then its reference re-learns
+    /// from the current field (used at half gain, `ATT_STATUS_MAG_USED | ATT_STATUS_MAG_REJECTED`,
+    /// while that field is steady in the earth frame). Default 20.
+    pub mag_max_rejection_s: T,
+    /// A closed accelerometer gate reopens after this long of agreement with the held
+    /// estimate, s. Default 1.
+    pub acc_gate_agree_time_s: T,
 }
 
 /// Settings of Mahony's PI complementary filter (the tutorial's).
@@ -234,6 +247,10 @@ pub(crate) fn default_robust<T: Real>() -> AttRobustSettings<T> {
         rest_th_acc_m_s2: p.rest_th_acc_m_s2,
         max_dt_s: p.max_dt_s,
         acc_gate: p.acc_gate,
+        mag_bias_estimation: p.mag_bias_estimation,
+        bias_clip_rad_s: p.bias_clip_rad_s,
+        mag_max_rejection_s: p.mag_max_rejection_s,
+        acc_gate_agree_time_s: p.acc_gate_agree_time_s,
     }
 }
 
@@ -255,6 +272,10 @@ pub(crate) fn robust_params<T: Real>(s: &AttRobustSettings<T>) -> Option<RobustP
         rest_th_acc_m_s2: s.rest_th_acc_m_s2,
         max_dt_s: s.max_dt_s,
         acc_gate: s.acc_gate,
+        mag_bias_estimation: s.mag_bias_estimation,
+        bias_clip_rad_s: s.bias_clip_rad_s,
+        mag_max_rejection_s: s.mag_max_rejection_s,
+        acc_gate_agree_time_s: s.acc_gate_agree_time_s,
         ..RobustParams::default()
     })
 }

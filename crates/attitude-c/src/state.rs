@@ -18,6 +18,7 @@ use attitude::filter::robust::motion::{BlockMode, MotionBias};
 use attitude::filter::robust::recovery::Recovery;
 use attitude::filter::robust::rest::RestDetector;
 use attitude::filter::robust::{MagState, RobustState};
+use attitude::filter::ClipDetector;
 use attitude::nalgebra::Quaternion;
 use attitude::rotation::quat_to_wxyz;
 use attitude::{Mat3, Quat, Real, Vec3};
@@ -155,6 +156,7 @@ impl<T: Real> SavedState<T> for RobustState<T> {
             mag,
             unc,
             mag_delay,
+            acc_clip,
         } = self;
         let BiasFilter {
             bias_rad_s,
@@ -213,9 +215,17 @@ impl<T: Real> SavedState<T> for RobustState<T> {
         let Recovery {
             remaining_s,
             elapsed_s,
+            quiet_s,
+            quiet,
+            heading_open,
+            since_s: recovery_since_s,
         } = recovery;
         v.real(remaining_s);
         v.real(elapsed_s);
+        v.real(quiet_s);
+        v.flag(quiet);
+        v.flag(heading_open);
+        v.real(recovery_since_s);
         gate_fields(v, gate);
         mag_fields(v, mag);
         v.real(&mut unc.tilt_var_rad2);
@@ -224,6 +234,13 @@ impl<T: Real> SavedState<T> for RobustState<T> {
         v.real(&mut unc.tilt_bias_var_rad2);
         vec3(v, &mut unc.heading_k_sens);
         mag_delay_fields(v, mag_delay);
+        let ClipDetector { extreme, repeated } = acc_clip;
+        for x in extreme.iter_mut() {
+            v.real(x);
+        }
+        for b in repeated.iter_mut() {
+            v.flag(b);
+        }
     }
 }
 
@@ -267,6 +284,8 @@ fn gate_fields<T: Real>(v: &mut dyn Visit<T>, x: &mut AccGate<T>) {
         snap_lp_rate_i,
         snap_bias_rad_s,
         snap_gyr_scale_error,
+        bias_h_var,
+        agree_s,
     } = x;
     vec3(v, lp_i);
     v.count(n);
@@ -285,6 +304,8 @@ fn gate_fields<T: Real>(v: &mut dyn Visit<T>, x: &mut AccGate<T>) {
     vec3(v, snap_lp_rate_i);
     vec3(v, snap_bias_rad_s);
     vec3(v, snap_gyr_scale_error);
+    v.real(bias_h_var);
+    v.real(agree_s);
 }
 
 /// The magnetometer part's fields, in the saved order.
@@ -305,6 +326,11 @@ fn mag_fields<T: Real>(v: &mut dyn Visit<T>, x: &mut MagState<T>) {
         cand_dip_rad,
         cand_n,
         cand_time_s,
+        since_s,
+        rejected_for_s,
+        psi_lp_rad,
+        w_b,
+        w_k,
     } = x;
     v.flag(heading_initialized);
     v.count(cur_n);
@@ -321,6 +347,11 @@ fn mag_fields<T: Real>(v: &mut dyn Visit<T>, x: &mut MagState<T>) {
     v.real(cand_dip_rad);
     v.count(cand_n);
     v.real(cand_time_s);
+    v.real(since_s);
+    v.real(rejected_for_s);
+    v.real(psi_lp_rad);
+    vec3(v, w_b);
+    vec3(v, w_k);
 }
 
 /// The latency estimate's fields, in the saved order.

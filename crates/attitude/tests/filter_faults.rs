@@ -148,11 +148,12 @@ fn the_gate_does_not_lock_in_the_tilt_of_an_unlearned_gyro_bias() {
     };
     let (_, without) = flight_loop(off);
     assert!(with_gate == without, "the gate changed the estimate");
-    // The envelope is what keeps it open: without it (a drift bound of 1e-9 rad/s and no
-    // scale-factor share; both must be > 0) the same run closes the gate (before the envelope, the C example's RMS tilt error
+    // The envelope is what keeps it open: without it (a drift bound of 1e-9 rad/s, no σ share
+    // and no scale-factor share; the rates must be > 0) the same run closes the gate (before the envelope, the C example's RMS tilt error
     // went from 1.35° to 4.76° with the gate on).
     let no_envelope = RobustParams {
         acc_gate_drift_rad_s: 1e-9,
+        acc_gate_drift_sigmas: 0.0,
         acc_gate_scale_factor: 1e-9,
         ..Default::default()
     };

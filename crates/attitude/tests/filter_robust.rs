@@ -108,8 +108,12 @@ fn bias_converges_in_motion() {
 fn gyro_scale_factor_is_estimated_per_axis_in_motion() {
     let k_true = Vec3::new(0.003, -0.002, 0.0025);
     let run = |sigma: f64| {
+        // A calibrated gyro (no bias): the bias prior of one, 0.5 °/s. With the default 2 °/s
+        // (an uncalibrated gyro's) the bias takes up more of the tilt correction at first, and
+        // `k` is learned about three times slower (after 300 s: 0.26 / −0.11 / 0.12 %).
         let mut f = Robust::new(RobustParams {
             gyr_scale_error_sigma: sigma,
+            bias_sigma_init_rad_s: 0.5 * DEG,
             ..RobustParams::default()
         })
         .unwrap();
@@ -878,11 +882,13 @@ fn magnetometer_latency_is_estimated_and_compensated() {
 }
 
 /// The robust filter's recovery length is `CommonParams::recovery_time_s`, the one every filter
-/// reads: a shorter setting ends the `RECOVERING` rows after one saturated gyro sample sooner,
-/// and the recovery lasts at least the setting.
+/// reads, unless the sensors end it sooner: after one saturated gyro sample that cost nothing
+/// (the accelerometer and magnetometer agree with the attitude the gyro carried) it ends once
+/// their residuals have been below `recovery_end_rad` for 0.5 s; without them it lasts the
+/// setting; a shorter setting ends it sooner in both cases.
 #[test]
 fn recovery_length_is_the_common_parameter() {
-    let recovering_rows = |recovery_time_s: f64| {
+    let recovering_rows = |recovery_time_s: f64, aiding: bool| {
         let mut p = RobustParams::<f64>::default();
         p.common.recovery_time_s = recovery_time_s;
         p.common.limits.gyr_full_scale_rad_s = Some(1.0);
@@ -894,16 +900,22 @@ fn recovery_length_is_the_common_parameter() {
                 let st = f.update(&ImuSample {
                     dt_s: 0.01,
                     gyr_rad_s: g,
-                    acc_m_s2: Some(acc),
-                    mag: Some(mag),
+                    acc_m_s2: Some(acc).filter(|_| aiding || k < 200),
+                    mag: Some(mag).filter(|_| aiding || k < 200),
                 });
                 st.contains(Status::RECOVERING)
             })
             .count()
     };
-    let (short, long) = (recovering_rows(0.1), recovering_rows(2.0));
-    assert!(short >= 10 && long >= 200, "{short} {long}");
-    assert!(short < long, "{short} {long}");
+    let (short, long) = (recovering_rows(0.1, false), recovering_rows(2.0, false));
+    assert!(short >= 10 && long >= 200, "gyro only: {short} {long}");
+    assert!(short < long, "gyro only: {short} {long}");
+    let (short, long) = (recovering_rows(0.1, true), recovering_rows(2.0, true));
+    assert!((10..=60).contains(&short), "aided: {short}");
+    assert!(
+        (50..=60).contains(&long),
+        "aided: the quiet residuals end it after 0.5 s: {long}"
+    );
 }
 
 /// An uncalibrated magnetometer (a hard-iron offset of 10 % of the field, in the body frame) breaks

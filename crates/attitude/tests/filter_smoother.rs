@@ -145,10 +145,13 @@ fn reported_sigma_covers_the_error_and_6d_heading_sigma_grows() {
         f.update(x);
         sig.push(f.sigma_tilt_heading_rad().1);
     }
+    // (It grows by √(uᵀP_b u)·t: how fast depends on the bias prior, 2 °/s by default, which the
+    // filter has partly used up by sample 2000; a 1.5× growth held with the earlier 0.5 °/s.)
     assert!(
-        sig[9_500] > 1.5 * sig[2_000],
-        "online 6D heading σ {} → {}",
+        sig[9_500] > sig[5_000] && sig[5_000] > sig[2_000],
+        "online 6D heading σ {} → {} → {}",
         sig[2_000],
+        sig[5_000],
         sig[9_500]
     );
     let e6 = smooth(&SmootherParams::default(), RobustParams::default(), &s6).unwrap();
@@ -645,15 +648,19 @@ fn clipped_running_log() -> (Vec<ImuSample<f64>>, Vec<Quat<f64>>) {
 
 #[test]
 fn clipped_accelerometer_rows_are_flagged_and_do_not_tilt_the_smoother() {
+    use attitude::filter::limits::SATURATION_FRACTION;
     use attitude::filter::Status;
     let (s, truth) = clipped_running_log();
     let g = 9.80665;
-    let clipped = s
-        .iter()
-        .filter(|x| x.acc_m_s2.unwrap().iter().any(|c| c.abs() >= 2.0 * g))
-        .count();
-    assert!(clipped > 1_000, "{clipped} clipped rows");
-    let run = |range_g: Option<f64>| {
+    let count = |at: f64| {
+        s.iter()
+            .filter(|x| x.acc_m_s2.unwrap().iter().any(|c| c.abs() >= at))
+            .count()
+    };
+    // At the range's flag threshold, and pinned at the range itself.
+    let (clipped, pinned) = (count(SATURATION_FRACTION * 2.0 * g), count(2.0 * g));
+    assert!(pinned > 1_000, "{pinned} clipped rows");
+    let run = |range_g: Option<f64>, detect: bool| {
         let mut rp = RobustParams::default();
         rp.common.limits.acc_full_scale_m_s2 = range_g.map(|r| r * g);
         // The velocity bound fixed at its hand-held value (no search from the log), so that
@@ -662,6 +669,7 @@ fn clipped_accelerometer_rows_are_flagged_and_do_not_tilt_the_smoother() {
             vel_sigma_max_m_s: 0.0,
             ..SmootherParams::default()
         };
+        rp.acc_clip_detection = detect;
         let e = smooth(&sp, rp, &s).unwrap();
         let flagged = e
             .status
@@ -670,14 +678,24 @@ fn clipped_accelerometer_rows_are_flagged_and_do_not_tilt_the_smoother() {
             .count();
         (rms_after_1000_deg(&e, &truth).0, flagged)
     };
-    let (incl_known, flagged) = run(Some(2.0));
-    let (incl_unknown, none) = run(None);
+    let (incl_known, flagged) = run(Some(2.0), false);
+    let (incl_unknown, none) = run(None, false);
+    let (incl_detected, detected) = run(None, true);
     assert_eq!(flagged, clipped, "every clipped row flagged");
     assert_eq!(none, 0);
+    // Detected from the data: every pinned row but the first two on each axis and side.
+    assert!(
+        detected <= pinned && detected + 6 >= pinned,
+        "{detected} of {pinned} pinned rows detected"
+    );
     // Taken in as true readings, the lost part of each impact tilts the estimate (measured
     // 1.35°); as unknown inputs along their clipped axes it does not (0.037°).
     assert!(
         incl_known < 0.1 && incl_known < 0.1 * incl_unknown,
         "inclination RMS with the range {incl_known:.3}°, without {incl_unknown:.3}°"
+    );
+    assert!(
+        incl_detected < 0.1,
+        "inclination RMS with the clipping detected {incl_detected:.3}°"
     );
 }

@@ -13,7 +13,7 @@
 use crate::Real;
 
 /// Full-scale ranges of the sensors, per axis (a reading with any component whose magnitude is
-/// `≥ 0.999 ×` full scale counts as saturated).
+/// `≥ 0.98 ×` full scale counts as saturated, [`SATURATION_FRACTION`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(
@@ -30,9 +30,12 @@ pub struct SensorLimits<T> {
     pub mag_full_scale: Option<T>,
 }
 
-/// Fraction of full scale from which a reading counts as clipped (a sensor that clips reports
-/// its largest code, which after scaling may sit a hair below the nominal range).
-pub const SATURATION_FRACTION: f64 = 0.999;
+/// Fraction of full scale from which a reading counts as clipped. A sensor that clips reports
+/// its largest code, and what a log holds is that code after the device's own calibration
+/// (offset and scale, ~1–2 % of full scale on a phone): the TyREX Nexus 5's ±2 g accelerometer
+/// pins at −19.545 and +19.553 m/s², 0.9966–0.9970 of 2 g (0.999 before: those rows passed as
+/// true readings).
+pub const SATURATION_FRACTION: f64 = 0.98;
 
 impl<T: Real> Default for SensorLimits<T> {
     fn default() -> Self {
@@ -97,5 +100,62 @@ impl<T: Real> SensorLimits<T> {
     #[inline]
     pub fn mag_saturated(&self, mag: &crate::Vec3<T>) -> bool {
         beyond(mag, self.mag_full_scale)
+    }
+}
+
+/// Detects a sensor that clips at a range nobody gave (`SensorLimits` at its defaults, a phone's
+/// ±2 g accelerometer): a component *pinned* at its extreme, the largest magnitude seen so far on
+/// that axis and sign, bit for bit, and seen there twice before, beyond `floor`, is a clipped
+/// reading. A true peak is not repeated to the last bit (sensor noise); a clipping sensor
+/// reports its largest code every time. The first two clipped samples of a log cannot be told
+/// from a true peak; every later one can. Interpolated or resampled logs (iOS rows interpolated onto
+/// the gyro's stamps) smear the pinned value and need the range given instead.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct ClipDetector<T> {
+    /// Per axis and sign (`+x, −x, +y, −y, +z, −z`), the largest magnitude seen, in the
+    /// sensor's unit (0: none yet).
+    pub extreme: [T; 6],
+    /// That magnitude has been seen twice (from the third time on, it is pinned).
+    pub repeated: [bool; 6],
+}
+
+impl<T: Real> Default for ClipDetector<T> {
+    fn default() -> Self {
+        Self {
+            extreme: [T::zero(); 6],
+            repeated: [false; 6],
+        }
+    }
+}
+
+impl<T: Real> ClipDetector<T> {
+    /// Feeds one finite reading: `true` when a component beyond `floor` sits at its pinned
+    /// extreme.
+    #[inline]
+    pub fn update(&mut self, v: &crate::Vec3<T>, floor: T) -> bool {
+        let mut pinned = false;
+        for i in 0..3 {
+            let x = v[i];
+            let a = x.abs();
+            // A finite reading (the caller's check); NaN would fail `a >= floor` as well.
+            if !a.is_finite_val() || a < floor {
+                continue;
+            }
+            let j = 2 * i + usize::from(x < T::zero());
+            if a > self.extreme[j] {
+                self.extreme[j] = a;
+                self.repeated[j] = false;
+            } else if a == self.extreme[j] {
+                pinned |= self.repeated[j];
+                self.repeated[j] = true;
+            }
+        }
+        pinned
+    }
+
+    /// Every value finite.
+    pub fn is_finite(&self) -> bool {
+        self.extreme.iter().all(|x| x.is_finite_val())
     }
 }

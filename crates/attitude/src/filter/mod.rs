@@ -57,7 +57,7 @@ pub mod params;
 pub use aiding::{AidStatus, Aiding, AidingParams};
 pub use common::Propagation;
 pub use complementary::ComplementaryState;
-pub use limits::SensorLimits;
+pub use limits::{ClipDetector, SensorLimits};
 pub use madgwick::{Madgwick, MadgwickParams, MadgwickState};
 pub use mahony::{Mahony, MahonyParams, MahonyState};
 pub use params::CommonParams;

@@ -104,6 +104,13 @@ pub struct AccGate<T: Real> {
     /// The scale-factor error estimate `k` then.
     #[cfg_attr(feature = "serde", serde(rename = "acc_snap_gyr_scale_error"))]
     pub snap_gyr_scale_error: Vec3<T>,
+    /// Time the means have agreed without interruption while the gate was closed, s.
+    #[cfg_attr(feature = "serde", serde(rename = "acc_gate_agree_s"))]
+    pub agree_s: T,
+    /// The variance of the horizontal bias error, `tr P_b − uᵀP_b u` at the last gyro step,
+    /// (rad/s)²: the drift the envelope allows for ([`set_bias_uncertainty`](Self::set_bias_uncertainty)).
+    #[cfg_attr(feature = "serde", serde(rename = "acc_gate_bias_h_var"))]
+    pub bias_h_var: T,
 }
 
 /// What the gate decided for one accelerometer sample.
@@ -137,6 +144,8 @@ impl<T: Real> AccGate<T> {
             snap_lp_rate_i: z,
             snap_bias_rad_s: z,
             snap_gyr_scale_error: z,
+            bias_h_var: T::zero(),
+            agree_s: T::zero(),
         }
     }
 
@@ -158,6 +167,16 @@ impl<T: Real> AccGate<T> {
             && is_finite3(&self.snap_lp_rate_i)
             && is_finite3(&self.snap_bias_rad_s)
             && is_finite3(&self.snap_gyr_scale_error)
+            && self.bias_h_var.is_finite_val()
+            && self.agree_s.is_finite_val()
+    }
+
+    /// Gyro step: the variance of the horizontal bias error from the bias covariance's trace
+    /// and its vertical part `uᵀP_b u` (`u` the vertical in the body frame), clamped at 0.
+    #[inline]
+    pub fn set_bias_uncertainty(&mut self, trace_p: T, p_up: T) {
+        let v = trace_p - p_up;
+        self.bias_h_var = if v > T::zero() { v } else { T::zero() };
     }
 
     /// Gyro step: the specific force a rotation makes at a sensor `r` off the rotation centre,
@@ -184,7 +203,7 @@ impl<T: Real> AccGate<T> {
 /// The gate for one accelerometer sample `acc_i` (in `I`), after [`AccGate::track_mean`]:
 /// armed, it follows a disagreement and closes, holds or opens; it rewinds the inclination and
 /// the bias when it closes. It runs once the low-pass has settled (`acc_time_s > τ_acc`), and
-/// not during a recovery.
+/// not while a recovery's fast correction runs (the residuals above `recovery_end_rad`).
 #[inline]
 pub(super) fn step<T: Real>(
     s: &mut RobustState<T>,
@@ -196,7 +215,7 @@ pub(super) fn step<T: Real>(
         gated: false,
         rewound: false,
     };
-    if !(p.acc_gate && s.acc_initialized && s.acc_time_s > p.tau_acc_s && !s.recovery.is_active()) {
+    if !(p.acc_gate && s.acc_initialized && s.acc_time_s > p.tau_acc_s && !s.recovery.is_fast()) {
         return out;
     }
     // The filter's own estimate of the specific force's mean in I (held, and rewound, while
@@ -289,10 +308,18 @@ fn excess_angle<T: Real>(
         T::zero()
     };
     // What gyro drift explains: an unlearned bias tilts the estimate, and so moves the specific
-    // force away from the low-pass, at most at `acc_gate_drift_rad_s` plus the scale-factor
-    // share; the envelope follows the angle down at once and up at that rate, and only the
-    // excess counts as disagreement (a linear acceleration's onset is faster than any drift).
-    let rise = (p.acc_gate_drift_rad_s + p.acc_gate_scale_factor * s.last_rate_rad_s) * dt_s;
+    // force away from the low-pass, no faster than the bias (the larger of
+    // `acc_gate_drift_rad_s` and 3σ of the horizontal bias error) plus the scale-factor share;
+    // the envelope follows the angle down at once and up at that rate, and only the excess
+    // counts as disagreement (a linear acceleration's onset is faster than any drift).
+    let b3 = p.acc_gate_drift_sigmas * p.acc_gate_drift_sigmas * g.bias_h_var;
+    let floor = p.acc_gate_drift_rad_s;
+    let drift = if b3 > floor * floor {
+        b3.sqrt_ieee()
+    } else {
+        floor
+    };
+    let rise = (drift + p.acc_gate_scale_factor * s.last_rate_rad_s) * dt_s;
     let env = g.drift_env_rad + rise;
     g.drift_env_rad = if angle < env { angle } else { env };
     let norm_ok = (ng - nl).abs() <= p.acc_gate_norm * nl + g.rot_m_s2;
@@ -309,7 +336,10 @@ fn excess_angle<T: Real>(
 /// bound, plus what the held estimate's own tilt error makes of it (`2σ_tilt·g·t`), and the
 /// means agree: a motion that returns is then rejected whole, outward and return push alike, so
 /// the samples that are taken still average its linear acceleration out (a gate that reopened
-/// as soon as the means agreed took the return push alone and tilted the estimate).
+/// as soon as the means agreed took the return push alone and tilted the estimate). Or until
+/// the means have agreed for `acc_gate_agree_time_s`: a velocity change that never comes back
+/// (a vehicle's, a burst's) must not hold the gate for its full `acc_gate_max_time_s`, during
+/// which a second push would find it closed and, once it timed out, open.
 #[inline]
 #[allow(clippy::too_many_arguments)]
 fn close_or_stay<T: Real>(
@@ -341,14 +371,38 @@ fn close_or_stay<T: Real>(
     g.dp_i += g.dv_i * dt_s;
     let v2 = p.acc_gate_velocity_m_s * p.acc_gate_velocity_m_s;
     let dv2 = g.dv_i.norm_squared();
-    let close = g.disagree_s >= p.acc_gate_min_time_s
+    let close = disagree
+        && g.disagree_s >= p.acc_gate_min_time_s
         && !(dv2 < v2)
         && !(norm(&g.dp_i) < p.acc_gate_displacement_m)
         && !(dv2 < T::lit(ACC_GATE_ONE_WAY * ACC_GATE_ONE_WAY) * g.path_m_s * g.path_m_s);
+    // Agreement with the held estimate for `acc_gate_agree_time_s` reopens the gate whatever
+    // the velocity says: a vehicle's velocity change does not come back, and the re-acquisition
+    // must be bounded.
+    g.agree_s = if disagree {
+        T::zero()
+    } else {
+        (g.agree_s + dt_s).min(T::lit(TIME_MAX_S))
+    };
     let stay = was_gated && {
         let v_back = p.acc_gate_velocity_m_s * T::lit(0.25)
             + T::lit(2.0) * nl * s.unc.sigma_tilt_rad() * g.disagree_s;
-        disagree || !(dv2 < v_back * v_back)
+        disagree || (!(dv2 < v_back * v_back) && g.agree_s < p.acc_gate_agree_time_s)
     };
     (close, stay)
+}
+
+/// During a recovery: the sample `acc_i` (in `I`) is farther than `acc_outlier_rad` from both
+/// the short-term mean and the low-pass, i.e. no rotation the gyro allows explains it (the
+/// low-pass is the attitude as the gyro carried it; the short-term mean follows a true jump
+/// within `acc_gate_tau_s`). Compared by cosines, no arctangent.
+#[inline]
+pub(super) fn outlier<T: Real>(s: &RobustState<T>, p: &RobustParams<T>, acc_i: &Vec3<T>) -> bool {
+    let cos_max = p.acc_outlier_rad.cos();
+    let na = norm(acc_i);
+    let far = |v: &Vec3<T>| {
+        let nv = norm(v);
+        !(v.dot(acc_i) > cos_max * na * nv)
+    };
+    s.acc_initialized && far(&s.gate.lp_i) && far(&s.acc_lp_i)
 }

@@ -17,10 +17,22 @@
 //! init_period_s)`, so the first accelerometer sample sets the inclination. While rest is
 //! detected the time constant is `tau_acc_rest_s`, during a recovery `tau_acc_recovery_s`.
 //!
-//! Before the low-pass: the input checks (`ACC_INVALID`, `ACC_SATURATED`, `ACC_ZERO`, the
-//! optional norm gate `common.acc_rejection_m_s2`), the rest detector's accelerometer part and
-//! the accelerometer gate ([`gate`]); after the correction: the tilt uncertainty
-//! and the motion-bias block ([`motion`](super::motion)).
+//! Before the low-pass: the input checks (`ACC_INVALID`, `ACC_ZERO`, the optional norm gate
+//! `common.acc_rejection_m_s2`), the clipping test (`ACC_SATURATED`), the rest detector's
+//! accelerometer part and the accelerometer gate ([`gate`]); after the correction: the tilt
+//! uncertainty and the motion-bias block ([`motion`](super::motion)).
+//!
+//! **Clipped rows** (at `common.limits`' range, or pinned at an extreme the
+//! [`ClipDetector`](crate::filter::ClipDetector) found, `acc_clip_detection`) are flagged
+//! `ACC_SATURATED`, teach the bias nothing (no motion block), and still enter the low-pass with
+//! their clipped value. The low-pass rejects linear acceleration only as the mean of *every*
+//! sample (`g + Δv/T`): a clipped component is a lower bound of the true one and loses the
+//! excess beyond the range, a dropped row loses all of it, and the rows a runner's accelerometer
+//! clips are the impacts, where the vertical specific force sits. Measured on the TyREX running
+//! files (`broad_eval --data ../shared/data/tyrex --trial Running --no-offline`, 9D
+//! inclination RMSE): Nexus 5 running in the hand 8.5° taking the clipped rows in, 67.7°
+//! dropping them (27 % of its rows pinned); the others unchanged. The smoother, which has a
+//! model for the lost excess, treats them as unknown inputs (`filter::smoother::saturation`).
 
 use super::coeffs::{butterworth_step, Coefficients};
 use super::gate;
@@ -32,6 +44,10 @@ use crate::real::norm;
 use crate::rotation::quat_from_rotvec;
 use crate::{Quat, Real, Vec3};
 
+/// The clipping detector looks at components beyond this many g (no accelerometer's range is
+/// below ±2 g).
+const CLIP_FLOOR_G: f64 = 1.5;
+
 impl<T: Real> Robust<T> {
     /// [`Self::update_acc`] after its `dt` check. `pre`: `q_E'_I ⊗ q_I_B` of the current state
     /// if the caller has it (the same product, so the same bits), else formed here.
@@ -41,9 +57,17 @@ impl<T: Real> Robust<T> {
         dt_s: T,
         mut pre: Option<Quat<T>>,
     ) -> Status {
-        if let Err(status) = check_acc(&self.params, acc_m_s2) {
-            return status;
-        }
+        let clipped = match check_acc(&self.params, acc_m_s2) {
+            Err(status) => return status,
+            Ok(limit) => {
+                // A reading pinned at an extreme beyond 1.5 g (no accelerometer clips lower).
+                let floor = self.params.common.gravity_m_s2 * T::lit(CLIP_FLOOR_G);
+                let pinned =
+                    self.params.acc_clip_detection && self.state.acc_clip.update(acc_m_s2, floor);
+                pinned || limit
+            }
+        };
+
         let p = &self.params;
         self.coeffs.for_acc(p, dt_s);
         if self.state.rest.at_rest {
@@ -52,11 +76,18 @@ impl<T: Real> Robust<T> {
         self.coeffs.for_acc_recovery(p, dt_s);
         let c = &self.coeffs;
         let s = &mut self.state;
-        let mut status = Status::empty();
+        let mut status = if clipped {
+            Status::ACC_SATURATED
+        } else {
+            Status::empty()
+        };
 
         s.rest.update_acc(p, acc_m_s2, c.k_rest_acc);
         let acc_i = s.q_i_b * acc_m_s2;
         s.gate.track_mean(&acc_i, c.k_acc_gate);
+        if s.recovery.is_active() && gate::outlier(s, p, &acc_i) {
+            return status | Status::ACC_REJECTED | Status::RECOVERING;
+        }
         let g = gate::step(s, p, &acc_i, dt_s);
         if g.rewound {
             pre = None; // the gyro step's q_E'_I ⊗ q_I_B is no longer current
@@ -91,9 +122,10 @@ impl<T: Real> Robust<T> {
         // Motion bias measurement, once the low-pass has settled (not during a recovery: its
         // corrections remove an attitude error, not a bias), in blocks of `MOTION_BLOCK_S`.
         let motion = p.motion_bias_estimation
+            && !clipped
             && s.acc_initialized
             && !s.rest.at_rest
-            && !recovering
+            && s.recovery.allows_learning(p)
             && s.acc_time_s > p.tau_acc_s;
         if s.motion.must_flush_before(mode, motion) {
             self.flush_block();
@@ -127,15 +159,14 @@ impl<T: Real> Robust<T> {
     }
 }
 
-/// The accelerometer row's checks: the status that skips it, if any.
+/// The accelerometer row's checks: the status that skips it, if any; else whether it is at the
+/// given full scale (`common.limits`).
 #[inline]
-fn check_acc<T: Real>(p: &RobustParams<T>, acc_m_s2: &Vec3<T>) -> Result<(), Status> {
+fn check_acc<T: Real>(p: &RobustParams<T>, acc_m_s2: &Vec3<T>) -> Result<bool, Status> {
     if !vec_ok(acc_m_s2) || norm(acc_m_s2) > p.max_acc_m_s2 {
         return Err(Status::ACC_INVALID);
     }
-    if p.common.limits.acc_saturated(acc_m_s2) {
-        return Err(Status::ACC_SATURATED);
-    }
+    let saturated = p.common.limits.acc_saturated(acc_m_s2);
     let acc_norm = norm(acc_m_s2);
     if acc_norm < T::lit(ACC_ZERO_M_S2) {
         return Err(Status::ACC_ZERO);
@@ -145,7 +176,7 @@ fn check_acc<T: Real>(p: &RobustParams<T>, acc_m_s2: &Vec3<T>) -> Result<(), Sta
             return Err(Status::ACC_REJECTED);
         }
     }
-    Ok(())
+    Ok(saturated)
 }
 
 /// One step of the inclination low-pass with the sample `acc_i` (in `I`): the running mean at
@@ -179,6 +210,13 @@ fn low_pass<T: Real>(
             [c.acc_phi11m1, c.acc_phi12, c.acc_phi21, c.acc_phi22m1],
         )
     };
+    if s.motion.blk_mode == BlockMode::Recovery && mode != BlockMode::Recovery {
+        // A recovery ends: the low-pass's rate of change is the fast filter's (its time
+        // constant a few tenths of a second), which the slow one would carry on for `τ_acc`
+        // and overshoot by (an error of a degree after a recovery that ended early). The output
+        // is where the recovery brought it; it goes on from rest.
+        s.acc_lp_rate_i = Vec3::zeros();
+    }
     butterworth_step(
         s.acc_lp_i.as_mut_slice(),
         s.acc_lp_rate_i.as_mut_slice(),

@@ -27,7 +27,7 @@
 
 use super::coeffs::Coefficients;
 use super::{ramp, sat_inc, vec_ok, wrap_pi, Robust, RobustParams, Vec6, TIME_MAX_S};
-use crate::filter::common::MAG_MIN_HORIZONTAL;
+use crate::filter::common::{is_finite3, MAG_MIN_HORIZONTAL};
 use crate::filter::Status;
 use crate::real::norm;
 use crate::rotation::quat_from_rotvec;
@@ -37,7 +37,7 @@ use crate::{Real, Vec3};
 /// disturbance detection.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct MagState<T> {
+pub struct MagState<T: Real> {
     /// The heading has been set from a first magnetometer sample.
     pub heading_initialized: bool,
     /// Samples in the current-field low-pass (saturating).
@@ -69,6 +69,22 @@ pub struct MagState<T> {
     pub cand_n: u32,
     /// Time the candidate has been steady while rotating, s.
     pub cand_time_s: T,
+    /// Time since the previous magnetometer sample given to [`OrientationFilter::update`]
+    /// (rows without one add their `dt`; at most `max_dt_s`), s.
+    ///
+    /// [`OrientationFilter::update`]: crate::filter::OrientationFilter::update
+    pub since_s: T,
+    /// Time the field has been judged disturbed without a break, s.
+    pub rejected_for_s: T,
+    /// The heading innovation `ψ` low-passed like the gate's short-term mean (`acc_gate_tau_s`):
+    /// the recovery's heading residual (a single sample's is the magnetometer's noise), rad.
+    pub psi_lp_rad: T,
+    /// The heading error's sensitivity to the bias error, `w_b` in `ε = w_b·e_b + w_k·e_k`: the
+    /// vertical in the body frame integrated over the gyro steps, decayed by `1 − k` at each
+    /// heading correction (`mag_bias_estimation`), s.
+    pub w_b: Vec3<T>,
+    /// Its sensitivity to the scale-factor error, `w_k` (`−u∘(ω_m − b)` integrated), rad.
+    pub w_k: Vec3<T>,
 }
 
 impl<T: Real> Default for MagState<T> {
@@ -90,6 +106,11 @@ impl<T: Real> Default for MagState<T> {
             cand_dip_rad: z,
             cand_n: 0,
             cand_time_s: z,
+            since_s: z,
+            rejected_for_s: z,
+            psi_lp_rad: z,
+            w_b: Vec3::zeros(),
+            w_k: Vec3::zeros(),
         }
     }
 }
@@ -107,9 +128,14 @@ impl<T: Real> MagState<T> {
             self.cand_norm,
             self.cand_dip_rad,
             self.cand_time_s,
+            self.since_s,
+            self.rejected_for_s,
+            self.psi_lp_rad,
         ]
         .iter()
         .all(|c| c.is_finite_val())
+            && is_finite3(&self.w_b)
+            && is_finite3(&self.w_k)
     }
 
     /// The first sample: the reference and the candidate start at the current field.
@@ -129,16 +155,23 @@ impl<T: Real> MagState<T> {
     /// undisturbed field with the reference. `None` when the field is disturbed (rejected);
     /// else the heading gain, `gain` raised to `k_mag_fast` while the fast-recovery budget
     /// lasts.
+    #[allow(clippy::too_many_arguments)]
     fn reject_disturbance(
         &mut self,
         p: &RobustParams<T>,
         c: &Coefficients<T>,
         rate_rad_s: T,
+        sigma_tilt_rad: T,
         dt_s: T,
         mut gain: T,
     ) -> Option<T> {
+        // The dip is seen through the estimate's own inclination, so the dip test is widened
+        // by the inclination's 1σ (the RMS of the tilt error, at least its component in the
+        // field's vertical plane, which is what moves the dip): a tilt error of the filter's own
+        // (an unlearned bias at start-up, running) is not a magnetic disturbance.
+        let dip_th = p.mag_dip_th_rad + sigma_tilt_rad;
         let within = |n_ref: T, dip_ref: T, n: T, d: T| {
-            (n - n_ref).abs() < p.mag_norm_th * n_ref && (d - dip_ref).abs() < p.mag_dip_th_rad
+            (n - n_ref).abs() < p.mag_norm_th * n_ref && (d - dip_ref).abs() < dip_th
         };
         // Candidate for a new reference: a field steady in norm and dip.
         if within(
@@ -196,8 +229,33 @@ impl<T: Real> MagState<T> {
 
         if self.disturbed {
             self.rejection_time_s = (self.rejection_time_s + dt_s).min(T::lit(TIME_MAX_S));
+            self.rejected_for_s = (self.rejected_for_s + dt_s).min(T::lit(TIME_MAX_S));
+            if self.rejected_for_s < p.mag_max_rejection_s {
+                return None;
+            }
+            // Rejected for `mag_max_rejection_s`: re-learn the reference from the field as it is
+            // (a building's field is not the one outdoors; a phone's own calibration can jump),
+            // and use it meanwhile at the reduced gain of VQF's long disturbances (Laidig &
+            // Seel 2023, Sec. 3.4: `k/mag_rejection_factor` after its `magMaxRejectionTime`).
+            // The reference comes within the thresholds of a steady field in about
+            // `mag_ref_tau_s·ln(deviation/threshold)`; a field that keeps changing (a magnet
+            // that moves with the body) keeps it re-learning, and is used at the reduced gain.
+            self.ref_n = sat_inc(self.ref_n);
+            let k = ramp(c.k_mag_ref, self.ref_n);
+            self.ref_norm += (self.cur_norm - self.ref_norm) * k;
+            self.ref_dip_rad += (self.cur_dip_rad - self.ref_dip_rad) * k;
+            // Only a field steady in the earth frame is used: its dip and norm stay near their
+            // re-learnt mean while the body turns; a field fixed to the body (a magnet carried
+            // with it) swings in dip as the body rotates and stays rejected.
+            let (rn, rd) = (self.ref_norm, self.ref_dip_rad);
+            if within(rn, rd, self.cur_norm, self.cur_dip_rad)
+                && rate_rad_s > p.mag_new_min_gyr_rad_s
+            {
+                return Some(gain / p.mag_rejection_factor);
+            }
             return None;
         }
+        self.rejected_for_s = T::zero();
         self.ref_n = sat_inc(self.ref_n);
         let k = ramp(c.k_mag_ref, self.ref_n);
         self.ref_norm += (self.cur_norm - self.ref_norm) * k;
@@ -276,34 +334,61 @@ impl<T: Real> Robust<T> {
         // Start-up: the heading follows the running mean of the first samples.
         let mut gain = ramp(c.k_mag, ms.cur_n);
         if p.mag_dist_rejection {
-            match ms.reject_disturbance(p, c, s.last_rate_rad_s, dt_s, gain) {
+            let sigma_tilt = s.unc.sigma_tilt_rad();
+            match ms.reject_disturbance(p, c, s.last_rate_rad_s, sigma_tilt, dt_s, gain) {
                 Some(g) => gain = g,
                 None => {
                     s.mag_delay.break_chain();
                     return Status::MAG_REJECTED;
                 }
             }
+            if ms.disturbed {
+                // Re-learning the reference (flagged: used, and still judged disturbed).
+                return self.correct_heading(&raw_mag, psi, gain, dt_s) | Status::MAG_REJECTED;
+            }
         }
         self.correct_heading(&raw_mag, psi, gain, dt_s)
     }
 
-    /// The heading correction `δ += k·ψ` (`k` raised to `k_mag_rec` during a recovery), the
-    /// online latency estimate's sample (`raw_mag`) and the vertical bias measurement
-    /// `−Δδ = dt·[C_E'B]_z·e_b` (`mag_bias_estimation`).
+    /// The heading correction `δ += k·ψ` (`k` raised to `k_mag_rec` during a recovery), after
+    /// the vertical bias measurement ([`vertical_bias_update`], `mag_bias_estimation`, not at
+    /// rest, in a recovery or while the gain is raised), and the online latency estimate's
+    /// sample (`raw_mag`).
     #[inline]
     fn correct_heading(&mut self, raw_mag: &Vec3<T>, psi: T, mut gain: T, dt_s: T) -> Status {
         let p = &self.params;
         let s = &mut self.state;
         let mut status = Status::empty();
         let recovering = s.recovery.is_active();
-        if recovering {
+        let k_lp = (dt_s / p.acc_gate_tau_s).min(T::one());
+        s.mag.psi_lp_rad += (psi - s.mag.psi_lp_rad) * k_lp;
+        if recovering || s.recovery.heading_open {
             gain = gain.max(self.coeffs.k_mag_rec);
-            status |= Status::RECOVERING;
-            s.recovery.extend(p, psi.abs());
+            let resid = s.mag.psi_lp_rad.abs();
+            if recovering {
+                status |= Status::RECOVERING;
+                s.recovery.extend(p, resid);
+            }
+            if !(resid > p.recovery_end_rad) {
+                s.recovery.heading_open = false;
+            }
+        }
+        let mut psi = psi;
+        if p.mag_bias_estimation
+            && !s.rest.at_rest
+            && !s.mag.disturbed
+            && s.recovery.allows_learning(p)
+            && gain <= self.coeffs.k_mag
+        {
+            psi = vertical_bias_update(s, p, psi, dt_s);
         }
         let step = psi * gain;
         s.delta_rad = wrap_pi(s.delta_rad + step);
         s.unc.correct_heading(gain, dt_s);
+        // The correction removes the share `k` of the error the bias built.
+        let keep = T::one() - gain;
+        s.mag.w_b *= keep;
+        s.mag.w_k *= keep;
         status |= Status::MAG_USED;
         if p.mag_delay_sigma_s > T::zero() {
             // An undisturbed field in motion (at rest `ω̇ × m` carries no information).
@@ -315,16 +400,6 @@ impl<T: Real> Robust<T> {
             }
         }
 
-        if p.mag_bias_estimation && !s.rest.at_rest && !recovering {
-            // −Δδ = dt·[C_E'B]_z·e_b (the vertical row is heading-independent).
-            let r_e1_b = (s.q_e1_i * s.q_i_b).to_rotation_matrix().into_inner();
-            let c2 = r_e1_b.row(2).transpose();
-            let cw = c2.component_mul(&s.last_w_m_rad_s);
-            let h = Vec6::new(c2.x, c2.y, c2.z, -cw.x, -cw.y, -cw.z) * dt_s;
-            let sig = p.bias_sigma_mag_rad_s;
-            s.bias
-                .update(p, &[h], &[-step], sig * sig * dt_s, None, None);
-        }
         status
     }
 }
@@ -343,4 +418,39 @@ fn rotate_by_small_rotvec<T: Real>(phi: &Vec3<T>, v: &Vec3<T>) -> Vec3<T> {
     } else {
         quat_from_rotvec(phi) * v
     }
+}
+
+/// The vertical bias from the heading: returns the heading innovation `ψ` left after it.
+///
+/// A bias error `e_b` (and a scale-factor error `e_k`) turns the estimate about the vertical
+/// at `u·(e_b − e_k∘(ω_m − b))` (`u` the vertical in the body frame), and each heading
+/// correction removes the share `k` of the heading error `ε` built so far. So `ε = w·e` with the
+/// sensitivity `w = (w_b, w_k)` that the gyro step integrates (`w_b += u·dt`,
+/// `w_k −= u∘(ω_m − b)·dt`) and each correction decays (`w ← (1 − k)·w`): the innovation
+/// `−ψ = ε` is a measurement of the bias error with `h = w`, noise `σ_ψ²·2τ_ψ/dt` (the heading
+/// error as white-equivalent, `mag_bias_heading_sigma_rad`, `mag_bias_heading_tau_s`), one
+/// scalar update of the bias filter ([`BiasFilter::update`](super::bias::BiasFilter::update)).
+/// The heading error that the old bias built is then known too: `δ −= w·Δx` removes it, so that
+/// `ε = w·e` holds again for the corrected bias (the joint update of heading and bias that a
+/// Kalman filter over both would make; without it the next samples would measure the same error
+/// again and the loop would overshoot). This is Mahony's integral term (Mahony, Hamel &
+/// Pflimlin, IEEE TAC 53(5), 2008) with the gain of a Kalman filter: fast while the bias is
+/// uncertain, slow once it is known; the inclination sees only the horizontal components, the
+/// magnetometer the vertical one.
+#[inline]
+fn vertical_bias_update<T: Real>(
+    s: &mut super::RobustState<T>,
+    p: &RobustParams<T>,
+    psi: T,
+    dt_s: T,
+) -> T {
+    let sig = p.mag_bias_heading_sigma_rad;
+    let r = sig * sig * T::lit(2.0) * p.mag_bias_heading_tau_s / dt_s;
+    let (wb, wk) = (s.mag.w_b, s.mag.w_k);
+    let h = Vec6::new(wb.x, wb.y, wb.z, wk.x, wk.y, wk.z);
+    let (b0, k0) = (s.bias.bias_rad_s, s.bias.gyr_scale_error);
+    s.bias.update(p, &[h], &[-psi], r, None, None);
+    let d_eps = wb.dot(&(s.bias.bias_rad_s - b0)) + wk.dot(&(s.bias.gyr_scale_error - k0));
+    s.delta_rad = wrap_pi(s.delta_rad - d_eps);
+    psi + d_eps
 }

@@ -44,7 +44,9 @@
 //! [`Robust::update_acc`], [`Robust::update_mag`]) for sensors at their own rates.
 //!
 //! **Faults** (measured in `docs/robustness.md`): an unknown or clipped gyro rate and data gaps in
-//! [`strapdown`]; a saturated accelerometer or magnetometer row is not used (`ACC_SATURATED`);
+//! [`strapdown`]; a clipped accelerometer row is flagged (`ACC_SATURATED`) and enters the
+//! low-pass with its clipped value but teaches the bias nothing ([`inclination`]); a saturated
+//! magnetometer row is not used;
 //! the [`gate`]; the [`recovery`].
 
 // `!(x > y)` is deliberate throughout: it is also true when `x` is NaN.
@@ -338,8 +340,23 @@ impl<T: Real> OrientationFilter<T> for Robust<T> {
         if let Some(a) = &sample.acc_m_s2 {
             st |= self.acc_step(a, sample.dt_s, pre);
         }
+        // The magnetometer's own step: the time since its previous sample. A slower sensor
+        // delivers on some rows only (the cells between are missing, not samples), and a first
+        // order heading filter with the gain of one row's `dt` at a quarter of the rate has
+        // four times its time constant.
+        let since = self.state.mag.since_s + sample.dt_s;
+        let dt_mag = if since < self.params.max_dt_s {
+            since
+        } else {
+            self.params.max_dt_s
+        };
+        self.state.mag.since_s = dt_mag;
         if let (true, Some(m)) = (self.params.common.use_mag, &sample.mag) {
-            st |= self.mag_step(m, sample.dt_s);
+            let sm = self.mag_step(m, dt_mag);
+            if !sm.contains(Status::MAG_INVALID) {
+                self.state.mag.since_s = T::zero();
+            }
+            st |= sm;
         }
         st
     }

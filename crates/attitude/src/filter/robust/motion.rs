@@ -152,6 +152,12 @@ impl<T: Real> MotionBias<T> {
         w_m_rad_s: &Vec3<T>,
         corr: &Vec3<T>,
     ) -> bool {
+        if self.blk_mode == BlockMode::Recovery && mode != BlockMode::Recovery {
+            // The recovery's fast low-pass ends: its rates of change would carry its speed into
+            // the slow one (see `inclination::low_pass`).
+            self.c_lp_rate = Mat3::zeros();
+            self.cw_lp_rate = Mat3::zeros();
+        }
         self.blk_mode = mode;
         self.blk_motion = motion;
         self.blk_n = sat_inc(self.blk_n);

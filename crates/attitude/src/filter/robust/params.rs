@@ -35,17 +35,29 @@ pub struct RobustParams<T> {
     pub motion_bias_estimation: bool,
     /// Estimate the gyro bias at rest from the low-pass filtered gyro. Default `true`.
     pub rest_bias_estimation: bool,
-    /// Estimate the bias component about the vertical from the heading correction while the
-    /// magnetic field is undisturbed. Default `false`.
+    /// Estimate the bias component about the vertical from the magnetometer's heading while the
+    /// field is undisturbed (rejected samples teach nothing): the heading error the filter sees
+    /// is the bias error integrated through the vertical since the heading correction last
+    /// removed it, a measurement of the one component the inclination cannot see
+    /// ([`mag`](super::mag)). Default `true` (`false` before: the vertical bias was learned only
+    /// at rest, and a phone that is never still kept its raw gyro's offset about the vertical,
+    /// a heading lag of `b·τ_mag`, 40° for 0.077 rad/s).
     pub mag_bias_estimation: bool,
-    /// Initial standard deviation of the gyro bias, rad/s. Default 0.5°/s.
+    /// Initial standard deviation of the gyro bias, rad/s. Default 2°/s: the zero-rate offset
+    /// of an uncalibrated consumer MEMS gyro (a phone's raw gyro, a flight controller before its
+    /// calibration) is specified at ±1–5 °/s (BMI160 ±3, LSM6DSL ±3, MPU-6500 ±5 °/s, typical),
+    /// the TyREX phones' measured 0.6–5.7 °/s; VQF's 0.5 °/s is for a gyro calibrated before use.
+    /// A rest learns the bias in seconds whatever the prior; in motion without rest the prior
+    /// sets how much of an offset the filter expects to find.
     pub bias_sigma_init_rad_s: T,
     /// Rate random walk of the gyro bias (in-run bias instability incl. temperature drift),
     /// rad/s/√s: the bias variance grows by `σ_rw²·dt` per step. Capped at
     /// `bias_sigma_init_rad_s`. Default 0.003 °/s/√s (0.03°/s after 100 s, 0.18°/s after 1 h).
     pub bias_rw_rad_s_sqrt_s: T,
     /// Largest gyro bias considered possible, rad/s; the estimate is clipped to it.
-    /// Default 2°/s.
+    /// Default 20°/s (the widest zero-rate tolerance of common MEMS parts, MPU-6000/6050's ±20
+    /// °/s; 2°/s before, which a phone's raw gyro exceeds: the Nexus 5's 4.4 °/s and the
+    /// iPhone 5's 5.7 °/s could not be learned).
     pub bias_clip_rad_s: T,
     /// Noise of the motion bias measurement (the inclination-correction rate averaged over 1 s),
     /// rad/s. Default 0.1°/s.
@@ -57,9 +69,18 @@ pub struct RobustParams<T> {
     /// rate-proportional error of a calibrated MEMS gyro that the smoother's `gyr_scale_sigma`
     /// assumes; docs/robust_filter.md compares 0.5 % and 1 %).
     pub gyr_scale_error_sigma: T,
-    /// Noise of the heading-based bias measurement (see `mag_bias_estimation`), rad/s.
-    /// Default 0.2°/s.
+    /// Not used any more (kept so that existing configurations still load): the noise of the
+    /// earlier heading-rate form of `mag_bias_estimation`, rad/s. Default 0.2°/s.
     pub bias_sigma_mag_rad_s: T,
+    /// `mag_bias_estimation`: 1σ of the magnetometer's heading error, rad. Default 6° (the
+    /// uncertainty model's heading noise, [`uncertainty`](super::uncertainty)).
+    pub mag_bias_heading_sigma_rad: T,
+    /// `mag_bias_estimation`: correlation time of that error, s (its white-equivalent variance
+    /// per sample is `σ²·2τ/dt`). Default 5 s: indoors the field's direction changes over
+    /// metres, which a walking person crosses in seconds, so the heading error is not white
+    /// over the seconds that the bias is learned from (the uncertainty model's 1 s is for the
+    /// reported σ).
+    pub mag_bias_heading_tau_s: T,
     /// Noise of the rest bias measurement (the low-pass filtered gyro averaged over 1 s), rad/s.
     /// Default 0.03°/s.
     pub bias_sigma_rest_rad_s: T,
@@ -113,6 +134,14 @@ pub struct RobustParams<T> {
     /// Rotation rate above which the time towards a new reference counts, rad/s. A field fixed to
     /// the body changes norm/dip when the body rotates; a homogeneous one does not. Default 20°/s.
     pub mag_new_min_gyr_rad_s: T,
+    /// The longest the magnetometer is rejected in one piece, s: after this long judged
+    /// disturbed, the reference re-learns from the current field (with `mag_ref_tau_s`) and the
+    /// field is used at the gain `1/mag_rejection_factor` of the normal one, flagged
+    /// `MAG_USED | MAG_REJECTED` until the field is back within the thresholds of the
+    /// (re-learnt) reference. VQF does the same after its 60 s `magMaxRejectionTime`; a shorter
+    /// bound because a heading held on the gyro alone drifts at the vertical bias error, and a
+    /// phone's is learned from the magnetometer it rejects. Default 20 s.
+    pub mag_max_rejection_s: T,
     /// After a disturbance, the heading gain is raised by this factor for
     /// `1/mag_rejection_factor` of the disturbance's duration, to remove the gyro drift
     /// accumulated meanwhile. Default 2.
@@ -195,16 +224,42 @@ pub struct RobustParams<T> {
     /// rejected whole and cost 0.04° of inclination over the 30 trials; docs/robustness.md).
     pub acc_gate_displacement_m: T,
     /// After this long of continuous gating the gate opens (and stays open until the means
-    /// agree again), s.
+    /// agree again), s: the longest the accelerometer is ever rejected in one piece.
     /// Default 6 s.
     pub acc_gate_max_time_s: T,
-    /// Accelerometer gate: the fastest the gyro's own drift can turn the almost-inertial frame,
-    /// rad/s (the largest bias the filter admits, `bias_clip_rad_s`'s default; the
-    /// scale-factor share `acc_gate_scale_factor·|ω|` is added). A tilt error that an unlearned
-    /// bias builds moves the specific force away from the low-pass no faster than this, and the
-    /// gate does not count that part of a disagreement (a linear acceleration's onset is faster:
-    /// its jerk, not the gyro, moves the specific force). Default 2 °/s.
+    /// A closed gate reopens once the short-term mean has agreed with the held estimate (the
+    /// gyro-propagated vertical) for this long, s, whatever the velocity change says: the
+    /// bounded re-acquisition (issue 24). A hand's push and its return are seconds apart at
+    /// most, so the return is still rejected with the push (the velocity rule); a vehicle's or a
+    /// burst's velocity change never comes back. Default 1 s.
+    pub acc_gate_agree_time_s: T,
+    /// During a recovery, an accelerometer sample whose direction in the almost-inertial frame is
+    /// farther than this from both the short-term mean and the low-pass is rejected
+    /// (`ACC_REJECTED`), rad: no rotation the gyro allows explains it (a flipped or upside-down
+    /// row, an impact), and the recovery's fast low-pass would take it at full weight. After a
+    /// true attitude jump the short-term mean follows within its `acc_gate_tau_s`, and the
+    /// samples are taken again. Default 30°.
+    pub acc_outlier_rad: T,
+    /// Detect an accelerometer that clips at a range nobody gave (`common.limits` at its
+    /// defaults): a component pinned at its largest magnitude beyond 1.5 g, bit for bit, from
+    /// its third occurrence on ([`ClipDetector`](crate::filter::ClipDetector)), is flagged
+    /// `ACC_SATURATED` like a reading at a given full scale. `false`: only the given range
+    /// counts (a log resampled or interpolated onto other stamps smears the pinned value, and
+    /// needs the range given). Default `true`.
+    pub acc_clip_detection: bool,
+    /// Accelerometer gate: the least drift rate of the almost-inertial frame that the gate
+    /// allows for, rad/s; the drift allowed is the larger of this and 3σ of the horizontal
+    /// bias error (`√(tr P_b − uᵀP_b u)`, `u` the vertical in the body frame: what the bias
+    /// filter does not yet know), plus the scale-factor share `acc_gate_scale_factor·|ω|`. A
+    /// tilt error that an unlearned bias builds moves the specific force away from the low-pass
+    /// no faster than the bias, and the gate does not count that part of a disagreement (a
+    /// linear acceleration's onset is faster: its jerk, not the gyro, moves the specific
+    /// force); with the default prior (2 °/s) an unlearned bias of up to 6 °/s is allowed for
+    /// until the bias filter has learned it. Default 2 °/s.
     pub acc_gate_drift_rad_s: T,
+    /// Accelerometer gate: how many σ of the horizontal bias error the drift envelope allows for
+    /// (see `acc_gate_drift_rad_s`; 0: the fixed rate alone, the gate before 2026-12). Default 3.
+    pub acc_gate_drift_sigmas: T,
     /// Largest accepted time step, s; longer (and non-finite, or below 1 µs) are rejected as
     /// invalid (`common::dt_is_valid_up_to`, the one `dt` rule; the offline smoother takes the
     /// same bound). Default 1 s.
@@ -225,7 +280,9 @@ pub struct RobustParams<T> {
     /// the fastest-converging unbiased average, lasts `max(τ_acc, init_period_s)`),
     /// `propagation` (the strapdown integration of `q_I_B`), `limits` (a gyro row at or beyond
     /// full scale, `GYR_SATURATED`, is replaced by the previous valid rate and starts a
-    /// recovery; a saturated accelerometer or magnetometer row is not used, `ACC_SATURATED`).
+    /// recovery; a clipped accelerometer row is flagged `ACC_SATURATED`, enters the low-pass
+    /// with its clipped value and teaches the bias nothing ([`inclination`](super::inclination));
+    /// a saturated magnetometer row is not used).
     #[cfg_attr(feature = "serde", serde(flatten))]
     pub common: CommonParams<T>,
 }
@@ -241,13 +298,15 @@ impl<T: Real> Default for RobustParams<T> {
             tau_acc_rest_s: T::lit(1.0),
             motion_bias_estimation: true,
             rest_bias_estimation: true,
-            mag_bias_estimation: false,
-            bias_sigma_init_rad_s: T::lit(0.5 * deg),
+            mag_bias_estimation: true,
+            bias_sigma_init_rad_s: T::lit(2.0 * deg),
             bias_rw_rad_s_sqrt_s: T::lit(0.003 * deg),
-            bias_clip_rad_s: T::lit(2.0 * deg),
+            bias_clip_rad_s: T::lit(20.0 * deg),
             bias_sigma_motion_rad_s: T::lit(0.1 * deg),
             gyr_scale_error_sigma: T::lit(0.002),
             bias_sigma_mag_rad_s: T::lit(0.2 * deg),
+            mag_bias_heading_sigma_rad: T::lit(6.0 * deg),
+            mag_bias_heading_tau_s: T::lit(5.0),
             bias_sigma_rest_rad_s: T::lit(0.03 * deg),
             rest_th_gyr_rad_s: T::lit(2.0 * deg),
             rest_th_acc_m_s2: T::lit(0.5),
@@ -265,6 +324,7 @@ impl<T: Real> Default for RobustParams<T> {
             mag_new_first_time_s: T::lit(5.0),
             mag_new_min_gyr_rad_s: T::lit(20.0 * deg),
             mag_rejection_factor: T::lit(2.0),
+            mag_max_rejection_s: T::lit(20.0),
             recovery_end_rad: T::lit(2.0 * deg),
             recovery_max_time_s: T::lit(20.0),
             tau_acc_recovery_s: T::lit(0.4),
@@ -283,6 +343,10 @@ impl<T: Real> Default for RobustParams<T> {
             acc_gate_displacement_m: T::lit(2.0),
             acc_gate_max_time_s: T::lit(6.0),
             acc_gate_drift_rad_s: T::lit(2.0 * deg),
+            acc_gate_drift_sigmas: T::lit(3.0),
+            acc_gate_agree_time_s: T::lit(1.0),
+            acc_outlier_rad: T::lit(30.0 * deg),
+            acc_clip_detection: true,
             max_dt_s: T::lit(1.0),
             max_gyr_rad_s: T::lit(1000.0),
             max_acc_m_s2: T::lit(1e4),
@@ -327,6 +391,11 @@ impl<T: Real> RobustParams<T> {
             (self.bias_clip_rad_s, "bias_clip_rad_s"),
             (self.bias_sigma_motion_rad_s, "bias_sigma_motion_rad_s"),
             (self.bias_sigma_mag_rad_s, "bias_sigma_mag_rad_s"),
+            (
+                self.mag_bias_heading_sigma_rad,
+                "mag_bias_heading_sigma_rad",
+            ),
+            (self.mag_bias_heading_tau_s, "mag_bias_heading_tau_s"),
             (self.bias_sigma_rest_rad_s, "bias_sigma_rest_rad_s"),
             (self.rest_th_gyr_rad_s, "rest_th_gyr_rad_s"),
             (self.rest_th_acc_m_s2, "rest_th_acc_m_s2"),
@@ -344,6 +413,7 @@ impl<T: Real> RobustParams<T> {
             (self.mag_new_first_time_s, "mag_new_first_time_s"),
             (self.mag_new_min_gyr_rad_s, "mag_new_min_gyr_rad_s"),
             (self.mag_rejection_factor, "mag_rejection_factor"),
+            (self.mag_max_rejection_s, "mag_max_rejection_s"),
             (self.recovery_end_rad, "recovery_end_rad"),
             (self.recovery_max_time_s, "recovery_max_time_s"),
             (self.tau_acc_recovery_s, "tau_acc_recovery_s"),
@@ -359,6 +429,8 @@ impl<T: Real> RobustParams<T> {
             (self.acc_gate_velocity_m_s, "acc_gate_velocity_m_s"),
             (self.acc_gate_displacement_m, "acc_gate_displacement_m"),
             (self.acc_gate_max_time_s, "acc_gate_max_time_s"),
+            (self.acc_gate_agree_time_s, "acc_gate_agree_time_s"),
+            (self.acc_outlier_rad, "acc_outlier_rad"),
             (self.acc_gate_drift_rad_s, "acc_gate_drift_rad_s"),
             (self.max_dt_s, "max_dt_s"),
             (self.max_gyr_rad_s, "max_gyr_rad_s"),
@@ -384,6 +456,12 @@ impl<T: Real> RobustParams<T> {
             self.gyr_scale_error_sigma,
             (0.0, 0.1),
             "finite and within [0, 0.1]",
+        )?;
+        check_within(
+            "acc_gate_drift_sigmas",
+            self.acc_gate_drift_sigmas,
+            (0.0, 10.0),
+            "finite and within [0, 10]",
         )?;
         Ok(())
     }

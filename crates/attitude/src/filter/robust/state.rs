@@ -15,6 +15,7 @@ use super::recovery::Recovery;
 use super::rest::RestDetector;
 use super::uncertainty::Uncertainty;
 use crate::filter::common::is_finite3;
+use crate::filter::ClipDetector;
 use crate::{Quat, Real, Vec3};
 
 /// The filter state. Frames: `B` body, `I` the almost-inertial frame of the gyro strapdown
@@ -71,6 +72,9 @@ pub struct RobustState<T: Real> {
     pub unc: Uncertainty<T>,
     /// Online estimate of the magnetometer's latency.
     pub mag_delay: MagDelay<T>,
+    /// The accelerometer's clipping at a range nobody gave
+    /// ([`ClipDetector`](crate::filter::ClipDetector), [`inclination`](super::inclination)).
+    pub acc_clip: ClipDetector<T>,
 }
 
 impl<T: Real> RobustState<T> {
@@ -100,6 +104,7 @@ impl<T: Real> RobustState<T> {
             mag: MagState::default(),
             unc: Uncertainty::initial(),
             mag_delay: MagDelay::new(),
+            acc_clip: ClipDetector::default(),
         }
     }
 
@@ -124,5 +129,6 @@ impl<T: Real> RobustState<T> {
             && self.mag.is_finite()
             && self.unc.is_finite()
             && self.mag_delay.is_finite()
+            && self.acc_clip.is_finite()
     }
 }

@@ -19,7 +19,7 @@
 //!   recovery starts. A dropped sample in smooth motion costs nothing; a 0.25 s gap during a
 //!   turn converges at the recovery's rate.
 
-use super::{vec_ok, Robust, RobustParams, RobustState};
+use super::{vec_ok, Robust, RobustParams, RobustState, TIME_MAX_S};
 use crate::filter::common::{self, Propagation};
 use crate::filter::Status;
 use crate::real::norm;
@@ -92,9 +92,18 @@ impl<T: Real> Robust<T> {
         let q_e1_b = s.q_e1_i * s.q_i_b;
         let u = up_in_body(&q_e1_b);
         let p_up = u.dot(&(s.bias.bias_p * u));
+        s.gate.set_bias_uncertainty(s.bias.bias_p.trace(), p_up);
         s.unc
             .predict_with_vertical_var(s.last_rate_rad_s, dt_s, p_up);
-        s.unc.predict_scale(&(u.component_mul(&w_m) * dt_s));
+        let uw = u.component_mul(&w_m) * dt_s;
+        s.unc.predict_scale(&uw);
+        if p.mag_bias_estimation && s.mag.heading_initialized {
+            // The heading error's sensitivity to the bias and scale-factor errors
+            // ([`mag`](super::mag)); bounded like the timers.
+            let lim = T::lit(TIME_MAX_S);
+            s.mag.w_b = common::clamp_box(&(s.mag.w_b + u * dt_s), lim);
+            s.mag.w_k = common::clamp_box(&(s.mag.w_k - uw), lim);
+        }
         (status | s.recovery.tick(dt_s), Some(q_e1_b))
     }
 }
