@@ -183,6 +183,7 @@ fn set_param(p: &mut RobustParams<f64>, kv: &str) {
         "acc_gate_agree_time_s" => p.acc_gate_agree_time_s = x,
         "acc_outlier_deg" => p.acc_outlier_rad = deg,
         "acc_clip_detection" => p.acc_clip_detection = b,
+        "motion_bias_noise_matching" => p.motion_bias_noise_matching = b,
         "mag_max_rejection_s" => p.mag_max_rejection_s = x,
         "mag_bias_heading_sigma_deg" => p.mag_bias_heading_sigma_rad = deg,
         "mag_bias_heading_tau_s" => p.mag_bias_heading_tau_s = x,

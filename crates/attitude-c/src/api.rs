@@ -121,9 +121,9 @@ pub const ATT_INTEGRATOR_F32_SIZE: usize = 256;
 pub const ATT_INTEGRATOR_F64_SIZE: usize = 256;
 
 /// Bytes of a saved `AttRobustF32` state.
-pub const ATT_ROBUST_F32_STATE_SIZE: usize = 865;
+pub const ATT_ROBUST_F32_STATE_SIZE: usize = 953;
 /// Bytes of a saved `AttRobustF64` state.
-pub const ATT_ROBUST_F64_STATE_SIZE: usize = 1665;
+pub const ATT_ROBUST_F64_STATE_SIZE: usize = 1833;
 /// Bytes of a saved `AttMahonyF32` state.
 pub const ATT_MAHONY_F32_STATE_SIZE: usize = 58;
 /// Bytes of a saved `AttMahonyF64` state.

@@ -105,7 +105,7 @@ pub struct AttRobustSettings<T> {
     /// Estimate the bias component about the vertical from the magnetometer's heading while the
     /// field is undisturbed. Default `true`.
     pub mag_bias_estimation: bool,
-    /// Largest gyro bias considered possible (the estimate's clip), rad/s. Default 20 °/s.
+    /// Largest gyro bias considered possible (the estimate's clip), rad/s. Default 6 °/s.
     pub bias_clip_rad_s: T,
     /// The longest the magnetometer is rejected in one piece, s; then its reference re-learns
     /// from the current field (used at half gain, `ATT_STATUS_MAG_USED | ATT_STATUS_MAG_REJECTED`,

@@ -178,6 +178,7 @@ impl<T: Real> SavedState<T> for RobustState<T> {
             blk_c,
             blk_cw,
             blk_z,
+            innov_pow_rad2_s,
         } = motion;
         v.quat(q_i_b);
         v.quat(q_e1_i);
@@ -241,6 +242,7 @@ impl<T: Real> SavedState<T> for RobustState<T> {
         for b in repeated.iter_mut() {
             v.flag(b);
         }
+        v.real(innov_pow_rad2_s);
     }
 }
 

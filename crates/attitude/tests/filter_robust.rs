@@ -101,6 +101,69 @@ fn bias_converges_in_motion() {
     assert!(err < 0.1 * DEG);
 }
 
+/// Issue 28: a start with a 0.1 rad/s (5.7 °/s) gyro bias on one body axis and no rest at all,
+/// in a motion that turns every body axis through the horizontal, 9D with noiseless sensors:
+/// the horizontal components are learned from the inclination correction, the vertical one
+/// from the magnetometer's heading (`mag_bias_estimation`), so the bias on each axis converges
+/// (within 0.1 °/s of the truth after 120 s), and the reported σ is honest meanwhile: the error
+/// of each component stays within 3σ of it (σ per axis, `bias_std_rad_s`) at 95 % of the
+/// samples from 1 s on.
+#[test]
+fn a_0_1_rad_s_bias_on_any_axis_is_learned_in_motion_with_honest_sigma() {
+    for axis in 0..3 {
+        let mut bias = Vec3::zeros();
+        bias[axis] = 0.1;
+        let p = RobustParams {
+            rest_bias_estimation: false,
+            ..RobustParams::default()
+        };
+        let mut f = Robust::new(p).unwrap();
+        let dt = 0.01;
+        let mut q = Quat::identity();
+        let (mut inside, mut n) = (0usize, 0usize);
+        let mut err_at_120 = f64::NAN;
+        for k in 0..(180.0 / dt) as usize {
+            let t = k as f64 * dt;
+            let w = Vec3::new(0.6 * (0.5 * t).sin(), 0.5 * (0.3 * t).cos(), 0.3);
+            q *= quat_from_rotvec(&(w * dt));
+            let (acc, mag) = readings(&q);
+            f.update(&ImuSample {
+                dt_s: dt,
+                gyr_rad_s: w + bias,
+                acc_m_s2: Some(acc),
+                mag: Some(mag),
+            });
+            let e = f.bias_rad_s() - bias;
+            let sd = f.bias_std_rad_s();
+            if t >= 1.0 {
+                n += 3;
+                inside += (0..3).filter(|&i| e[i].abs() <= 3.0 * sd[i]).count();
+            }
+            if (t - 120.0).abs() < 0.5 * dt {
+                err_at_120 = e.norm();
+            }
+        }
+        let err = (f.bias_rad_s() - bias).norm();
+        let frac = inside as f64 / n as f64;
+        println!(
+            "0.1 rad/s on axis {axis}: error {:.3} °/s after 120 s, {:.3} °/s after 180 s; within 3σ at {:.1} % of the samples",
+            err_at_120 / DEG,
+            err / DEG,
+            100.0 * frac
+        );
+        assert!(
+            err_at_120 < 0.1 * DEG,
+            "axis {axis}: {:.3} °/s",
+            err_at_120 / DEG
+        );
+        assert!(
+            frac >= 0.95,
+            "axis {axis}: within 3σ at {:.1} %",
+            100.0 * frac
+        );
+    }
+}
+
 /// A gyro whose axes read `1/(1 + k_i)` of the true rate, on a motion that turns every body
 /// axis while it is horizontal: the filter estimates `k` per axis from the inclination alone, and
 /// the inclination is then better than without the estimate.

@@ -37,8 +37,8 @@
 //! background of the other faults, which keep theirs.
 
 use super::faults::{
-    burst_window, cos_f64, spin_angle, Bad, FaultRow, Sensor, Wander, ACC_BURST_LEN_S,
-    GAP_LEN_S, GYR_FULL_SCALE_RAD_S, NORM_G_BURST_LEN_S, REST_START_S, SPIN_HOLD_S, SPIN_MAX_RAD_S,
+    burst_window, cos_f64, spin_angle, Bad, FaultRow, Sensor, Wander, ACC_BURST_LEN_S, GAP_LEN_S,
+    GYR_FULL_SCALE_RAD_S, NORM_G_BURST_LEN_S, REST_START_S, SPIN_HOLD_S, SPIN_MAX_RAD_S,
     SPIN_RAMP_S,
 };
 use super::rng::SplitMix64;

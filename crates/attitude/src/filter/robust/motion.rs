@@ -97,6 +97,11 @@ pub struct MotionBias<T: Real> {
     pub blk_cw: Mat3<T>,
     /// `Σ −c` over the block (x, y; the inclination corrections), rad.
     pub blk_z: Vec3<T>,
+    /// The motion measurement's innovation power, `LP{ν²/T}` over the motion blocks (mean of
+    /// the two horizontal axes, low-passed with the bias loop's time constant
+    /// `MOTION_LOOP_RATIO·τ_acc`), rad²/s: what `motion_bias_noise_matching` matches the
+    /// measurement noise to.
+    pub innov_pow_rad2_s: T,
 }
 
 impl<T: Real> MotionBias<T> {
@@ -115,6 +120,7 @@ impl<T: Real> MotionBias<T> {
             blk_c: Mat3::zeros(),
             blk_cw: Mat3::zeros(),
             blk_z: Vec3::zeros(),
+            innov_pow_rad2_s: T::zero(),
         }
     }
 
@@ -129,6 +135,7 @@ impl<T: Real> MotionBias<T> {
             && m(&self.blk_c)
             && m(&self.blk_cw)
             && self.blk_z.iter().all(|c| c.is_finite_val())
+            && self.innov_pow_rad2_s.is_finite_val()
     }
 
     /// The block that a sample in `mode` (`motion`: a measurement sample) joins must first end
@@ -217,7 +224,29 @@ impl<T: Real> MotionBias<T> {
             let r_floor = t * pmax * T::lit(MOTION_LOOP_RATIO) * p.tau_acc_s;
             // Both finite and ≥ 0: a comparison is `max` without its NaN handling.
             let r_white = sig * sig * t;
-            let r = if r_floor > r_white { r_floor } else { r_white };
+            let mut r = if r_floor > r_white { r_floor } else { r_white };
+            let z = [self.blk_z.x, self.blk_z.y];
+            if p.motion_bias_noise_matching {
+                // Covariance matching (Mehra 1972; Myers & Tapley 1976): the innovation's
+                // power `E[ν²] = hᵀPh + R`, so the noise is at least `T·LP{ν²/T} − hᵀPh`, the
+                // power the past blocks' innovations had beyond what the bias uncertainty
+                // explains. The white `σ_motion` holds for motion whose linear acceleration
+                // averages out within the low-pass; a sustained non-gravity force (a turn's
+                // centripetal force, a runner's impacts and clipped rows) makes the innovations
+                // larger and one-sided, and the bias then learns from them no faster than their
+                // measured power allows.
+                let hph = (h0.dot(&ph0) + h1.dot(&(p6 * h1))) * T::lit(0.5);
+                let r_match = t * self.innov_pow_rad2_s - hph;
+                if r_match > r {
+                    r = r_match;
+                }
+                let nu2 = (z[0] * z[0] + z[1] * z[1]) * T::lit(0.5) * inv_t;
+                let k = t / (T::lit(MOTION_LOOP_RATIO) * p.tau_acc_s);
+                let k = if k < T::one() { k } else { T::one() };
+                if nu2.is_finite_val() {
+                    self.innov_pow_rad2_s += (nu2 - self.innov_pow_rad2_s) * k;
+                }
+            }
             // The measurement says nothing about the bias along the (low-passed) vertical; do
             // not let cross-covariances move that component (it is what drifts the 6D heading).
             let up = self.c_lp.row(2).transpose();
@@ -227,7 +256,6 @@ impl<T: Real> MotionBias<T> {
             } else {
                 None
             };
-            let z = [self.blk_z.x, self.blk_z.y];
             bias.update(p, &[h0, h1], &z, r, keep, Some(ph0));
         }
         // The inclination's share of the rate error, with the covariance after the update.

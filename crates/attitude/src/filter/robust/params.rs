@@ -33,6 +33,11 @@ pub struct RobustParams<T> {
 
     /// Estimate the gyro bias in motion from the inclination correction. Default `true`.
     pub motion_bias_estimation: bool,
+    /// The motion bias measurement's noise is matched to its innovations (covariance matching,
+    /// [`motion`](super::motion)): at least the white `bias_sigma_motion_rad_s`, more when the
+    /// innovations of the last `4·τ_acc` carried more power than the bias uncertainty explains.
+    /// Default `true`.
+    pub motion_bias_noise_matching: bool,
     /// Estimate the gyro bias at rest from the low-pass filtered gyro. Default `true`.
     pub rest_bias_estimation: bool,
     /// Estimate the bias component about the vertical from the magnetometer's heading while the
@@ -55,9 +60,13 @@ pub struct RobustParams<T> {
     /// `bias_sigma_init_rad_s`. Default 0.003 °/s/√s (0.03°/s after 100 s, 0.18°/s after 1 h).
     pub bias_rw_rad_s_sqrt_s: T,
     /// Largest gyro bias considered possible, rad/s; the estimate is clipped to it.
-    /// Default 20°/s (the widest zero-rate tolerance of common MEMS parts, MPU-6000/6050's ±20
-    /// °/s; 2°/s before, which a phone's raw gyro exceeds: the Nexus 5's 4.4 °/s and the
-    /// iPhone 5's 5.7 °/s could not be learned).
+    /// Default 6 °/s: three prior σ (`bias_sigma_init_rad_s`, 2 °/s, the consumer parts'
+    /// zero-rate tolerance), which takes the TyREX phones' 4.4–5.7 °/s raw offsets and issue
+    /// 28's 0.1 rad/s (5.7 °/s) in (2 °/s before could not). Wider lets a sustained non-gravity
+    /// force teach a false horizontal bias that the noise matching does not fully hold back:
+    /// with 20 °/s (the MPU-6000/6050's ±20 °/s, the widest MEMS tolerance) the TyREX running
+    /// files' 6D inclination was 8.2° against 5.5° (`broad_eval --data ../shared/data/tyrex
+    /// --set bias_clip_dps=20`; docs/accuracy.md).
     pub bias_clip_rad_s: T,
     /// Noise of the motion bias measurement (the inclination-correction rate averaged over 1 s),
     /// rad/s. Default 0.1°/s.
@@ -297,11 +306,12 @@ impl<T: Real> Default for RobustParams<T> {
             tau_mag_s: T::lit(9.0),
             tau_acc_rest_s: T::lit(1.0),
             motion_bias_estimation: true,
+            motion_bias_noise_matching: true,
             rest_bias_estimation: true,
             mag_bias_estimation: true,
             bias_sigma_init_rad_s: T::lit(2.0 * deg),
             bias_rw_rad_s_sqrt_s: T::lit(0.003 * deg),
-            bias_clip_rad_s: T::lit(20.0 * deg),
+            bias_clip_rad_s: T::lit(6.0 * deg),
             bias_sigma_motion_rad_s: T::lit(0.1 * deg),
             gyr_scale_error_sigma: T::lit(0.002),
             bias_sigma_mag_rad_s: T::lit(0.2 * deg),
