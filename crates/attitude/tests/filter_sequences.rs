@@ -8,12 +8,12 @@
 //! magnetometer-latency compensation `m ← exp(−ω·d)·m` with the online estimate `d` (−½ sample
 //! on the simulation's interval-mean gyro rows, and a jump at the spin's onset, where `ω̇` is
 //! tens of rad/s²) turns the field by `|ω|·d`, 5° at 33 rad/s: total error up to 2.5× the
-//! target over 300 sequences (docs/robustness.md, "Fault sequences"). Its inclination targets
-//! are met.
+//! target over 300 sequences (docs/robustness.md, "Fault sequences").
 //!
-//! The short run (in `cargo test`) takes the first `SHORT` seeds; the long one is
-//! `ATTITUDE_FAULT_SEQUENCES=N cargo test --release -p attitude --test filter_sequences --
-//! --nocapture` (N seeds × 2 rates; docs/robustness.md gives its counts).
+//! The short run (in `cargo test`) takes the first `SHORT` seeds, all of which pass; the long
+//! one is `ATTITUDE_FAULT_SEQUENCES=N cargo test --release -p attitude --test filter_sequences --
+//! --nocapture` (N seeds × 2 rates). With 300 it fails: 14 of the 600 runs miss a target (152
+//! before the fix; docs/robustness.md, "Fault sequences", lists them), an open part of issue 24.
 
 use attitude::filter::robust::{Robust, RobustParams};
 use attitude::sim::sequence::{evaluate, Fault, Sequence};
