@@ -1,6 +1,7 @@
 //! `--acc-range-g` and `--gyr-range-dps` (issue 28): a reading at the given full scale is
 //! flagged saturated, one below it is not, and the default ranges (16 g, 2000 °/s) do not flag
-//! a phone's 2 g.
+//! a phone's 2 g (the robust filter's clipping detector flags the third identical reading pinned
+//! there).
 
 mod common;
 
@@ -55,15 +56,21 @@ fn the_sensor_ranges_flag_readings_at_full_scale() {
             assert_eq!(acc, (100..103).contains(&k), "{filter} row {k}: {s}");
             assert_eq!(gyr, k == 150, "{filter} row {k}: {s}");
         }
-        // The defaults (16 g, 2000 °/s) and 0 (no check) flag nothing.
+        // The defaults (16 g, 2000 °/s) and 0 (no check) flag no reading by the range. The
+        // robust filter still finds the three identical 2 g rows pinned at one extreme
+        // (`acc_clip_detection`: every pinned row after the first two), and nothing else.
         for extra in [&[][..], &["--acc-range-g", "0", "--gyr-range-dps", "0"][..]] {
             let mut args = vec!["run", "-f", filter, &input, "-o", &out];
             args.extend_from_slice(extra);
             run_ok(&args);
-            assert!(
-                statuses(&out).iter().all(|s| !s.contains("saturated")),
-                "{filter} {extra:?}"
-            );
+            let flagged: Vec<usize> = statuses(&out)
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| s.contains("saturated"))
+                .map(|(k, _)| k)
+                .collect();
+            let want: &[usize] = if filter == "robust" { &[102] } else { &[] };
+            assert_eq!(flagged, want, "{filter} {extra:?}");
         }
     }
     // A negative range is refused with a clear error.
