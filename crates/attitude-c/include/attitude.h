@@ -157,13 +157,13 @@
 #define ATT_OBJECT_ALIGN 8
 
 // Version of the saved-state byte format (bytes 4-5 of a saved state, little-endian).
-#define ATT_STATE_VERSION 6
+#define ATT_STATE_VERSION 7
 
 // Size of `AttRobustF32`, bytes.
-#define ATT_ROBUST_F32_SIZE 1280
+#define ATT_ROBUST_F32_SIZE 1408
 
 // Size of `AttRobustF64`, bytes.
-#define ATT_ROBUST_F64_SIZE 2432
+#define ATT_ROBUST_F64_SIZE 2688
 
 // Size of `AttMahonyF32`, bytes.
 #define ATT_MAHONY_F32_SIZE 192
@@ -184,10 +184,10 @@
 #define ATT_INTEGRATOR_F64_SIZE 256
 
 // Bytes of a saved `AttRobustF32` state.
-#define ATT_ROBUST_F32_STATE_SIZE 865
+#define ATT_ROBUST_F32_STATE_SIZE 953
 
 // Bytes of a saved `AttRobustF64` state.
-#define ATT_ROBUST_F64_STATE_SIZE 1665
+#define ATT_ROBUST_F64_STATE_SIZE 1833
 
 // Bytes of a saved `AttMahonyF32` state.
 #define ATT_MAHONY_F32_STATE_SIZE 58
@@ -251,7 +251,7 @@ typedef struct AttAidingF32 {
 // The robust filter, single precision (caller-allocated; initialize with `att_robust_f32_init`).
 typedef struct AttRobustF32 {
   // Opaque storage.
-  uint64_t opaque[160];
+  uint64_t opaque[176];
 } AttRobustF32;
 
 // GNSS and airspeed aiding of the robust filter, double precision.
@@ -263,10 +263,10 @@ typedef struct AttAidingF64 {
 // The robust filter, double precision.
 typedef struct AttRobustF64 {
   // Opaque storage.
-  uint64_t opaque[304];
+  uint64_t opaque[336];
 } AttRobustF64;
 
-// Full-scale ranges of the sensors, per axis; a reading at or beyond 0.999 × full scale counts
+// Full-scale ranges of the sensors, per axis; a reading at or beyond 0.98 × full scale counts
 // as clipped (`ATT_STATUS_GYR_SATURATED`, `ATT_STATUS_ACC_SATURATED`). 0 = no limit.
 typedef struct AttSensorLimits_f32 {
   // Gyro full scale, rad/s. Default 2000 °/s = 34.907 rad/s.
@@ -322,7 +322,8 @@ typedef struct AttRobustSettings_f32 {
   bool rest_bias_estimation;
   // Reject disturbed magnetic field samples. Default `true`.
   bool mag_dist_rejection;
-  // Initial standard deviation of the gyro bias, rad/s. Default 0.5 °/s.
+  // Initial standard deviation of the gyro bias, rad/s. Default 2 °/s (an uncalibrated MEMS
+  // gyro's zero-rate offset; 0.5 °/s for one calibrated before use).
   float bias_sigma_init_rad_s;
   // Prior 1σ of the gyro's scale-factor error per axis, estimated in motion (0: off).
   // Default 0.002.
@@ -341,12 +342,24 @@ typedef struct AttRobustSettings_f32 {
   // Default `true` (it closes on none of BROAD's hand-held trials; docs/robustness.md);
   // `false` is VQF's design, every sample into the low-pass.
   bool acc_gate;
+  // Estimate the bias component about the vertical from the magnetometer's heading while the
+  // field is undisturbed. Default `true`.
+  bool mag_bias_estimation;
+  // Largest gyro bias considered possible (the estimate's clip), rad/s. Default 6 °/s.
+  float bias_clip_rad_s;
+  // The longest the magnetometer is rejected in one piece, s; then its reference re-learns
+  // from the current field (used at half gain, `ATT_STATUS_MAG_USED | ATT_STATUS_MAG_REJECTED`,
+  // while that field is steady in the earth frame). Default 20.
+  float mag_max_rejection_s;
+  // A closed accelerometer gate reopens after this long of agreement with the held
+  // estimate, s. Default 1.
+  float acc_gate_agree_time_s;
 } AttRobustSettings_f32;
 
 // Single-precision robust settings.
 typedef struct AttRobustSettings_f32 AttRobustSettingsF32;
 
-// Full-scale ranges of the sensors, per axis; a reading at or beyond 0.999 × full scale counts
+// Full-scale ranges of the sensors, per axis; a reading at or beyond 0.98 × full scale counts
 // as clipped (`ATT_STATUS_GYR_SATURATED`, `ATT_STATUS_ACC_SATURATED`). 0 = no limit.
 typedef struct AttSensorLimits_f64 {
   // Gyro full scale, rad/s. Default 2000 °/s = 34.907 rad/s.
@@ -402,7 +415,8 @@ typedef struct AttRobustSettings_f64 {
   bool rest_bias_estimation;
   // Reject disturbed magnetic field samples. Default `true`.
   bool mag_dist_rejection;
-  // Initial standard deviation of the gyro bias, rad/s. Default 0.5 °/s.
+  // Initial standard deviation of the gyro bias, rad/s. Default 2 °/s (an uncalibrated MEMS
+  // gyro's zero-rate offset; 0.5 °/s for one calibrated before use).
   double bias_sigma_init_rad_s;
   // Prior 1σ of the gyro's scale-factor error per axis, estimated in motion (0: off).
   // Default 0.002.
@@ -421,6 +435,18 @@ typedef struct AttRobustSettings_f64 {
   // Default `true` (it closes on none of BROAD's hand-held trials; docs/robustness.md);
   // `false` is VQF's design, every sample into the low-pass.
   bool acc_gate;
+  // Estimate the bias component about the vertical from the magnetometer's heading while the
+  // field is undisturbed. Default `true`.
+  bool mag_bias_estimation;
+  // Largest gyro bias considered possible (the estimate's clip), rad/s. Default 6 °/s.
+  double bias_clip_rad_s;
+  // The longest the magnetometer is rejected in one piece, s; then its reference re-learns
+  // from the current field (used at half gain, `ATT_STATUS_MAG_USED | ATT_STATUS_MAG_REJECTED`,
+  // while that field is steady in the earth frame). Default 20.
+  double mag_max_rejection_s;
+  // A closed accelerometer gate reopens after this long of agreement with the held
+  // estimate, s. Default 1.
+  double acc_gate_agree_time_s;
 } AttRobustSettings_f64;
 
 // Double-precision robust settings.

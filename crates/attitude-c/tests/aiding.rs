@@ -15,7 +15,9 @@ use std::mem::MaybeUninit;
 
 fn robust64() -> Box<AttRobustF64> {
     let mut s = MaybeUninit::<AttRobustSettingsF64>::uninit();
-    let mut f = Box::new(AttRobustF64 { opaque: [0; 304] });
+    let mut f = Box::new(AttRobustF64 {
+        opaque: [0; ATT_ROBUST_F64_SIZE / 8],
+    });
     unsafe {
         assert_eq!(att_robust_f64_default_settings(s.as_mut_ptr()), ATT_OK);
         assert_eq!(att_robust_f64_init(&mut *f, s.as_ptr()), ATT_OK);
@@ -25,7 +27,9 @@ fn robust64() -> Box<AttRobustF64> {
 
 fn robust32() -> Box<AttRobustF32> {
     let mut s = MaybeUninit::<AttRobustSettingsF32>::uninit();
-    let mut f = Box::new(AttRobustF32 { opaque: [0; 160] });
+    let mut f = Box::new(AttRobustF32 {
+        opaque: [0; ATT_ROBUST_F32_SIZE / 8],
+    });
     unsafe {
         assert_eq!(att_robust_f32_default_settings(s.as_mut_ptr()), ATT_OK);
         assert_eq!(att_robust_f32_init(&mut *f, s.as_ptr()), ATT_OK);

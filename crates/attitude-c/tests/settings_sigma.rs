@@ -11,7 +11,9 @@ use attitude::Vec3;
 use attitude_c::*;
 
 fn robust_f64(s: &AttRobustSettingsF64) -> Box<AttRobustF64> {
-    let mut f = Box::new(AttRobustF64 { opaque: [0; 336] });
+    let mut f = Box::new(AttRobustF64 {
+        opaque: [0; ATT_ROBUST_F64_SIZE / 8],
+    });
     assert_eq!(unsafe { att_robust_f64_init(&mut *f, s) }, ATT_OK);
     f
 }
@@ -87,7 +89,9 @@ fn sigma_equals_the_core_bit_for_bit_and_grows_in_6d() {
     // f32: the same through the float object.
     let mut s32 = unsafe { core::mem::zeroed::<AttRobustSettingsF32>() };
     assert_eq!(unsafe { att_robust_f32_default_settings(&mut s32) }, ATT_OK);
-    let mut c = Box::new(AttRobustF32 { opaque: [0; 176] });
+    let mut c = Box::new(AttRobustF32 {
+        opaque: [0; ATT_ROBUST_F32_SIZE / 8],
+    });
     assert_eq!(unsafe { att_robust_f32_init(&mut *c, &s32) }, ATT_OK);
     let mut core = Robust::<f32>::new(RobustParams::default()).unwrap();
     for s in samples(true) {
