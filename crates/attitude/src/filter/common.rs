@@ -130,7 +130,7 @@ fn unit_and_norm_scaled<T: Real>(v: &Vec3<T>) -> Option<(Vec3<T>, T)> {
 
 /// A unit quaternion from `q` (any norm), robust to huge and tiny components; `None` when a
 /// component is not finite or all are zero.
-#[inline]
+#[inline(always)]
 pub fn try_unit_quat<T: Real>(q: &Quaternion<T>) -> Option<Quat<T>> {
     // Fast path (see `unit_and_norm`): one square root and one division.
     let n2 = q.w * q.w + q.i * q.i + q.j * q.j + q.k * q.k;
@@ -451,7 +451,10 @@ pub enum Propagation {
 /// let q = propagate(&Quat::identity(), &w, 0.5, Propagation::Exp).unwrap();
 /// assert!((q.angle() - 0.5).abs() < 1e-15);
 /// ```
-#[inline]
+///
+/// Always inlined (the dispatch on a constant method folds away in the filters' update;
+/// out of line it cost ≈ 30 instructions per call, docs/performance.md).
+#[inline(always)]
 pub fn propagate<T: Real>(
     q_nav_body: &Quat<T>,
     w_body_rad_s: &Vec3<T>,
@@ -460,11 +463,17 @@ pub fn propagate<T: Real>(
 ) -> Option<Quat<T>> {
     match method {
         Propagation::Exp => exp_propagate(q_nav_body, &(w_body_rad_s * dt_s)),
+        // The tutorial's method, inline (same expression as before, so the same bits).
+        Propagation::Rk1 => try_unit_quat(&crate::kinematics::rk1_step(
+            q_nav_body.as_ref(),
+            w_body_rad_s,
+            dt_s,
+        )),
         _ => propagate_rk(q_nav_body, w_body_rad_s, dt_s, method),
     }
 }
 
-/// The Runge-Kutta cases of [`propagate`] (kept out of line: `Exp` is the default).
+/// The higher Runge-Kutta cases of [`propagate`] (kept out of line: `Exp` is the default).
 #[inline(never)]
 fn propagate_rk<T: Real>(
     q_nav_body: &Quat<T>,
@@ -472,10 +481,9 @@ fn propagate_rk<T: Real>(
     dt_s: T,
     method: Propagation,
 ) -> Option<Quat<T>> {
-    use crate::kinematics::{rk1_step, rk2_step, rk4_step};
+    use crate::kinematics::{rk2_step, rk4_step};
     let q = q_nav_body.as_ref();
     let out = match method {
-        Propagation::Rk1 => rk1_step(q, w, dt_s),
         Propagation::Rk2 => rk2_step(q, w, w, dt_s),
         _ => rk4_step(q, w, w, w, dt_s),
     };

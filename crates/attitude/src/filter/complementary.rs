@@ -256,6 +256,9 @@ struct Checked<T: Real> {
 /// Checks the sample's sensors against the common parameters (finite, full scale, zero,
 /// rejection) and keeps a finite, unclipped gyro reading as the last valid rate. A saturated
 /// accelerometer or magnetometer row is not used (`ACC_SATURATED`).
+///
+/// Always inlined into [`update`] (out of line, its result went through memory).
+#[inline(always)]
 fn check_sensors<T: Real>(
     s: &mut ComplementaryState<T>,
     p: &CommonParams<T>,
@@ -270,7 +273,8 @@ fn check_sensors<T: Real>(
         s.last_gyr_rad_s = sample.gyr_rad_s;
     }
     let acc_raw = match sample.acc_m_s2 {
-        Some(a) if common::is_finite3(&a) && p.limits.acc_saturated(&a) => {
+        // (Saturation first: the finiteness test only matters for a row beyond full scale.)
+        Some(a) if p.limits.acc_saturated(&a) && common::is_finite3(&a) => {
             st |= Status::ACC_SATURATED;
             None
         }
@@ -279,7 +283,7 @@ fn check_sensors<T: Real>(
     let (acc, fa) = common::check_acc(acc_raw.as_ref(), p.gravity_m_s2, p.acc_rejection_m_s2);
     st |= fa;
     let (mag, fm) = match (p.use_mag, sample.mag.as_ref()) {
-        (true, Some(m)) if common::is_finite3(m) && p.limits.mag_saturated(m) => {
+        (true, Some(m)) if p.limits.mag_saturated(m) && common::is_finite3(m) => {
             (None, Status::ACC_SATURATED)
         }
         (true, Some(m)) => common::check_mag(Some(m)),

@@ -225,12 +225,14 @@ impl<T: Real> Correction<T> for MadgwickParams<T> {
     }
 
     /// `ω` (Madgwick's filter estimates no bias).
+    #[inline]
     fn predicted_rate(&self, _: &(), gyr_rad_s: &Vec3<T>) -> Vec3<T> {
         *gyr_rad_s
     }
 
     /// The corrective body rate `−min(2β, ‖g‖/T)·g/‖g‖` at the prediction (zero when the
     /// gradient vanishes); β is `init_beta_rad_s` in the fast phase.
+    #[inline]
     fn correction(&self, _: &mut (), x: &Aiding<'_, T>, st: &mut Status) -> Vec3<T> {
         let (q, dt) = (x.q_pred, x.dt_s);
         let beta = if x.fast {

@@ -244,12 +244,14 @@ impl<T: Real> Correction<T> for MahonyParams<T> {
     }
 
     /// `ω − b̂ₖ`.
+    #[inline]
     fn predicted_rate(&self, bias: &Vec3<T>, gyr_rad_s: &Vec3<T>) -> Vec3<T> {
         gyr_rad_s - bias
     }
 
     /// `Kp·e` (the fast phase's `init_kp`), after the integral step `b̂ ← clamp(b̂ − Ki·e·T)`
     /// (frozen in the fast phase); zero when no sensor corrects.
+    #[inline]
     fn correction(&self, bias: &mut Vec3<T>, x: &Aiding<'_, T>, st: &mut Status) -> Vec3<T> {
         let q = x.q_pred;
         let v_hat = crate::rotation::up_in_body(q);

@@ -143,7 +143,7 @@ pub fn exp_step<T: Real>(q_nav_body: &Quat<T>, dtheta_body_rad: &Vec3<T>) -> Qua
 }
 
 /// The quaternion derivative `dq/dt = ½ q ⊗ [0, ω]` (`q` need not be unit).
-#[inline]
+#[inline(always)]
 pub fn quat_derivative<T: Real>(
     q: &nalgebra::Quaternion<T>,
     w_body_rad_s: &Vec3<T>,
@@ -159,7 +159,7 @@ pub fn quat_derivative<T: Real>(
 /// q(t+T) = q(t) + T·Ω_b(ω(t))·q(t)          local error O(T²), global O(T)
 /// ```
 /// Not normalized.
-#[inline]
+#[inline(always)]
 pub fn rk1_step<T: Real>(
     q: &nalgebra::Quaternion<T>,
     w_body_rad_s: &Vec3<T>,
