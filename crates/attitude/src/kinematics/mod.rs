@@ -148,8 +148,19 @@ pub fn quat_derivative<T: Real>(
     q: &nalgebra::Quaternion<T>,
     w_body_rad_s: &Vec3<T>,
 ) -> nalgebra::Quaternion<T> {
+    // nalgebra's Hamilton product `q ⊗ (0, ω)` written out term for term in its order,
+    // zero terms included (`x·0 + y` can differ from `y` in the sign of an exact zero), so the
+    // result is bit for bit the same; written out it inlines (nalgebra's operator did not).
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    let (wx, wy, wz) = (w_body_rad_s.x, w_body_rad_s.y, w_body_rad_s.z);
+    let o = T::zero();
     let half = T::lit(0.5);
-    q * nalgebra::Quaternion::from_parts(T::zero(), *w_body_rad_s) * half
+    nalgebra::Quaternion::new(
+        (w * o - x * wx - y * wy - z * wz) * half,
+        (w * wx + x * o + y * wz - z * wy) * half,
+        (w * wy - x * wz + y * o + z * wx) * half,
+        (w * wz + x * wy - y * wx + z * o) * half,
+    )
 }
 
 /// First-order Runge-Kutta (explicit Euler) step, the tutorial's update as a *simultaneous* update
