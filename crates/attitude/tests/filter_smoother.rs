@@ -699,3 +699,54 @@ fn clipped_accelerometer_rows_are_flagged_and_do_not_tilt_the_smoother() {
         "inclination RMS with the clipping detected {incl_detected:.3}°"
     );
 }
+
+/// `smooth_log_with_velocity`: no fixes is `smooth_log` bit for bit; fixes out of sample order,
+/// beyond the log, non-finite or with σ ≤ 0 are an error before any work; fixes that agree
+/// with the truth (zero velocity on this log) leave the estimate as good as without them.
+#[test]
+fn velocity_fixes_are_checked_and_without_them_the_smoother_is_unchanged() {
+    use attitude::filter::smoother::{smooth_log, smooth_log_with_velocity, VelocityFix};
+    let (s, truth) = turning_log(Vec3::zeros());
+    let s = &s[..4_000];
+    let p = SmootherParams::default();
+    let r = RobustParams::default();
+    let plain = smooth_log(&p, r, s, false).unwrap();
+    let none = smooth_log_with_velocity(&p, r, s, &[], false).unwrap();
+    assert_eq!(plain, none);
+    let fix = |k: usize, v: f64, sigma: f64| VelocityFix {
+        k,
+        vel_nav_m_s: Vec3::new(v, 0.0, 0.0),
+        sigma_m_s: sigma,
+    };
+    for bad in [
+        vec![fix(10, 0.0, 0.1), fix(5, 0.0, 0.1)],
+        vec![fix(s.len(), 0.0, 0.1)],
+        vec![fix(10, f64::NAN, 0.1)],
+        vec![fix(10, 0.0, 0.0)],
+        vec![fix(10, 0.0, f64::NAN)],
+    ] {
+        let e = smooth_log_with_velocity(&p, r, s, &bad, false).unwrap_err();
+        assert_eq!(e.name, "velocity fixes");
+    }
+    // The log does not move: 10 Hz fixes of zero velocity (0.05 m/s) agree with it.
+    let fixes: Vec<VelocityFix> = (0..s.len())
+        .step_by(20)
+        .map(|k| fix(k, 0.0, 0.05))
+        .collect();
+    let with = smooth_log_with_velocity(&p, r, s, &fixes, false).unwrap();
+    let err = |e: &SmoothedEstimate| {
+        let incl: Vec<f64> = e
+            .attitude
+            .iter()
+            .zip(&truth)
+            .map(|(q, t)| incl_head(q, t).0)
+            .collect();
+        rms(&incl)
+    };
+    assert!(
+        err(&with.estimate) < err(&plain.estimate) + 0.2f64.to_radians(),
+        "{} vs {}",
+        err(&with.estimate).to_degrees(),
+        err(&plain.estimate).to_degrees()
+    );
+}

@@ -153,7 +153,10 @@ pub struct AidingParams<T> {
     /// yaw (`yaw_min_info_m2_s4`).
     pub yaw_prior_m2_s4: T,
     /// Information (`|Σ Δa_nav × Δf_nav|` and `·`) the yaw estimate needs before GNSS is used
-    /// without a prior, (m/s²)² (> 0; 50).
+    /// without a prior, (m/s²)² (> 0; 10). The yaw's σ is about `σ_Δa·√n_w/√I` (`σ_Δa ≈
+    /// √2·σ_ā`, ≈ 0.2 m/s² for 0.1 m/s fixes over the 1 s window; `n_w ≈ 10` pairs share a
+    /// window's noise): 11° at 10 (m/s²)². A yaw error `ψ` leaves `2·sin(ψ/2)` of the
+    /// acceleration's tilt (0.19 at 11°), so aiding beats none long before the yaw is exact.
     pub yaw_min_info_m2_s4: T,
 }
 
@@ -173,7 +176,7 @@ impl<T: Real> Default for AidingParams<T> {
             yaw_span_s: T::lit(2.0),
             yaw_tau_s: T::lit(10.0),
             yaw_prior_m2_s4: T::lit(20.0),
-            yaw_min_info_m2_s4: T::lit(50.0),
+            yaw_min_info_m2_s4: T::lit(10.0),
         }
     }
 }
@@ -374,6 +377,10 @@ pub struct Aiding<T: Real> {
     /// Yaw estimate: `Σ (Δa × Δf)_z`, `Σ Δa·Δf` (horizontal, forgetting `yaw_tau_s`).
     yaw_cross: T,
     yaw_dot: T,
+    /// The estimate without a prior has once had `yaw_min_info_m2_s4`: from then on its angle
+    /// is used while the forgetting shrinks the sums in calm flight (the angle of decayed sums
+    /// is the same angle).
+    yaw_known: bool,
 }
 
 impl<T: Real> Aiding<T> {
@@ -409,6 +416,7 @@ impl<T: Real> Aiding<T> {
             was_stale: false,
             yaw_cross: T::zero(),
             yaw_dot: T::zero(),
+            yaw_known: false,
         })
     }
 
@@ -723,15 +731,21 @@ impl<T: Real> Aiding<T> {
     }
 
     /// The yaw of the filter's navigation frame from ENU that the stage uses, rad
-    /// (`nav_from_enu_yaw_rad` plus the estimate; `None` before a 6D estimate has the
+    /// (`nav_from_enu_yaw_rad` plus the estimate; `None` before a 6D estimate has had the
     /// information it needs).
     pub fn nav_from_enu_yaw_rad(&self) -> Option<T> {
         let prior = self.p.yaw_prior_m2_s4;
         let (c, d) = (self.yaw_cross, self.yaw_dot + prior);
-        if prior == T::zero() && !((c * c + d * d).sqrt() >= self.p.yaw_min_info_m2_s4) {
+        if prior == T::zero() && !self.yaw_known && !self.yaw_informed() {
             return None;
         }
         Some(self.p.nav_from_enu_yaw_rad + c.atan2(d))
+    }
+
+    /// `true` when the yaw sums (without the prior) hold `yaw_min_info_m2_s4`.
+    fn yaw_informed(&self) -> bool {
+        let (c, d) = (self.yaw_cross, self.yaw_dot);
+        (c * c + d * d).sqrt() >= self.p.yaw_min_info_m2_s4
     }
 
     /// Adds the reference `(t, f̄_S, ā_enu)` to the yaw estimate and returns the yaw to use.
@@ -774,6 +788,8 @@ impl<T: Real> Aiding<T> {
         self.past[self.past_head] = (t, *f_s, *a_enu);
         self.past_head = (self.past_head + 1) % FIXES;
         self.n_past = (self.n_past + 1).min(FIXES);
+        self.yaw_known |= self.yaw_informed();
+        #[cfg(feature = "std")]
         self.nav_from_enu_yaw_rad()
     }
 
@@ -855,19 +871,36 @@ impl<T: Real> Aiding<T> {
         t_s: T,
         sample: &ImuSample<T>,
     ) -> (Status, AidStatus) {
+        let (st, aid, _) = self.update_robust_with_force(robust, t_s, sample);
+        (st, aid)
+    }
+
+    /// [`Self::update_robust`], also returning the specific force the filter took (the
+    /// corrected one once an aiding input has come, else the sample's own; `None` without an
+    /// accelerometer sample or with an invalid `dt`): the offline smoother's input on a log
+    /// with GNSS.
+    pub fn update_robust_with_force(
+        &mut self,
+        robust: &mut Robust<T>,
+        t_s: T,
+        sample: &ImuSample<T>,
+    ) -> (Status, AidStatus, Option<Vec3<T>>) {
         if !self.has_inputs() {
             let st = robust.update(sample);
+            let mut aid = AidStatus::empty();
             if let (false, Some(a)) = (st.contains(Status::DT_INVALID), &sample.acc_m_s2) {
                 let w = sample.gyr_rad_s - robust.bias_rad_s();
-                self.correct(t_s, &w, a, sample.dt_s, &robust.attitude());
+                // Only flags can come out (a non-finite fix pushed before any valid one).
+                aid = self.correct(t_s, &w, a, sample.dt_s, &robust.attitude()).1;
             }
-            return (st, AidStatus::empty());
+            return (st, aid, sample.acc_m_s2);
         }
         let mut st = robust.update_gyr(&sample.gyr_rad_s, sample.dt_s);
         if st.contains(Status::DT_INVALID) {
-            return (st, AidStatus::empty());
+            return (st, AidStatus::empty(), None);
         }
         let mut aid = AidStatus::empty();
+        let mut force = None;
         if let Some(a) = &sample.acc_m_s2 {
             let w = sample.gyr_rad_s - robust.bias_rad_s();
             let q = robust.attitude();
@@ -877,11 +910,12 @@ impl<T: Real> Aiding<T> {
                 relevel(robust, &q, &f);
             }
             st |= robust.update_acc(&f, sample.dt_s);
+            force = Some(f);
         }
         if let (true, Some(m)) = (robust.params().common.use_mag, &sample.mag) {
             st |= robust.update_mag(m, sample.dt_s);
         }
-        (st, aid)
+        (st, aid, force)
     }
 }
 

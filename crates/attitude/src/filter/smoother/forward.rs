@@ -25,7 +25,7 @@ use super::kernels::{
 use super::model::{dt_ok, predict, propagates, step_ends, v3, vec_ok, Nominal, Step};
 use super::params::SmootherParams;
 use super::update::{scalar_update, unit_update, Update};
-use super::Online;
+use super::{Online, VelocityFix, GNSS_FRESH_S};
 use crate::filter::{ImuSample, Status};
 use crate::rotation::quat_from_rotvec;
 use crate::{Quat, Vec3};
@@ -79,6 +79,11 @@ struct StepInputs {
     /// That time summed over the step's usable fields: the interval each measurement stands
     /// for, s.
     mag_span: f64,
+    /// The step's last velocity fix: its innovation against the nominal velocity at the fix's
+    /// own sample (navigation frame), m/s, and its variance `R`, (m/s)².
+    vel_fix: Option<(Vec3<f64>, f64)>,
+    /// The time since the last velocity fix (kept across steps; infinite before the first), s.
+    since_fix_s: f64,
 }
 
 impl StepInputs {
@@ -91,6 +96,8 @@ impl StepInputs {
             mag_last: None,
             mag_gap: 0.0,
             mag_span: 0.0,
+            vel_fix: None,
+            since_fix_s: f64::INFINITY,
         }
     }
 
@@ -110,6 +117,7 @@ impl StepInputs {
             CARRIED_DT_S
         };
         self.dtm_sum += dtm;
+        self.since_fix_s += dtm;
         if vec_ok(&s.gyr_rad_s) {
             self.gyr_sum += s.gyr_rad_s;
             self.gyr_n += 1;
@@ -137,6 +145,7 @@ impl StepInputs {
         (self.dtm_sum, self.mag_span) = (0.0, 0.0);
         (self.gyr_sum, self.gyr_n, self.gyr_dt) = (Vec3::zeros(), 0, 0.0);
         self.mag_last = None;
+        self.vel_fix = None;
     }
 }
 
@@ -191,6 +200,7 @@ pub(super) fn run(
     samples: &[ImuSample<f64>],
     online: &Online,
     mag: MagModel,
+    vel: &[VelocityFix],
 ) -> Forward {
     let n = samples.len();
     let (status, has_mag) = (&online.status, online.has_mag);
@@ -209,6 +219,13 @@ pub(super) fn run(
     let mut ups: Vec<Update> = Vec::with_capacity(most);
     let mut ups_start: Vec<usize> = Vec::with_capacity(n_steps);
     let (mut x, mut sc, mut pm) = prior(p, online);
+    if !vel.is_empty() {
+        // With GNSS the log may begin in motion (an aircraft in flight): the initial velocity
+        // is unknown within the bound, and the first fix sets it.
+        for i in VEL..VEL + 3 {
+            pm[i][i] = p.vel_sigma_m_s * p.vel_sigma_m_s;
+        }
+    }
     let x0 = x;
     // A covariance step combines its samples' steps (`Step::then`); its measurements are applied
     // at its last sample.
@@ -216,6 +233,7 @@ pub(super) fn run(
     let mut end_at = next_end.next();
     let mut combined: Option<Step> = None;
     let mut inputs = StepInputs::new();
+    let mut fixes = vel.iter().peekable();
     for (k, s) in samples.iter().enumerate() {
         if propagates(samples, k, online.max_dt_s) {
             let st = predict(&x, s, k, online, p);
@@ -223,6 +241,12 @@ pub(super) fn run(
             Step::chain(&mut combined, &st);
         }
         inputs.add(s, status[k], &x, mag.delay_s, online.max_dt_s);
+        while let Some(f) = fixes.next_if(|f| f.k <= k) {
+            let tau = p.gnss_vel_tau_s;
+            let r = f.sigma_m_s * f.sigma_m_s * tau / inputs.since_fix_s.min(tau);
+            inputs.vel_fix = Some((f.vel_nav_m_s - x.v, r));
+            inputs.since_fix_s = 0.0;
+        }
         if end_at != Some(&k) {
             xf.push(x);
             continue;
@@ -277,8 +301,9 @@ pub(super) struct MagModel {
 }
 
 /// The measurements of one covariance step at its last sample (nominal state `x`, rest flag
-/// `rest`), with the noise of its duration: the velocity bound (at rest the zero-velocity
-/// update, not Huber-weighted), at rest the gyro's mean as the bias, the step's last usable
+/// `rest`), with the noise of its duration: the step's last velocity fix (GNSS), else the
+/// velocity bound (at rest the zero-velocity update, not Huber-weighted; neither while fixes
+/// are fresh, [`GNSS_FRESH_S`]), at rest the gyro's mean as the bias, the step's last usable
 /// field as a heading (referenced by `mag.declination_rad`). Updates `pm` (its upper triangle)
 /// and `sc`, records the updates in `ups`, returns the error estimate `δx` of the nine.
 #[allow(clippy::too_many_arguments)]
@@ -298,10 +323,25 @@ fn measure(
     } else {
         (p.vel_sigma_m_s, p.huber_k)
     };
-    let rv = sv * sv * p.vel_tau_s / inputs.dtm_sum;
-    for i in 0..3 {
-        let up = unit_update(&mut dx, pm, sc, VEL + i, -x.v[i], rv, huber);
-        ups.extend(up);
+    if let Some((innovation, r)) = inputs.vel_fix {
+        // The fix measures the velocity at its own sample (`R`: `gnss_vel_tau_s`); it is applied at the
+        // step's end (at most `cov_step_s` later) with its innovation against the nominal
+        // velocity at that sample, so the velocity's change in between is the strapdown's, not
+        // an error (the error state changes little over the step: first order).
+        for i in 0..3 {
+            let z = innovation[i];
+            let up = unit_update(&mut dx, pm, sc, VEL + i, z, r, huber);
+            ups.extend(up);
+        }
+    } else if inputs.since_fix_s > GNSS_FRESH_S {
+        // No fresh fix: the bound, or at rest the zero-velocity update (while fixes come, they
+        // measure the velocity: a steady straight flight the online filter flags as rest is
+        // not at rest).
+        let rv = sv * sv * p.vel_tau_s / inputs.dtm_sum;
+        for i in 0..3 {
+            let up = unit_update(&mut dx, pm, sc, VEL + i, -x.v[i], rv, huber);
+            ups.extend(up);
+        }
     }
     if rest && inputs.gyr_n > 0 {
         let rg = p.gyr_noise_rad_s_sqrt_hz.powi(2) / inputs.gyr_dt;

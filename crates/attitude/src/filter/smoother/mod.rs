@@ -101,6 +101,20 @@ pub struct SmoothedEstimate {
     pub vel_sigma_m_s: f64,
 }
 
+/// A velocity measurement of the smoother's velocity state (GNSS): valid at sample `k` (the
+/// first sample at or after the fix's time of validity: offline there is no latency to
+/// handle), in the smoother's navigation frame (the online filter's: ENU turned by the yaw
+/// between them, see [`crate::filter::aiding::Aiding::nav_from_enu_yaw_rad`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VelocityFix {
+    /// The sample the fix is valid at.
+    pub k: usize,
+    /// The velocity, navigation frame, m/s.
+    pub vel_nav_m_s: Vec3<f64>,
+    /// Its 1σ per axis, m/s (> 0).
+    pub sigma_m_s: f64,
+}
+
 /// What [`smooth_log`] returns.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SmoothedLog {
@@ -123,12 +137,42 @@ pub fn smooth_log(
     samples: &[ImuSample<f64>],
     measure_mag_delay: bool,
 ) -> Result<SmoothedLog, crate::ParamError> {
+    smooth_log_with_velocity(params, robust, samples, &[], measure_mag_delay)
+}
+
+/// [`smooth_log`] with velocity measurements (GNSS, [`VelocityFix`], in sample order): each
+/// measures the velocity state, `v_meas = v + n`, `R = σ²·τ/min(Δt, τ)` (`gnss_vel_tau_s`),
+/// Huber-weighted; while fixes come
+/// (within [`GNSS_FRESH_S`] of the last one) they replace the velocity bound, and the bound is
+/// not searched (`vel_sigma_max_m_s` holds between fixes that are further apart, an outage).
+/// The body's acceleration then comes from the measured velocity, so the inclination is
+/// observable through `v̇ = C·f − g` whatever the vehicle does (a loosely coupled GNSS/INS
+/// smoother for the attitude: Groves 2013, Sec. 14.2 and 16.2; Särkkä 2013, Ch. 8–9). Without
+/// fixes it is [`smooth_log`] (the same bits).
+pub fn smooth_log_with_velocity(
+    params: &SmootherParams,
+    robust: RobustParams<f64>,
+    samples: &[ImuSample<f64>],
+    vel: &[VelocityFix],
+    measure_mag_delay: bool,
+) -> Result<SmoothedLog, crate::ParamError> {
     // Invalid parameters are errors before the latency search, not after it.
     params.validate()?;
     robust.validate()?;
+    if vel.windows(2).any(|w| w[1].k < w[0].k)
+        || vel
+            .iter()
+            .any(|f| f.k >= samples.len() || !vec_ok(&f.vel_nav_m_s) || !(f.sigma_m_s > 0.0))
+    {
+        return Err(crate::ParamError::new(
+            "velocity fixes",
+            f64::NAN,
+            "in sample order, each at a sample of the log with a finite velocity and σ > 0",
+        ));
+    }
     let (robust, mag_delay_s) = with_log_mag_delay(robust, samples, measure_mag_delay);
     Ok(SmoothedLog {
-        estimate: smooth(params, robust, samples)?,
+        estimate: smooth_with_velocity(params, robust, samples, vel)?,
         mag_delay_s,
     })
 }
@@ -212,6 +256,20 @@ pub fn smooth(
     robust: RobustParams<f64>,
     samples: &[ImuSample<f64>],
 ) -> Result<SmoothedEstimate, crate::ParamError> {
+    smooth_with_velocity(params, robust, samples, &[])
+}
+
+/// The time after a velocity fix during which the smoother takes no velocity bound, s (1 s:
+/// ten missed fixes at 10 Hz; after it the bound `vel_sigma_max_m_s` of an outage).
+pub const GNSS_FRESH_S: f64 = 1.0;
+
+/// [`smooth`] with velocity measurements ([`smooth_log_with_velocity`]).
+fn smooth_with_velocity(
+    params: &SmootherParams,
+    robust: RobustParams<f64>,
+    samples: &[ImuSample<f64>],
+    vel: &[VelocityFix],
+) -> Result<SmoothedEstimate, crate::ParamError> {
     params.validate()?;
     let p = *params;
     let mag = forward::MagModel {
@@ -219,7 +277,17 @@ pub fn smooth(
         declination_rad: robust.common.declination_rad,
     };
     let online = online_pass(robust, samples)?;
-    let (p, fwd, s) = vel_sigma_from_log(&p, samples, &online, mag);
+    let (p, fwd, s) = if vel.is_empty() {
+        vel_sigma_from_log(&p, samples, &online, mag)
+    } else {
+        let pv = SmootherParams {
+            vel_sigma_m_s: p.vel_sigma_m_s.max(p.vel_sigma_max_m_s),
+            ..p
+        };
+        let fwd = forward::run(&pv, samples, &online, mag, vel);
+        let sm = backward::run(&pv, samples, &online, &fwd);
+        (pv, fwd, sm)
+    };
     // The constants κ = (k, d, g) (gyro scale-factor error per axis, accelerometer latency,
     // measured gravity): their smoothed value is the filter's at the end, `κ_N` (the nominal
     // state after the last sample, the prior for an empty log), with covariance `P_κκ,N`.
@@ -265,7 +333,7 @@ fn vel_sigma_from_log(
     mag: forward::MagModel,
 ) -> (SmootherParams, forward::Forward, backward::Smoothed) {
     let mut pv = *p;
-    let mut fwd = forward::run(&pv, samples, online, mag);
+    let mut fwd = forward::run(&pv, samples, online, mag, &[]);
     let mut sm = backward::run(&pv, samples, online, &fwd);
     if p.vel_sigma_max_m_s <= p.vel_sigma_m_s {
         return (pv, fwd, sm);
@@ -284,7 +352,7 @@ fn vel_sigma_from_log(
             break;
         }
         pv.vel_sigma_m_s = next;
-        fwd = forward::run(&pv, samples, online, mag);
+        fwd = forward::run(&pv, samples, online, mag, &[]);
         sm = backward::run(&pv, samples, online, &fwd);
     }
     (pv, fwd, sm)

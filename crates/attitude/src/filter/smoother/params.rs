@@ -53,6 +53,12 @@ pub struct SmootherParams {
     pub vel_rms_hand_max_m_s: f64,
     /// Correlation time of the velocity, s.
     pub vel_tau_s: f64,
+    /// Correlation time of a GNSS receiver's velocity error, s (> 0; 1 s): fixes closer than
+    /// this are not independent (the receiver's tracking loops and its own filter smooth them),
+    /// so a fix `Δt` after the one before stands for `R = σ²·τ/min(Δt, τ)`, the information of
+    /// one fix per `τ` whatever the rate (the same rule as the velocity bound's `vel_tau_s`
+    /// and the magnetometer's `mag_tau_s`). 10 Hz fixes of 0.1 m/s count as 0.32 m/s each.
+    pub gnss_vel_tau_s: f64,
     /// Velocity 1σ at detected rest (zero-velocity update), m/s, as an average over `vel_tau_s`.
     pub rest_vel_sigma_m_s: f64,
     /// Magnetometer heading noise, 1σ, rad, averaged over `mag_tau_s`.
@@ -128,6 +134,7 @@ impl SmootherParams {
         for (name, v) in [
             ("vel_sigma_m_s", self.vel_sigma_m_s),
             ("vel_tau_s", self.vel_tau_s),
+            ("gnss_vel_tau_s", self.gnss_vel_tau_s),
             ("rest_vel_sigma_m_s", self.rest_vel_sigma_m_s),
             ("mag_sigma_rad", self.mag_sigma_rad),
             ("mag_tau_s", self.mag_tau_s),
@@ -164,6 +171,7 @@ impl Default for SmootherParams {
             vel_sigma_rms_factor: 3.0,
             vel_rms_hand_max_m_s: 1.0,
             vel_tau_s: 1.0,
+            gnss_vel_tau_s: 1.0,
             rest_vel_sigma_m_s: 0.01,
             mag_sigma_rad: 6.0 * DEG,
             mag_tau_s: 5.0,
