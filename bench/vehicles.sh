@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Reproduces the tables of docs/vehicles.md: every filter of the project (robust online and
-# offline, mahony, madgwick; 9D and 6D) and the Python peers (official VQF online and offline,
+# offline, mahony, madgwick; 9D and 6D; online with the flight's GNSS/airspeed aiding, the
+# default, and with --no-aiding) and the Python peers (official VQF online and offline,
 # Fusion; bench/peers/setup.sh) on the simulated vehicle flights of `attitude simulate flight`,
 # scored against their exact truth by `attitude eval` (bench/vehicles_table.py: whole flight,
 # during the turns, 5–15 s after them).
@@ -29,6 +30,8 @@ for v in $FLIGHTS; do
   for filt in robust mahony madgwick; do
     "$A" run -f "$filt" "$f" --declination-deg "$decl" -o "$d/${filt}_9d.csv" 2>/dev/null
     "$A" run -f "$filt" "$f" --no-mag -o "$d/${filt}_6d.csv" 2>/dev/null
+    "$A" run -f "$filt" "$f" --no-aiding --declination-deg "$decl" -o "$d/${filt}_noaid_9d.csv" 2>/dev/null
+    "$A" run -f "$filt" "$f" --no-aiding --no-mag -o "$d/${filt}_noaid_6d.csv" 2>/dev/null
   done
   "$A" run "$f" --offline --declination-deg "$decl" -o "$d/robust_offline_9d.csv" 2>/dev/null
   "$A" run "$f" --offline --no-mag -o "$d/robust_offline_6d.csv" 2>/dev/null

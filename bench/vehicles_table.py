@@ -24,10 +24,13 @@ A = os.environ.get("ATTITUDE_BIN", "target/release/attitude")
 
 ESTIMATORS = [
     # file stem, label
-    ("robust", "`robust` online"),
+    ("robust", "`robust` online (GNSS/airspeed aiding, the default)"),
+    ("robust_noaid", "`robust` online `--no-aiding`"),
     ("robust_offline", "`robust --offline`"),
-    ("mahony", "`mahony`"),
-    ("madgwick", "`madgwick`"),
+    ("mahony", "`mahony` (aided)"),
+    ("mahony_noaid", "`mahony --no-aiding`"),
+    ("madgwick", "`madgwick` (aided)"),
+    ("madgwick_noaid", "`madgwick --no-aiding`"),
     ("vqf_online", "official VQF online"),
     ("vqf_offline", "official VQF offline"),
     ("fusion_online", "Fusion (imufusion)"),

@@ -196,6 +196,7 @@ def run_log(
     mag_topic: Optional[str] = None,
     imu_rotation: Optional[str] = None,
     mag_rotation: Optional[str] = None,
+    aiding: bool = True,
     **options: Any,
 ) -> Dict[str, Any]:
     """``attitude run LOG`` in one call, the CLI's own pipeline, for a CSV or a flight log
@@ -203,12 +204,16 @@ def run_log(
     its own time stamps (update_mag), Mahony and Madgwick with the next IMU row; offline=True
     is ``--offline`` (robust only), vel_sigma_m_s ``--offline-vel-sigma-m-s``, calibration
     ``--calibration``, imu_rotation/mag_rotation ``--imu-rotation``/``--mag-rotation`` (an
-    alignment name such as "-Y+X+Z" or "roll,pitch,yaw" in degrees, docs/mounting.md); options: read_log's column options and the filter class's keywords
-    (use_mag=False is --no-mag).
+    alignment name such as "-Y+X+Z" or "roll,pitch,yaw" in degrees, docs/mounting.md), aiding=False
+    ``--no-aiding`` (online, the log's GNSS velocity and airspeed aid the filter by default);
+    options: read_log's column options and the filter class's keywords (use_mag=False is
+    --no-mag).
 
     Returns one (N,) array per output column of the CLI, bit for bit: t, q_w, q_x, q_y, q_z,
     roll_deg, pitch_deg, yaw_deg, sigma_tilt_deg, sigma_heading_deg (float64) and status
-    (uint16 bits); also row (the reader's verdict per row), quat (N, 4), mag_status (uint16 per
+    (uint16 bits); also row (the reader's verdict per row), quat (N, 4), aid_status (uint16
+    per row: the GNSS/airspeed aiding's flags, 0 without them), aiding (the summary line of
+    the GNSS and airspeed samples, or None), mag_status (uint16 per
     separate magnetometer update; empty offline), mag_delay_s (offline: measured latency or
     None) and notes."""
 

@@ -15,7 +15,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
 
-/// run_log(path, filter="robust", *, offline=False, nav="enu", calibration=None, vel_sigma_m_s=None, instance=None, imu_topic=None, mag_topic=None, imu_rotation=None, mag_rotation=None, **options)
+/// run_log(path, filter="robust", *, offline=False, nav="enu", calibration=None, vel_sigma_m_s=None, instance=None, imu_topic=None, mag_topic=None, imu_rotation=None, mag_rotation=None, aiding=True, **options)
 /// --
 ///
 /// `attitude run LOG` in one call, the CLI's own pipeline (`attitude_io::pipeline`), so every
@@ -34,7 +34,8 @@ use std::path::PathBuf;
 /// mag_topic: the flight-log stream selection (`--instance`, `--imu-topic`, `--mag-topic`).
 /// imu_rotation, mag_rotation: the sensors' mounting in the body (`--imu-rotation`,
 /// `--mag-rotation`: "+Y-X+Z" or "roll,pitch,yaw" in degrees; docs/mounting.md), applied after
-/// the calibration.
+/// the calibration. aiding: online, the log's GNSS velocity and airspeed aid the filter (the
+/// default; `False` is `--no-aiding`; docs/vehicles.md, "GNSS and airspeed aiding").
 /// options: `read_log`'s column options (col_t, col_gyr, …, gyr_unit, acc_unit, mag_unit,
 /// time_unit, rate_hz, no_header, strict: the CLI's input options) and the keywords of
 /// `attitude.Robust` / `Mahony` / `Madgwick` (the CLI's tuning: `use_mag=False` is `--no-mag`,
@@ -47,13 +48,16 @@ use std::path::PathBuf;
 /// and `status` (uint16 bits; `attitude.Status.text` gives the CLI's text, a row the reader
 /// rejected has `dt_invalid`), plus `row` (N,) the reader's verdict ("ok", "dt_invalid",
 /// "row_invalid": the CLI writes the last two as the status text), `quat` (N, 4) w, x, y, z,
+/// `aid_status` (uint16 per row: the aiding stage's flags, `attitude::filter::aiding::AidStatus`,
+/// 0 without GNSS and airspeed; the CLI appends their names to the status text), `aiding` (the
+/// CLI's summary line of the GNSS and airspeed samples and what became of them, or None),
 /// `mag_status` (uint16, one per separate magnetometer sample online; empty offline and for a
 /// CSV), `mag_delay_s` (offline: the latency measured, or None) and `notes` (what the reader
 /// reported: a flight log's skipped samples, a CSV's row problems).
 /// Errors: FileNotFoundError; ValueError for an unreadable log or a parameter out of range.
 /// The GIL is released while it runs.
 #[pyfunction]
-#[pyo3(signature = (path, filter = "robust", *, offline = false, nav = "enu", calibration = None, vel_sigma_m_s = None, instance = None, imu_topic = None, mag_topic = None, imu_rotation = None, mag_rotation = None, **options))]
+#[pyo3(signature = (path, filter = "robust", *, offline = false, nav = "enu", calibration = None, vel_sigma_m_s = None, instance = None, imu_topic = None, mag_topic = None, imu_rotation = None, mag_rotation = None, aiding = true, **options))]
 #[allow(clippy::too_many_arguments)]
 fn run_log<'py>(
     py: Python<'py>,
@@ -68,6 +72,7 @@ fn run_log<'py>(
     mag_topic: Option<String>,
     imu_rotation: Option<String>,
     mag_rotation: Option<String>,
+    aiding: bool,
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     if !path.exists() {
@@ -105,7 +110,10 @@ fn run_log<'py>(
         mag_topic,
         ..attitude_io::log::LogOptions::default()
     };
-    let spec = run_spec(py, filter, offline, vel_sigma_m_s, &params)?;
+    let mut spec = run_spec(py, filter, offline, vel_sigma_m_s, &params)?;
+    if !aiding {
+        spec.aiding = None;
+    }
     let edge = InputEdge {
         calibration: match &calibration {
             Some(p) => {
@@ -138,6 +146,7 @@ fn run_log<'py>(
     let columns = &RUN_HEADER[..RUN_HEADER.len() - 1];
     let mut cols: Vec<Vec<f64>> = (0..columns.len()).map(|_| Vec::with_capacity(n)).collect();
     let mut status = Vec::with_capacity(n);
+    let mut aid_status = Vec::with_capacity(n);
     let mut verdict = Vec::with_capacity(n);
     let mut quat = Vec::with_capacity(4 * n);
     for r in &rows {
@@ -147,6 +156,7 @@ fn run_log<'py>(
         }
         quat.extend_from_slice(&values[1..5]);
         status.push(r.outcome.status().0);
+        aid_status.push(r.aid.0);
         verdict.push(match r.outcome {
             RowOutcome::Filter(_) => "ok",
             RowOutcome::Rejected(row) => row.as_str().unwrap_or("ok"),
@@ -157,6 +167,8 @@ fn run_log<'py>(
         d.set_item(*name, Array1::from_vec(c).into_pyarray(py))?;
     }
     d.set_item("status", Array1::from_vec(status).into_pyarray(py))?;
+    d.set_item("aid_status", Array1::from_vec(aid_status).into_pyarray(py))?;
+    d.set_item("aiding", report.aiding.describe())?;
     d.set_item("row", verdict)?;
     d.set_item("quat", crate::arrays::out_rows(py, quat, 4, false))?;
     let mag_status: Vec<u16> = report.mag_status.iter().map(|s| s.0).collect();

@@ -223,3 +223,34 @@ def test_run_log_calibration_and_bad_rows_equal_cli(broad, cli, tmp_path):
     # The calibration changes the estimate (the test can fail).
     plain = attitude.run_log(bad, col_t="time_ms", time_unit="ms", offline=True)
     assert not np.array_equal(plain["q_w"], ours["q_w"])
+
+
+AID_NAMES = {
+    "gnss", "gnss_update", "airspeed", "gnss_stale", "gnss_rejected", "gnss_reset",
+    "gnss_delay_suspect", "gnss_invalid", "gnss_history_short", "gnss_resumed",
+}
+
+
+@pytest.mark.parametrize("aiding,cli_args", [(True, []), (False, ["--no-aiding"])])
+def test_run_log_with_gnss_equals_cli(cli, tmp_path, aiding, cli_args):
+    """A simulated coordinated turn with GNSS velocity and airspeed: `run_log` aids the filter
+    as `attitude run` does (bit for bit), `aid_status` has the flags the CLI appends to the
+    status text, and `aiding=False` is `--no-aiding`."""
+    log = tmp_path / "turn.csv"
+    run_cli(cli, "simulate", "flight", "--vehicle", "fixed-wing-turn", "--duration-s", "45", "-o", log)
+    est = tmp_path / "est.csv"
+    run_cli(cli, "run", log, "-o", est, *cli_args)
+    c = read_cli_csv(est)
+    ours = attitude.run_log(log, aiding=aiding)
+    for col in RUN_COLUMNS:
+        assert np.array_equal(ours[col], c[col], equal_nan=True), col
+    filter_text = ["|".join(n for n in t.split("|") if n not in AID_NAMES) or "none" for t in c["status"]]
+    assert [attitude.Status.text(s) for s in ours["status"]] == filter_text
+    aided = np.array(["gnss" in t.split("|") for t in c["status"]])
+    assert np.array_equal(aided, (ours["aid_status"] & 1) == 1)
+    if aiding:
+        assert aided.mean() > 0.9
+        assert "matched at their time of validity" in ours["aiding"]
+    else:
+        assert not aided.any()
+        assert "--no-aiding" in ours["aiding"]

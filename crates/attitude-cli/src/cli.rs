@@ -204,6 +204,12 @@ pub struct RunArgs {
     /// velocity bound").
     #[arg(long, value_name = "M_S", requires = "offline")]
     pub offline_vel_sigma_m_s: Option<f64>,
+    /// Do not use the log's GNSS velocity and airspeed. By default (online) they aid the
+    /// filter: the body's acceleration they give is removed from the specific force before the
+    /// inclination correction, each GNSS fix at its time of validity (docs/vehicles.md,
+    /// "GNSS and airspeed aiding"). A log without them runs the same either way.
+    #[arg(long)]
+    pub no_aiding: bool,
     /// Input IMU log (`.csv`, `.csv.gz`, or a flight log: ULog, DataFlash, ROS 2 bag), or a
     /// folder of logs (processed in parallel; flight logs found by content, output
     /// `<name>.csv`, e.g. `flight.ulg` → `flight.ulg.csv`); or a live input of CSV lines: `-`
@@ -278,6 +284,17 @@ filter, robust, does; mahony and madgwick where they differ):
   row_invalid            the row has another number of cells than the header: no value used,
                          attitude held (a row-level status of the CLI, printed alone)
   init                   this row initialized the attitude
+With GNSS velocity or airspeed in the input (online, unless --no-aiding), the row also lists
+what the aiding did:
+  gnss                   the specific force was corrected with a GNSS reference
+  gnss_update            a GNSS fix was matched at its time of validity on this row
+  airspeed               the centripetal term from airspeed was removed (no fresh GNSS)
+  gnss_stale             the GNSS reference is too old (an outage): not used
+  gnss_rejected          a fix failed the jump gate; gnss_reset: the GNSS history restarted
+  gnss_delay_suspect     the fixes do not fit the GNSS delay (--gnss-delay-s)
+  gnss_invalid           a fix was non-finite or out of order; gnss_history_short: its window
+                         was older than the kept IMU history
+  gnss_resumed           first GNSS-corrected row after an outage (the tilt may be re-levelled)
 A cell that is not a number is a missing value of its sensor (counted). A summary on stderr counts
 each kind of row problem with its first line numbers; --strict makes the first one an error with
 file:line:column. The output is written atomically: a failed run leaves no file at -o.

@@ -6,6 +6,7 @@
 
 use crate::cli::DemoArgs;
 use crate::cmd::simulate::write_flight_csv;
+use crate::io::log::GnssRow;
 use crate::io::pipeline::{self, Event, ImuEvent, Input, InputEdge, OfflineSpec, RunSpec};
 use crate::plot::{plot_attitude, Track};
 use crate::registry::{self, FilterName, Tuning};
@@ -100,15 +101,14 @@ fn gyro_only(
 /// simulated gyro bias (rad/s), removed for the method comparison.
 pub fn evaluate(samples: &[FlightSample], cfg_bias: [f64; 3]) -> Result<Vec<DemoRow>> {
     let mut rows = vec![];
-    // The flight as `attitude run` runs a log: its samples as the pipeline's events (the 6D
-    // runs drop the magnetometer at the input edge, as `--no-mag` does), the runner of
-    // `--filter NAME`, and for the offline rows the whole-log smoother of `run --offline`
-    // (docs/offline.md; the magnetometer latency measured from the log).
-    let events: Vec<Event> = samples
-        .iter()
-        .zip(imu_samples(samples, true))
-        .map(|(s, sample)| Event::Imu(ImuEvent { t_s: s.t_s, sample }))
-        .collect();
+    // The flight as `attitude run` runs its `--log`: its samples as the pipeline's events (the
+    // 6D runs drop the magnetometer at the input edge, as `--no-mag` does), each GNSS velocity
+    // after the first IMU row at or after its arrival, carrying its time of validity (as the
+    // CSV reader emits it), the runner of `--filter NAME` (online, the GNSS velocity aids every
+    // filter; the `no GNSS` rows are `--no-aiding`), and for the offline rows the whole-log
+    // smoother of `run --offline` (docs/offline.md; the magnetometer latency measured from the
+    // log).
+    let events = flight_events(samples);
     let run = |spec: RunSpec| -> Result<Vec<Quat<f64>>> {
         let mut input = Input::from_events(events.clone());
         let (est, _) = pipeline::estimate(&mut input, &InputEdge::default(), &spec)?;
@@ -124,6 +124,14 @@ pub fn evaluate(samples: &[FlightSample], cfg_bias: [f64; 3]) -> Result<Vec<Demo
             let q = run(RunSpec::online(registry::spec(name, &tuning(nine_d))?))?;
             let label = format!("{} {}", name.as_str(), six_nine(nine_d));
             rows.push(row(label, samples, q, !nine_d));
+        }
+        if name == FilterName::Robust {
+            for nine_d in [true, false] {
+                let mut spec = RunSpec::online(registry::spec(name, &tuning(nine_d))?);
+                spec.aiding = None;
+                let label = format!("robust {} no GNSS", six_nine(nine_d));
+                rows.push(row(label, samples, run(spec)?, !nine_d));
+            }
         }
     }
     for nine_d in [true, false] {
@@ -154,6 +162,29 @@ pub fn evaluate(samples: &[FlightSample], cfg_bias: [f64; 3]) -> Result<Vec<Demo
         rows.push(gyro_only(samples, method, Some(bias), &label)?);
     }
     Ok(rows)
+}
+
+/// The flight's samples as the pipeline's events: each IMU row, then every GNSS velocity that
+/// has arrived by its time (valid at its own row's time, arriving `delay` later).
+fn flight_events(samples: &[FlightSample]) -> Vec<Event> {
+    let mut events = Vec::with_capacity(samples.len() + samples.len() / 10);
+    let mut waiting = std::collections::VecDeque::new();
+    for (s, sample) in samples.iter().zip(imu_samples(samples, true)) {
+        events.push(Event::Imu(ImuEvent { t_s: s.t_s, sample }));
+        waiting.extend(s.gnss);
+        while waiting.front().is_some_and(|g| g.t_arrival_s <= s.t_s) {
+            if let Some(g) = waiting.pop_front() {
+                events.push(Event::Gnss(GnssRow {
+                    t_s: g.t_valid_s,
+                    t_arrival_s: g.t_arrival_s,
+                    vel_enu_m_s: Some(g.vel_enu_m_s),
+                    vel_sigma_m_s: Some(g.vel_sigma_m_s),
+                    pos: None,
+                }));
+            }
+        }
+    }
+    events
 }
 
 /// The table as aligned text.

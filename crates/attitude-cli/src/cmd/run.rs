@@ -124,8 +124,14 @@ fn run_live(
 /// and with `--offline` the smoother's settings.
 pub fn run_spec(a: &RunArgs) -> Result<RunSpec> {
     let filter = registry::spec::<f64>(a.filter, &a.tuning)?;
+    let aiding = |mut spec: RunSpec| {
+        if a.no_aiding {
+            spec.aiding = None;
+        }
+        spec
+    };
     if !a.offline {
-        return Ok(RunSpec::online(filter));
+        return Ok(aiding(RunSpec::online(filter)));
     }
     let offline = OfflineSpec {
         smoother: smoother_params(a)?,
@@ -133,7 +139,9 @@ pub fn run_spec(a: &RunArgs) -> Result<RunSpec> {
         // (no ground truth needed) unless --mag-delay-s gives it.
         measure_mag_delay: a.tuning.mag_delay_s.is_none(),
     };
-    RunSpec::offline(filter, offline).map_err(|e| anyhow::anyhow!("--offline is {e}"))
+    RunSpec::offline(filter, offline)
+        .map(aiding)
+        .map_err(|e| anyhow::anyhow!("--offline is {e}"))
 }
 
 /// The input edge of `a`: the calibration of `--calibration`, read once, and the mountings of

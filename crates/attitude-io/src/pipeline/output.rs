@@ -4,6 +4,7 @@
 use super::Event;
 use crate::{CsvWriter, RowStatus};
 use anyhow::Result;
+use attitude::filter::aiding::AidStatus;
 use attitude::filter::Status;
 use attitude::rotation::frames::{convert_nav, NavFrame};
 use attitude::Quat;
@@ -76,6 +77,8 @@ pub struct EstimateRow {
     pub sigma_rad: Option<(f64, f64)>,
     /// What became of the row.
     pub outcome: RowOutcome,
+    /// What the aiding stage did on the row (GNSS, airspeed; empty without them).
+    pub aid: AidStatus,
 }
 
 impl EstimateRow {
@@ -84,6 +87,21 @@ impl EstimateRow {
     pub fn values(&self, nav: NavFrame) -> [f64; 10] {
         let q = convert_nav(&self.q_nav_body, NavFrame::Enu, nav);
         run_row(self.t_s, &q, self.sigma_rad)
+    }
+
+    /// The status column's text: [`RowOutcome::text`], then the aiding flags ([`AidStatus`]'s
+    /// names, `gnss`, `gnss_update`, `airspeed`, …) joined by `|` when there are any. Without
+    /// aiding it is exactly [`RowOutcome::text`].
+    pub fn status_text(&self) -> String {
+        let base = self.outcome.text();
+        match (
+            self.aid == AidStatus::empty(),
+            self.outcome.status() == Status::empty(),
+        ) {
+            (true, _) => base,
+            (false, true) => self.aid.to_string(),
+            (false, false) => format!("{base}|{}", self.aid),
+        }
     }
 }
 
@@ -148,7 +166,7 @@ impl CsvSink {
 impl Sink for CsvSink {
     fn row(&mut self, r: &EstimateRow) -> Result<()> {
         self.w
-            .write_row_text(&r.values(self.nav), &r.outcome.text())?;
+            .write_row_text(&r.values(self.nav), &r.status_text())?;
         if self.flush_each_row {
             self.w.flush()?;
         }

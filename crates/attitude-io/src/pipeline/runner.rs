@@ -14,11 +14,19 @@
 //!   samples (a separate magnetometer sample on the next IMU row, as per row), a rejected row
 //!   holding the attitude of the row before it; the rows are written after the smoother.
 //!
-//! - **GNSS and airspeed** ([`Event::Gnss`], [`Event::Airspeed`]): every sample counted in
-//!   [`RunReport::aiding`]. No online filter of the project takes them yet (issue 26: the
-//!   robust filter's aiding), so online they are counted as not used; the offline runner
-//!   collects them (with the index of the IMU sample at or after their time of validity) for
-//!   the smoother, which does not use them yet either.
+//! - **GNSS and airspeed** ([`Event::Gnss`], [`Event::Airspeed`]): online, with
+//!   [`RunSpec::aiding`] set (the default), each GNSS velocity and airspeed sample goes to the
+//!   aiding stage ([`attitude::filter::aiding`], docs/vehicles.md) at its arrival, with its time
+//!   of validity; the stage removes the body's known acceleration from every later row's
+//!   specific force before the filter's inclination correction (the robust filter through
+//!   [`Aiding::update_robust`], between its gyro and accelerometer steps; Mahony and Madgwick
+//!   with the corrected specific force as their accelerometer sample). The stage's flags
+//!   ([`AidStatus`]) ride on each row ([`EstimateRow::aid`]). Every sample is counted in
+//!   [`RunReport::aiding`]: how many there were, with a velocity, matched as a reference,
+//!   rejected. Offline, the runner collects them (with the index of the first IMU sample after
+//!   their arrival) and, before the smoother, runs the aided online pass over the log: the
+//!   smoother takes the corrected specific force (`Offline::aid`); GNSS velocity is not (yet)
+//!   a measurement of the smoother's velocity state.
 //!
 //! Online, every output row goes to the [`Sink`] as soon as its input row has been processed:
 //! nothing is buffered beyond one held magnetometer sample. A new event kind is one arm in
@@ -29,10 +37,11 @@ use super::input::{AirspeedRow, Event, GnssRow, ImuEvent, MagEvent, RejectedRow}
 use super::output::{EstimateRow, RowOutcome, Sink};
 use crate::{ProblemCounts, ProblemKind};
 use anyhow::{anyhow, bail, Result};
+use attitude::filter::aiding::{AidStatus, Aiding, AidingParams};
 use attitude::filter::madgwick::{Madgwick, MadgwickParams};
 use attitude::filter::mahony::{Mahony, MahonyParams};
 use attitude::filter::robust::{Robust, RobustParams};
-use attitude::filter::smoother::SmootherParams;
+use attitude::filter::smoother::{SmootherParams, VelocityFix};
 use attitude::filter::{ImuSample, OrientationFilter, Status};
 use attitude::{ParamError, Quat, Real, Vec3};
 
@@ -157,13 +166,25 @@ pub struct OfflineSpec {
     pub measure_mag_delay: bool,
 }
 
-/// What to run over an input: the filter, and for the offline smoother its settings.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// What to run over an input: the filter, for the offline smoother its settings, and the
+/// aiding of the specific force by GNSS velocity and airspeed.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RunSpec {
     /// The filter (offline: the robust filter of the smoother's online pass).
     pub filter: FilterSpec,
     /// `Some`: the whole-log smoother instead of the online filter.
     pub offline: Option<OfflineSpec>,
+    /// `Some` (the default): online, the GNSS velocity and airspeed samples of the input aid
+    /// the filter ([`attitude::filter::aiding`]); an input without them runs exactly as with
+    /// `None` (the same bits). `None`: they are counted and not used (`--no-aiding`).
+    pub aiding: Option<AidingParams<f64>>,
+}
+
+impl Default for RunSpec {
+    /// The default filter online, with aiding.
+    fn default() -> Self {
+        Self::online(FilterSpec::default())
+    }
 }
 
 /// Offline estimation asked of a filter that has none.
@@ -186,6 +207,7 @@ impl RunSpec {
         Self {
             filter,
             offline: None,
+            aiding: Some(AidingParams::default()),
         }
     }
 
@@ -196,6 +218,7 @@ impl RunSpec {
             FilterSpec::Robust(_) => Ok(Self {
                 filter,
                 offline: Some(offline),
+                aiding: Some(AidingParams::default()),
             }),
             other => Err(NoOffline(other.name())),
         }
@@ -204,6 +227,9 @@ impl RunSpec {
     /// Checks every parameter (the filter's and the smoother's), before any input is read.
     pub fn validate(&self) -> Result<(), ParamError> {
         self.filter.validate()?;
+        if let Some(a) = &self.aiding {
+            a.validate()?;
+        }
         match &self.offline {
             Some(o) => o.smoother.validate(),
             None => Ok(()),
@@ -291,44 +317,75 @@ pub struct RunReport {
     pub aiding: AidingSummary,
 }
 
-/// Counts of the aiding samples of one run (every one accounted for).
+/// Counts of the aiding samples of one run (every one accounted for) and of the rows they
+/// aided.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct AidingSummary {
     /// GNSS samples that reached the runner.
     pub gnss: u64,
-    /// Of them, with a velocity.
+    /// Of them, with a velocity (the others are positions only: not used for aiding).
     pub gnss_vel: u64,
-    /// Of them, used by the filter.
+    /// Fixes matched at their time of validity as a new reference ([`AidStatus::GNSS_UPDATE`]).
     pub gnss_used: u64,
+    /// Fixes refused by the jump gate ([`AidStatus::GNSS_REJECTED`]).
+    pub gnss_rejected: u64,
+    /// Fixes refused as non-finite or out of order, or whose window the IMU history did not
+    /// cover ([`AidStatus::GNSS_INVALID`], [`AidStatus::GNSS_HISTORY_SHORT`]).
+    pub gnss_invalid: u64,
     /// Airspeed samples that reached the runner.
     pub airspeed: u64,
-    /// Of them, used by the filter.
-    pub airspeed_used: u64,
+    /// Rows whose specific force was corrected with a GNSS reference.
+    pub rows_gnss: u64,
+    /// Rows corrected with airspeed (no fresh GNSS).
+    pub rows_airspeed: u64,
+    /// Rows with a stale GNSS reference (an outage: [`AidStatus::GNSS_STALE`]).
+    pub rows_stale: u64,
+    /// Rows flagged [`AidStatus::GNSS_DELAY_SUSPECT`].
+    pub rows_delay_suspect: u64,
+    /// Why the samples were not used, when they were not (`--no-aiding`, offline).
+    pub unused: Option<&'static str>,
 }
 
 impl AidingSummary {
-    /// `GNSS N samples (N with velocity), N used; airspeed N samples, N used`, with why none
-    /// is used; `None` without any aiding sample.
+    /// `GNSS N samples (N with velocity): N matched, N rejected, N invalid; airspeed N
+    /// samples; rows aided: N by GNSS, N by airspeed, N stale`, or why none is used; `None`
+    /// without any aiding sample.
     pub fn describe(&self) -> Option<String> {
         if self.gnss == 0 && self.airspeed == 0 {
             return None;
         }
         let mut parts = vec![];
         if self.gnss > 0 {
-            parts.push(format!(
-                "GNSS {} samples ({} with velocity), {} used",
-                self.gnss, self.gnss_vel, self.gnss_used
-            ));
+            let mut g = format!(
+                "GNSS {} samples ({} with velocity)",
+                self.gnss, self.gnss_vel
+            );
+            if self.unused.is_none() {
+                g += &format!(
+                    ": {} matched at their time of validity, {} rejected (jump), {} invalid",
+                    self.gnss_used, self.gnss_rejected, self.gnss_invalid
+                );
+            }
+            parts.push(g);
         }
         if self.airspeed > 0 {
-            parts.push(format!(
-                "airspeed {} samples, {} used",
-                self.airspeed, self.airspeed_used
-            ));
+            parts.push(format!("airspeed {} samples", self.airspeed));
         }
         let mut s = parts.join("; ");
-        if self.gnss_used + self.airspeed_used == 0 {
-            s += " (no filter of the project takes GNSS or airspeed yet)";
+        match self.unused {
+            Some(why) => s += &format!(" (not used: {why})"),
+            None => {
+                s += &format!(
+                    "; rows aided: {} by GNSS, {} by airspeed; {} with a stale GNSS reference",
+                    self.rows_gnss, self.rows_airspeed, self.rows_stale
+                );
+                if self.rows_delay_suspect > 0 {
+                    s += &format!(
+                        ", {} flagged gnss_delay_suspect (check --gnss-delay-s)",
+                        self.rows_delay_suspect
+                    );
+                }
+            }
         }
         Some(s)
     }
@@ -342,6 +399,18 @@ impl AidingSummary {
             Event::Airspeed(_) => self.airspeed += 1,
             _ => {}
         }
+    }
+
+    /// Counts one row's aiding flags.
+    fn count_row(&mut self, aid: AidStatus) {
+        let n = |f: AidStatus| u64::from(aid.contains(f));
+        self.gnss_used += n(AidStatus::GNSS_UPDATE);
+        self.gnss_rejected += n(AidStatus::GNSS_REJECTED);
+        self.gnss_invalid += n(AidStatus::GNSS_INVALID) + n(AidStatus::GNSS_HISTORY_SHORT);
+        self.rows_gnss += n(AidStatus::GNSS_USED);
+        self.rows_airspeed += n(AidStatus::AIRSPEED_USED);
+        self.rows_stale += n(AidStatus::GNSS_STALE);
+        self.rows_delay_suspect += n(AidStatus::GNSS_DELAY_SUSPECT);
     }
 }
 
@@ -377,6 +446,8 @@ enum OnlineFilter {
 
 struct Online {
     filter: OnlineFilter,
+    /// The aiding stage ([`RunSpec::aiding`]).
+    aiding: Option<Box<Aiding<f64>>>,
     /// Per row: the separate magnetometer sample for the next row.
     stash: Option<Vec3<f64>>,
     /// Robust: the status of the separate magnetometer updates since the previous row.
@@ -401,12 +472,12 @@ struct Offline {
     stash: Option<Vec3<f64>>,
     /// Separate magnetometer samples given with an IMU row.
     mag_on_rows: u64,
-    /// The GNSS samples, for the smoother: each with the index of the first IMU sample at or
-    /// after its time of validity (not used by the smoother yet).
-    #[allow(dead_code)] // the smoother's input once it takes GNSS (issue 26)
+    /// The aiding stage's parameters ([`RunSpec::aiding`]).
+    aiding: Option<AidingParams<f64>>,
+    /// The GNSS samples, each with the index of the first IMU sample after its arrival (the
+    /// first it can aid online).
     gnss: Vec<(usize, GnssRow)>,
     /// The airspeed samples, likewise.
-    #[allow(dead_code)]
     airspeed: Vec<(usize, AirspeedRow)>,
 }
 
@@ -415,6 +486,14 @@ impl Runner {
     /// that refuses them is an error here too).
     pub fn new(spec: &RunSpec) -> Result<Self> {
         let invalid = |e: ParamError| anyhow!("{}: {e}", spec.filter.name().as_str());
+        // Without the magnetometer the filter's heading is arbitrary: the aiding's yaw has no
+        // prior at it and comes from the turns and accelerations alone (`yaw_prior_m2_s4`).
+        let aiding = spec.aiding.map(|mut a| {
+            if !spec.filter.use_mag() {
+                a.yaw_prior_m2_s4 = 0.0;
+            }
+            a
+        });
         let mode = match (spec.offline, spec.filter) {
             (Some(o), FilterSpec::Robust(p)) => Mode::Offline(Box::new(Offline {
                 spec: o,
@@ -423,21 +502,26 @@ impl Runner {
                 rows: vec![],
                 stash: None,
                 mag_on_rows: 0,
+                aiding,
                 gnss: vec![],
                 airspeed: vec![],
             })),
             (Some(_), other) => bail!("offline estimation is {}", NoOffline(other.name())),
-            (None, FilterSpec::Robust(p)) => Mode::Online(Online::new(OnlineFilter::Robust(
-                Box::new(Robust::new(p).map_err(invalid)?),
-            ))),
-            (None, other) => Mode::Online(Online::new(OnlineFilter::PerRow(
-                other.build().map_err(invalid)?,
-            ))),
+            (None, FilterSpec::Robust(p)) => Mode::Online(Online::new(
+                OnlineFilter::Robust(Box::new(Robust::new(p).map_err(invalid)?)),
+                aiding,
+            )?),
+            (None, other) => Mode::Online(Online::new(
+                OnlineFilter::PerRow(other.build().map_err(invalid)?),
+                aiding,
+            )?),
         };
-        Ok(Self {
-            mode,
-            report: RunReport::default(),
-        })
+        let mut report = RunReport::default();
+        report.aiding.unused = match (&mode, spec.aiding) {
+            (_, None) => Some("--no-aiding"),
+            (_, Some(_)) => None,
+        };
+        Ok(Self { mode, report })
     }
 
     /// Takes one event; online, the row it completes goes to `sink` now.
@@ -450,8 +534,14 @@ impl Runner {
                     o.mag(m, &mut self.report.mag_status);
                     None
                 }
-                // No online filter takes them yet (counted in `aiding`).
-                Event::Gnss(_) | Event::Airspeed(_) => None,
+                Event::Gnss(g) => {
+                    o.gnss(&g);
+                    None
+                }
+                Event::Airspeed(a) => {
+                    o.airspeed(&a);
+                    None
+                }
                 Event::Rejected(r) => Some(o.rejected(r)),
             },
             Mode::Offline(o) => {
@@ -461,6 +551,7 @@ impl Runner {
         };
         if let Some(row) = row {
             count(&mut self.report.rows, &row);
+            self.report.aiding.count_row(row.aid);
             sink.row(&row)?;
         }
         Ok(())
@@ -503,13 +594,35 @@ fn count(s: &mut RunSummary, row: &EstimateRow) {
 }
 
 impl Online {
-    fn new(filter: OnlineFilter) -> Self {
-        Self {
+    fn new(filter: OnlineFilter, aiding: Option<AidingParams<f64>>) -> Result<Self> {
+        let aiding = match aiding {
+            Some(p) => Some(Box::new(
+                Aiding::new(p).map_err(|e| anyhow!("aiding: {e}"))?,
+            )),
+            None => None,
+        };
+        Ok(Self {
             filter,
+            aiding,
             stash: None,
             pending: Status::empty(),
             acc_seen: false,
             held: None,
+        })
+    }
+
+    /// A GNSS sample: its velocity to the aiding stage, at its time of validity (a position
+    /// alone is not used).
+    fn gnss(&mut self, g: &GnssRow) {
+        if let (Some(a), Some(v)) = (&mut self.aiding, &g.vel_enu_m_s) {
+            a.push_gnss(g.t_s, v, g.vel_sigma_m_s.unwrap_or(f64::NAN));
+        }
+    }
+
+    /// An airspeed sample, to the aiding stage.
+    fn airspeed(&mut self, s: &AirspeedRow) {
+        if let Some(a) = &mut self.aiding {
+            a.push_airspeed(s.t_s, s.airspeed_m_s);
         }
     }
 
@@ -520,27 +633,48 @@ impl Online {
         }
     }
 
-    fn row(&self, t_s: f64, outcome: RowOutcome) -> EstimateRow {
+    fn row(&self, t_s: f64, outcome: RowOutcome, aid: AidStatus) -> EstimateRow {
         let f = self.dyn_filter();
         EstimateRow {
             t_s,
             q_nav_body: f.attitude(),
             sigma_rad: f.sigma_tilt_heading_rad(),
             outcome,
+            aid,
         }
     }
 
     fn imu(&mut self, e: ImuEvent, mag_status: &mut Vec<Status>) -> EstimateRow {
         let mut sample = e.sample;
+        let mut aid = AidStatus::empty();
         let st = match &mut self.filter {
             OnlineFilter::PerRow(f) => {
                 if let Some(m) = self.stash.take() {
                     sample.mag = sample.mag.or(Some(m));
                 }
+                // The stage records every row's specific force (its history must cover a
+                // fix's window when one arrives); the corrected force replaces the
+                // accelerometer sample once a GNSS or airspeed sample has come. The attitude
+                // is the filter's last estimate (one row old: ω·dt of heading, negligible).
+                if let (Some(a), Some(acc)) = (&mut self.aiding, sample.acc_m_s2) {
+                    let (f_corr, s) =
+                        a.correct(e.t_s, &sample.gyr_rad_s, &acc, sample.dt_s, &f.attitude());
+                    if a.has_inputs() {
+                        sample.acc_m_s2 = Some(f_corr);
+                        aid = s;
+                    }
+                }
                 f.update(&sample)
             }
             OnlineFilter::Robust(f) => {
-                let mut st = f.update(&sample);
+                let mut st = match &mut self.aiding {
+                    Some(a) => {
+                        let (st, s) = a.update_robust(f, e.t_s, &sample);
+                        aid = s;
+                        st
+                    }
+                    None => f.update(&sample),
+                };
                 self.acc_seen |= st.contains(Status::ACC_USED);
                 if self.acc_seen {
                     if let Some(m) = self.held.take() {
@@ -552,7 +686,7 @@ impl Online {
                 st | std::mem::replace(&mut self.pending, Status::empty())
             }
         };
-        self.row(e.t_s, RowOutcome::Filter(st))
+        self.row(e.t_s, RowOutcome::Filter(st), aid)
     }
 
     fn mag(&mut self, m: MagEvent, mag_status: &mut Vec<Status>) {
@@ -575,7 +709,7 @@ impl Online {
     }
 
     fn rejected(&mut self, r: RejectedRow) -> EstimateRow {
-        self.row(r.t_s, RowOutcome::Rejected(r.row))
+        self.row(r.t_s, RowOutcome::Rejected(r.row), AidStatus::empty())
     }
 }
 
@@ -596,40 +730,93 @@ impl Offline {
                 self.rows.push(Slot::Sample(e.t_s));
             }
             Event::Mag(m) => self.stash = Some(m.mag),
-            Event::Gnss(g) => {
-                let k = self.first_sample_at_or_after(g.t_s);
-                self.gnss.push((k, g));
-            }
-            Event::Airspeed(a) => {
-                let k = self.first_sample_at_or_after(a.t_s);
-                self.airspeed.push((k, a));
-            }
+            Event::Gnss(g) => self.gnss.push((self.samples.len(), g)),
+            Event::Airspeed(a) => self.airspeed.push((self.samples.len(), a)),
             Event::Rejected(r) => self.rows.push(Slot::Rejected(r)),
         }
     }
 
-    /// The index of the first IMU sample at or after `t_s` among those collected so far and
-    /// the ones to come (`samples.len()` when it is still to come). The sample times are the
-    /// `Slot::Sample` rows, increasing.
-    fn first_sample_at_or_after(&self, t_s: f64) -> usize {
-        let mut k = self.samples.len();
-        for slot in self.rows.iter().rev() {
-            match slot {
-                Slot::Sample(t) if *t >= t_s => k -= 1,
-                Slot::Sample(_) => break,
-                Slot::Rejected(_) => {}
-            }
+    /// With GNSS velocity in the log: the smoother's velocity measurements
+    /// ([`VelocityFix`]), each at the first sample at or after its time of validity, turned
+    /// from ENU into the filter's navigation frame by the yaw the aiding stage estimates
+    /// ([`Aiding::nav_from_enu_yaw_rad`]) in an aided online pass over the log (each fix given
+    /// at its arrival, as online), the estimate at the end of the log for every fix. The aiding flags per sample are that online pass's. Without GNSS velocity
+    /// (or `--no-aiding`): no fixes, empty flags, and the smoother runs as it did.
+    fn aid(&self) -> Result<(Vec<VelocityFix>, Vec<AidStatus>)> {
+        let n = self.samples.len();
+        let none = || (vec![], vec![AidStatus::empty(); n]);
+        let Some(params) = self.aiding else {
+            return Ok(none());
+        };
+        if self.gnss.iter().all(|(_, g)| g.vel_enu_m_s.is_none()) {
+            return Ok(none());
         }
-        k
+        let mut robust = Robust::new(self.robust).map_err(|e| anyhow!("robust: {e}"))?;
+        // One yaw for the whole log: its estimate without forgetting (the least-squares angle
+        // over every pair of references, not the last `yaw_tau_s` of them).
+        let params = AidingParams {
+            yaw_tau_s: 1e9,
+            ..params
+        };
+        let mut aiding = Aiding::new(params).map_err(|e| anyhow!("aiding: {e}"))?;
+        let times: Vec<f64> = self
+            .rows
+            .iter()
+            .filter_map(|s| match s {
+                Slot::Sample(t) => Some(*t),
+                Slot::Rejected(_) => None,
+            })
+            .collect();
+        let (mut g, mut a) = (0, 0);
+        let mut flags = Vec::with_capacity(n);
+        let mut fixes = Vec::with_capacity(self.gnss.len());
+        let mut waiting: Vec<(usize, Vec3<f64>, f64)> = vec![];
+        for (k, &t_s) in times.iter().enumerate() {
+            while let Some((_, row)) = self.gnss.get(g).filter(|(i, _)| *i <= k) {
+                if let Some(v) = &row.vel_enu_m_s {
+                    let sigma = row.vel_sigma_m_s.filter(|s| *s > 0.0).unwrap_or(0.1);
+                    aiding.push_gnss(row.t_s, v, sigma);
+                    let at = times.partition_point(|&t| t < row.t_s);
+                    if at < n {
+                        waiting.push((at, *v, sigma));
+                    }
+                }
+                g += 1;
+            }
+            while let Some((_, row)) = self.airspeed.get(a).filter(|(i, _)| *i <= k) {
+                aiding.push_airspeed(row.t_s, row.airspeed_m_s);
+                a += 1;
+            }
+            let (_, aid) = aiding.update_robust(&mut robust, t_s, &self.samples[k]);
+            flags.push(aid);
+        }
+        // Every fix in the filter's frame with one yaw, the estimate after the whole log: the
+        // frames differ by a constant (9D: the declination when the heading references
+        // magnetic north; 6D: the arbitrary initial heading, which the turns show), and the
+        // smoother's own heading error takes up the filter's drift against it. Without an
+        // estimate (6D, no turn or acceleration in the whole log) no fix is used.
+        if let Some(yaw) = aiding.nav_from_enu_yaw_rad() {
+            let (sy, cy) = yaw.sin_cos();
+            fixes.extend(waiting.drain(..).map(|(k, v, sigma_m_s)| VelocityFix {
+                k,
+                vel_nav_m_s: Vec3::new(cy * v.x - sy * v.y, sy * v.x + cy * v.y, v.z),
+                sigma_m_s,
+            }));
+        }
+        // Arrival order is validity order for one receiver; keep the smoother's contract.
+        fixes.sort_by_key(|f| f.k);
+        Ok((fixes, flags))
     }
 
     /// The rows, the latency measured and the velocity bound used, and the separate magnetometer
     /// samples given with a row.
     fn finish(self) -> Result<OfflineFinished> {
-        let smoothed = attitude::filter::smoother::smooth_log(
+        let (fixes, aid) = self.aid()?;
+        let smoothed = attitude::filter::smoother::smooth_log_with_velocity(
             &self.spec.smoother,
             self.robust,
             &self.samples,
+            &fixes,
             self.spec.measure_mag_delay,
         )
         .map_err(|e| anyhow!("robust: {e}"))?;
@@ -656,20 +843,21 @@ impl Offline {
         let mut sigma = (f64::NAN, f64::NAN);
         let mut k = 0;
         for slot in &self.rows {
-            let (t_s, outcome) = match slot {
+            let (t_s, outcome, aid) = match slot {
                 Slot::Sample(t) => {
                     q = e.attitude[k];
                     sigma = (e.sigma_tilt_rad[k], e.sigma_heading_rad[k]);
                     k += 1;
-                    (*t, RowOutcome::Filter(e.status[k - 1]))
+                    (*t, RowOutcome::Filter(e.status[k - 1]), aid[k - 1])
                 }
-                Slot::Rejected(r) => (r.t_s, RowOutcome::Rejected(r.row)),
+                Slot::Rejected(r) => (r.t_s, RowOutcome::Rejected(r.row), AidStatus::empty()),
             };
             out.push(EstimateRow {
                 t_s,
                 q_nav_body: q,
                 sigma_rad: Some(sigma),
                 outcome,
+                aid,
             });
         }
         let found = (smoothed.mag_delay_s, e.vel_sigma_m_s);
