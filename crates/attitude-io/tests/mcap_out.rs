@@ -382,6 +382,7 @@ fn log_series_are_merged_in_time_order() {
             q_nav_body: q,
             sigma_rad: None,
             outcome: RowOutcome::Filter(Status::GYR_USED),
+            aid: attitude::filter::aiding::AidStatus::empty(),
         })
         .unwrap();
     }

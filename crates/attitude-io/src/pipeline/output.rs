@@ -282,7 +282,7 @@ impl Sink for McapSink {
             sigma_rad: r.sigma_rad,
             input,
             values,
-            status: &r.outcome.text(),
+            status: &r.status_text(),
         })
     }
 }
