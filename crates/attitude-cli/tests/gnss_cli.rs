@@ -100,31 +100,37 @@ fn export_writes_format_columns_and_run_reads_them_back() {
     // The rows without a sample have empty GNSS cells (FORMAT.md), not NaN.
     assert!(l[1].ends_with(",,,,,,,,"), "{}", l[1]);
 
-    // run reads the export's GNSS columns (every sample accounted for), and the estimate is
-    // the same as the log's with and without GNSS.
+    // run reads the export's GNSS columns (every sample accounted for) and the fixes aid the
+    // filter (issue 26; that the log and its export take the same route, GNSS included:
+    // tests/pipeline_routes.rs); without the GNSS stream (`--gnss-topic none`) the log runs as
+    // with `--no-aiding`.
     let out_csv = p(d.path(), "est_csv.csv");
     let r = run_ok(&["run", &csv, "-o", &out_csv]);
+    let err = stderr(&r);
     assert!(
-        stderr(&r).contains("GNSS 30 samples (30 with velocity), 0 used"),
-        "{}",
-        stderr(&r)
+        err.contains("GNSS 30 samples (30 with velocity): ")
+            && err.contains("matched at their time of validity"),
+        "{err}"
     );
     let out_log = p(d.path(), "est_log.csv");
     let out_none = p(d.path(), "est_none.csv");
+    let out_noaid = p(d.path(), "est_noaid.csv");
     let r = run_ok(&["run", f.to_str().unwrap(), "-o", &out_log]);
     assert!(stderr(&r).contains("GNSS 30 samples"), "{}", stderr(&r));
-    run_ok(&[
-        "run",
-        f.to_str().unwrap(),
-        "--gnss-topic",
-        "none",
-        "-o",
-        &out_none,
-    ]);
-    assert_eq!(
-        std::fs::read(&out_log).unwrap(),
-        std::fs::read(&out_none).unwrap(),
-        "GNSS in the input does not change the estimate"
+    let f = f.to_str().unwrap();
+    run_ok(&["run", f, "--gnss-topic", "none", "-o", &out_none]);
+    run_ok(&["run", f, "--no-aiding", "-o", &out_noaid]);
+    let values = |path: &str| -> Vec<String> {
+        lines(path)
+            .iter()
+            .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+            .collect()
+    };
+    assert_eq!(values(&out_none), values(&out_noaid));
+    assert_ne!(
+        values(&out_log),
+        values(&out_none),
+        "the fixes aid the filter"
     );
 }
 

@@ -183,9 +183,12 @@ fn flight_logs_take_the_same_edge() {
             .map(|l| l.rsplit_once(',').map_or(l, |(v, _)| v).to_string())
             .collect()
     };
+    // `--no-aiding`: the export puts each GNSS fix on the IMU row at or after its time of
+    // validity (FORMAT.md), so with the fixes in use the log and its CSV differ by that
+    // rounding; the edge is what this compares.
     for (name, args) in [
-        ("mahony", &["-f", "mahony"][..]),
-        ("offline", &["--offline"][..]),
+        ("mahony", &["-f", "mahony", "--no-aiding"][..]),
+        ("offline", &["--offline", "--no-aiding"][..]),
     ] {
         let rot = ["--imu-rotation", "+Y-X+Z", "--mag-rotation", "-X-Y+Z"];
         let (a, b, c) = (

@@ -271,7 +271,15 @@ fn offline_velocity_bound_of_the_vehicles_scale_follows_the_flight() {
     run_ok(&["demo", "-o", &p(dir.path(), "demo.png"), "--log", &log]);
     let total = |mode: &str, extra: &[&str]| -> f64 {
         let est = p(dir.path(), "est.csv");
-        let mut args = vec!["run", log.as_str(), "--offline", "-o", est.as_str()];
+        // The bound is the model without GNSS: the flight's GNSS velocity is not used here.
+        let mut args = vec![
+            "run",
+            log.as_str(),
+            "--offline",
+            "--no-aiding",
+            "-o",
+            est.as_str(),
+        ];
         if mode == "6d" {
             args.push("--no-mag");
         }

@@ -146,6 +146,19 @@ pub fn evaluate(samples: &[FlightSample], cfg_bias: [f64; 3]) -> Result<Vec<Demo
         let label = format!("robust offline {}", six_nine(nine_d));
         rows.push(row(label, samples, run(spec)?, !nine_d));
     }
+    for nine_d in [true, false] {
+        let mut spec = RunSpec::offline(
+            registry::spec(FilterName::Robust, &tuning(nine_d))?,
+            OfflineSpec {
+                measure_mag_delay: true,
+                ..OfflineSpec::default()
+            },
+        )
+        .map_err(|e| anyhow::anyhow!("offline estimation is {e}"))?;
+        spec.aiding = None;
+        let label = format!("robust offline {} no GNSS", six_nine(nine_d));
+        rows.push(row(label, samples, run(spec)?, !nine_d));
+    }
     // Gyro-only propagation from the true initial attitude: the attitude-update methods of the
     // tutorial without any correction. Once with the measured (biased) gyro, to show the drift the
     // filters remove; then every method with the true bias subtracted, so the differences

@@ -80,9 +80,10 @@ impl From<&SampleRow> for Event {
     }
 }
 
-/// A CSV's rows as events: each row's IMU event, then its airspeed sample, then every GNSS
-/// sample that has arrived by the row's time (a sample of this row with no delay, or an
-/// earlier row's whose `t + delay` has passed), each carrying its time of validity. GNSS
+/// A CSV's rows as events: every GNSS sample that arrived after the previous row and before
+/// this row's time, then the row's IMU event, then its airspeed sample, then every GNSS sample
+/// that arrived at the row's time (a sample of this row with no delay), each carrying its time
+/// of validity: the order of a flight log's events. GNSS
 /// samples still to arrive at the end of the file come after the last row.
 struct CsvEvents {
     rows: Box<SampleRows>,
@@ -98,6 +99,15 @@ impl CsvEvents {
         let Some(r) = self.rows.next().transpose()? else {
             return Ok(self.waiting.pop_front().map(Event::Gnss));
         };
+        // A sample that arrived between the previous row and this one comes before it (as a
+        // flight log's events are ordered: `FlightLog::events`); one arriving at this row's
+        // time, after it.
+        if r.row == RowStatus::Ok {
+            while self.waiting.front().is_some_and(|g| g.t_arrival_s < r.t_s) {
+                let g = self.waiting.pop_front().map(Event::Gnss);
+                self.ready.extend(g);
+            }
+        }
         self.ready.push_back(Event::from(&r));
         if let Some(a) = r.airspeed {
             self.ready.push_back(Event::Airspeed(a));
