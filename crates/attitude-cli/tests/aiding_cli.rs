@@ -123,7 +123,7 @@ fn gnss_keeps_the_vertical_through_a_coordinated_turn() {
     );
     assert!(rows[1..]
         .iter()
-        .all(|l| l.split(',').last().unwrap().starts_with("gyr")));
+        .all(|l| l.rsplit(',').next().unwrap().starts_with("gyr")));
 }
 
 /// An outage in the middle of the turn: the rows say so (`gnss_stale`), airspeed takes over

@@ -160,9 +160,12 @@ pub fn smooth_log_with_velocity(
     params.validate()?;
     robust.validate()?;
     if vel.windows(2).any(|w| w[1].k < w[0].k)
-        || vel
-            .iter()
-            .any(|f| f.k >= samples.len() || !vec_ok(&f.vel_nav_m_s) || !(f.sigma_m_s > 0.0))
+        || vel.iter().any(|f| {
+            f.k >= samples.len()
+                || !vec_ok(&f.vel_nav_m_s)
+                || f.sigma_m_s.is_nan()
+                || f.sigma_m_s <= 0.0
+        })
     {
         return Err(crate::ParamError::new(
             "velocity fixes",
