@@ -99,3 +99,22 @@ def synthetic(n=2000, dt=0.01, seed=1, mag=True):
     acc = np.array([0.0, 0.0, 9.81]) + 0.05 * rng.standard_normal((n, 3))
     m = np.array([0.0, 20.0, -40.0]) + 0.3 * rng.standard_normal((n, 3))
     return gyr, acc, (m if mag else None), dt
+
+
+# The aiding flags' names by bit (`attitude::filter::aiding::AidStatus`), as the CLI appends them
+# to the status text.
+AID_NAMES = [
+    "gnss", "gnss_update", "airspeed", "gnss_stale", "gnss_rejected", "gnss_reset",
+    "gnss_delay_suspect", "gnss_invalid", "gnss_history_short", "gnss_resumed",
+]
+
+
+def status_text(status, aid):
+    """The CLI's status text of a row from run_log's `status` and `aid_status`."""
+    import attitude
+
+    base = attitude.Status.text(status)
+    names = [n for b, n in enumerate(AID_NAMES) if int(aid) >> b & 1]
+    if not names:
+        return base
+    return "|".join(names) if base == "none" else base + "|" + "|".join(names)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import attitude
-from conftest import quat_of, read_cli_csv, run_cli
+from conftest import quat_of, read_cli_csv, run_cli, status_text
 
 # A slow and a fast rotation, and one with magnetic disturbances: enough to exercise rest,
 # motion and rejection, within a few seconds each.
@@ -225,11 +225,6 @@ def test_run_log_calibration_and_bad_rows_equal_cli(broad, cli, tmp_path):
     assert not np.array_equal(plain["q_w"], ours["q_w"])
 
 
-AID_NAMES = {
-    "gnss", "gnss_update", "airspeed", "gnss_stale", "gnss_rejected", "gnss_reset",
-    "gnss_delay_suspect", "gnss_invalid", "gnss_history_short", "gnss_resumed",
-}
-
 
 @pytest.mark.parametrize("aiding,cli_args", [(True, []), (False, ["--no-aiding"])])
 def test_run_log_with_gnss_equals_cli(cli, tmp_path, aiding, cli_args):
@@ -244,8 +239,7 @@ def test_run_log_with_gnss_equals_cli(cli, tmp_path, aiding, cli_args):
     ours = attitude.run_log(log, aiding=aiding)
     for col in RUN_COLUMNS:
         assert np.array_equal(ours[col], c[col], equal_nan=True), col
-    filter_text = ["|".join(n for n in t.split("|") if n not in AID_NAMES) or "none" for t in c["status"]]
-    assert [attitude.Status.text(s) for s in ours["status"]] == filter_text
+    assert [status_text(s, a) for s, a in zip(ours["status"], ours["aid_status"])] == list(c["status"])
     aided = np.array(["gnss" in t.split("|") for t in c["status"]])
     assert np.array_equal(aided, (ours["aid_status"] & 1) == 1)
     if aiding:

@@ -138,7 +138,7 @@ RUN_COLUMNS = ["t", "q_w", "q_x", "q_y", "q_z", "roll_deg", "pitch_deg", "yaw_de
 )
 def test_run_log_equals_cli_run_log(cli, tmp_path, log, filt, kw, cli_args):
     """attitude.run_log is `attitude run LOG` bit for bit: every column, the status text."""
-    from conftest import read_cli_csv, run_cli
+    from conftest import read_cli_csv, run_cli, status_text
 
     path = log_path(*log)
     est = tmp_path / "est.csv"
@@ -148,7 +148,8 @@ def test_run_log_equals_cli_run_log(cli, tmp_path, log, filt, kw, cli_args):
     assert len(ours["t"]) == len(c["t"]) > 0
     for col in RUN_COLUMNS:
         assert np.array_equal(ours[col], c[col], equal_nan=True), col
-    assert [attitude.Status.text(s) for s in ours["status"]] == list(c["status"])
+    text = [status_text(s, a) for s, a in zip(ours["status"], ours["aid_status"])]
+    assert text == list(c["status"])
     assert np.array_equal(ours["quat"][:, 0], c["q_w"])
     if filt == "robust" and not kw:
         # The magnetometer at its own stamps: one update per sample, not per IMU row.
