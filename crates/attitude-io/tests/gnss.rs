@@ -383,9 +383,10 @@ fn csv_column_options_and_delay() {
         // The row's delay cell where it has one, else --gnss-delay-s.
         let delay = if k == 0 { 0.105 } else { 0.03 };
         assert!(close(g.delay_s(), delay, 1e-12), "{g:?}");
-        // Delivered at the first IMU row at or after its arrival.
+        // Delivered after the last IMU row at or before its arrival (before the first row after
+        // it), as a flight log's events are ordered.
         assert!(
-            *t_imu >= g.t_arrival_s - 1e-12 && *t_imu < g.t_arrival_s + 0.01,
+            *t_imu <= g.t_arrival_s + 1e-12 && *t_imu > g.t_arrival_s - 0.01 - 1e-12,
             "{t_imu} {g:?}"
         );
     }
