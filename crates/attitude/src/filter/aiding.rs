@@ -789,7 +789,6 @@ impl<T: Real> Aiding<T> {
         self.past_head = (self.past_head + 1) % FIXES;
         self.n_past = (self.n_past + 1).min(FIXES);
         self.yaw_known |= self.yaw_informed();
-        #[cfg(feature = "std")]
         self.nav_from_enu_yaw_rad()
     }
 

@@ -333,7 +333,7 @@ impl Sequence {
     }
 
     /// The bound at true time `t_s` (the loosest of the faults started so far; the clean target
-    /// before the first; none before 3 s), with the recovery windows of [`Self::recovery_end`].
+    /// before the first; none before 3 s), with the recovery windows of `Self::recovery_end`.
     pub fn bound(&self, t_s: f64) -> Bound {
         if t_s < 3.0 {
             return NONE;
@@ -693,7 +693,7 @@ impl SequenceReport {
     }
 }
 
-/// Runs a filter (9D) over a sequence's rows as [`super::faults::evaluate`] runs a scenario
+/// Runs a filter (9D) over a sequence's rows as the fault catalogue's evaluation runs a scenario
 /// (`dt` from the time stamps, a NaN stamp keeps the previous valid one) and checks every row
 /// against [`Sequence::bound`].
 pub fn evaluate<T: Real, F: OrientationFilter<T> + ?Sized>(

@@ -73,7 +73,7 @@ pub struct RobustState<T: Real> {
     /// Online estimate of the magnetometer's latency.
     pub mag_delay: MagDelay<T>,
     /// The accelerometer's clipping at a range nobody gave
-    /// ([`ClipDetector`](crate::filter::ClipDetector), [`inclination`](super::inclination)).
+    /// ([`ClipDetector`], [`inclination`](super::inclination)).
     pub acc_clip: ClipDetector<T>,
 }
 
