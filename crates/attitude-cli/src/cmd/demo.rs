@@ -7,7 +7,9 @@
 use crate::cli::DemoArgs;
 use crate::cmd::simulate::write_flight_csv;
 use crate::io::log::GnssRow;
-use crate::io::pipeline::{self, Event, ImuEvent, Input, InputEdge, OfflineSpec, RunSpec};
+use crate::io::pipeline::{
+    self, Event, GnssArrivals, ImuEvent, Input, InputEdge, OfflineSpec, RunSpec,
+};
 use crate::plot::{plot_attitude, Track};
 use crate::registry::{self, FilterName, Tuning};
 use anyhow::Result;
@@ -177,26 +179,27 @@ pub fn evaluate(samples: &[FlightSample], cfg_bias: [f64; 3]) -> Result<Vec<Demo
     Ok(rows)
 }
 
-/// The flight's samples as the pipeline's events: each IMU row, then every GNSS velocity that
-/// has arrived by its time (valid at its own row's time, arriving `delay` later).
+/// The flight's samples as the pipeline's events, in the CSV reader's order
+/// ([`GnssArrivals`]): each GNSS velocity (valid at its own row's time) placed at its arrival,
+/// `delay` later, among the IMU rows.
 fn flight_events(samples: &[FlightSample]) -> Vec<Event> {
     let mut events = Vec::with_capacity(samples.len() + samples.len() / 10);
-    let mut waiting = std::collections::VecDeque::new();
+    let mut waiting = GnssArrivals::default();
     for (s, sample) in samples.iter().zip(imu_samples(samples, true)) {
+        events.extend(waiting.before_row(s.t_s));
         events.push(Event::Imu(ImuEvent { t_s: s.t_s, sample }));
-        waiting.extend(s.gnss);
-        while waiting.front().is_some_and(|g| g.t_arrival_s <= s.t_s) {
-            if let Some(g) = waiting.pop_front() {
-                events.push(Event::Gnss(GnssRow {
-                    t_s: g.t_valid_s,
-                    t_arrival_s: g.t_arrival_s,
-                    vel_enu_m_s: Some(g.vel_enu_m_s),
-                    vel_sigma_m_s: Some(g.vel_sigma_m_s),
-                    pos: None,
-                }));
-            }
+        if let Some(g) = s.gnss {
+            waiting.push(GnssRow {
+                t_s: g.t_valid_s,
+                t_arrival_s: g.t_arrival_s,
+                vel_enu_m_s: Some(g.vel_enu_m_s),
+                vel_sigma_m_s: Some(g.vel_sigma_m_s),
+                pos: None,
+            });
         }
+        events.extend(waiting.by_row(s.t_s));
     }
+    events.extend(std::iter::from_fn(|| waiting.next_left()));
     events
 }
 

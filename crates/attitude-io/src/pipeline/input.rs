@@ -88,7 +88,45 @@ impl From<&SampleRow> for Event {
 struct CsvEvents {
     rows: Box<SampleRows>,
     ready: VecDeque<Event>,
-    waiting: VecDeque<GnssRow>,
+    waiting: GnssArrivals,
+}
+
+/// GNSS samples waiting for their arrival, in arrival order: the rule that places a sample
+/// among the IMU rows of a stream ([`Event::Gnss`] at its arrival, as `FlightLog::events`
+/// orders a flight log's): one that arrived after the previous row and before a row's time
+/// comes before that row ([`Self::before_row`]), one arriving at the row's time after it
+/// ([`Self::by_row`]). The CSV source and the demo's simulated flight use it.
+#[derive(Debug, Default)]
+pub struct GnssArrivals(VecDeque<GnssRow>);
+
+impl GnssArrivals {
+    /// A sample, to come at its arrival (`t_arrival_s`, not before the ones pushed earlier).
+    pub fn push(&mut self, g: GnssRow) {
+        self.0.push_back(g);
+    }
+
+    /// The samples that arrived before an IMU row at `t_s`: the events before it.
+    pub fn before_row(&mut self, t_s: f64) -> impl Iterator<Item = Event> + '_ {
+        std::iter::from_fn(move || self.take_if(|g| g.t_arrival_s < t_s))
+    }
+
+    /// The samples that arrived by an IMU row at `t_s` (at its time): the events after it.
+    pub fn by_row(&mut self, t_s: f64) -> impl Iterator<Item = Event> + '_ {
+        std::iter::from_fn(move || self.take_if(|g| g.t_arrival_s <= t_s))
+    }
+
+    /// The next sample still waiting (after the last row).
+    pub fn next_left(&mut self) -> Option<Event> {
+        self.0.pop_front().map(Event::Gnss)
+    }
+
+    fn take_if(&mut self, arrived: impl Fn(&GnssRow) -> bool) -> Option<Event> {
+        self.0
+            .front()
+            .is_some_and(arrived)
+            .then(|| self.next_left())
+            .flatten()
+    }
 }
 
 impl CsvEvents {
@@ -97,29 +135,21 @@ impl CsvEvents {
             return Ok(Some(e));
         }
         let Some(r) = self.rows.next().transpose()? else {
-            return Ok(self.waiting.pop_front().map(Event::Gnss));
+            return Ok(self.waiting.next_left());
         };
-        // A sample that arrived between the previous row and this one comes before it (as a
-        // flight log's events are ordered: `FlightLog::events`); one arriving at this row's
-        // time, after it.
-        if r.row == RowStatus::Ok {
-            while self.waiting.front().is_some_and(|g| g.t_arrival_s < r.t_s) {
-                let g = self.waiting.pop_front().map(Event::Gnss);
-                self.ready.extend(g);
-            }
+        let ok = r.row == RowStatus::Ok;
+        if ok {
+            self.ready.extend(self.waiting.before_row(r.t_s));
         }
         self.ready.push_back(Event::from(&r));
         if let Some(a) = r.airspeed {
             self.ready.push_back(Event::Airspeed(a));
         }
         if let Some(g) = r.gnss {
-            self.waiting.push_back(g);
+            self.waiting.push(g);
         }
-        if r.row == RowStatus::Ok {
-            while self.waiting.front().is_some_and(|g| g.t_arrival_s <= r.t_s) {
-                let g = self.waiting.pop_front().map(Event::Gnss);
-                self.ready.extend(g);
-            }
+        if ok {
+            self.ready.extend(self.waiting.by_row(r.t_s));
         }
         Ok(self.ready.pop_front())
     }
@@ -184,7 +214,7 @@ impl Input {
                 Source::Csv(CsvEvents {
                     rows: Box::new(SampleRows::open(path, csv, false)?.with_gnss_delay(delay)),
                     ready: VecDeque::new(),
-                    waiting: VecDeque::new(),
+                    waiting: GnssArrivals::default(),
                 })
             }
             _ => Self::flight_source(FlightLog::open(path, logs)?),
@@ -222,7 +252,7 @@ impl Input {
             source: Source::Csv(CsvEvents {
                 rows: Box::new(rows),
                 ready: VecDeque::new(),
-                waiting: VecDeque::new(),
+                waiting: GnssArrivals::default(),
             }),
         })
     }

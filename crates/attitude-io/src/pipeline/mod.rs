@@ -38,7 +38,7 @@ pub mod output;
 pub mod runner;
 
 pub use edge::{InputEdge, MountingOptions, Mountings};
-pub use input::{Event, ImuEvent, Input, MagEvent, RejectedRow};
+pub use input::{Event, GnssArrivals, ImuEvent, Input, MagEvent, RejectedRow};
 #[cfg(feature = "ros2")]
 pub use output::McapSink;
 pub use output::{run_row, CsvSink, EstimateRow, RowOutcome, Sink, RUN_HEADER};
