@@ -37,7 +37,7 @@ use super::input::{AirspeedRow, Event, GnssRow, ImuEvent, MagEvent, RejectedRow}
 use super::output::{EstimateRow, RowOutcome, Sink};
 use crate::{ProblemCounts, ProblemKind};
 use anyhow::{anyhow, bail, Result};
-use attitude::filter::aiding::{AidStatus, Aiding, AidingParams};
+use attitude::filter::aiding::{gnss_sigma_m_s, nav_from_enu, AidStatus, Aiding, AidingParams};
 use attitude::filter::madgwick::{Madgwick, MadgwickParams};
 use attitude::filter::mahony::{Mahony, MahonyParams};
 use attitude::filter::robust::{Robust, RobustParams};
@@ -774,7 +774,7 @@ impl Offline {
         for (k, &t_s) in times.iter().enumerate() {
             while let Some((_, row)) = self.gnss.get(g).filter(|(i, _)| *i <= k) {
                 if let Some(v) = &row.vel_enu_m_s {
-                    let sigma = row.vel_sigma_m_s.filter(|s| *s > 0.0).unwrap_or(0.1);
+                    let sigma = gnss_sigma_m_s(row.vel_sigma_m_s.unwrap_or(f64::NAN));
                     aiding.push_gnss(row.t_s, v, sigma);
                     let at = times.partition_point(|&t| t < row.t_s);
                     if at < n {
@@ -796,10 +796,10 @@ impl Offline {
         // smoother's own heading error takes up the filter's drift against it. Without an
         // estimate (6D, no turn or acceleration in the whole log) no fix is used.
         if let Some(yaw) = aiding.nav_from_enu_yaw_rad() {
-            let (sy, cy) = yaw.sin_cos();
+            let rz = nav_from_enu(yaw);
             fixes.extend(waiting.drain(..).map(|(k, v, sigma_m_s)| VelocityFix {
                 k,
-                vel_nav_m_s: Vec3::new(cy * v.x - sy * v.y, sy * v.x + cy * v.y, v.z),
+                vel_nav_m_s: rz * v,
                 sigma_m_s,
             }));
         }

@@ -108,6 +108,23 @@ pub const RELEVEL_RAD: f64 = 0.052_359_877_559_829_89;
 /// Fixes that may wait for the IMU to reach their time of validity.
 const PENDING: usize = 4;
 
+/// `Rz(yaw)`: the rotation from ENU into a navigation frame turned by `yaw_rad` about the
+/// vertical (`a_nav = Rz(yaw)·a_enu`, [`AidingParams::nav_from_enu_yaw_rad`]).
+pub fn nav_from_enu<T: Real>(yaw_rad: T) -> Quat<T> {
+    let (sh, ch) = (yaw_rad * T::lit(0.5)).sin_cos();
+    Quat::new_unchecked(nalgebra::Quaternion::new(ch, T::zero(), T::zero(), sh))
+}
+
+/// A receiver's reported 1σ speed accuracy, m/s, as the stage takes it: a non-positive or
+/// non-finite σ (none reported) is 0.1 m/s.
+pub fn gnss_sigma_m_s<T: Real>(sigma_m_s: T) -> T {
+    if sigma_m_s.is_finite_val() && sigma_m_s > T::zero() {
+        sigma_m_s
+    } else {
+        T::lit(0.1)
+    }
+}
+
 /// The parameters of [`Aiding`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -438,11 +455,7 @@ impl<T: Real> Aiding<T> {
     /// Call it when the fix arrives; it is matched at the first [`Self::correct`] whose time is
     /// at or after `t_valid_s`.
     pub fn push_gnss(&mut self, t_valid_s: T, vel_enu_m_s: &Vec3<T>, sigma_m_s: T) {
-        let sigma = if sigma_m_s.is_finite_val() && sigma_m_s > T::zero() {
-            sigma_m_s
-        } else {
-            T::lit(0.1)
-        };
+        let sigma = gnss_sigma_m_s(sigma_m_s);
         if !(t_valid_s.is_finite_val() && vel_enu_m_s.norm_squared().is_finite_val()) {
             self.carried |= AidStatus::GNSS_INVALID;
             return;
@@ -686,10 +699,7 @@ impl<T: Real> Aiding<T> {
         let sigma_a = (fix.sigma_m_s * fix.sigma_m_s + j.sigma_m_s * j.sigma_m_s).sqrt() / w;
         // In the filter's navigation frame, with today's attitude.
         let f_nav = q_nav_body * self.q_s_b.inverse_transform_vector(&f_s);
-        let rot = |yaw: T, v: &Vec3<T>| {
-            let (sh, ch) = (yaw * T::lit(0.5)).sin_cos();
-            Quat::new_unchecked(nalgebra::Quaternion::new(ch, T::zero(), T::zero(), sh)) * v
-        };
+        let rot = |yaw: T, v: &Vec3<T>| nav_from_enu(yaw) * v;
         let t_mid = (fix.t_s + j.t_s) * T::lit(0.5);
         let prev = self
             .reference
@@ -766,8 +776,7 @@ impl<T: Real> Aiding<T> {
         a_enu: &Vec3<T>,
         q_nav_body: &Quat<T>,
     ) -> Option<T> {
-        let (sh, ch) = (self.p.nav_from_enu_yaw_rad * T::lit(0.5)).sin_cos();
-        let rz = Quat::new_unchecked(nalgebra::Quaternion::new(ch, T::zero(), T::zero(), sh));
+        let rz = nav_from_enu(self.p.nav_from_enu_yaw_rad);
         let mut pair = None;
         for i in 0..self.n_past {
             let (tm, fm, am) = self.past[(self.past_head + FIXES - 1 - i) % FIXES];
@@ -812,8 +821,7 @@ impl<T: Real> Aiding<T> {
         let Some(imm) = find(tm, im + 1) else { return };
         let (tmm, fmm, _) = at(imm);
         let to_nav = |v: &Vec3<T>| q_nav_body * self.q_s_b.inverse_transform_vector(v);
-        let (sh, ch) = (yaw * T::lit(0.5)).sin_cos();
-        let rz = Quat::new_unchecked(nalgebra::Quaternion::new(ch, T::zero(), T::zero(), sh));
+        let rz = nav_from_enu(yaw);
         let resid = to_nav(&fm) - rz * am;
         let jerk = (to_nav(&fk) - to_nav(&fmm)) / (tk - tmm);
         let gap = tk - at(1).0;
