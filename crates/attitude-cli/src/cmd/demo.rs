@@ -121,45 +121,44 @@ pub fn evaluate(samples: &[FlightSample], cfg_bias: [f64; 3]) -> Result<Vec<Demo
         ..Tuning::default()
     };
     let six_nine = |nine_d: bool| if nine_d { "9d" } else { "6d" };
-    for name in FilterName::ALL {
-        for nine_d in [true, false] {
-            let q = run(RunSpec::online(registry::spec(name, &tuning(nine_d))?))?;
-            let label = format!("{} {}", name.as_str(), six_nine(nine_d));
-            rows.push(row(label, samples, q, !nine_d));
+    // The GNSS velocity as `attitude run` takes it by default, and with `--no-aiding`.
+    let gnss = |mut spec: RunSpec, aided: bool| {
+        if !aided {
+            spec.aiding = None;
         }
-        if name == FilterName::Robust {
+        spec
+    };
+    let suffix = |aided: bool| if aided { "" } else { " no GNSS" };
+    for name in FilterName::ALL {
+        let aidings: &[bool] = if name == FilterName::Robust {
+            &[true, false]
+        } else {
+            &[true]
+        };
+        for &aided in aidings {
             for nine_d in [true, false] {
-                let mut spec = RunSpec::online(registry::spec(name, &tuning(nine_d))?);
-                spec.aiding = None;
-                let label = format!("robust {} no GNSS", six_nine(nine_d));
+                let spec = gnss(
+                    RunSpec::online(registry::spec(name, &tuning(nine_d))?),
+                    aided,
+                );
+                let label = format!("{} {}{}", name.as_str(), six_nine(nine_d), suffix(aided));
                 rows.push(row(label, samples, run(spec)?, !nine_d));
             }
         }
     }
-    for nine_d in [true, false] {
-        let spec = RunSpec::offline(
-            registry::spec(FilterName::Robust, &tuning(nine_d))?,
-            OfflineSpec {
-                measure_mag_delay: true,
-                ..OfflineSpec::default()
-            },
-        )
-        .map_err(|e| anyhow::anyhow!("offline estimation is {e}"))?;
-        let label = format!("robust offline {}", six_nine(nine_d));
-        rows.push(row(label, samples, run(spec)?, !nine_d));
-    }
-    for nine_d in [true, false] {
-        let mut spec = RunSpec::offline(
-            registry::spec(FilterName::Robust, &tuning(nine_d))?,
-            OfflineSpec {
-                measure_mag_delay: true,
-                ..OfflineSpec::default()
-            },
-        )
-        .map_err(|e| anyhow::anyhow!("offline estimation is {e}"))?;
-        spec.aiding = None;
-        let label = format!("robust offline {} no GNSS", six_nine(nine_d));
-        rows.push(row(label, samples, run(spec)?, !nine_d));
+    for aided in [true, false] {
+        for nine_d in [true, false] {
+            let spec = RunSpec::offline(
+                registry::spec(FilterName::Robust, &tuning(nine_d))?,
+                OfflineSpec {
+                    measure_mag_delay: true,
+                    ..OfflineSpec::default()
+                },
+            )
+            .map_err(|e| anyhow::anyhow!("offline estimation is {e}"))?;
+            let label = format!("robust offline {}{}", six_nine(nine_d), suffix(aided));
+            rows.push(row(label, samples, run(gnss(spec, aided))?, !nine_d));
+        }
     }
     // Gyro-only propagation from the true initial attitude: the attitude-update methods of the
     // tutorial without any correction. Once with the measured (biased) gyro, to show the drift the
