@@ -391,16 +391,7 @@ fn read_stream(mut r: impl Read, feed: &Feed, at_end: &str) {
         match r.read(&mut buf) {
             Ok(0) => break,
             Ok(n) => framer.push(&buf[..n], &mut |l, o| alive &= feed.send(l, o)),
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    std::io::ErrorKind::WouldBlock
-                        | std::io::ErrorKind::TimedOut
-                        | std::io::ErrorKind::Interrupted
-                ) =>
-            {
-                continue
-            }
+            Err(e) if is_retry(&e) => continue,
             Err(e) => {
                 framer.flush(&mut |l, o| alive &= feed.send(l, o));
                 return feed.end(&format!("connection dropped: {e}"));
@@ -453,13 +444,7 @@ fn read_udp_csv(s: &UdpSocket, feed: &Feed) {
                     framer.flush(&mut |l, o| alive &= feed.send(l, o));
                 }
             }
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    std::io::ErrorKind::WouldBlock
-                        | std::io::ErrorKind::TimedOut
-                        | std::io::ErrorKind::Interrupted
-                ) => {}
+            Err(e) if is_retry(&e) => {}
             Err(e) => return feed.end(&format!("socket error: {e}")),
         }
     }
@@ -488,4 +473,15 @@ impl MavFeed {
     pub(crate) fn end(&self, why: &str) {
         self.0.end(why)
     }
+}
+
+/// A socket read that found nothing yet (a timeout, a non-blocking read, a signal): read again
+/// (the stop flag is checked between reads).
+pub(crate) fn is_retry(e: &std::io::Error) -> bool {
+    matches!(
+        e.kind(),
+        std::io::ErrorKind::WouldBlock
+            | std::io::ErrorKind::TimedOut
+            | std::io::ErrorKind::Interrupted
+    )
 }

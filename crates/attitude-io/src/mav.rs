@@ -28,7 +28,7 @@
 //!
 //! [`LiveStats::mavlink_ignored`]: crate::live::LiveStats::mavlink_ignored
 
-use crate::live::{MavFeed, MAX_DATAGRAM_BYTES, OVERLONG_LINE};
+use crate::live::{is_retry, MavFeed, MAX_DATAGRAM_BYTES, OVERLONG_LINE};
 use mavlink::dialects::common::MavMessage;
 use std::io::Cursor;
 use std::net::UdpSocket;
@@ -186,16 +186,7 @@ pub(crate) fn read_udp(s: &UdpSocket, feed: &MavFeed) {
         }
         let n = match s.recv(&mut buf) {
             Ok(n) => n,
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    std::io::ErrorKind::WouldBlock
-                        | std::io::ErrorKind::TimedOut
-                        | std::io::ErrorKind::Interrupted
-                ) =>
-            {
-                continue
-            }
+            Err(e) if is_retry(&e) => continue,
             Err(e) => return feed.end(&format!("socket error: {e}")),
         };
         feed.stats().datagrams += 1;
